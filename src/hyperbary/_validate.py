@@ -1,0 +1,141 @@
+"""Shared argument checks.  Every check raises ValueError or TypeError naming
+the argument and saying what was expected; none of them clips or repairs."""
+
+from __future__ import annotations
+
+import numbers
+
+import numpy as np
+
+from ._tolerances import HYPERBOLOID_TOL
+
+__all__ = [
+    "as_float_array",
+    "check_model",
+    "check_choice",
+    "one_minus_norm2",
+]
+
+#: All model names, in the order of ``hyperbary.MODELS``.
+ALL_MODELS = ("hyperboloid", "poincare", "klein", "halfplane", "euclidean")
+HYPERBOLIC_MODELS = ALL_MODELS[:4]
+DIM = {"hyperboloid": 3, "poincare": 2, "klein": 2, "halfplane": 2, "euclidean": 2}
+
+
+def check_choice(value, name, choices):
+    """Return ``value`` if it is one of ``choices``, else raise ValueError."""
+    if not isinstance(value, str) or value not in choices:
+        raise ValueError(f"{name} must be one of {', '.join(map(repr, choices))}; got {value!r}")
+    return value
+
+
+def check_model(model, name="model", allowed=ALL_MODELS):
+    return check_choice(model, name, allowed)
+
+
+def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None):
+    """Convert to a float64 array, checking dtype, shape and finiteness."""
+    if isinstance(x, (str, bytes)) or x is None:
+        raise TypeError(f"{name} must be an array of numbers; got {type(x).__name__}")
+    try:
+        a = np.asarray(x)
+    except Exception as exc:  # ragged lists and the like
+        raise ValueError(f"{name} must be a rectangular array of numbers ({exc})") from None
+    if a.dtype == object or not (np.issubdtype(a.dtype, np.number) or a.dtype == bool):
+        raise TypeError(f"{name} must be an array of real numbers; got dtype {a.dtype}")
+    if np.iscomplexobj(a):
+        raise TypeError(f"{name} must be real; got complex dtype {a.dtype}")
+    a = a.astype(np.float64, copy=False)
+    if ndim is not None and a.ndim != ndim:
+        raise ValueError(f"{name} must have {ndim} dimensions; got shape {a.shape}")
+    if a.ndim < min_ndim:
+        raise ValueError(f"{name} must have at least {min_ndim} dimension(s); got shape {a.shape}")
+    if last_dim is not None and a.shape[-1] != last_dim:
+        raise ValueError(f"{name} must have shape (..., {last_dim}); got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return a
+
+
+def check_int(value, name, minimum=None):
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise TypeError(f"{name} must be an integer; got {type(value).__name__}")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{name} must be >= {minimum}; got {value}")
+    return int(value)
+
+
+def check_real(value, name, lo=None, hi=None, lo_open=False, hi_open=False):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not np.isfinite(value):
+        raise TypeError(f"{name} must be a finite real number; got {value!r}")
+    if lo is not None and (value < lo or (lo_open and value == lo)):
+        raise ValueError(f"{name} must be {'>' if lo_open else '>='} {lo}; got {value}")
+    if hi is not None and (value > hi or (hi_open and value == hi)):
+        raise ValueError(f"{name} must be {'<' if hi_open else '<='} {hi}; got {value}")
+    return float(value)
+
+
+def one_minus_norm2(u):
+    """1 - |u|**2 over the last axis (length 2), accurate to a few ulps even
+    when |u| is within 1e-16 of 1.
+
+    Each square is split exactly (Dekker) so that the cancellation in
+    ``1 - x**2 - y**2`` happens between exact quantities.
+    """
+    u = np.asarray(u, dtype=np.float64)
+    x, y = u[..., 0], u[..., 1]
+    ax, ay = np.abs(x), np.abs(y)
+    big, small = np.maximum(ax, ay), np.minimum(ax, ay)
+    pb, eb = _two_square(big)
+    ps, es = _two_square(small)
+    # pb >= 0.5 whenever the result is small, so both subtractions are exact
+    # (Sterbenz) exactly where cancellation would otherwise hurt.
+    return ((1.0 - pb) - ps) - (eb + es)
+
+
+_SPLIT = 134217729.0  # 2**27 + 1
+
+
+def _two_square(a):
+    """a*a = p + e exactly (for |a| < 2**996)."""
+    p = a * a
+    c = _SPLIT * a
+    hi = c - (c - a)
+    lo = a - hi
+    e = ((hi * hi - p) + 2.0 * hi * lo) + lo * lo
+    return p, e
+
+
+def check_in_model(a, name, model):
+    """Check that the points ``a`` (..., d) lie in the domain of ``model``."""
+    if model in ("poincare", "klein"):
+        if np.any(one_minus_norm2(a) <= 0.0):
+            bad = int(np.count_nonzero(one_minus_norm2(a) <= 0.0))
+            raise ValueError(
+                f"{name} must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
+                f"{bad} point(s) are on or outside the unit circle")
+    elif model == "hyperboloid":
+        x, y, z = a[..., 0], a[..., 1], a[..., 2]
+        if np.any(z <= 0.0):
+            raise ValueError(
+                f"{name} must lie on the upper sheet of the hyperboloid x^2 + y^2 - z^2 = -1, z > 0 "
+                f"(time coordinate last); {int(np.count_nonzero(z <= 0))} point(s) have z <= 0")
+        defect = np.abs(x * x + y * y - z * z + 1.0)
+        bad = defect > HYPERBOLOID_TOL * (1.0 + z * z)
+        if np.any(bad):
+            raise ValueError(
+                f"{name} must lie on the hyperboloid x^2 + y^2 - z^2 = -1 (z > 0, time coordinate "
+                f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {int(np.count_nonzero(bad))} "
+                f"point(s) are off it (largest defect {float(defect.max()):.3g})")
+    elif model == "halfplane":
+        if np.any(a[..., 1] <= 0.0):
+            raise ValueError(
+                f"{name} must lie in the upper half-plane (y > 0) for model='halfplane'; "
+                f"{int(np.count_nonzero(a[..., 1] <= 0))} point(s) have y <= 0")
+    return a
+
+
+def as_model_points(x, name, model):
+    """Float array of points of ``model`` with shape (..., d), checked."""
+    a = as_float_array(x, name, last_dim=DIM[model])
+    return check_in_model(a, name, model)

@@ -1,0 +1,96 @@
+"""Geodesics of the hyperbolic plane in every model."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validate import as_float_array, as_model_points, check_model
+from .models import disk_distance, from_disk, to_disk
+
+__all__ = ["geodesic", "geodesic_polyline"]
+
+
+def geodesic(a, b, t, model="poincare"):
+    """Points ``gamma(t)`` of the geodesic with ``gamma(0) = a`` and ``gamma(1) = b``.
+
+    ``t`` is the fraction of the hyperbolic length (values outside [0, 1]
+    extrapolate along the same geodesic).  On the hyperboloid this is the
+    sinh interpolation ``sinh((1-t)d)/sinh(d) a + sinh(td)/sinh(d) b``; in the
+    disk models the geodesic through 0 is a diameter, so ``a`` is moved to 0
+    by a Moebius translation, the ray is followed and the result moved back.
+    ``model="euclidean"`` interpolates linearly.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., d)
+    t : float or array_like, shape (...)
+        Broadcast against the leading shape of ``a`` and ``b``.
+    model : str
+
+    Returns
+    -------
+    ndarray, shape (broadcast of ``t``, ``a[..., 0]``, ``b[..., 0]``) + (d,)
+
+    Examples
+    --------
+    >>> geodesic([0.0, 0.0], [np.tanh(1.0), 0.0], 0.5).round(12)   # half of length 2
+    array([0.46211716, 0.        ])
+    >>> geodesic([0, 0], [0.5, 0], np.array([0.0, 1.0])[:, None]).round(12) + 0.0
+    array([[0. , 0. ],
+           [0.5, 0. ]])
+    """
+    check_model(model)
+    a = as_model_points(a, "a", model)
+    b = as_model_points(b, "b", model)
+    t = as_float_array(t, "t", min_ndim=0)
+    shape = np.broadcast_shapes(t.shape, a.shape[:-1], b.shape[:-1])
+    dim = a.shape[-1]
+    a = np.broadcast_to(a, shape + (dim,))
+    b = np.broadcast_to(b, shape + (dim,))
+    t = np.broadcast_to(t, shape)
+    if model == "euclidean":
+        return (1.0 - t)[..., None] * a + t[..., None] * b
+    ua, sa = to_disk(a, model)
+    ub, sb = to_disk(b, model)
+    d = disk_distance(ua, sa, ub, sb)
+    if model == "hyperboloid":
+        with np.errstate(invalid="ignore", divide="ignore"):
+            sd = np.sinh(d)
+            ca = np.where(d > 1e-8, np.sinh((1.0 - t) * d) / sd, 1.0 - t)
+            cb = np.where(d > 1e-8, np.sinh(t * d) / sd, t)
+        return ca[..., None] * a + cb[..., None] * b
+    za = ua[..., 0] + 1j * ua[..., 1]
+    zb = ub[..., 0] + 1j * ub[..., 1]
+    delta = zb - za
+    # 1 - conj(za) zb without cancellation near the rim
+    den = sa + np.conj(za) * (za - zb)
+    w = delta / den
+    r = np.abs(w)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(r > 0, np.tanh(t * 0.5 * d) / r, t)
+    wt = w * scale
+    z = (wt + za) / (1.0 + np.conj(za) * wt)
+    u = np.stack([z.real, z.imag], axis=-1)
+    # 1 - |z|^2 from the Moebius identity, exact in exact arithmetic
+    st = sa * (1.0 - np.abs(wt)) * (1.0 + np.abs(wt)) / np.abs(1.0 + np.conj(za) * wt) ** 2
+    return from_disk(u, st, model)
+
+
+def geodesic_polyline(a, b, n=64, model="poincare"):
+    """``n`` points along the geodesic segment from ``a`` to ``b`` (for drawing).
+
+    Parameters
+    ----------
+    a, b : array_like, shape (d,)
+
+    Returns
+    -------
+    ndarray, shape (n, d)
+
+    Examples
+    --------
+    >>> geodesic_polyline([0.0, 0.0], [0.5, 0.0], n=3)[:, 0].round(6)
+    array([0.      , 0.267949, 0.5     ])
+    """
+    ts = np.linspace(0.0, 1.0, int(n))
+    return geodesic(np.asarray(a, dtype=float)[None], np.asarray(b, dtype=float)[None], ts, model=model)
