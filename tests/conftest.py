@@ -1,0 +1,23 @@
+"""Shared test fixtures.  Real meshes are read from ../shared/data (beside the
+project's root), never copied into the project."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED_DATA = ROOT.parent / "shared" / "data"
+MESHES = SHARED_DATA / "meshes"
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20221)
+
+
+@pytest.fixture(scope="session")
+def meshes_dir():
+    if not MESHES.is_dir():
+        raise FileNotFoundError(f"the shared test meshes are missing: expected them in {MESHES}")
+    return MESHES
