@@ -19,6 +19,20 @@ from .isometries import (
     rotation,
 )
 from .geodesics import geodesic, geodesic_polyline
+from .planar import polygon_self_intersections, is_convex_polygon, polygon_signed_area
+from .triangle import triangle_coordinates
+from .coordinates import (
+    KINDS,
+    barycentric_coordinates,
+    check_polygon,
+    closed_form_coordinates,
+    discrete_harmonic_coordinates,
+    gnomonic_projection,
+    lift_planar,
+    mean_value_coordinates,
+    reconstruct,
+    wachspress_coordinates,
+)
 # [core-exports]
 # [param-exports]
 # [deform-exports]
@@ -32,6 +46,11 @@ __all__ = [
     "Mobius", "apply_lorentz", "boost", "boost_to_apex", "is_lorentz",
     "lorentz_to_mobius", "mobius_to_lorentz", "mobius_translation", "reflection", "rotation",
     "geodesic", "geodesic_polyline",
+    "polygon_self_intersections", "is_convex_polygon", "polygon_signed_area",
+    "triangle_coordinates",
+    "KINDS", "barycentric_coordinates", "check_polygon", "closed_form_coordinates",
+    "discrete_harmonic_coordinates", "gnomonic_projection", "lift_planar",
+    "mean_value_coordinates", "reconstruct", "wachspress_coordinates",
     # [core-all]
     # [param-all]
     # [deform-all]

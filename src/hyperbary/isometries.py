@@ -29,6 +29,7 @@ __all__ = [
     "mobius_translation",
     "mobius_to_lorentz",
     "lorentz_to_mobius",
+    "disk_translate",
 ]
 
 #: The Lorentz form diag(1, 1, -1).
@@ -295,3 +296,37 @@ def lorentz_to_mobius(L):
     b = complex(L[0, 2], L[1, 2]) / (2.0 * a)
     scale = np.sqrt(abs(a) ** 2 - abs(b) ** 2)
     return Mobius(a / scale, b / scale)
+
+
+def disk_translate(u, s, c, sc):
+    """Apply the Moebius translation taking ``c`` to 0 to the disk points ``u``.
+
+    A kernel for the accurate evaluation near the rim: points come with
+    ``s = 1 - |u|^2`` and ``sc = 1 - |c|^2`` (accurate, see
+    :func:`hyperbary.models.convert`), and the result with ``1 - |w|^2`` from
+    the Moebius identity ``1 - |w|^2 = s sc / |1 - conj(c) u|^2``, where
+    ``|1 - conj(c) u|^2 = |u - c|^2 + s sc`` is a sum of positive terms.  No
+    validation; everything broadcasts.
+
+    Returns
+    -------
+    w : ndarray, shape (..., 2)
+    sw : ndarray, shape (...)
+
+    Examples
+    --------
+    >>> w, sw = disk_translate(np.array([0.5, 0.0]), 0.75, np.array([0.5, 0.0]), 0.75)
+    >>> w, float(sw)
+    (array([0., 0.]), 1.0)
+    """
+    dx = u[..., 0] - c[..., 0]
+    dy = u[..., 1] - c[..., 1]
+    cx, cy = c[..., 0], c[..., 1]
+    dd = dx * dx + dy * dy
+    ssc = s * sc
+    m = dd + ssc
+    # 1 - conj(c) u = sc - conj(c) (u - c): no cancellation near the rim
+    re = sc - (cx * dx + cy * dy)
+    im = cy * dx - cx * dy
+    w = np.stack([(dx * re + dy * im) / m, (dy * re - dx * im) / m], axis=-1)
+    return w, ssc / m

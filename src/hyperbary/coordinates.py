@@ -1,0 +1,416 @@
+"""Hyperbolic barycentric coordinates: mean value, Wachspress, discrete harmonic.
+
+The construction of Section 5.2: the polygon is seen from the query point v
+through the hyperbolic gnomonic projection (5), planar coordinates are taken
+there and lifted by ``lambda_i = lambda_hat_i / cosh(theta_i)`` (eq. 9), so that
+``sum lambda_i v_i = v``.  :func:`lift_planar` does this for *any* planar
+coordinate function; the three named families are instances of it.
+
+The projection is evaluated in the disk: a Moebius translation takes the query
+to 0, where the gnomonic image of the polygon is its Klein image, and every
+quantity of the form ``1 - |w|^2`` comes from the Moebius identity rather than
+from a subtraction.  This keeps ~1e-14 relative accuracy for configurations
+carried to within 1e-9 of the rim, where the textbook route through the
+hyperboloid has lost every digit.
+
+Coordinates in each model (all reproduce the point linearly):
+
+=============  ====================================================  ==============
+model          coordinates                                           sum
+=============  ====================================================  ==============
+hyperboloid    lambda_i (eq. 9), ``sum lambda_i v_i = v``            <= 1
+poincare       phi_i = (1-|u|^2)/(1-|u_i|^2) lambda_i (eq. 15)       <= 1
+klein          kappa_i = lambda_i z_i / z                            = 1
+euclidean      the planar coordinates (Section 5.1)                  = 1
+=============  ====================================================  ==============
+
+Outside the polygon, mean value coordinates extrapolate (they are defined for
+every point off the boundary, and may be negative); Wachspress and discrete
+harmonic coordinates are NaN there.
+"""
+
+from __future__ import annotations
+
+from functools import partial
+
+import numpy as np
+
+from ._tolerances import REPEATED_VERTEX_TOL
+from ._validate import HYPERBOLIC_MODELS, as_float_array, as_model_points, check_choice, check_model, DIM
+from .isometries import disk_translate
+from .models import disk_distance, lorentz_inner, to_disk
+from .planar import (
+    KINDS,
+    check_planar_polygon,
+    check_polygon_shape,
+    check_simple_and_convex,
+    planar_coordinates,
+)
+
+__all__ = [
+    "KINDS",
+    "barycentric_coordinates",
+    "mean_value_coordinates",
+    "wachspress_coordinates",
+    "discrete_harmonic_coordinates",
+    "lift_planar",
+    "reconstruct",
+    "gnomonic_projection",
+    "closed_form_coordinates",
+    "check_polygon",
+]
+
+_COORD_MODELS = ("hyperboloid", "poincare", "klein", "euclidean")
+_BLOCK_ELEMS = 1 << 15
+
+
+def _check_coord_model(model):
+    if model == "halfplane":
+        raise ValueError(
+            "model='halfplane' has no barycentric coordinates: its points are not a linear image of "
+            "the hyperboloid, so no linear reproduction holds there; convert to 'poincare' first")
+    return check_model(model, "model", _COORD_MODELS)
+
+
+def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
+    """Validate a geodesic polygon and return it as disk points with ``1 - |u|^2``.
+
+    Checks: shape ``(n, d)`` with ``n >= 3``, finite, inside the model's domain,
+    no repeated vertices, simple (no two geodesic edges cross), and strictly
+    geodesically convex when ``convex``.  Simplicity and convexity are tested
+    on straight edges in the Klein model, in a frame centred on the polygon
+    (so a valid polygon moved arbitrarily close to the rim is still accepted).
+    Either orientation is accepted.
+
+    Returns
+    -------
+    Z : ndarray, shape (n, 2)
+        The vertices in the Poincare disk.
+    S : ndarray, shape (n,)
+        ``1 - |Z|^2``, accurate.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and what was wrong.
+    """
+    d = DIM[model]
+    P = as_float_array(polygon, name, last_dim=d, ndim=2)
+    check_polygon_shape(P, name)
+    P = as_model_points(P, name, model)
+    Z, S = to_disk(P, model)
+    dist = disk_distance(Z[:, None], S[:, None], Z[None], S[None])
+    np.fill_diagonal(dist, np.inf)
+    if dist.min() <= REPEATED_VERTEX_TOL:
+        i, j = np.unravel_index(np.argmin(dist), dist.shape)
+        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    check_simple_and_convex(centred_klein(Z, S), name, convex)
+    return Z, S
+
+
+def centred_klein(Z, S):
+    """Klein image of the disk polygon ``Z`` in a frame centred on it."""
+    w, sw = disk_translate(Z, S, Z[0], S[0])
+    k = 2.0 * w / (2.0 - sw)[:, None]
+    # second step: the Klein centroid of the first frame
+    ck = k.mean(axis=0)
+    q = np.sqrt((1.0 - np.hypot(*ck)) * (1.0 + np.hypot(*ck)))
+    c, sc = ck / (1.0 + q), 2.0 * q / (1.0 + q)
+    w2, sw2 = disk_translate(w, sw, c, sc)
+    return 2.0 * w2 / (2.0 - sw2)[:, None]
+
+
+def _scale_from_hat(lam_hat, sw, s, S, model):
+    """Model coordinates from the planar ones at the query frame."""
+    inv_cosh = sw / (2.0 - sw)              # 1 / cosh(theta_i)
+    if model == "hyperboloid":
+        return lam_hat * inv_cosh
+    if model == "poincare":
+        return lam_hat * inv_cosh * (s[:, None] / S)
+    # klein: lambda_i z_i / z with z = (2 - s) / s
+    return lam_hat * inv_cosh * ((2.0 - S) / S) * (s / (2.0 - s))[:, None]
+
+
+def lift_planar(planar_fn, convex=False):
+    """Lift a planar coordinate function to the hyperbolic plane (eq. 9).
+
+    Parameters
+    ----------
+    planar_fn : callable
+        ``planar_fn(x, polygons) -> coords`` with ``x (m, 2)``, ``polygons
+        (m, n, 2)`` (one polygon per query) and ``coords (m, n)`` summing to
+        1 with ``sum coords_i p_i = x``.  The lift calls it with ``x = 0``
+        and the gnomonic images of the polygon.
+    convex : bool
+        Whether ``planar_fn`` needs a strictly convex polygon; the lifted
+        function then checks geodesic convexity.
+
+    Returns
+    -------
+    callable
+        ``coords(points, polygon, model="poincare")`` with the conventions of
+        :func:`barycentric_coordinates` (``model="euclidean"`` applies
+        ``planar_fn`` itself).
+
+    Examples
+    --------
+    A lift of planar Wachspress coordinates written from scratch, checked
+    against the built-in family:
+
+    >>> def wachspress(x, P):
+    ...     d = P - x[:, None, :]
+    ...     A = np.cross(d, np.roll(d, -1, axis=1))
+    ...     e = np.roll(P, -1, axis=1) - P
+    ...     C = np.cross(np.roll(e, 1, axis=1), e)
+    ...     w = C / (np.roll(A, 1, axis=1) * A)
+    ...     return w / w.sum(axis=1, keepdims=True)
+    >>> lifted = lift_planar(wachspress, convex=True)
+    >>> pent = 0.6 * np.c_[np.cos(np.arange(5) * 1.2566), np.sin(np.arange(5) * 1.2566)]
+    >>> u = np.array([[0.1, -0.2]])
+    >>> bool(np.allclose(lifted(u, pent), wachspress_coordinates(u, pent)))
+    True
+    """
+    if not callable(planar_fn):
+        raise TypeError(f"planar_fn must be callable; got {type(planar_fn).__name__}")
+
+    def coords(points, polygon, model="poincare"):
+        model = _check_coord_model(model)
+        if model == "euclidean":
+            P = check_planar_polygon(polygon, "polygon", convex)
+            x = as_float_array(points, "points", last_dim=2)
+            lead = x.shape[:-1]
+            flat = x.reshape(-1, 2)
+            out = np.asarray(planar_fn(flat, np.broadcast_to(P, (len(flat),) + P.shape)), dtype=np.float64)
+            return out.reshape(lead + (len(P),))
+        Z, S = check_polygon(polygon, model, convex)
+        X = as_model_points(points, "points", model)
+        lead = X.shape[:-1]
+        u, s = to_disk(X.reshape(-1, X.shape[-1]), model)
+        m, n = len(u), len(Z)
+        out = np.empty((m, n))
+        block = max(1, _BLOCK_ELEMS // n)
+        for lo in range(0, m, block):  # blocks of points, each fully vectorized
+            hi = min(m, lo + block)
+            w, sw = disk_translate(Z[None], S[None], u[lo:hi, None], s[lo:hi, None])
+            k = 2.0 * w / (2.0 - sw)[..., None]          # gnomonic image = Klein image at the query
+            lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+            out[lo:hi] = _scale_from_hat(lam_hat, sw, s[lo:hi], S, model)
+        return out.reshape(lead + (n,))
+
+    coords.__wrapped__ = planar_fn
+    return coords
+
+
+_LIFTED = {kind: lift_planar(partial(planar_coordinates, kind=kind), convex=kind != "mean_value")
+           for kind in KINDS}
+
+
+def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"):
+    """Barycentric coordinates of points with respect to a geodesic polygon.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., d)
+        Query points (``d = 3`` on the hyperboloid, time coordinate last).
+    polygon : array_like, shape (n, d)
+        The polygon's vertices, ``n >= 3``, either orientation.  Simple for
+        mean value; strictly (geodesically) convex for Wachspress and discrete
+        harmonic.
+    kind : {"mean_value", "wachspress", "discrete_harmonic"}
+    model : {"poincare", "hyperboloid", "klein", "euclidean"}
+        The model of ``points`` and ``polygon``; the coordinates returned are
+        that model's (see the module docstring).  ``"euclidean"`` gives the
+        planar families of Section 5.1.
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+        ``reconstruct(coords, polygon, model) == points``.  At a vertex the
+        unit vector; on an edge the 1-D coordinates (sinh weights on H^2).
+        Mean value coordinates extrapolate outside the polygon; Wachspress and
+        discrete harmonic coordinates are NaN outside it.
+
+    Raises
+    ------
+    ValueError
+        Bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
+        off the hyperboloid's upper sheet beyond relative tolerance 1e-9),
+        ``n < 3``, repeated vertices, a self-intersecting polygon, a
+        non-convex polygon for Wachspress or discrete harmonic, or
+        ``model="halfplane"``.
+
+    Examples
+    --------
+    >>> square = 0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]])
+    >>> barycentric_coordinates([0.0, 0.0], square)          # by symmetry
+    array([0.1875, 0.1875, 0.1875, 0.1875])
+    >>> phi = barycentric_coordinates([[0.1, 0.2]], square, kind="wachspress")
+    >>> reconstruct(phi, square).round(12)
+    array([[0.1, 0.2]])
+    """
+    check_choice(kind, "kind", KINDS)
+    return _LIFTED[kind](points, polygon, model=model)
+
+
+def mean_value_coordinates(points, polygon, model="poincare"):
+    """Hyperbolic mean value coordinates (eq. 10); planar ones for ``model="euclidean"``.
+
+    Defined for any simple polygon and any point off its boundary (they
+    extrapolate outside, and may be negative outside the kernel).  See
+    :func:`barycentric_coordinates` for the parameters.
+
+    Examples
+    --------
+    >>> tri = [[0.5, 0.0], [-0.25, 0.4], [-0.25, -0.4]]
+    >>> mean_value_coordinates([0.5, 0.0], tri)              # at a vertex
+    array([1., 0., 0.])
+    """
+    return _LIFTED["mean_value"](points, polygon, model=model)
+
+
+def wachspress_coordinates(points, polygon, model="poincare"):
+    """Hyperbolic Wachspress coordinates (eq. 12); NaN outside the polygon.
+
+    Needs a strictly geodesically convex polygon.  In the Klein model they are
+    the Euclidean Wachspress coordinates of the Klein point w.r.t. the Klein
+    polygon (projective invariance).  See :func:`barycentric_coordinates`.
+
+    Examples
+    --------
+    >>> sq = 0.5 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+    >>> wachspress_coordinates([0.0, 0.0], sq, model="klein")
+    array([0.25, 0.25, 0.25, 0.25])
+    """
+    return _LIFTED["wachspress"](points, polygon, model=model)
+
+
+def discrete_harmonic_coordinates(points, polygon, model="poincare"):
+    """Hyperbolic discrete harmonic coordinates (eq. 14); NaN outside the polygon.
+
+    Needs a strictly geodesically convex polygon; can be negative even
+    inside.  See :func:`barycentric_coordinates`.
+
+    Examples
+    --------
+    >>> sq = 0.5 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+    >>> float(discrete_harmonic_coordinates([0.0, 0.0], sq).sum().round(6))
+    0.5
+    """
+    return _LIFTED["discrete_harmonic"](points, polygon, model=model)
+
+
+def reconstruct(coords, polygon, model="poincare"):
+    """The point that coordinates describe: ``sum_i coords_i polygon_i``.
+
+    On the hyperboloid this is the linear combination of eq. (9) (it lies on
+    H^2 exactly when ``coords`` are barycentric coordinates of a point); in
+    the Poincare, Klein and Euclidean models the linear reproduction of their
+    coordinates.
+
+    Parameters
+    ----------
+    coords : array_like, shape (..., n)
+    polygon : array_like, shape (n, d) or (..., n, d)
+
+    Returns
+    -------
+    ndarray, shape (..., d)
+
+    Examples
+    --------
+    >>> reconstruct([0.5, 0.5, 0.0], [[0, 0], [1, 0], [0, 1]], model="euclidean")
+    array([0.5, 0. ])
+    """
+    _check_coord_model(model)
+    c = as_float_array(coords, "coords")
+    P = as_float_array(polygon, "polygon", last_dim=DIM[model], min_ndim=2)
+    if c.shape[-1] != P.shape[-2]:
+        raise ValueError(f"coords has {c.shape[-1]} entries per point but polygon has {P.shape[-2]} vertices")
+    return np.matmul(c[..., None, :], P)[..., 0, :]
+
+
+def gnomonic_projection(points, center):
+    """Hyperbolic gnomonic projection (eq. 5) of hyperboloid points, seen from ``center``.
+
+    ``v_hat = v / (-<center, v>)``: the point where the line through the
+    origin and ``v`` meets the tangent plane ``{X : <X, center> = -1}``.  Its
+    Lorentz distance to ``center`` is ``tanh(d(center, v))`` and angles at
+    ``center`` are kept.  From the apex it is the Klein map.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 3)
+    center : array_like, shape (..., 3)
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Examples
+    --------
+    >>> gnomonic_projection([np.sinh(1.0), 0.0, np.cosh(1.0)], [0.0, 0.0, 1.0]).round(6)
+    array([0.761594, 0.      , 1.      ])
+    """
+    X = as_model_points(points, "points", "hyperboloid")
+    c = as_model_points(center, "center", "hyperboloid")
+    return X / (-lorentz_inner(c, X))[..., None]
+
+
+def _det3(a, b, c):
+    return (a[..., 0] * (b[..., 1] * c[..., 2] - b[..., 2] * c[..., 1])
+            - a[..., 1] * (b[..., 0] * c[..., 2] - b[..., 2] * c[..., 0])
+            + a[..., 2] * (b[..., 0] * c[..., 1] - b[..., 1] * c[..., 0]))
+
+
+def _angle_at(p, a, b, signed=False):
+    """Hyperbolic angle at ``p`` between the geodesics to ``a`` and ``b`` (on H^2)."""
+    ta = a + lorentz_inner(p, a)[..., None] * p        # tangent directions at p
+    tb = b + lorentz_inner(p, b)[..., None] * p
+    sin = _det3(p, ta, tb)
+    cos = lorentz_inner(ta, tb)
+    return np.arctan2(sin if signed else np.abs(sin), cos)
+
+
+def closed_form_coordinates(points, polygon, kind="mean_value"):
+    """The paper's closed forms (10), (12), (14), on the hyperboloid.
+
+    A direct transcription with hyperbolic distances ``theta_i`` and angles
+    (``lambda_i = omega_i / sum_j cosh(theta_j) omega_j``), as an independent
+    reference for :func:`barycentric_coordinates` (which is accurate near the
+    rim, where these formulas lose digits).  Points strictly inside the
+    polygon (Wachspress and discrete harmonic: a convex polygon).
+
+    Examples
+    --------
+    >>> from hyperbary import convert
+    >>> sq = convert(0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]]), "poincare", "hyperboloid")
+    >>> v = convert([0.1, 0.05], "poincare", "hyperboloid")
+    >>> bool(np.allclose(closed_form_coordinates(v, sq, "wachspress"),
+    ...                  wachspress_coordinates(v, sq, model="hyperboloid")))
+    True
+    """
+    check_choice(kind, "kind", KINDS)
+    check_polygon(polygon, "hyperboloid", convex=kind != "mean_value")
+    V = np.asarray(polygon, dtype=np.float64)
+    v = as_model_points(points, "points", "hyperboloid")[..., None, :]       # (..., 1, 3)
+    Vn = np.roll(V, -1, axis=0)
+    cosh_t = np.maximum(-lorentz_inner(v, V), 1.0)                             # clamp for arccosh
+    theta = np.arccosh(cosh_t)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        if kind == "mean_value":
+            alpha = _angle_at(v, V, Vn, signed=True)
+            t = np.tan(alpha / 2.0)
+            omega = (np.roll(t, 1, axis=-1) + t) / np.sinh(theta)
+        else:
+            vb = np.broadcast_to(v, np.broadcast_shapes(v.shape, V.shape))
+            delta = _angle_at(V, vb, Vn)        # at v_i in (v, v_i, v_{i+1})
+            gamma = _angle_at(Vn, vb, V)        # at v_{i+1} in (v, v_i, v_{i+1})
+            cot_d, cot_g = 1.0 / np.tan(delta), 1.0 / np.tan(gamma)
+            if kind == "wachspress":
+                omega = (np.roll(cot_g, 1, axis=-1) + cot_d) / np.sinh(theta) ** 2
+            else:
+                omega = (np.roll(cot_d / cosh_t, 1, axis=-1) + cot_g / np.roll(cosh_t, -1, axis=-1)) / cosh_t
+        return omega / (cosh_t * omega).sum(axis=-1, keepdims=True)
+
+
+HYPERBOLIC_COORD_MODELS = tuple(m for m in HYPERBOLIC_MODELS if m != "halfplane")

@@ -1,0 +1,282 @@
+"""Planar generalized barycentric coordinates (Section 5.1 of the paper).
+
+Mean value (Floater 2003), Wachspress and discrete harmonic coordinates of
+points with respect to a planar polygon, vectorized over the points, with the
+boundary handled as in CGAL: at a vertex the Lagrange (unit) vector, on an
+edge the 1-D (segment) coordinates.  These are the ``model="euclidean"``
+case of :func:`hyperbary.barycentric_coordinates`, and the planar building
+block that the hyperbolic families lift through the gnomonic projection.
+
+Conventions: ``r_i = |p_i - x|``, ``X_i = cross(p_i - x, p_{i+1} - x)`` (twice
+the signed area ``A_i``), ``D_i = (p_i - x) . (p_{i+1} - x)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._tolerances import CONVEXITY_TOL, ON_EDGE_TOL, REPEATED_VERTEX_TOL, VERTEX_TOL
+from ._validate import as_float_array
+
+__all__ = [
+    "KINDS",
+    "planar_coordinates",
+    "polygon_self_intersections",
+    "polygon_signed_area",
+    "is_convex_polygon",
+]
+
+#: The coordinate families, in the order of the paper.
+KINDS = ("mean_value", "wachspress", "discrete_harmonic")
+
+#: Points per block: keeps the (block, n) temporaries in cache and the peak
+#: memory bounded whatever the number of points.
+_BLOCK_ELEMS = 1 << 15
+
+
+def _offsets_terms(d):
+    dx, dy = d[..., 0], d[..., 1]
+    r = np.sqrt(dx * dx + dy * dy)
+    dxn = np.roll(dx, -1, axis=-1)
+    dyn = np.roll(dy, -1, axis=-1)
+    X = dx * dyn - dy * dxn
+    D = dx * dxn + dy * dyn
+    return dx, dy, r, X, D
+
+
+def _mean_value_weights(d, r, X, D):
+    rn = np.roll(r, -1, axis=-1)
+    rr = r * rn
+    # tan(alpha/2) in the form without cancellation on each side of alpha = pi/2
+    t = np.where(D >= 0.0, X / (rr + D), (rr - D) / X)
+    return (np.roll(t, 1, axis=-1) + t) / r
+
+
+def _wachspress_weights(d, r, X, D):
+    e = np.roll(d, -1, axis=-2) - d                    # p_{i+1} - p_i
+    ep = np.roll(e, 1, axis=-2)                        # p_i - p_{i-1}
+    C = ep[..., 0] * e[..., 1] - ep[..., 1] * e[..., 0]  # twice the area of (p_{i-1}, p_i, p_{i+1})
+    return C / (np.roll(X, 1, axis=-1) * X)
+
+
+def _discrete_harmonic_weights(d, r, X, D):
+    r2 = r * r
+    a = (np.roll(r2, 1, axis=-1) - np.roll(D, 1, axis=-1)) / np.roll(X, 1, axis=-1)  # cot at p_{i-1}
+    b = (np.roll(r2, -1, axis=-1) - D) / X                                            # cot at p_{i+1}
+    return a + b
+
+
+_WEIGHTS = {
+    "mean_value": _mean_value_weights,
+    "wachspress": _wachspress_weights,
+    "discrete_harmonic": _discrete_harmonic_weights,
+}
+
+
+def coordinates_from_offsets(d, kind):
+    """Normalized coordinates of x from the offsets ``d = p_i - x``, shape (m, n, 2).
+
+    No validation: the polygon must already be known to be simple (and
+    strictly convex for Wachspress and discrete harmonic).  Queries outside a
+    convex polygon get NaN for Wachspress and discrete harmonic.
+    """
+    dx, dy, r, X, D = _offsets_terms(d)
+    scale = r.max(axis=-1, keepdims=True)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        w = _WEIGHTS[kind](d, r, X, D)
+        lam = w / w.sum(axis=-1, keepdims=True)
+    at_vertex = r <= VERTEX_TOL * scale
+    rn = np.roll(r, -1, axis=-1)
+    on_edge = (np.abs(X) <= ON_EDGE_TOL * r * rn) & (D < 0.0)
+    special = (at_vertex | on_edge).any(axis=-1)
+    if kind != "mean_value":
+        sigma = np.sign(X.sum(axis=-1, keepdims=True))  # orientation of the polygon
+        outside = ((X * sigma < 0.0) & ~on_edge).any(axis=-1) & ~special
+        lam[outside] = np.nan
+    if special.any():
+        lam[special] = _boundary_coordinates(at_vertex[special], on_edge[special], r[special], rn[special])
+    return lam
+
+
+def _boundary_coordinates(at_vertex, on_edge, r, rn):
+    """Lagrange vectors at vertices, 1-D coordinates on edges; shape (k, n)."""
+    k, n = r.shape
+    out = np.zeros((k, n))
+    rows = np.arange(k)
+    has_v = at_vertex.any(axis=1)
+    iv = np.argmin(np.where(at_vertex, r, np.inf), axis=1)
+    out[rows[has_v], iv[has_v]] = 1.0
+    e_rows = rows[~has_v]
+    ie = np.argmax(on_edge[e_rows], axis=1)
+    a, b = r[e_rows, ie], rn[e_rows, ie]
+    out[e_rows, ie] = b / (a + b)
+    out[e_rows, (ie + 1) % n] = a / (a + b)
+    return out
+
+
+def planar_coordinates(points, polygon, kind="mean_value"):
+    """Planar barycentric coordinates of ``points`` w.r.t. ``polygon``, no checks.
+
+    This is the planar function that the hyperbolic families lift; it
+    broadcasts one polygon per query: ``points (..., 2)`` against
+    ``polygon (..., n, 2)``.  Use :func:`hyperbary.barycentric_coordinates`
+    with ``model="euclidean"`` for the validated public entry point.
+
+    Returns
+    -------
+    ndarray, shape (..., n)
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> planar_coordinates([0.5, 0.5], sq, "wachspress")
+    array([0.25, 0.25, 0.25, 0.25])
+    >>> planar_coordinates([0.5, 0.0], sq, "mean_value")         # on an edge
+    array([0.5, 0.5, 0. , 0. ])
+    """
+    x = np.asarray(points, dtype=np.float64)
+    P = np.asarray(polygon, dtype=np.float64)
+    n = P.shape[-2]
+    shape = np.broadcast_shapes(x.shape[:-1], P.shape[:-2])
+    x = np.broadcast_to(x, shape + (2,)).reshape(-1, 2)
+    P = np.broadcast_to(P, shape + (n, 2))
+    P = P.reshape(-1, n, 2) if P.ndim > 2 else P
+    m = x.shape[0]
+    out = np.empty((m, n))
+    block = max(1, _BLOCK_ELEMS // n)
+    for lo in range(0, m, block):  # blocks of points, each fully vectorized
+        hi = min(m, lo + block)
+        Pb = P[lo:hi] if P.ndim == 3 else P
+        out[lo:hi] = coordinates_from_offsets(Pb - x[lo:hi, None, :], kind)
+    return out.reshape(shape + (n,))
+
+
+def polygon_signed_area(polygon):
+    """Signed area of a planar polygon ``(..., n, 2)`` (positive if counter-clockwise).
+
+    Examples
+    --------
+    >>> float(polygon_signed_area([[0, 0], [1, 0], [0, 1]]))
+    0.5
+    """
+    P = np.asarray(polygon, dtype=np.float64)
+    Q = np.roll(P, -1, axis=-2)
+    return 0.5 * (P[..., 0] * Q[..., 1] - P[..., 1] * Q[..., 0]).sum(axis=-1)
+
+
+def _orient(a, b, c):
+    """cross(b - a, c - a) and its scale |b - a| |c - a|."""
+    u, v = b - a, c - a
+    cr = u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+    return cr, np.hypot(u[..., 0], u[..., 1]) * np.hypot(v[..., 0], v[..., 1])
+
+
+def polygon_self_intersections(polygon, closed=True):
+    """Pairs ``(i, j)``, ``i < j``, of edges of a planar polyline that cross or touch.
+
+    Edge ``i`` joins vertices ``i`` and ``i + 1`` (cyclically when ``closed``).
+    Adjacent edges count when they fold back onto each other.  Intersections
+    of the straight edges, so in the Klein model this is exact for geodesic
+    polygons.
+
+    Returns
+    -------
+    ndarray of int, shape (k, 2)
+
+    Examples
+    --------
+    >>> bowtie = [[0, 0], [1, 1], [1, 0], [0, 1]]
+    >>> polygon_self_intersections(bowtie)
+    array([[0, 2]])
+    """
+    P = np.asarray(polygon, dtype=np.float64)
+    n = len(P)
+    ne = n if closed else n - 1
+    A, B = P[:ne], np.roll(P, -1, axis=0)[:ne]
+    i, j = np.triu_indices(ne, k=1)
+    adjacent = (j == i + 1) | (closed & (i == 0) & (j == ne - 1))
+    a, b, c, d = A[i], B[i], A[j], B[j]
+    o1, s1 = _orient(a, b, c)
+    o2, s2 = _orient(a, b, d)
+    o3, s3 = _orient(c, d, a)
+    o4, s4 = _orient(c, d, b)
+    z1, z2 = np.abs(o1) <= CONVEXITY_TOL * s1, np.abs(o2) <= CONVEXITY_TOL * s2
+    z3, z4 = np.abs(o3) <= CONVEXITY_TOL * s3, np.abs(o4) <= CONVEXITY_TOL * s4
+    proper = (o1 * o2 < 0) & (o3 * o4 < 0) & ~(z1 | z2 | z3 | z4)
+
+    def _on_segment(p, q, x, zero):
+        lo, hi = np.minimum(p, q), np.maximum(p, q)
+        return zero & np.all((x >= lo - 1e-15) & (x <= hi + 1e-15), axis=-1)
+
+    touch = (_on_segment(a, b, c, z1) | _on_segment(a, b, d, z2)
+             | _on_segment(c, d, a, z3) | _on_segment(c, d, b, z4))
+    # adjacent edges share a vertex; they intersect only if they overlap
+    if np.any(adjacent):
+        # the far endpoints, seen from the shared vertex
+        ea = np.where((j == i + 1)[:, None], a, b)      # far end of edge i
+        eb = np.where((j == i + 1)[:, None], d, c)      # far end of edge j
+        sv = np.where((j == i + 1)[:, None], b, a)      # shared vertex
+        u, v = ea - sv, eb - sv
+        cr = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+        dt = (u * v).sum(axis=1)
+        fold = (np.abs(cr) <= CONVEXITY_TOL * np.hypot(*u.T) * np.hypot(*v.T)) & (dt > 0)
+        hit = np.where(adjacent, fold, proper | touch)
+    else:
+        hit = proper | touch
+    return np.stack([i[hit], j[hit]], axis=1)
+
+
+def is_convex_polygon(polygon, strict=True):
+    """Whether a planar polygon ``(n, 2)`` is simple and convex (either orientation).
+
+    ``strict`` also refuses three consecutive collinear vertices.
+
+    Examples
+    --------
+    >>> is_convex_polygon([[0, 0], [1, 0], [1, 1], [0, 1]])
+    True
+    >>> is_convex_polygon([[0, 0], [2, 0], [1, 0.2], [1, 2]])
+    False
+    """
+    P = np.asarray(polygon, dtype=np.float64)
+    prev, nxt = np.roll(P, 1, axis=0), np.roll(P, -1, axis=0)
+    cr, sc = _orient(prev, P, nxt)
+    flat = np.abs(cr) <= CONVEXITY_TOL * sc
+    if strict and flat.any():
+        return False
+    sg = np.sign(cr[~flat])
+    if not (np.all(sg > 0) or np.all(sg < 0)):
+        return False
+    return len(polygon_self_intersections(P)) == 0
+
+
+def check_planar_polygon(polygon, name="polygon", convex=False):
+    """Validate a planar polygon (n, 2): n >= 3, finite, distinct vertices, simple, convex if asked."""
+    P = as_float_array(polygon, name, last_dim=2, ndim=2)
+    check_polygon_shape(P, name)
+    diam = np.ptp(P, axis=0).max()
+    dd = np.hypot(*(P[:, None, :] - P[None, :, :]).transpose(2, 0, 1))
+    np.fill_diagonal(dd, np.inf)
+    if diam == 0 or dd.min() <= REPEATED_VERTEX_TOL * diam:
+        i, j = np.unravel_index(np.argmin(dd), dd.shape)
+        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    check_simple_and_convex(P, name, convex)
+    return P
+
+
+def check_polygon_shape(P, name):
+    if P.ndim != 2 or P.shape[0] < 3:
+        raise ValueError(f"{name} must have shape (n, d) with n >= 3 vertices; got shape {P.shape}")
+
+
+def check_simple_and_convex(P2, name, convex):
+    """P2: the polygon as a planar (Klein-frame) polygon."""
+    hits = polygon_self_intersections(P2)
+    if len(hits):
+        i, j = hits[0]
+        raise ValueError(f"{name} is self-intersecting (edges {i} and {j} cross); a simple polygon is expected")
+    if convex and not is_convex_polygon(P2, strict=True):
+        raise ValueError(
+            f"{name} must be strictly convex for this coordinate family "
+            f"(geodesically convex, i.e. a convex polygon in the Klein model); use kind='mean_value' "
+            f"for non-convex polygons")

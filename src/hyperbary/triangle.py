@@ -1,0 +1,134 @@
+"""Barycentric coordinates in a geodesic triangle (Section 4): three expressions.
+
+* ``"cramer"`` (eq. 3): ``phi`` solves ``[v1 v2 v3] phi = v`` in R^3, by
+  triple products.  Valid for every point of H^2 (negative outside).
+* ``"sinh"`` (Prop. 4.1): ``phi_i = sinh(eps_i) / sinh(eps_i + mu_i)``, with
+  ``mu_i = d(v, v_i)`` and ``eps_i = d(v, q_i)``, ``q_i`` the foot of the
+  cevian from ``v_i`` through ``v`` on the opposite edge.
+* ``"area"`` (Prop. 4.2): ``phi_1 = sin(A_1/2) cosh(mu_2/2) cosh(mu_3/2) /
+  (sin(A/2) cosh(b/2) cosh(c/2))`` and cyclically, the areas from the side
+  lengths by the hyperbolic L'Huilier formula
+  ``tan(A/4)^2 = tanh(s/2) tanh((s-a)/2) tanh((s-b)/2) tanh((s-c)/2)``.
+
+The last two are stated for points of the (closed) triangle; outside it they
+raise.  All three agree to rounding.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ._validate import as_float_array, as_model_points, check_choice, check_model, DIM
+from .models import disk_distance, from_disk, to_disk
+
+__all__ = ["triangle_coordinates"]
+
+_METHODS = ("cramer", "sinh", "area")
+
+
+def _dist(a, b):
+    ua, sa = to_disk(a, "hyperboloid")
+    ub, sb = to_disk(b, "hyperboloid")
+    return disk_distance(ua, sa, ub, sb)
+
+
+def _cramer(v, T):
+    v1, v2, v3 = T
+    c = np.cross(np.stack([v2, v3, v1]), np.stack([v3, v1, v2]))   # rows: v2xv3, v3xv1, v1xv2
+    det = float(v1 @ c[0])
+    return v @ c.T / det
+
+
+def _sinh(v, T):
+    mu = np.stack([_dist(v, T[i]) for i in range(3)], axis=-1)   # three vertices, not points
+    phi = np.empty(v.shape[:-1] + (3,))
+    for i in range(3):
+        a, b = T[(i + 1) % 3], T[(i + 2) % 3]
+        line = np.cross(np.cross(T[i], v), np.cross(a, b))        # cevian meets opposite edge
+        nrm = np.sqrt(np.maximum(-(line[..., 0] ** 2 + line[..., 1] ** 2 - line[..., 2] ** 2), 0.0))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            q = line / (np.sign(line[..., 2]) * nrm)[..., None]
+            eps = _dist(v, np.where(np.isfinite(q), q, v))
+            phi[..., i] = np.sinh(eps) / np.sinh(eps + mu[..., i])
+    at_vertex = mu <= 1e-12
+    rows = at_vertex.any(axis=-1)
+    phi[rows] = at_vertex[rows].astype(float)
+    return phi
+
+
+def _area(a, b, c):
+    """Hyperbolic triangle area from its side lengths (L'Huilier)."""
+    s = 0.5 * (a + b + c)
+    prod = np.tanh(s / 2) * np.tanh((s - a) / 2) * np.tanh((s - b) / 2) * np.tanh((s - c) / 2)
+    return 4.0 * np.arctan(np.sqrt(np.maximum(prod, 0.0)))   # rounding can make prod slightly < 0
+
+
+def _area_method(v, T):
+    mu = [_dist(v, T[i]) for i in range(3)]
+    side = [_dist(T[(i + 1) % 3], T[(i + 2) % 3]) for i in range(3)]   # side opposite v_i
+    A = _area(*side)
+    phi = np.empty(v.shape[:-1] + (3,))
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        Ai = _area(side[i], mu[j], mu[k])
+        phi[..., i] = (np.sin(Ai / 2) * np.cosh(mu[j] / 2) * np.cosh(mu[k] / 2)
+                       / (np.sin(A / 2) * np.cosh(side[j] / 2) * np.cosh(side[k] / 2)))
+    return phi
+
+
+def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid"):
+    """Barycentric coordinates of points in a geodesic triangle.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., d)
+    triangle : array_like, shape (3, d)
+    method : {"cramer", "sinh", "area"}
+        Eq. (3), Prop. 4.1, Prop. 4.2 (see the module docstring).
+    model : {"hyperboloid", "poincare", "klein"}
+        Model of the inputs; the coordinates are that model's (Poincare:
+        eq. 15; Klein: ``lambda_i z_i / z``).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+
+    Raises
+    ------
+    ValueError
+        Bad shapes or domains, a degenerate triangle, or (``"sinh"``,
+        ``"area"``) a point outside the triangle.
+
+    Examples
+    --------
+    >>> from hyperbary import convert
+    >>> T = convert([[0.5, 0.0], [-0.25, 0.4], [-0.25, -0.4]], "poincare", "hyperboloid")
+    >>> v = convert([0.05, 0.1], "poincare", "hyperboloid")
+    >>> [bool(np.allclose(triangle_coordinates(v, T, m), triangle_coordinates(v, T)))
+    ...  for m in ("sinh", "area")]
+    [True, True]
+    """
+    check_choice(method, "method", _METHODS)
+    check_model(model, "model", ("hyperboloid", "poincare", "klein"))
+    T = as_float_array(triangle, "triangle", last_dim=DIM[model], ndim=2)
+    if T.shape[0] != 3:
+        raise ValueError(f"triangle must have shape (3, {DIM[model]}); got {T.shape}")
+    T = as_model_points(T, "triangle", model)
+    X = as_model_points(points, "points", model)
+    u, s = to_disk(X, model)
+    Z, S = to_disk(T, model)
+    v = from_disk(u, s, "hyperboloid")
+    Th = from_disk(Z, S, "hyperboloid")
+    if abs(np.linalg.det(Th)) <= 1e-12 * np.abs(Th).max() ** 3 or np.any(_dist(Th, np.roll(Th, 1, 0)) <= 1e-12):
+        raise ValueError("triangle is degenerate (collinear or repeated vertices)")
+    lam = _cramer(v, Th)
+    if method != "cramer":
+        if np.any(lam < -1e-12):
+            raise ValueError(f"points must lie in the triangle for method={method!r} "
+                             f"({int(np.count_nonzero((lam < -1e-12).any(-1)))} outside); use method='cramer'")
+        lam = _sinh(v, Th) if method == "sinh" else _area_method(v, Th)
+    if model == "poincare":
+        return lam * s[..., None] / S
+    if model == "klein":
+        return lam * ((2.0 - S) / S) * (s / (2.0 - s))[..., None]
+    return lam
