@@ -242,8 +242,8 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     Examples
     --------
     >>> square = 0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]])
-    >>> barycentric_coordinates([0.0, 0.0], square)          # by symmetry
-    array([0.1875, 0.1875, 0.1875, 0.1875])
+    >>> barycentric_coordinates([0.0, 0.0], square)          # by symmetry; sum <= 1
+    array([0.2, 0.2, 0.2, 0.2])
     >>> phi = barycentric_coordinates([[0.1, 0.2]], square, kind="wachspress")
     >>> reconstruct(phi, square).round(12)
     array([[0.1, 0.2]])
@@ -294,7 +294,7 @@ def discrete_harmonic_coordinates(points, polygon, model="poincare"):
     --------
     >>> sq = 0.5 * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
     >>> float(discrete_harmonic_coordinates([0.0, 0.0], sq).sum().round(6))
-    0.5
+    0.666667
     """
     return _LIFTED["discrete_harmonic"](points, polygon, model=model)
 

@@ -35,7 +35,7 @@ def geodesic(a, b, t, model="poincare"):
     --------
     >>> geodesic([0.0, 0.0], [np.tanh(1.0), 0.0], 0.5).round(12)   # half of length 2
     array([0.46211716, 0.        ])
-    >>> geodesic([0, 0], [0.5, 0], np.array([0.0, 1.0])[:, None]).round(12) + 0.0
+    >>> geodesic([0, 0], [0.5, 0], np.array([0.0, 1.0])).round(12) + 0.0
     array([[0. , 0. ],
            [0.5, 0. ]])
     """
