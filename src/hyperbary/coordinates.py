@@ -157,11 +157,13 @@ def lift_planar(planar_fn, convex=False):
     A lift of planar Wachspress coordinates written from scratch, checked
     against the built-in family:
 
+    >>> def cross(a, b):
+    ...     return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     >>> def wachspress(x, P):
     ...     d = P - x[:, None, :]
-    ...     A = np.cross(d, np.roll(d, -1, axis=1))
+    ...     A = cross(d, np.roll(d, -1, axis=1))
     ...     e = np.roll(P, -1, axis=1) - P
-    ...     C = np.cross(np.roll(e, 1, axis=1), e)
+    ...     C = cross(np.roll(e, 1, axis=1), e)
     ...     w = C / (np.roll(A, 1, axis=1) * A)
     ...     return w / w.sum(axis=1, keepdims=True)
     >>> lifted = lift_planar(wachspress, convex=True)
