@@ -33,7 +33,7 @@ def check_model(model, name="model", allowed=ALL_MODELS):
     return check_choice(model, name, allowed)
 
 
-def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None):
+def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=None):
     """Convert to a float64 array, checking dtype, shape and finiteness."""
     if isinstance(x, (str, bytes)) or x is None:
         raise TypeError(f"{name} must be an array of numbers; got {type(x).__name__}")
@@ -46,12 +46,13 @@ def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None):
     if np.iscomplexobj(a):
         raise TypeError(f"{name} must be real; got complex dtype {a.dtype}")
     a = a.astype(np.float64, copy=False)
+    want = shape_desc or (f"(..., {last_dim})" if last_dim is not None else None)
     if ndim is not None and a.ndim != ndim:
-        raise ValueError(f"{name} must have {ndim} dimensions; got shape {a.shape}")
+        raise ValueError(f"{name} must have {ndim} dimensions{' ' + want if want else ''}; got shape {a.shape}")
     if a.ndim < min_ndim:
         raise ValueError(f"{name} must have at least {min_ndim} dimension(s); got shape {a.shape}")
     if last_dim is not None and a.shape[-1] != last_dim:
-        raise ValueError(f"{name} must have shape (..., {last_dim}); got shape {a.shape}")
+        raise ValueError(f"{name} must have shape {want}; got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} contains NaN or infinite values")
     return a

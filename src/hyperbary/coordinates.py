@@ -95,7 +95,7 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
         Naming ``name`` and what was wrong.
     """
     d = DIM[model]
-    P = as_float_array(polygon, name, last_dim=d, ndim=2)
+    P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")
     check_polygon_shape(P, name)
     P = as_model_points(P, name, model)
     Z, S = to_disk(P, model)

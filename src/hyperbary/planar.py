@@ -252,7 +252,7 @@ def is_convex_polygon(polygon, strict=True):
 
 def check_planar_polygon(polygon, name="polygon", convex=False):
     """Validate a planar polygon (n, 2): n >= 3, finite, distinct vertices, simple, convex if asked."""
-    P = as_float_array(polygon, name, last_dim=2, ndim=2)
+    P = as_float_array(polygon, name, last_dim=2, ndim=2, shape_desc="(n, 2)")
     check_polygon_shape(P, name)
     diam = np.ptp(P, axis=0).max()
     dd = np.hypot(*(P[:, None, :] - P[None, :, :]).transpose(2, 0, 1))

@@ -1,0 +1,295 @@
+"""Barycentric coordinates: reproduction, Lagrange, boundary, invariance, and
+independent constructions agreeing."""
+
+import numpy as np
+import pytest
+
+import hyperbary as hb
+from hyperbary.planar import planar_coordinates
+
+MODELS = ("hyperboloid", "poincare", "klein", "euclidean")
+
+
+def regular(n, r=0.6, phase=0.3):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False) + phase
+    return r * np.c_[np.cos(t), np.sin(t)]
+
+
+def random_convex_klein(rng, n):
+    """A random strictly convex polygon in the Klein disk (so geodesically convex)."""
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    return rng.uniform(0.4, 0.8) * np.c_[np.cos(t), np.sin(t)] + rng.uniform(-0.1, 0.1, 2)
+
+
+def inside_klein(rng, K, m):
+    """m random points inside the Klein polygon K (convex combinations)."""
+    w = rng.dirichlet(np.ones(len(K)), m)
+    return w @ K
+
+
+def to_model(x, model, src="klein"):
+    return x if model == "euclidean" else hb.convert(x, src, model)
+
+
+STAR = np.array([[0.6, 0.0], [0.15, 0.15], [0.0, 0.6], [-0.15, 0.15], [-0.6, 0.0],
+                 [-0.15, -0.15], [0.0, -0.6], [0.15, -0.15]])   # non-convex, simple
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("model", MODELS)
+def test_reproduction_and_sums(rng, kind, model):
+    for n in (3, 5, 9):
+        K = random_convex_klein(rng, n)
+        P, X = to_model(K, model), to_model(inside_klein(rng, K, 300), model)
+        c = hb.barycentric_coordinates(X, P, kind=kind, model=model)
+        assert c.shape == (300, n)
+        np.testing.assert_allclose(hb.reconstruct(c, P, model=model), X, atol=1e-13 * (1 + np.abs(X).max()))
+        tot = c.sum(-1)
+        if model in ("klein", "euclidean"):
+            np.testing.assert_allclose(tot, 1.0, atol=1e-13)
+        else:
+            assert np.all(tot <= 1 + 1e-13) and np.all(tot > 0)
+        if kind != "discrete_harmonic":
+            assert np.all(c > -1e-14)          # MVC and Wachspress are positive inside convex polygons
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("model", MODELS)
+def test_lagrange_at_vertices(kind, model):
+    P = to_model(regular(6), model, "poincare")
+    np.testing.assert_allclose(hb.barycentric_coordinates(P, P, kind, model), np.eye(6), atol=1e-15)
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_on_edges_the_1d_sinh_coordinates(kind):
+    P = hb.convert(regular(5), "poincare", "hyperboloid")
+    t = np.array([0.1, 0.5, 0.77])
+    for i in range(5):
+        a, b = P[i], P[(i + 1) % 5]
+        v = hb.geodesic(a, b, t, model="hyperboloid")
+        lam = hb.barycentric_coordinates(v, P, kind, "hyperboloid")
+        c = hb.distance(a, b, "hyperboloid")
+        expect = np.zeros((3, 5))
+        # Remark 4.1.3 (formulas.md prints sinh(c - d(v2, v)) for the first weight, which is
+        # sinh(d(v1, v)): a typo; the weight of v1 is sinh(d(v, v2)) / sinh(c))
+        expect[:, i] = np.sinh(hb.distance(v, b, "hyperboloid")) / np.sinh(c)
+        expect[:, (i + 1) % 5] = np.sinh(hb.distance(a, v, "hyperboloid")) / np.sinh(c)
+        np.testing.assert_allclose(expect @ P, v, atol=1e-12)
+        np.testing.assert_allclose(lam, expect, atol=1e-12)
+
+
+def test_continuity_across_the_edge_tolerance():
+    # approaching an edge, the interior formula converges to the edge coordinates
+    P = regular(5)
+    a, b = P[0], P[1]
+    mid = hb.geodesic(a, b, 0.4)
+    inward = -mid / np.hypot(*mid)
+    on = hb.mean_value_coordinates(mid, P)
+    for eps in (1e-6, 1e-9, 1e-12):
+        near = hb.mean_value_coordinates(mid + eps * inward, P)
+        assert np.abs(near - on).max() < 50 * eps
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_lorentz_invariance_and_poincare_non_invariance(rng, kind):
+    K = random_convex_klein(rng, 6)
+    P = hb.convert(K, "klein", "hyperboloid")
+    V = hb.convert(inside_klein(rng, K, 50), "klein", "hyperboloid")
+    L = hb.boost(1.7, 0.4) @ hb.rotation(0.9)
+    lam = hb.barycentric_coordinates(V, P, kind, "hyperboloid")
+    lam_moved = hb.barycentric_coordinates(hb.apply_lorentz(L, V), hb.apply_lorentz(L, P), kind, "hyperboloid")
+    np.testing.assert_allclose(lam_moved, lam, atol=1e-12)
+    # the same in the disk with a Moebius map: hyperboloid coordinates are invariant, Poincare ones are not
+    m = hb.mobius_translation([0.5, 0.2])
+    u, Q = hb.convert(V, "hyperboloid", "poincare"), hb.convert(P, "hyperboloid", "poincare")
+    phi, phi_m = hb.barycentric_coordinates(u, Q, kind), hb.barycentric_coordinates(m(u), m(Q), kind)
+    assert np.abs(phi - phi_m).max() > 1e-2
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_second_construction_boost_to_apex(rng, kind):
+    """Spec: a Lorentz map taking v to e3 turns P_hat into the Klein image of the moved polygon."""
+    K = random_convex_klein(rng, 7)
+    P = hb.convert(K, "klein", "hyperboloid")
+    V = hb.convert(inside_klein(rng, K, 40), "klein", "hyperboloid")
+    B = hb.boost_to_apex(V)                                   # (40, 3, 3)
+    moved = np.einsum("mij,nj->mni", B, P)                    # (40, 7, 3)
+    klein = moved[..., :2] / moved[..., 2:]
+    lam_hat = planar_coordinates(np.zeros((40, 2)), klein, kind)
+    lam = lam_hat / moved[..., 2]                             # cosh(theta_i) = z of the moved vertex
+    np.testing.assert_allclose(hb.barycentric_coordinates(V, P, kind, "hyperboloid"), lam, atol=1e-13)
+
+
+def test_third_construction_gnomonic_projection(rng):
+    """Eq. (5)/(9) literally: project into the tangent plane, take planar MVC there."""
+    K = random_convex_klein(rng, 5)
+    P = hb.convert(K, "klein", "hyperboloid")
+    for v in hb.convert(inside_klein(rng, K, 5), "klein", "hyperboloid"):
+        hat = hb.gnomonic_projection(P, v)
+        np.testing.assert_allclose(hb.lorentz_inner(hat, v), -1.0, atol=1e-12)   # in the tangent plane
+        np.testing.assert_allclose(np.sqrt(hb.lorentz_inner(hat - v, hat - v)),
+                                   np.tanh(hb.distance(P, v, "hyperboloid")), rtol=1e-10)
+        # a Lorentz-orthonormal frame (e1, e2) of the tangent plane
+        e1 = np.array([1.0, 0, 0]) + hb.lorentz_inner([1.0, 0, 0], v) * v
+        e1 /= np.sqrt(hb.lorentz_inner(e1, e1))
+        e2 = np.array([0, 1.0, 0]) + hb.lorentz_inner([0, 1.0, 0], v) * v
+        e2 -= hb.lorentz_inner(e2, e1) * e1
+        e2 /= np.sqrt(hb.lorentz_inner(e2, e2))
+        p = np.c_[hb.lorentz_inner(hat - v, e1), hb.lorentz_inner(hat - v, e2)]
+        lam = hb.mean_value_coordinates([0.0, 0.0], p, model="euclidean") / -hb.lorentz_inner(v, P)
+        np.testing.assert_allclose(hb.mean_value_coordinates(v, P, "hyperboloid"), lam, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_closed_forms_agree_with_the_lift(rng, kind):
+    K = random_convex_klein(rng, 6)
+    P = hb.convert(K, "klein", "hyperboloid")
+    V = hb.convert(inside_klein(rng, K, 100), "klein", "hyperboloid")
+    np.testing.assert_allclose(hb.closed_form_coordinates(V, P, kind),
+                               hb.barycentric_coordinates(V, P, kind, "hyperboloid"), atol=1e-12)
+
+
+def test_closed_form_mean_value_outside_and_nonconvex(rng):
+    P = hb.convert(STAR, "poincare", "hyperboloid")
+    V = hb.convert(rng.uniform(-0.5, 0.5, (100, 2)), "poincare", "hyperboloid")
+    np.testing.assert_allclose(hb.closed_form_coordinates(V, P, "mean_value"),
+                               hb.mean_value_coordinates(V, P, "hyperboloid"), atol=1e-11)
+
+
+def test_lift_of_a_user_planar_function(rng):
+    """A planar MVC written independently (FHK three-point form, p = 1) lifts to the built-in one."""
+    def fhk_mvc(x, P):
+        d = P - x[:, None, :]
+        r = np.hypot(d[..., 0], d[..., 1])
+        dn = np.roll(d, -1, axis=1)
+        A = 0.5 * (d[..., 0] * dn[..., 1] - d[..., 1] * dn[..., 0])
+        dp = np.roll(d, 1, axis=1)
+        B = 0.5 * (dp[..., 0] * dn[..., 1] - dp[..., 1] * dn[..., 0])
+        Ap = np.roll(A, 1, axis=1)
+        w = (np.roll(r, -1, axis=1) * Ap - r * B + np.roll(r, 1, axis=1) * A) / (Ap * A)
+        return w / w.sum(axis=1, keepdims=True)
+
+    lifted = hb.lift_planar(fhk_mvc)
+    K = random_convex_klein(rng, 7)
+    u = hb.convert(inside_klein(rng, K, 200), "klein", "poincare")
+    P = hb.convert(K, "klein", "poincare")
+    np.testing.assert_allclose(lifted(u, P), hb.mean_value_coordinates(u, P), atol=1e-12)
+    np.testing.assert_allclose(lifted(u, P, model="euclidean"), hb.mean_value_coordinates(u, P, "euclidean"),
+                               atol=1e-12)
+
+
+def test_planar_families_against_independent_forms(rng):
+    K = random_convex_klein(rng, 7)
+    x = inside_klein(rng, K, 200)
+    d = K[None] - x[:, None]
+    r = np.hypot(d[..., 0], d[..., 1])
+
+    def cross(a, b):
+        return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+    # Wachspress, local form (6): (cot beta_{i-1} + cot mu_i) / r_i^2, angles at p_i
+    prev, nxt = np.roll(K, 1, 0), np.roll(K, -1, 0)
+    xi = x[:, None] - K[None]
+
+    def cot(a, b):
+        return (a * b).sum(-1) / np.abs(cross(a, b))
+
+    w = (cot(xi, prev - K) + cot(xi, nxt - K)) / r ** 2
+    np.testing.assert_allclose(hb.wachspress_coordinates(x, K, "euclidean"), w / w.sum(1, keepdims=True),
+                               atol=1e-13)
+    # discrete harmonic, FHK three-point form with p = 2
+    A = 0.5 * cross(d, np.roll(d, -1, 1))
+    B = 0.5 * cross(np.roll(d, 1, 1), np.roll(d, -1, 1))
+    Ap = np.roll(A, 1, 1)
+    w = (np.roll(r, -1, 1) ** 2 * Ap - r ** 2 * B + np.roll(r, 1, 1) ** 2 * A) / (Ap * A)
+    np.testing.assert_allclose(hb.discrete_harmonic_coordinates(x, K, "euclidean"), w / w.sum(1, keepdims=True),
+                               atol=1e-12)
+
+
+def test_klein_wachspress_is_projective_but_not_mean_value(rng):
+    K = random_convex_klein(rng, 6)
+    k = inside_klein(rng, K, 100)
+    np.testing.assert_allclose(hb.wachspress_coordinates(k, K, model="klein"),
+                               hb.wachspress_coordinates(k, K, model="euclidean"), atol=1e-13)
+    for kind in ("mean_value", "discrete_harmonic"):
+        diff = hb.barycentric_coordinates(k, K, kind, "klein") - hb.barycentric_coordinates(k, K, kind, "euclidean")
+        assert np.abs(diff).max() > 1e-3
+
+
+def test_triangles_all_families_agree_with_triangle_coordinates(rng):
+    K = random_convex_klein(rng, 3)
+    T = hb.convert(K, "klein", "hyperboloid")
+    V = hb.convert(inside_klein(rng, K, 50), "klein", "hyperboloid")
+    ref = hb.triangle_coordinates(V, T)
+    for kind in hb.KINDS:
+        np.testing.assert_allclose(hb.barycentric_coordinates(V, T, kind, "hyperboloid"), ref, atol=1e-13)
+
+
+def test_orientation_and_shapes(rng):
+    P = regular(5)
+    u = rng.uniform(-0.3, 0.3, (4, 3, 2))
+    c = hb.mean_value_coordinates(u, P)
+    assert c.shape == (4, 3, 5)
+    np.testing.assert_allclose(hb.mean_value_coordinates(u, P[::-1]), c[..., ::-1], atol=1e-14)
+    assert hb.wachspress_coordinates(np.zeros(2), P).shape == (5,)
+
+
+def test_outside_mean_value_extrapolates_others_nan():
+    P = regular(5, r=0.4)
+    out = np.array([[0.8, 0.1], [-0.5, -0.6]])
+    c = hb.mean_value_coordinates(out, P)
+    assert np.all(np.isfinite(c)) and np.any(c < 0)
+    np.testing.assert_allclose(hb.reconstruct(c, P), out, atol=1e-13)
+    for kind in ("wachspress", "discrete_harmonic"):
+        assert np.all(np.isnan(hb.barycentric_coordinates(out, P, kind)))
+    # non-convex polygon: mean value is fine and reproduces
+    u = np.array([[0.05, 0.02], [0.3, 0.3]])
+    np.testing.assert_allclose(hb.reconstruct(hb.mean_value_coordinates(u, STAR), STAR), u, atol=1e-14)
+
+
+def test_polygons_near_the_rim_are_accepted_and_still_checked():
+    far = hb.Mobius(np.cosh(9.0), np.sinh(9.0))          # a translation of length 18
+    P = far(regular(6, 0.3))
+    assert 1 - np.hypot(*P.T).max() < 1e-6
+    u = far(np.array([[0.01, 0.02]]))
+    for kind in hb.KINDS:
+        c = hb.barycentric_coordinates(u, P, kind)
+        np.testing.assert_allclose(hb.reconstruct(c, P), u, atol=1e-15)
+    with pytest.raises(ValueError, match="strictly convex"):
+        hb.wachspress_coordinates(u, far(STAR))
+    bowtie = np.array([[0.2, 0.2], [-0.2, -0.2], [0.2, -0.2], [-0.2, 0.2]])
+    with pytest.raises(ValueError, match="self-intersecting"):
+        hb.mean_value_coordinates(u, far(bowtie))
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: hb.mean_value_coordinates([0, 0], [[0.1, 0], [0, 0.1]]), "n >= 3"),
+    (lambda: hb.mean_value_coordinates([0, 0], [[0.1, 0], [0, 0.1], [0.1, 0]]), "repeated vertices"),
+    (lambda: hb.mean_value_coordinates([0, 0], [[0.2, 0.2], [-0.2, -0.2], [0.2, -0.2], [-0.2, 0.2]]),
+     "self-intersecting"),
+    (lambda: hb.wachspress_coordinates([0, 0], STAR), "strictly convex"),
+    (lambda: hb.discrete_harmonic_coordinates([0, 0], STAR), "strictly convex"),
+    (lambda: hb.wachspress_coordinates([0.1, 0.1], [[0.5, 0], [0, 0.5], [-0.5, 0], [0, 0]]),
+     "strictly convex"),                               # a vertex on a geodesic edge (a diameter)
+    (lambda: hb.mean_value_coordinates([1.0, 0], regular(5)), "inside the unit disk"),
+    (lambda: hb.mean_value_coordinates([0, 0], regular(5, r=1.001)), "inside the unit disk"),
+    (lambda: hb.mean_value_coordinates([0, 0, 1], regular(5), "hyperboloid"), r"shape \(n, 3\)"),
+    (lambda: hb.mean_value_coordinates([0.3, 0, 1], hb.convert(regular(5), "poincare", "hyperboloid"),
+                                       "hyperboloid"), "hyperboloid"),
+    (lambda: hb.mean_value_coordinates([0, 0, -1], -hb.convert(regular(5), "poincare", "hyperboloid"),
+                                       "hyperboloid"), "upper sheet"),
+    (lambda: hb.mean_value_coordinates([np.nan, 0], regular(5)), "NaN"),
+    (lambda: hb.mean_value_coordinates([0, 0], regular(5), model="halfplane"), "halfplane"),
+    (lambda: hb.barycentric_coordinates([0, 0], regular(5), kind="sibson"), "kind must be one of"),
+    (lambda: hb.reconstruct(np.ones(4), regular(5)), "4 entries"),
+])
+def test_bad_input_raises_naming_the_problem(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_type_errors():
+    with pytest.raises(TypeError, match="points"):
+        hb.mean_value_coordinates("origin", regular(5))
+    with pytest.raises(TypeError, match="callable"):
+        hb.lift_planar(3)
