@@ -23,6 +23,13 @@ VERTEX_TOL = 1e-14
 #: this of pi (|sin(alpha)| <= ON_EDGE_TOL with cos(alpha) < 0).
 ON_EDGE_TOL = 1e-14
 
+#: Mean value coordinates far outside a polygon are a sum of weights of both
+#: signs that cancel.  Where |sum w| <= MVC_CANCELLATION_TOL * sum |w|, float64
+#: leaves fewer than ~3 correct digits, and the coordinates are NaN instead
+#: (in the disk this happens only for queries near the rim, ~18 or more
+#: units away from the polygon).
+MVC_CANCELLATION_TOL = 1e-13
+
 #: Convexity and simplicity tests: a turn (or an orientation test) counts as
 #: zero when |cross| <= CONVEXITY_TOL * |a| * |b|.
 CONVEXITY_TOL = 1e-12
@@ -30,3 +37,39 @@ CONVEXITY_TOL = 1e-12
 #: Lorentz / Moebius matrices are accepted when they preserve the form to this
 #: relative accuracy.
 GROUP_TOL = 1e-9
+
+# parameterization
+#: A geodesic triangle of a parameterization is "degenerate" when its
+#: hyperbolic area is at most this times the mean area of the triangles.
+PARAM_DEGENERATE_AREA_TOL = 1e-10
+
+#: A boundary polygon (in Klein coordinates) is "convex" when every turn has
+#: cross product >= -PARAM_CONVEX_TOL * |d1| * |d2|.
+PARAM_CONVEX_TOL = 1e-12
+
+#: Range of the paper's parameter t of the weights lambda_ij = lambda_hat_ij / c_ij.
+PARAM_T_RANGE = (1e-5, 1e-1)
+
+#: Largest hyperbolic radius of a target boundary: beyond it tanh(r / 2) is
+#: within 1e-13 of 1 and the disk coordinates lose their digits.
+PARAM_MAX_RADIUS = 30.0
+
+# morphing / tiling
+#: The intrinsic morph closes each frame by Gauss-Newton steps on the edge
+#: lengths; it stops when the walk ends within this hyperbolic distance of
+#: its start (the anchor vertex).
+MORPH_CLOSURE_TOL = 1e-12
+
+#: At most this many Gauss-Newton steps per frame (closure is quadratic in the
+#: step: 3-4 steps suffice for the curves of the benchmark).
+MORPH_MAX_NEWTON_STEPS = 12
+
+#: Edge weights of the closing step: an edge may change in proportion to how
+#: much its length differs between the two curves, plus this floor (relative
+#: to the mean edge length) so that edges of equal length may move a little.
+MORPH_EDGE_WEIGHT_FLOOR = 0.05
+
+#: Two tiles of a regular tiling are "the same" when their centres are closer
+#: than this fraction of the tiles' inradius (distinct tiles are at least two
+#: inradii apart, so any value below 1 is safe against rounding).
+TILE_DUPLICATE_FRACTION = 0.5

@@ -26,7 +26,10 @@ euclidean      the planar coordinates (Section 5.1)                  = 1
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
-harmonic coordinates are NaN there.
+harmonic coordinates are NaN there.  Far outside (in practice: queries within
+~1e-8 of the rim, ~18 units or more from the polygon) the mean value weights
+cancel beyond float64's resolution; those coordinates are NaN rather than
+digits of noise.
 """
 
 from __future__ import annotations
@@ -229,7 +232,8 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     ndarray, shape (..., n)
         ``reconstruct(coords, polygon, model) == points``.  At a vertex the
         unit vector; on an edge the 1-D coordinates (sinh weights on H^2).
-        Mean value coordinates extrapolate outside the polygon; Wachspress and
+        Mean value coordinates extrapolate outside the polygon (NaN only where
+        float64 cannot resolve them, far outside near the rim); Wachspress and
         discrete harmonic coordinates are NaN outside it.
 
     Raises

@@ -113,8 +113,10 @@ def convert(points, source, target):
     ------
     ValueError
         If a point is outside ``source``'s domain (on or outside the unit
-        circle, off the hyperboloid's upper sheet, below the real axis), or a
-        model name is unknown.
+        circle, off the hyperboloid's upper sheet, below the real axis), a
+        model name is unknown, or a point is too near the rim to be written in
+        the Klein model (``1 - |u| < ~1e-8`` in the disk: float64 rounds its
+        Klein image onto the circle; the disk keeps such points accurately).
 
     Examples
     --------
@@ -131,7 +133,12 @@ def convert(points, source, target):
     if source == target:
         return a.copy()
     u, s = to_disk(a, source)
-    return from_disk(u, s, target)
+    out = from_disk(u, s, target)
+    if target == "klein" and np.any(one_minus_norm2(out) <= 0.0):
+        raise ValueError(
+            "points are too close to the rim for the Klein model in float64 (1 - |k| would round to 0); "
+            "keep them in the Poincare disk, which represents them accurately")
+    return out
 
 
 def distance(a, b, model="poincare"):

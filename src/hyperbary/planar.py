@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tolerances import CONVEXITY_TOL, ON_EDGE_TOL, REPEATED_VERTEX_TOL, VERTEX_TOL
+from ._tolerances import CONVEXITY_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, REPEATED_VERTEX_TOL, VERTEX_TOL
 from ._validate import as_float_array
 
 __all__ = [
@@ -84,12 +84,18 @@ def coordinates_from_offsets(d, kind):
     scale = r.max(axis=-1, keepdims=True)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         w = _WEIGHTS[kind](d, r, X, D)
-        lam = w / w.sum(axis=-1, keepdims=True)
+        tot = w.sum(axis=-1, keepdims=True)
+        lam = w / tot
     at_vertex = r <= VERTEX_TOL * scale
     rn = np.roll(r, -1, axis=-1)
     on_edge = (np.abs(X) <= ON_EDGE_TOL * r * rn) & (D < 0.0)
     special = (at_vertex | on_edge).any(axis=-1)
-    if kind != "mean_value":
+    if kind == "mean_value":
+        # far outside, the weights cancel beyond what float64 resolves: no digits left
+        with np.errstate(invalid="ignore"):
+            lost = ~(np.abs(tot[..., 0]) > MVC_CANCELLATION_TOL * np.abs(w).sum(axis=-1)) & ~special
+        lam[lost] = np.nan
+    else:
         sigma = np.sign(X.sum(axis=-1, keepdims=True))  # orientation of the polygon
         outside = ((X * sigma < 0.0) & ~on_edge).any(axis=-1) & ~special
         lam[outside] = np.nan
