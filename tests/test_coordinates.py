@@ -293,3 +293,19 @@ def test_type_errors():
         hb.mean_value_coordinates("origin", regular(5))
     with pytest.raises(TypeError, match="callable"):
         hb.lift_planar(3)
+
+
+def test_mean_value_far_outside_near_the_rim_is_nan_not_noise():
+    # a query 20 units from the polygon, 1e-9 from the rim: the weights cancel beyond float64
+    far = np.array([[np.tanh(10.0) * np.cos(2.0), np.tanh(10.0) * np.sin(2.0)]])
+    c = hb.mean_value_coordinates(far, regular(5, 0.3))
+    assert np.all(np.isnan(c))
+    # while a moderately far point is still resolved and reproduces
+    near = np.array([[0.9 * np.cos(2.0), 0.9 * np.sin(2.0)]])
+    c = hb.mean_value_coordinates(near, regular(5, 0.3))
+    np.testing.assert_allclose(hb.reconstruct(c, regular(5, 0.3)), near, atol=1e-12)
+
+
+def test_klein_refuses_points_it_cannot_represent():
+    with pytest.raises(ValueError, match="too close to the rim for the Klein model"):
+        hb.convert([[1 - 1e-12, 0.0]], "poincare", "klein")
