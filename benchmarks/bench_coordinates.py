@@ -1,0 +1,58 @@
+"""Coordinates throughput: nanoseconds per (point, vertex) pair, and the ratio to
+libigl's planar ``igl.mvc`` (C++) on the same points, run in the same process.
+
+    python benchmarks/bench_coordinates.py [--points 1000000] [--vertices 16]
+
+libigl is the ``[bench]`` extra (``pip install -e .[bench]``).
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+import hyperbary as hb
+
+
+def best_of(fn, repeat):
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=1_000_000)
+    ap.add_argument("--vertices", type=int, default=16)
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    try:
+        import igl
+    except ImportError:
+        raise SystemExit("libigl is needed for the baseline: pip install -e '.[bench]'")
+
+    m, n = args.points, args.vertices
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    poly = 0.7 * np.c_[np.cos(t), np.sin(t)]
+    rng = np.random.default_rng(0)
+    r = 0.6 * np.sqrt(rng.uniform(0, 1, m))
+    a = rng.uniform(0, 2 * np.pi, m)
+    pts = np.c_[r * np.cos(a), r * np.sin(a)]            # inside the polygon (also its Klein image)
+    pairs = m * n
+
+    base = best_of(lambda: igl.mvc(pts, poly), args.repeat)
+    print(f"{m:.0e} points x {n}-gon; baseline igl.mvc (planar, C++): {base / pairs * 1e9:.1f} ns/pair")
+    print(f"{'kind':<18} {'model':<12} {'ns/pair':>8} {'ratio to igl.mvc':>17}")
+    for model in ("poincare", "hyperboloid", "klein", "euclidean"):
+        P = poly if model in ("euclidean", "poincare") else hb.convert(poly, "poincare", model)
+        X = pts if model in ("euclidean", "poincare") else hb.convert(pts, "poincare", model)
+        for kind in hb.KINDS:
+            dt = best_of(lambda: hb.barycentric_coordinates(X, P, kind=kind, model=model), args.repeat)
+            print(f"{kind:<18} {model:<12} {dt / pairs * 1e9:8.1f} {dt / base:17.2f}")
+
+
+if __name__ == "__main__":
+    main()
