@@ -40,6 +40,7 @@ import numpy as np
 
 from ._tolerances import REPEATED_VERTEX_TOL
 from ._validate import HYPERBOLIC_MODELS, as_float_array, as_model_points, check_choice, check_model, DIM
+from . import _kernels
 from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
 from .planar import (
@@ -123,6 +124,28 @@ def centred_klein(Z, S):
     return 2.0 * w2 / (2.0 - sw2)[:, None]
 
 
+def gnomonic_disk(Z, S, u, s):
+    """The gnomonic image of disk points ``Z`` seen from ``u``, in the frame where ``u`` is 0.
+
+    That image is the Klein image ``k = 2 w / (1 + |w|^2)`` of ``w``, the
+    Moebius translate of ``Z`` taking ``u`` to 0 (see
+    :func:`hyperbary.isometries.disk_translate`); written as
+    ``k = 2 delta conj(1 - conj(u) Z) / (|1 - conj(u) Z|^2 + |delta|^2)`` with
+    one division.  Also returns ``sw = 1 - |w|^2``.  Broadcasts; no checks.
+    """
+    dx = Z[..., 0] - u[..., 0]
+    dy = Z[..., 1] - u[..., 1]
+    ux, uy = u[..., 0], u[..., 1]
+    dd = dx * dx + dy * dy
+    ssc = S * s
+    m = dd + ssc
+    re = s - (ux * dx + uy * dy)
+    im = uy * dx - ux * dy
+    g = 2.0 / (m + dd)
+    k = np.stack([(dx * re + dy * im) * g, (dy * re - dx * im) * g], axis=-1)
+    return k, ssc / m
+
+
 def _scale_from_hat(lam_hat, sw, s, S, model):
     """Model coordinates from the planar ones at the query frame."""
     inv_cosh = sw / (2.0 - sw)              # 1 / cosh(theta_i)
@@ -134,7 +157,7 @@ def _scale_from_hat(lam_hat, sw, s, S, model):
     return lam_hat * inv_cosh * ((2.0 - S) / S) * (s / (2.0 - s))[:, None]
 
 
-def lift_planar(planar_fn, convex=False):
+def lift_planar(planar_fn, convex=False, *, _kind=None):
     """Lift a planar coordinate function to the hyperbolic plane (eq. 9).
 
     Parameters
@@ -178,26 +201,31 @@ def lift_planar(planar_fn, convex=False):
     if not callable(planar_fn):
         raise TypeError(f"planar_fn must be callable; got {type(planar_fn).__name__}")
 
-    def coords(points, polygon, model="poincare"):
+    def coords(points, polygon, model="poincare", *, _numba=None):
         model = _check_coord_model(model)
+        compiled = _kind is not None and (_kernels.available() if _numba is None else _numba)
         if model == "euclidean":
             P = check_planar_polygon(polygon, "polygon", convex)
             x = as_float_array(points, "points", last_dim=2)
             lead = x.shape[:-1]
             flat = x.reshape(-1, 2)
-            out = np.asarray(planar_fn(flat, np.broadcast_to(P, (len(flat),) + P.shape)), dtype=np.float64)
+            if compiled:
+                out = _kernels.coordinates_kernel(flat, flat[:, 0], P, P[:, 0], _kind, model)
+            else:
+                out = np.asarray(planar_fn(flat, np.broadcast_to(P, (len(flat),) + P.shape)), dtype=np.float64)
             return out.reshape(lead + (len(P),))
         Z, S = check_polygon(polygon, model, convex)
         X = as_model_points(points, "points", model)
         lead = X.shape[:-1]
         u, s = to_disk(X.reshape(-1, X.shape[-1]), model)
         m, n = len(u), len(Z)
+        if compiled:
+            return _kernels.coordinates_kernel(u, s, Z, S, _kind, model).reshape(lead + (n,))
         out = np.empty((m, n))
         block = max(1, _BLOCK_ELEMS // n)
         for lo in range(0, m, block):  # blocks of points, each fully vectorized
             hi = min(m, lo + block)
-            w, sw = disk_translate(Z[None], S[None], u[lo:hi, None], s[lo:hi, None])
-            k = 2.0 * w / (2.0 - sw)[..., None]          # gnomonic image = Klein image at the query
+            k, sw = gnomonic_disk(Z[None], S[None], u[lo:hi, None], s[lo:hi, None])
             lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
             out[lo:hi] = _scale_from_hat(lam_hat, sw, s[lo:hi], S, model)
         return out.reshape(lead + (n,))
@@ -206,7 +234,9 @@ def lift_planar(planar_fn, convex=False):
     return coords
 
 
-_LIFTED = {kind: lift_planar(partial(planar_coordinates, kind=kind), convex=kind != "mean_value")
+# The named families are lifts of the planar ones; ``_kind`` lets them run the
+# fused compiled kernel (same arithmetic) when numba is installed.
+_LIFTED = {kind: lift_planar(partial(planar_coordinates, kind=kind), convex=kind != "mean_value", _kind=kind)
            for kind in KINDS}
 
 
