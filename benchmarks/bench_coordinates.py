@@ -45,13 +45,21 @@ def main():
 
     base = best_of(lambda: igl.mvc(pts, poly), args.repeat)
     print(f"{m:.0e} points x {n}-gon; baseline igl.mvc (planar, C++): {base / pairs * 1e9:.1f} ns/pair")
-    print(f"{'kind':<18} {'model':<12} {'ns/pair':>8} {'ratio to igl.mvc':>17}")
+    from hyperbary import _kernels
+    from hyperbary.coordinates import _LIFTED
+    paths = [("numpy", False)] + ([("numba", True)] if _kernels.available() else [])
+    print(f"{'kind':<18} {'model':<12} " + " ".join(f"{p + ' ns/pair':>15} {'ratio':>6}" for p, _ in paths))
     for model in ("poincare", "hyperboloid", "klein", "euclidean"):
         P = poly if model in ("euclidean", "poincare") else hb.convert(poly, "poincare", model)
         X = pts if model in ("euclidean", "poincare") else hb.convert(pts, "poincare", model)
         for kind in hb.KINDS:
-            dt = best_of(lambda: hb.barycentric_coordinates(X, P, kind=kind, model=model), args.repeat)
-            print(f"{kind:<18} {model:<12} {dt / pairs * 1e9:8.1f} {dt / base:17.2f}")
+            cells = []
+            for _, compiled in paths:
+                _LIFTED[kind](X[:10], P, model, _numba=compiled)          # compile outside the timing
+                dt = best_of(lambda: _LIFTED[kind](X, P, model, _numba=compiled), args.repeat)
+                cells.append(f"{dt / pairs * 1e9:15.1f} {dt / base:6.3f}")
+            print(f"{kind:<18} {model:<12} " + " ".join(cells))
+    print("ratio = time / time of igl.mvc on the same points (lower is faster)")
 
 
 if __name__ == "__main__":

@@ -309,3 +309,22 @@ def test_mean_value_far_outside_near_the_rim_is_nan_not_noise():
 def test_klein_refuses_points_it_cannot_represent():
     with pytest.raises(ValueError, match="too close to the rim for the Klein model"):
         hb.convert([[1 - 1e-12, 0.0]], "poincare", "klein")
+
+
+@pytest.mark.parametrize("compiled", [False, True])
+def test_memory_above_the_output_is_bounded(compiled):
+    import tracemalloc
+
+    from hyperbary import _kernels
+    from hyperbary.coordinates import _LIFTED
+    if compiled and not _kernels.available():
+        pytest.skip("numba is part of the [test] extra")
+    P = regular(16, 0.7)
+    X = np.random.default_rng(3).uniform(-0.4, 0.4, (400_000, 2)).astype(np.float32)
+    _LIFTED["mean_value"](X[:10], P, _numba=compiled)
+    tracemalloc.start()
+    out = _LIFTED["mean_value"](X, P, _numba=compiled)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    # a full-size temporary would be >= 400k x 16 x 8 B = 51 MB; the blocks stay under 12 MB
+    assert peak - out.nbytes < 12e6

@@ -162,11 +162,13 @@ else:  # pragma: no cover - exercised when numba is absent
     _compiled = None
 
 
-def coordinates_kernel(u, s, Z, S, kind, model):
+def coordinates_kernel(u, s, Z, S, kind, model, out=None):
     """Model coordinates of disk queries ``u (m, 2)`` (with ``s = 1 - |u|^2``)
     w.r.t. the validated disk polygon ``Z (n, 2)`` (with ``S``); for
-    ``model="euclidean"`` ``u``, ``Z`` are planar and ``s``, ``S`` unused."""
-    out = np.empty((u.shape[0], Z.shape[0]))
+    ``model="euclidean"`` ``u``, ``Z`` are planar and ``s``, ``S`` unused.
+    Written into ``out (m, n)`` (C-contiguous) when given."""
+    if out is None:
+        out = np.empty((u.shape[0], Z.shape[0]))
     _compiled(np.ascontiguousarray(u), np.ascontiguousarray(s), np.ascontiguousarray(Z),
               np.ascontiguousarray(S), KIND_ID[kind], MODEL_ID[model], out)
     return out

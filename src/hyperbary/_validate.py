@@ -33,8 +33,12 @@ def check_model(model, name="model", allowed=ALL_MODELS):
     return check_choice(model, name, allowed)
 
 
-def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=None):
-    """Convert to a float64 array, checking dtype, shape and finiteness."""
+def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=None, convert=True):
+    """Convert to a float64 array, checking dtype, shape and finiteness.
+
+    With ``convert=False`` the array keeps its (real, numeric) dtype, for
+    callers that convert block by block.
+    """
     if isinstance(x, (str, bytes)) or x is None:
         raise TypeError(f"{name} must be an array of numbers; got {type(x).__name__}")
     try:
@@ -45,7 +49,8 @@ def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=Non
         raise TypeError(f"{name} must be an array of real numbers; got dtype {a.dtype}")
     if np.iscomplexobj(a):
         raise TypeError(f"{name} must be real; got complex dtype {a.dtype}")
-    a = a.astype(np.float64, copy=False)
+    if convert:
+        a = a.astype(np.float64, copy=False)
     want = shape_desc or (f"(..., {last_dim})" if last_dim is not None else None)
     if ndim is not None and a.ndim != ndim:
         raise ValueError(f"{name} must have {ndim} dimensions{' ' + want if want else ''}; got shape {a.shape}")
@@ -53,9 +58,16 @@ def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=Non
         raise ValueError(f"{name} must have at least {min_ndim} dimension(s); got shape {a.shape}")
     if last_dim is not None and a.shape[-1] != last_dim:
         raise ValueError(f"{name} must have shape {want}; got shape {a.shape}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or infinite values")
+    check_finite(a, name)
     return a
+
+
+def check_finite(a, name):
+    """Raise if ``a`` has NaN or inf (blockwise: no full-size temporary)."""
+    flat = a.reshape(-1, a.shape[-1]) if a.ndim else a.reshape(1, 1)
+    for lo, hi in blocks(len(flat)):
+        if not np.isfinite(flat[lo:hi]).all():
+            raise ValueError(f"{name} contains NaN or infinite values")
 
 
 def check_int(value, name, minimum=None):
@@ -107,33 +119,59 @@ def _two_square(a):
     return p, e
 
 
-def check_in_model(a, name, model):
-    """Check that the points ``a`` (..., d) lie in the domain of ``model``."""
+#: Rows per block for the blockwise checks and computations on many points.
+BLOCK_ROWS = 1 << 16
+
+
+def blocks(m, rows=BLOCK_ROWS):
+    """``(lo, hi)`` bounds of consecutive row blocks of an array of ``m`` rows."""
+    return [(lo, min(m, lo + rows)) for lo in range(0, m, rows)] or [(0, 0)]
+
+
+def _domain_bad(a, model):
+    """Boolean mask (leading shape) of points outside ``model``'s domain, and the largest defect."""
     if model in ("poincare", "klein"):
-        if np.any(one_minus_norm2(a) <= 0.0):
-            bad = int(np.count_nonzero(one_minus_norm2(a) <= 0.0))
-            raise ValueError(
-                f"{name} must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
-                f"{bad} point(s) are on or outside the unit circle")
-    elif model == "hyperboloid":
+        return one_minus_norm2(a) <= 0.0, None
+    if model == "hyperboloid":
         x, y, z = a[..., 0], a[..., 1], a[..., 2]
-        if np.any(z <= 0.0):
+        defect = np.abs(x * x + y * y - z * z + 1.0)
+        off = (defect > HYPERBOLOID_TOL * (1.0 + z * z)) | (z <= 0.0)
+        return off, float(defect.max(initial=0.0))
+    if model == "halfplane":
+        return a[..., 1] <= 0.0, None
+    return np.zeros(a.shape[:-1], dtype=bool), None
+
+
+def check_in_model(a, name, model):
+    """Check that the points ``a`` (..., d) lie in the domain of ``model``.
+
+    Works in row blocks, so the temporaries stay bounded for any number of points.
+    """
+    flat = a.reshape(-1, a.shape[-1])
+    bad, lower, defect = 0, 0, 0.0
+    for lo, hi in blocks(len(flat)):
+        b, dft = _domain_bad(flat[lo:hi], model)
+        bad += int(np.count_nonzero(b))
+        if model == "hyperboloid":
+            lower += int(np.count_nonzero(flat[lo:hi, 2] <= 0.0))
+            defect = max(defect, dft)
+    if not bad:
+        return a
+    if model in ("poincare", "klein"):
+        raise ValueError(
+            f"{name} must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
+            f"{bad} point(s) are on or outside the unit circle")
+    if model == "hyperboloid":
+        if lower:
             raise ValueError(
                 f"{name} must lie on the upper sheet of the hyperboloid x^2 + y^2 - z^2 = -1, z > 0 "
-                f"(time coordinate last); {int(np.count_nonzero(z <= 0))} point(s) have z <= 0")
-        defect = np.abs(x * x + y * y - z * z + 1.0)
-        bad = defect > HYPERBOLOID_TOL * (1.0 + z * z)
-        if np.any(bad):
-            raise ValueError(
-                f"{name} must lie on the hyperboloid x^2 + y^2 - z^2 = -1 (z > 0, time coordinate "
-                f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {int(np.count_nonzero(bad))} "
-                f"point(s) are off it (largest defect {float(defect.max()):.3g})")
-    elif model == "halfplane":
-        if np.any(a[..., 1] <= 0.0):
-            raise ValueError(
-                f"{name} must lie in the upper half-plane (y > 0) for model='halfplane'; "
-                f"{int(np.count_nonzero(a[..., 1] <= 0))} point(s) have y <= 0")
-    return a
+                f"(time coordinate last); {lower} point(s) have z <= 0")
+        raise ValueError(
+            f"{name} must lie on the hyperboloid x^2 + y^2 - z^2 = -1 (z > 0, time coordinate "
+            f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {bad} point(s) are off it "
+            f"(largest defect {defect:.3g})")
+    raise ValueError(
+        f"{name} must lie in the upper half-plane (y > 0) for model='halfplane'; {bad} point(s) have y <= 0")
 
 
 def as_model_points(x, name, model):

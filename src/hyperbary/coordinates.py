@@ -39,7 +39,17 @@ from functools import partial
 import numpy as np
 
 from ._tolerances import REPEATED_VERTEX_TOL
-from ._validate import HYPERBOLIC_MODELS, as_float_array, as_model_points, check_choice, check_model, DIM
+from ._validate import (
+    BLOCK_ROWS,
+    DIM,
+    HYPERBOLIC_MODELS,
+    as_float_array,
+    as_model_points,
+    blocks,
+    check_choice,
+    check_in_model,
+    check_model,
+)
 from . import _kernels
 from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
@@ -205,29 +215,34 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         model = _check_coord_model(model)
         compiled = _kind is not None and (_kernels.available() if _numba is None else _numba)
         if model == "euclidean":
-            P = check_planar_polygon(polygon, "polygon", convex)
-            x = as_float_array(points, "points", last_dim=2)
-            lead = x.shape[:-1]
-            flat = x.reshape(-1, 2)
-            if compiled:
-                out = _kernels.coordinates_kernel(flat, flat[:, 0], P, P[:, 0], _kind, model)
-            else:
-                out = np.asarray(planar_fn(flat, np.broadcast_to(P, (len(flat),) + P.shape)), dtype=np.float64)
-            return out.reshape(lead + (len(P),))
-        Z, S = check_polygon(polygon, model, convex)
-        X = as_model_points(points, "points", model)
+            Z = check_planar_polygon(polygon, "polygon", convex)
+            S = Z[:, 0]                                     # unused by the planar path
+        else:
+            Z, S = check_polygon(polygon, model, convex)
+        X = as_float_array(points, "points", last_dim=DIM[model], convert=False)
+        check_in_model(X, "points", model)
         lead = X.shape[:-1]
-        u, s = to_disk(X.reshape(-1, X.shape[-1]), model)
-        m, n = len(u), len(Z)
-        if compiled:
-            return _kernels.coordinates_kernel(u, s, Z, S, _kind, model).reshape(lead + (n,))
+        flat = X.reshape(-1, X.shape[-1])
+        m, n = len(flat), len(Z)
         out = np.empty((m, n))
-        block = max(1, _BLOCK_ELEMS // n)
-        for lo in range(0, m, block):  # blocks of points, each fully vectorized
-            hi = min(m, lo + block)
-            k, sw = gnomonic_disk(Z[None], S[None], u[lo:hi, None], s[lo:hi, None])
-            lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
-            out[lo:hi] = _scale_from_hat(lam_hat, sw, s[lo:hi], S, model)
+        # blocks of points, each fully vectorized: the memory above the output stays
+        # O(rows * n) however many points are asked for
+        rows = BLOCK_ROWS if compiled else max(1, _BLOCK_ELEMS // n)
+        for lo, hi in blocks(m, rows):
+            xb = flat[lo:hi].astype(np.float64, copy=False)
+            if model == "euclidean":
+                if compiled:
+                    _kernels.coordinates_kernel(xb, xb[:, 0], Z, S, _kind, model, out=out[lo:hi])
+                else:
+                    out[lo:hi] = planar_fn(xb, np.broadcast_to(Z, (hi - lo,) + Z.shape))
+                continue
+            u, s = to_disk(xb, model)
+            if compiled:
+                _kernels.coordinates_kernel(u, s, Z, S, _kind, model, out=out[lo:hi])
+            else:
+                k, sw = gnomonic_disk(Z[None], S[None], u[:, None], s[:, None])
+                lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+                out[lo:hi] = _scale_from_hat(lam_hat, sw, s, S, model)
         return out.reshape(lead + (n,))
 
     coords.__wrapped__ = planar_fn
