@@ -50,7 +50,7 @@ from ._validate import (
     check_in_model,
     check_model,
 )
-from . import _kernels
+from . import _array_api, _kernels
 from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
 from .planar import (
@@ -213,6 +213,15 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
 
     def coords(points, polygon, model="poincare", *, _numba=None):
         model = _check_coord_model(model)
+        if _array_api.is_dask(points):
+            # validate the polygon now, each chunk of points when it is computed
+            n = len(coords(np.zeros((0, DIM[model])), polygon, model).T)
+            return _array_api.dask_map_points(lambda b: coords(b, polygon, model, _numba=_numba), points, n)
+        if not _array_api.is_numpy(points, polygon):
+            if _kind is None:
+                raise TypeError("lift_planar() of a user function takes NumPy arrays; the built-in families "
+                                "take arrays of any array-API library")
+            return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
         compiled = _kind is not None and (_kernels.available() if _numba is None else _numba)
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
@@ -261,7 +270,11 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     Parameters
     ----------
     points : array_like, shape (..., d)
-        Query points (``d = 3`` on the hyperboloid, time coordinate last).
+        Query points (``d = 3`` on the hyperboloid, time coordinate last):
+        a NumPy array, an array of any array-API library (PyTorch, CuPy, JAX,
+        ...: the result comes back in that library, on that device, and is
+        differentiable there), or a dask array (the result is a lazy dask
+        array computed chunk by chunk).
     polygon : array_like, shape (n, d)
         The polygon's vertices, ``n >= 3``, either orientation.  Simple for
         mean value; strictly (geodesically) convex for Wachspress and discrete
@@ -373,6 +386,8 @@ def reconstruct(coords, polygon, model="poincare"):
     array([0.5, 0. ])
     """
     _check_coord_model(model)
+    if not _array_api.is_numpy(coords, polygon):
+        return _array_api.reconstruct(coords, polygon)
     c = as_float_array(coords, "coords")
     P = as_float_array(polygon, "polygon", last_dim=DIM[model], min_ndim=2)
     if c.shape[-1] != P.shape[-2]:
