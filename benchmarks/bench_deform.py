@@ -1,0 +1,92 @@
+"""Image warp throughput: a 1024 x 1024 RGB picture deformed with an 8-vertex cage,
+as a ratio to ``scipy.ndimage.map_coordinates(order=1)`` sampling the same number
+of pixels (the floor no warp can beat), run in the same process; also megapixels
+per second and the inverse's convergence figures.
+
+    python benchmarks/bench_deform.py [--size 1024] [--repeat 3] [--numpy]
+
+The floor samples every pixel of the image, all three channels, at coherent
+(smoothly varying) positions, as a warp does.  The warp only inverts the pixels
+inside the target cage, so the benchmark says what fraction of the picture that
+is; ``--cage large`` uses a target cage covering most of the disk.
+"""
+
+import argparse
+import time
+
+import numpy as np
+from scipy.ndimage import map_coordinates
+
+import hyperbary as hb
+from hyperbary import deform as D
+
+
+def best_of(fn, repeat):
+    best = np.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def large_cages():
+    t = np.arange(8) * (np.pi / 4) + np.pi / 8
+    P = 0.85 * np.c_[np.cos(t), np.sin(t)]
+    r = np.array([0.95, 0.86, 0.93, 0.84, 0.95, 0.88, 0.86, 0.92])
+    tq = t + np.array([0.15, -0.05, 0.10, 0.0, -0.15, 0.08, 0.0, -0.10])
+    return P, r[:, None] * np.c_[np.cos(tq), np.sin(tq)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--size", type=int, default=1024)
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--cage", choices=["example", "large"], default="example",
+                    help="example: the CLI's built-in Fig. 7-like octagons; large: a cage filling most of the disk")
+    ap.add_argument("--numpy", action="store_true", help="also time the NumPy fallback (slow)")
+    args = ap.parse_args()
+
+    N = args.size
+    rng = np.random.default_rng(0)
+    img = hb.checkerboard_image(N)
+    img = np.clip(img.astype(int) + rng.integers(-8, 9, img.shape), 0, 255).astype(np.uint8)
+    P, Q = hb.example_cages() if args.cage == "example" else large_cages()
+    pixels = N * N
+
+    # the floor: bilinear sampling of every pixel, three channels, coherent positions
+    r, c = np.mgrid[0:N, 0:N].astype(np.float64)
+    coords = np.stack([0.97 * r.ravel() + 7.3, 0.95 * c.ravel() + 11.6])
+
+    def floor():
+        for ch in range(3):
+            map_coordinates(img[:, :, ch], coords, order=1, mode="nearest", output=np.float64)
+
+    backends = ["auto"] + (["numpy"] if args.numpy else [])
+    floor()
+    base = best_of(floor, args.repeat)
+    print(f"{N} x {N} RGB, {len(P)}-vertex cage ({args.cage}); floor map_coordinates(order=1) "
+          f"on {pixels} pixels x 3 channels: {base * 1e3:.1f} ms ({pixels / base / 1e6:.1f} MP/s)")
+    print(f"{'model':<12} {'backend':<8} {'time':>9} {'ratio':>7} {'MP/s':>7}  inverse")
+    for model in ("poincare", "hyperboloid"):
+        for b in backends:
+            D._BACKEND = b
+            name = "numba" if (b == "auto" and D._numba_kernels()) else "numpy"
+            hb.warp_image(img[:64, :64], P, Q, model=model)           # compile outside the timing
+            rep = {}
+
+            def warp():
+                rep["r"] = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
+
+            dt = best_of(warp, args.repeat if name == "numba" else 1)
+            R = rep["r"]
+            inside = R.n_points - R.n_outside
+            its = np.bincount(R.iterations[R.converged])
+            print(f"{model:<12} {name:<8} {dt * 1e3:7.0f}ms {dt / base:6.1f}x {pixels / dt / 1e6:7.2f}  "
+                  f"{inside} px in Q ({inside / pixels:.0%}), {R.n_failed} not invertible, iterations "
+                  f"{dict(enumerate(its.tolist()))}, max residual {R.max_residual:.1e}")
+    D._BACKEND = "auto"
+
+
+if __name__ == "__main__":
+    main()

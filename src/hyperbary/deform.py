@@ -1,0 +1,1124 @@
+"""Hyperbolic cage deformation of points, meshes and images (Section 7.2, Fig. 7).
+
+Two geodesic polygons of the Poincare disk with the same number of vertices,
+a *source* cage ``P = [p_1 ... p_n]`` and a *target* cage ``Q = [q_1 ... q_n]``,
+define a map of the disk that carries ``P`` onto (roughly) ``Q``:
+
+``model="poincare"`` (the paper's map)
+    ``f(u) = sum_i phi_i(u; P) q_i``, ``phi`` the Poincare disk coordinates
+    (eq. 15).  They use Euclidean norms, so this map does **not** commute
+    with the isometries of the disk, and it does not map the geodesic edges
+    of ``P`` onto those of ``Q``.
+``model="hyperboloid"``
+    ``f(v) = normalize(sum_i lambda_i(v; P) Q~_i)``, ``lambda`` the hyperboloid
+    coordinates (eq. 9), ``Q~`` the target cage lifted to H^2 and
+    ``normalize(X) = X / sqrt(-<X, X>)``.  It commutes with every isometry
+    (moving ``u``, ``P`` and ``Q`` by one Moebius map moves ``f(u)`` by it) and
+    maps each geodesic edge of ``P`` onto the matching edge of ``Q``.
+
+Both take and return disk points; both satisfy ``f(p_i) = q_i`` and are the
+identity when ``P = Q``.  Mean value coordinates (the default) extrapolate,
+so ``f`` is defined on the whole disk; Wachspress and discrete harmonic
+coordinates need convex cages and define ``f`` inside ``P`` only.
+
+:class:`CageDeformation` is the map (call it on points or mesh vertices) and
+its exact inverse on ``Q`` (Newton's method on ``f``); :func:`warp_image`
+deforms a picture with it.
+
+Image convention
+----------------
+An image of ``H`` rows and ``W`` columns covers the disk's bounding square
+``[-1, 1]^2`` with **y up**: row 0 is the top edge ``y = 1``, column 0 the
+left edge ``x = -1``; the centre of pixel ``(row, col)`` is
+``x = -1 + (2 col + 1) / W``, ``y = 1 - (2 row + 1) / H`` (a non-square image
+is stretched onto the square).  Pixel coordinates, where used (cages drawn
+on a picture), are ``(col, row)`` of those centres, as in image editors:
+:func:`disk_from_pixels` and :func:`pixels_from_disk` convert.
+
+Speed
+-----
+The inverse needs ``f`` and its Jacobian at every pixel.  With numba
+installed (the ``[fast]`` extra) a compiled, multi-threaded kernel evaluates
+them; otherwise a NumPy version of the same formulas does (slower, same
+results to rounding).  Both follow the core's rim-accurate evaluation
+(Moebius translation of the cage to the query, planar coordinates of the
+Klein image there), so ``f`` here is the ``f`` of
+:func:`hyperbary.barycentric_coordinates` to ~1e-15.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._tolerances import (
+    DEFORM_FD_STEP,
+    DEFORM_INVERSE_TOL,
+    DEFORM_JAC_REUSE,
+    DEFORM_MAX_HALVINGS,
+    DEFORM_MAX_NEWTON_STEPS,
+    ON_EDGE_TOL,
+    VERTEX_TOL,
+)
+from ._validate import as_float_array, as_model_points, check_choice, one_minus_norm2
+from .coordinates import barycentric_coordinates, check_polygon
+from .geodesics import geodesic
+from .isometries import disk_translate
+from .models import disk_distance
+from .planar import KINDS, coordinates_from_offsets
+
+__all__ = [
+    "CageDeformation",
+    "InverseReport",
+    "NotInvertibleWarning",
+    "warp_image",
+    "disk_from_pixels",
+    "pixels_from_disk",
+    "interpolated_cages",
+    "example_cages",
+    "checkerboard_image",
+]
+
+DEFORM_MODELS = ("poincare", "hyperboloid")
+OUTSIDE_CHOICES = ("keep", "transparent")
+_IMAGE_DTYPES = (np.uint8, np.uint16, np.float16, np.float32, np.float64)
+
+_KIND_CODE = {"mean_value": 0, "wachspress": 1, "discrete_harmonic": 2}
+_MODEL_CODE = {"poincare": 0, "hyperboloid": 1}
+
+#: "auto" (numba when importable), "numba" or "numpy"; tests switch it.
+_BACKEND = "auto"
+_BLOCK = 1 << 14          # points per block of the NumPy kernel
+
+
+class NotInvertibleWarning(UserWarning):
+    """Some pixels inside the target cage have no preimage that Newton's method could find."""
+
+
+# --------------------------------------------------------------------------
+# the cage, prepared once
+
+@dataclass(frozen=True)
+class _Cage:
+    """The arrays a kernel needs: ``A`` is the cage whose coordinates are
+    taken, ``B`` the cage they are applied to (``f(u) = sum phi_i(u; A) b_i``)."""
+
+    A: np.ndarray       # (n, 2) disk
+    SA: np.ndarray      # (n,)  1 - |a|^2
+    B: np.ndarray
+    SB: np.ndarray
+    G: np.ndarray       # (n, n) cosh d(b_i, b_j), for the hyperboloid normalisation
+    kind: int
+    model: int
+
+    @classmethod
+    def make(cls, A, SA, B, SB, kind, model):
+        d = B[:, None, :] - B[None, :, :]
+        G = 1.0 + 2.0 * (d[..., 0] ** 2 + d[..., 1] ** 2) / (SB[:, None] * SB[None, :])
+        return cls(A, SA, B, SB, G, _KIND_CODE[kind], _MODEL_CODE[model])
+
+
+def _combine_numpy(lam, s, cage):
+    """f from the hyperbolic coordinates ``lam (m, n)`` (w.r.t. A) of points with ``1-|u|^2 = s``."""
+    if cage.model == 0:                                      # poincare: phi = s / S_i * lambda
+        phi = lam * (s[:, None] / cage.SA)
+        return phi @ cage.B
+    # hyperboloid: F = sum lambda_i B~_i, B~_i = (2 b_i, 2 - S_i) / S_i;
+    # -<F, F> = lambda^T G lambda, a sum of positive terms when lambda >= 0
+    c = lam / cage.SB
+    a = 2.0 * (c @ cage.B)
+    b = c @ (2.0 - cage.SB)
+    N2 = np.einsum("mi,ij,mj->m", lam, cage.G, lam)
+    with np.errstate(invalid="ignore"):
+        good = (N2 > 0.0) & (b > 0.0)
+        N = np.sqrt(np.where(good, N2, np.nan))
+        return a / (N + b)[:, None]
+
+
+def _eval_numpy(x, cage):
+    """f at disk points ``x (m, 2)``; NaN where undefined."""
+    m, n = len(x), len(cage.A)
+    out = np.empty((m, 2))
+    kind = KINDS[cage.kind]
+    for lo in range(0, m, _BLOCK):  # blocks of points, each vectorized
+        xb = x[lo:lo + _BLOCK]
+        sb = one_minus_norm2(xb)
+        w, sw = disk_translate(cage.A[None], cage.SA[None], xb[:, None], sb[:, None])
+        den = 2.0 - sw
+        k = 2.0 * w / den[..., None]                       # Klein image seen from the query
+        lam = coordinates_from_offsets(k, kind) * (sw / den)  # lambda_hat / cosh(theta)
+        out[lo:lo + _BLOCK] = _combine_numpy(lam, sb, cage)
+    return out
+
+
+# --------------------------------------------------------------------------
+# the numba kernels (optional)
+#
+# Plain module-level functions in numba's subset of Python, compiled on first
+# use by _build_numba, which binds the compiled versions to the _nb_* names the
+# kernels call (module-level functions, unlike closures, are cached on disk).
+# They compute exactly what _eval_numpy and _newton_numpy compute.
+
+_NUMBA = None
+_nb_om2 = _nb_point = _nb_z2 = None
+_prange = range
+_SPLIT = 134217729.0       # 2**27 + 1
+
+
+def _py_om2(x, y):
+    """1 - x^2 - y^2 by exact splitting, as _validate.one_minus_norm2."""
+    ax, ay = abs(x), abs(y)
+    big, small = max(ax, ay), min(ax, ay)
+    pb = big * big
+    c = _SPLIT * big
+    hi = c - (c - big)
+    lo = big - hi
+    eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
+    ps = small * small
+    c = _SPLIT * small
+    hi = c - (c - small)
+    lo = small - hi
+    es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
+    return ((1.0 - pb) - ps) - (eb + es)
+
+
+def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam):
+    """f at one point (the formulas of _eval_numpy, scalar); NaN where undefined."""
+    n = A.shape[0]
+    s = _nb_om2(ux, uy)
+    scale = 0.0
+    for i in range(n):  # Moebius translation taking u to 0, then the Klein image
+        dx = A[i, 0] - ux
+        dy = A[i, 1] - uy
+        ssc = SA[i] * s
+        im_ = 1.0 / (dx * dx + dy * dy + ssc)
+        re = s - (ux * dx + uy * dy)
+        im = uy * dx - ux * dy
+        sw = ssc * im_
+        q = 2.0 * im_ / (2.0 - sw)
+        kx[i] = (dx * re + dy * im) * q
+        ky[i] = (dy * re - dx * im) * q
+        ic[i] = 0.5 * ssc * q                # 1 / cosh(theta_i)
+        r[i] = np.sqrt(kx[i] * kx[i] + ky[i] * ky[i])
+        if r[i] > scale:
+            scale = r[i]
+    ie = -1
+    for i in range(n):
+        j = i + 1
+        if j == n:
+            j = 0
+        X[i] = kx[i] * ky[j] - ky[i] * kx[j]
+        D[i] = kx[i] * kx[j] + ky[i] * ky[j]
+        if ie < 0 and abs(X[i]) <= ON_EDGE_TOL * r[i] * r[j] and D[i] < 0.0:
+            ie = i
+        if kind == 0:                        # tan(alpha_i / 2) without cancellation
+            rr = r[i] * r[j]
+            if D[i] >= 0.0:
+                T[i] = X[i] / (rr + D[i])
+            else:
+                T[i] = (rr - D[i]) / X[i]
+    iv = -1
+    best = np.inf
+    for i in range(n):
+        if r[i] <= VERTEX_TOL * scale and r[i] < best:
+            iv = i
+            best = r[i]
+    if iv >= 0:                              # at a vertex: Lagrange
+        for i in range(n):
+            lam[i] = 0.0
+        lam[iv] = 1.0
+    elif ie >= 0:                            # on an edge: 1-D coordinates
+        for i in range(n):
+            lam[i] = 0.0
+        j = ie + 1
+        if j == n:
+            j = 0
+        a, b = r[ie], r[j]
+        lam[ie] = b / (a + b)
+        lam[j] = a / (a + b)
+    else:
+        if kind != 0:                        # NaN outside a convex polygon
+            sx = 0.0
+            for i in range(n):
+                sx += X[i]
+            sg = 1.0 if sx > 0.0 else (-1.0 if sx < 0.0 else 0.0)
+            for i in range(n):
+                if X[i] * sg < 0.0:
+                    return np.nan, np.nan
+        tot = 0.0
+        p = n - 1
+        for i in range(n):
+            q = i + 1
+            if q == n:
+                q = 0
+            if kind == 0:                    # mean value
+                w = (T[p] + T[i]) / r[i]
+            elif kind == 1:                  # Wachspress
+                epx, epy = kx[i] - kx[p], ky[i] - ky[p]
+                ex, ey = kx[q] - kx[i], ky[q] - ky[i]
+                w = (epx * ey - epy * ex) / (X[p] * X[i])
+            else:                            # discrete harmonic
+                w = ((r[p] * r[p] - D[p]) / X[p]) + ((r[q] * r[q] - D[i]) / X[i])
+            lam[i] = w
+            tot += w
+            p = i
+        inv = 1.0 / tot
+        for i in range(n):
+            lam[i] *= inv
+    fx = 0.0
+    fy = 0.0
+    if model == 0:                           # poincare: phi_i = s / S_i lambda_i
+        for i in range(n):
+            phi = lam[i] * ic[i] * (s / SA[i])
+            fx += phi * B[i, 0]
+            fy += phi * B[i, 1]
+        return fx, fy
+    bz = 0.0                                 # hyperboloid: normalize(sum lambda_i B~_i)
+    for i in range(n):
+        lam[i] = lam[i] * ic[i]
+        c = lam[i] / SB[i]
+        fx += 2.0 * c * B[i, 0]
+        fy += 2.0 * c * B[i, 1]
+        bz += c * (2.0 - SB[i])
+    N2 = 0.0
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += G[i, j] * lam[j]
+        N2 += lam[i] * acc
+    if not (N2 > 0.0 and bz > 0.0):
+        return np.nan, np.nan
+    t = 1.0 / (np.sqrt(N2) + bz)
+    return fx * t, fy * t
+
+
+def _py_batch(x, A, SA, B, SB, G, kind, model, f):
+    """f at every point, in parallel chunks."""
+    m = x.shape[0]
+    n = A.shape[0]
+    chunk = 256
+    for c in _prange((m + chunk - 1) // chunk):
+        kx, ky, ic, r = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        X, D, T, lam = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        for p in range(c * chunk, min(m, (c + 1) * chunk)):
+            fx, fy = _nb_point(x[p, 0], x[p, 1], A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+            f[p, 0] = fx
+            f[p, 1] = fy
+
+
+def _py_z2(fx, fy, yx, yy, sy):
+    """|f - y|^2 / ((1-|f|^2)(1-|y|^2)) = sinh^2(d(f, y) / 2); inf off the disk or undefined."""
+    sf = _nb_om2(fx, fy)
+    if not (sf > 0.0):
+        return np.inf
+    dx, dy = fx - yx, fy - yy
+    return (dx * dx + dy * dy) / (sf * sy)
+
+
+def _py_newton(y, x0, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
+               x, z2, it, status):
+    """Newton's method of _newton_numpy, one point at a time, in parallel chunks.
+
+    status: 0 converged, 1 bad start, 2 stalled, 3 out of iterations.
+    """
+    m = y.shape[0]
+    n = A.shape[0]
+    chunk = 64
+    for c in _prange((m + chunk - 1) // chunk):
+        kx, ky, ic, r = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        X, D, T, lam = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        for p in range(c * chunk, min(m, (c + 1) * chunk)):
+            yx, yy = y[p, 0], y[p, 1]
+            sy = _nb_om2(yx, yy)
+            xx, xy = x0[p, 0], x0[p, 1]
+            it[p] = 0
+            if not (np.isfinite(xx) and np.isfinite(xy) and _nb_om2(xx, xy) > 0.0):
+                status[p] = 1
+                z2[p] = np.inf
+                x[p, 0], x[p, 1] = xx, xy
+                continue
+            fx, fy = _nb_point(xx, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+            zz = _nb_z2(fx, fy, yx, yy, sy)
+            st = 0
+            if not zz < np.inf:
+                st = 1
+            have_j = False
+            j00 = j01 = j10 = j11 = 0.0
+            while st == 0 and zz > z2tol:
+                if it[p] >= maxit:
+                    st = 3
+                    break
+                fresh = False
+                if not (have_j and zz <= z2reuse):
+                    h = DEFORM_FD_STEP * _nb_om2(xx, xy)
+                    gx, gy = _nb_point(xx + h, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+                    j00, j10 = (gx - fx) / h, (gy - fy) / h
+                    gx, gy = _nb_point(xx, xy + h, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+                    j01, j11 = (gx - fx) / h, (gy - fy) / h
+                    have_j = True
+                    fresh = True
+                it[p] += 1
+                rx, ry = yx - fx, yy - fy
+                det = j00 * j11 - j01 * j10
+                sx = (j11 * rx - j01 * ry) / det
+                sy_ = (j00 * ry - j10 * rx) / det
+                t = 1.0
+                ok = False
+                if np.isfinite(sx) and np.isfinite(sy_):
+                    for _h in range(maxhalv):
+                        nx, ny = xx + t * sx, xy + t * sy_
+                        if _nb_om2(nx, ny) > 0.0:
+                            gx, gy = _nb_point(nx, ny, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+                            zn = _nb_z2(gx, gy, yx, yy, sy)
+                            if zn < zz:
+                                xx, xy, fx, fy, zz = nx, ny, gx, gy, zn
+                                ok = True
+                                break
+                        t *= 0.5
+                if not ok:
+                    if fresh:
+                        st = 2
+                    else:
+                        have_j = False               # retry with a fresh Jacobian
+            x[p, 0], x[p, 1] = xx, xy
+            z2[p] = zz
+            status[p] = st
+
+
+def _py_in_polygon(k, K, out):
+    """Crossing-number test of planar points ``k`` against the polygon ``K``, boundary included."""
+    m = k.shape[0]
+    n = K.shape[0]
+    for p in _prange(m):
+        px, py = k[p, 0], k[p, 1]
+        inside = False
+        edge = False
+        for i in range(n):
+            j = i + 1
+            if j == n:
+                j = 0
+            ax, ay, bx, by = K[i, 0], K[i, 1], K[j, 0], K[j, 1]
+            ex, ey = bx - ax, by - ay
+            cross = ex * (py - ay) - ey * (px - ax)
+            along = ex * (px - ax) + ey * (py - ay)
+            le2 = ex * ex + ey * ey
+            if abs(cross) <= _EDGE_REL * le2 and along >= 0.0 and along <= le2:
+                edge = True
+            if (ay > py) != (by > py):
+                if px < ax + (py - ay) * ex / ey:
+                    inside = not inside
+        out[p] = inside or edge
+
+
+def _in_polygon_numpy(k, K):
+    px, py = k[:, 0], k[:, 1]
+    inside = np.zeros(len(k), dtype=bool)
+    edge = np.zeros(len(k), dtype=bool)
+    n = len(K)
+    for i in range(n):  # a loop over the polygon's edges, all points at once
+        ax, ay = K[i]
+        bx, by = K[(i + 1) % n]
+        ex, ey = bx - ax, by - ay
+        cross = ex * (py - ay) - ey * (px - ax)
+        along = ex * (px - ax) + ey * (py - ay)
+        le2 = ex * ex + ey * ey
+        edge |= (np.abs(cross) <= _EDGE_REL * le2) & (along >= 0.0) & (along <= le2)
+        straddle = (ay > py) != (by > py)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xint = ax + (py - ay) * ex / ey
+        inside ^= straddle & (px < xint)
+    return inside | edge
+
+
+#: A point is on a (Klein) edge of the target cage when its distance to the
+#: edge's line is at most this times the edge's length.
+_EDGE_REL = 1e-13
+
+
+def _build_numba():
+    global _nb_om2, _nb_point, _nb_z2, _prange
+    import numba
+
+    opts = dict(cache=True, error_model="numpy", nogil=True)
+    _prange = numba.prange
+    _nb_om2 = numba.njit(**opts)(_py_om2)
+    _nb_point = numba.njit(**opts)(_py_point)
+    _nb_z2 = numba.njit(**opts)(_py_z2)
+    return (numba.njit(parallel=True, **opts)(_py_batch),
+            numba.njit(parallel=True, **opts)(_py_newton),
+            numba.njit(parallel=True, **opts)(_py_in_polygon))
+
+
+def _numba_kernels():
+    """The compiled kernels, or None without numba (imported on first use only)."""
+    global _NUMBA
+    if _NUMBA is None:
+        try:
+            _NUMBA = _build_numba()
+        except ImportError:
+            _NUMBA = False
+    return _NUMBA or None
+
+
+def _backend():
+    if _BACKEND == "numpy":
+        return None
+    kernels = _numba_kernels()
+    if kernels is None and _BACKEND == "numba":
+        raise RuntimeError("the numba backend was requested but numba is not installed "
+                           "(pip install 'hyperbary[fast]')")
+    return kernels
+
+
+def _evaluate(x, cage):
+    """f at disk points ``x (m, 2)``; NaN where undefined (the image may leave the disk)."""
+    x = np.ascontiguousarray(x, dtype=np.float64)
+    kernels = _backend()
+    if kernels is None:
+        return _eval_numpy(x, cage)
+    f = np.empty((len(x), 2))
+    if len(x):
+        kernels[0](x, cage.A, cage.SA, cage.B, cage.SB, cage.G, cage.kind, cage.model, f)
+    return f
+
+
+# --------------------------------------------------------------------------
+# Newton's method
+
+def _z2(f, y, sy):
+    """sinh^2(d(f, y) / 2) = |f - y|^2 / ((1-|f|^2)(1-|y|^2)); inf where f is undefined or off the disk."""
+    sf = one_minus_norm2(f)
+    with np.errstate(invalid="ignore"):
+        good = sf > 0.0
+        d = f - y
+        z = (d[:, 0] ** 2 + d[:, 1] ** 2) / np.where(good, sf * sy, 1.0)
+    return np.where(good, z, np.inf)
+
+
+def _z2_thresholds(tol):
+    return np.sinh(0.5 * tol) ** 2, np.sinh(0.5 * DEFORM_JAC_REUSE) ** 2
+
+
+def _newton(y, x0, cage, tol=DEFORM_INVERSE_TOL):
+    """Solve f(x) = y for all points, from the starts ``x0``.
+
+    Newton's method with the Jacobian by forward differences, reused while
+    the residual is below DEFORM_JAC_REUSE (recomputed if a reused one fails
+    to give a decrease); each step is halved until the residual decreases.
+
+    Returns ``x`` (NaN where it failed), converged mask, iterations, residual
+    (the hyperbolic distance ``d(f(x), y)``).
+    """
+    y = np.ascontiguousarray(y, dtype=np.float64)
+    x0 = np.ascontiguousarray(x0, dtype=np.float64)
+    z2tol, z2reuse = _z2_thresholds(tol)
+    kernels = _backend()
+    m = len(y)
+    if kernels is None:
+        x, z2, it, status = _newton_numpy(y, x0, cage, z2tol, z2reuse)
+    else:
+        x, z2, it, status = np.empty((m, 2)), np.empty(m), np.empty(m, np.int64), np.empty(m, np.int64)
+        if m:
+            kernels[1](y, x0, cage.A, cage.SA, cage.B, cage.SB, cage.G, cage.kind, cage.model,
+                       z2tol, z2reuse, DEFORM_MAX_NEWTON_STEPS, DEFORM_MAX_HALVINGS, x, z2, it, status)
+    converged = status == 0
+    x[~converged] = np.nan
+    return x, converged, it, 2.0 * np.arcsinh(np.sqrt(z2))
+
+
+def _jacobian_numpy(x, f, cage):
+    h = DEFORM_FD_STEP * one_minus_norm2(x)
+    J = np.empty((len(x), 2, 2))
+    for k in range(2):  # the two coordinate directions
+        xh = x.copy()
+        xh[:, k] += h
+        J[:, :, k] = (_eval_numpy(xh, cage) - f) / h[:, None]
+    return J
+
+
+def _newton_numpy(y, x0, cage, z2tol, z2reuse):
+    """The algorithm of _py_newton, vectorized over the points (a loop over iterations)."""
+    m = len(y)
+    sy = one_minus_norm2(y)
+    x = x0.copy()
+    it = np.zeros(m, dtype=np.int64)
+    status = np.zeros(m, dtype=np.int64)
+    z2 = np.full(m, np.inf)
+    f = np.full((m, 2), np.nan)
+    J = np.zeros((m, 2, 2))
+    have_j = np.zeros(m, dtype=bool)
+    good = np.isfinite(x).all(axis=1)
+    good[good] = one_minus_norm2(x[good]) > 0.0
+    gi = np.flatnonzero(good)
+    f[gi] = _eval_numpy(x[gi], cage)
+    z2[gi] = _z2(f[gi], y[gi], sy[gi])
+    status[~np.isfinite(z2)] = 1
+    active = np.flatnonzero((status == 0) & (z2 > z2tol))
+    while len(active):  # a loop over iterations, all points at once
+        out = it[active] >= DEFORM_MAX_NEWTON_STEPS
+        status[active[out]] = 3
+        active = active[~out]
+        if not len(active):
+            break
+        fresh = ~(have_j[active] & (z2[active] <= z2reuse))
+        fi = active[fresh]
+        if len(fi):
+            J[fi] = _jacobian_numpy(x[fi], f[fi], cage)
+            have_j[fi] = True
+        it[active] += 1
+        ra = y[active] - f[active]
+        Ja = J[active]
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            det = Ja[:, 0, 0] * Ja[:, 1, 1] - Ja[:, 0, 1] * Ja[:, 1, 0]
+            step = np.stack([(Ja[:, 1, 1] * ra[:, 0] - Ja[:, 0, 1] * ra[:, 1]) / det,
+                             (Ja[:, 0, 0] * ra[:, 1] - Ja[:, 1, 0] * ra[:, 0]) / det], axis=1)
+        t = np.ones(len(active))
+        ok = np.zeros(len(active), dtype=bool)
+        pending = np.flatnonzero(np.isfinite(step).all(axis=1))
+        for _h in range(DEFORM_MAX_HALVINGS):  # step halving, on the points not yet improved
+            if not len(pending):
+                break
+            pts = active[pending]
+            xs = x[pts] + t[pending, None] * step[pending]
+            zs = np.full(len(pending), np.inf)
+            fs = np.full((len(pending), 2), np.nan)
+            inside = one_minus_norm2(xs) > 0.0
+            if inside.any():
+                fs[inside] = _eval_numpy(xs[inside], cage)
+                zs[inside] = _z2(fs[inside], y[pts[inside]], sy[pts[inside]])
+            better = zs < z2[pts]
+            b = pts[better]
+            x[b], f[b], z2[b] = xs[better], fs[better], zs[better]
+            ok[pending[better]] = True
+            pending = pending[~better]
+            t[pending] *= 0.5
+        stalled = ~ok & fresh
+        status[active[stalled]] = 2
+        have_j[active[~ok & ~fresh]] = False          # retry with a fresh Jacobian
+        active = active[~stalled & (z2[active] > z2tol)]
+    return x, z2, it, status
+
+
+# --------------------------------------------------------------------------
+# public API
+
+@dataclass(frozen=True)
+class InverseReport:
+    """What :meth:`CageDeformation.inverse` (or :func:`warp_image`) could invert.
+
+    Attributes (arrays of the points' leading shape)
+    ----------
+    converged : ndarray of bool
+        Newton's method reached ``d(f(x), y) <= 1e-10`` (hyperbolic distance).
+    outside : ndarray of bool
+        The point is outside the target cage ``Q`` (or, for an image, outside
+        the disk): not attempted.
+    iterations : ndarray of int
+        Newton iterations used (0 where the start already solved it).
+    residual : ndarray of float
+        ``d(f(x), y)`` at the last iterate (inf where ``f`` was undefined).
+    """
+
+    converged: np.ndarray
+    outside: np.ndarray
+    iterations: np.ndarray
+    residual: np.ndarray
+
+    @property
+    def n_points(self):
+        return int(self.converged.size)
+
+    @property
+    def n_outside(self):
+        return int(np.count_nonzero(self.outside))
+
+    @property
+    def n_failed(self):
+        """Points inside ``Q`` that could not be inverted."""
+        return int(np.count_nonzero(~self.converged & ~self.outside))
+
+    @property
+    def max_iterations(self):
+        return int(self.iterations[self.converged].max(initial=0))
+
+    @property
+    def max_residual(self):
+        return float(self.residual[self.converged].max(initial=0.0))
+
+    def summary(self):
+        """One line: counts, iterations, largest residual."""
+        inside = self.n_points - self.n_outside
+        return (f"{inside} point(s) inside the target cage: {inside - self.n_failed} inverted "
+                f"(Newton <= {self.max_iterations} iterations, largest residual "
+                f"{self.max_residual:.1e} in the disk metric), {self.n_failed} not invertible; "
+                f"{self.n_outside} outside")
+
+
+class CageDeformation:
+    """The cage deformation ``f`` taking the source cage ``P`` to the target cage ``Q``.
+
+    Parameters
+    ----------
+    source, target : array_like, shape (n, 2)
+        Simple geodesic polygons of the Poincare disk with the same ``n >= 3``
+        (pixel coordinates: convert with :func:`disk_from_pixels`).
+        Wachspress and discrete harmonic coordinates need both convex.
+    kind : {"mean_value", "wachspress", "discrete_harmonic"}
+    model : {"poincare", "hyperboloid"}
+        ``"poincare"``: ``f(u) = sum_i phi_i(u; P) q_i`` (the paper's map).
+        ``"hyperboloid"``: ``f(v) = normalize(sum_i lambda_i(v; P) Q~_i)`` on
+        H^2, isometry-equivariant (see the module docstring).  Points are
+        disk points in both.
+
+    Calling it on points ``(..., 2)`` returns their images ``(..., 2)``;
+    NaN where ``f`` is undefined: outside ``P`` for Wachspress and discrete
+    harmonic, and where the image would leave the disk (possible only where
+    the coordinates are negative, outside ``P`` or outside its kernel).  A
+    mesh of the disk is deformed by calling it on its vertices.
+
+    Raises
+    ------
+    ValueError
+        Cages of different lengths, fewer than 3 vertices, vertices on or
+        outside the unit circle, repeated vertices, self-intersecting (or,
+        for Wachspress / discrete harmonic, non-convex) cages, unknown
+        ``kind`` or ``model``.
+
+    Examples
+    --------
+    >>> P = 0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]])
+    >>> Q = np.array([[0.6, 0.1], [0.0, 0.4], [-0.5, 0.0], [0.0, -0.5]])
+    >>> f = CageDeformation(P, Q)
+    >>> bool(np.allclose(f(P), Q))
+    True
+    >>> x = f.inverse(f([[0.1, 0.05]]))
+    >>> x.round(10) + 0.0
+    array([[0.1 , 0.05]])
+    """
+
+    def __init__(self, source, target, kind="mean_value", model="poincare"):
+        self.kind = check_choice(kind, "kind", KINDS)
+        self.model = check_choice(model, "model", DEFORM_MODELS)
+        convex = kind != "mean_value"
+        P, SP = check_polygon(source, "poincare", convex=convex, name="source")
+        Q, SQ = check_polygon(target, "poincare", convex=convex, name="target")
+        if len(P) != len(Q):
+            raise ValueError(f"source and target must have the same number of vertices; "
+                             f"got {len(P)} (source) and {len(Q)} (target)")
+        P, Q = P.copy(), Q.copy()
+        for a in (P, Q, SP, SQ):
+            a.setflags(write=False)
+        self.source, self.target = P, Q
+        self._SP, self._SQ = SP, SQ
+        self._forward = _Cage.make(P, SP, Q, SQ, kind, model)
+        self._backward = _Cage.make(Q, SQ, P, SP, kind, model)
+        # Klein images of Q for the containment test (geodesic edges are chords)
+        self._klein_target = 2.0 * Q / (2.0 - SQ)[:, None]
+
+    def __repr__(self):
+        return (f"CageDeformation(n={len(self.source)}, kind={self.kind!r}, model={self.model!r})")
+
+    def __call__(self, points):
+        """Images ``f(points)``, shape ``(..., 2)``, from :func:`hyperbary.barycentric_coordinates`."""
+        u = as_model_points(points, "points", "poincare")
+        lead = u.shape[:-1]
+        u = u.reshape(-1, 2)
+        s = one_minus_norm2(u)
+        if self.model == "poincare":
+            phi = barycentric_coordinates(u, self.source, kind=self.kind, model="poincare")
+            f = phi @ self.target
+        else:
+            X = np.concatenate([2.0 * u / s[:, None], ((2.0 - s) / s)[:, None]], axis=1)
+            Pt = np.concatenate([2.0 * self.source / self._SP[:, None],
+                                 ((2.0 - self._SP) / self._SP)[:, None]], axis=1)
+            lam = barycentric_coordinates(X, Pt, kind=self.kind, model="hyperboloid")
+            f = _combine_numpy(lam, s, self._forward)
+        with np.errstate(invalid="ignore"):
+            off = ~(one_minus_norm2(f) > 0.0)
+        f[off] = np.nan
+        return f.reshape(lead + (2,))
+
+    def contains_target(self, points):
+        """Whether disk points ``(..., 2)`` lie in the target cage ``Q`` (boundary included).
+
+        Returns
+        -------
+        ndarray of bool, shape (...)
+        """
+        u = as_model_points(points, "points", "poincare")
+        return self._in_target(u.reshape(-1, 2)).reshape(u.shape[:-1])
+
+    def _in_target(self, u):
+        """Whether disk points ``u (m, 2)`` are in Q: crossing number on the Klein
+        images (geodesic edges are chords), boundary included."""
+        u = np.ascontiguousarray(u, dtype=np.float64)
+        s = one_minus_norm2(u)
+        k = 2.0 * u / (2.0 - s)[:, None]
+        out = np.empty(len(u), dtype=bool)
+        kernels = _backend()
+        if kernels is None:
+            out[:] = _in_polygon_numpy(k, self._klein_target)
+        elif len(u):
+            kernels[2](k, self._klein_target, out)
+        return out
+
+    def inverse(self, points, errors="raise", full_output=False):
+        """The exact inverse ``f^-1`` on the target cage ``Q``.
+
+        Newton's method on ``f`` (Jacobian by forward differences, with
+        backtracking so that every step decreases the residual), started from
+        the backward map ``sum_i phi_i(y; Q) p_i`` (its hyperboloid analogue
+        for ``model="hyperboloid"``), until ``d(f(x), y) <= 1e-10`` in the
+        disk's hyperbolic metric.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 2)
+            Disk points ``y``.
+        errors : {"raise", "nan"}
+            What to do with points that cannot be inverted (outside ``Q``,
+            or where Newton's method does not converge): raise a ValueError
+            saying how many, or return NaN for them.
+        full_output : bool
+            Also return an :class:`InverseReport`.
+
+        Returns
+        -------
+        x : ndarray, shape (..., 2)
+            ``f(x) = y``.
+        report : InverseReport
+            Only with ``full_output``.
+
+        Examples
+        --------
+        >>> P = 0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]])
+        >>> f = CageDeformation(P, 1.2 * P, model="hyperboloid")
+        >>> x, rep = f.inverse([[0.0, 0.0], [0.9, 0.0]], errors="nan", full_output=True)
+        >>> x.round(12) + 0.0
+        array([[ 0.,  0.],
+               [nan, nan]])
+        >>> rep.outside
+        array([False,  True])
+        """
+        check_choice(errors, "errors", ("raise", "nan"))
+        y = as_model_points(points, "points", "poincare")
+        lead = y.shape[:-1]
+        x, rep = self._inverse_flat(y.reshape(-1, 2))
+        if errors == "raise" and not rep.converged.all():
+            raise ValueError(
+                f"points: {rep.n_points - int(rep.converged.sum())} of {rep.n_points} point(s) cannot be "
+                f"inverted ({rep.n_outside} outside the target cage, {rep.n_failed} where Newton's method "
+                f"did not converge); pass errors='nan' to get NaN there")
+        x = x.reshape(lead + (2,))
+        if not full_output:
+            return x
+        return x, InverseReport(*(a.reshape(lead) for a in
+                                  (rep.converged, rep.outside, rep.iterations, rep.residual)))
+
+    def _inverse_flat(self, y):
+        m = len(y)
+        inq = self._in_target(y)
+        idx = np.flatnonzero(inq)
+        x = np.full((m, 2), np.nan)
+        conv = np.zeros(m, dtype=bool)
+        it = np.zeros(m, dtype=np.int64)
+        res = np.full(m, np.nan)
+        if len(idx):
+            yq = y[idx]
+            x0 = _evaluate(yq, self._backward)
+            x[idx], conv[idx], it[idx], res[idx] = _newton(yq, x0, self._forward)
+        return x, InverseReport(conv, ~inq, it, res)
+
+
+def interpolated_cages(source, target, t):
+    """Cages between ``source`` and ``target``: each vertex moves along its geodesic.
+
+    Parameters
+    ----------
+    source, target : array_like, shape (n, 2)
+    t : array_like, shape (k,)
+        Fractions of the hyperbolic length (0 gives ``source``, 1 ``target``).
+
+    Returns
+    -------
+    ndarray, shape (k, n, 2)
+
+    Examples
+    --------
+    >>> interpolated_cages([[0, 0], [0.5, 0], [0, 0.5]], [[0, 0], [0.5, 0], [0, -0.5]], [0.5])[0].round(12) + 0.0
+    array([[0. , 0. ],
+           [0.5, 0. ],
+           [0. , 0. ]])
+    """
+    P = as_model_points(source, "source", "poincare")
+    Q = as_model_points(target, "target", "poincare")
+    if P.shape != Q.shape or P.ndim != 2:
+        raise ValueError(f"source and target must both have shape (n, 2); got {P.shape} and {Q.shape}")
+    tt = as_float_array(t, "t", ndim=1)
+    return geodesic(P[None], Q[None], tt[:, None])
+
+
+# --------------------------------------------------------------------------
+# images
+
+def disk_from_pixels(points, shape):
+    """Disk coordinates of pixel coordinates ``(col, row)`` of an image of ``shape``.
+
+    ``(col, row) = (0, 0)`` is the centre of the top-left pixel; see the
+    module docstring for the convention.
+
+    Parameters
+    ----------
+    points : array_like, shape (..., 2)
+        ``(col, row)`` pairs (fractional values allowed).
+    shape : tuple
+        The image's shape ``(H, W, ...)``.
+
+    Returns
+    -------
+    ndarray, shape (..., 2)
+
+    Examples
+    --------
+    >>> disk_from_pixels([[0, 0], [99.5, 99.5]], (200, 200))
+    array([[-0.995,  0.995],
+           [ 0.   ,  0.   ]])
+    """
+    H, W = _image_size(shape)
+    p = as_float_array(points, "points", last_dim=2)
+    return np.stack([(2.0 * p[..., 0] + 1.0) / W - 1.0, 1.0 - (2.0 * p[..., 1] + 1.0) / H], axis=-1)
+
+
+def pixels_from_disk(points, shape):
+    """Pixel coordinates ``(col, row)`` of disk points; inverse of :func:`disk_from_pixels`.
+
+    Examples
+    --------
+    >>> pixels_from_disk([[0.0, 0.0], [-0.995, 0.995]], (200, 200)).round(12) + 0.0
+    array([[99.5, 99.5],
+           [ 0. ,  0. ]])
+    """
+    H, W = _image_size(shape)
+    u = as_float_array(points, "points", last_dim=2)
+    return np.stack([((u[..., 0] + 1.0) * W - 1.0) * 0.5, ((1.0 - u[..., 1]) * H - 1.0) * 0.5], axis=-1)
+
+
+def _image_size(shape):
+    try:
+        H, W = (int(v) for v in tuple(shape)[:2])
+    except (TypeError, ValueError):
+        raise ValueError(f"shape must be an image shape (H, W, ...); got {shape!r}") from None
+    if H < 1 or W < 1:
+        raise ValueError(f"shape must have H, W >= 1; got {shape!r}")
+    return H, W
+
+
+def _pixel_centres(H, W):
+    x = (2.0 * np.arange(W) + 1.0) / W - 1.0
+    y = 1.0 - (2.0 * np.arange(H) + 1.0) / H
+    return np.stack(np.broadcast_arrays(x[None, :], y[:, None]), axis=-1)
+
+
+def _check_image(image):
+    if not isinstance(image, np.ndarray):
+        raise ValueError(f"image must be a NumPy array of shape (H, W) or (H, W, C); got {type(image).__name__}")
+    if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (1, 2, 3, 4)):
+        raise ValueError(f"image must have shape (H, W) (gray) or (H, W, C) with C in 1 (gray), "
+                         f"2 (gray + alpha), 3 (RGB), 4 (RGBA); got shape {image.shape}")
+    if image.shape[0] < 2 or image.shape[1] < 2:
+        raise ValueError(f"image must be at least 2 x 2 pixels; got shape {image.shape}")
+    if image.dtype.type not in _IMAGE_DTYPES:
+        raise ValueError(f"image must have dtype uint8, uint16, float16, float32 or float64; got {image.dtype}")
+    if image.dtype.kind == "f" and not np.all(np.isfinite(image)):
+        raise ValueError("image contains NaN or infinite values")
+    return image if image.ndim == 3 else image[:, :, None]
+
+
+def _opaque(dtype):
+    return np.iinfo(dtype).max if np.issubdtype(dtype, np.integer) else 1.0
+
+
+def warp_image(image, source, target, kind="mean_value", model="poincare", outside="keep",
+               full_output=False):
+    """The image deformed by the cage deformation from ``source`` to ``target``.
+
+    The image is placed on the disk's bounding square ``[-1, 1]^2`` with y up
+    (module docstring).  Each output pixel whose centre ``y`` lies inside the
+    target cage takes the colour of the input at ``f^-1(y)``
+    (:meth:`CageDeformation.inverse`, converged to 1e-10 in the disk metric),
+    sampled bilinearly: the result is the image of the exact map ``f``.
+
+    Parameters
+    ----------
+    image : ndarray, shape (H, W) or (H, W, C), C in {1, 2, 3, 4}
+        Gray, gray + alpha, RGB or RGBA; dtype uint8, uint16 or float.
+    source, target : array_like, shape (n, 2)
+        Disk coordinates (for pixel coordinates use :func:`disk_from_pixels`).
+    kind, model
+        As in :class:`CageDeformation`.
+    outside : {"keep", "transparent"}
+        Pixels outside the target cage (and those inside it that cannot be
+        inverted) keep their input colour, or become transparent: an alpha
+        channel is then added if the image has none (gray -> gray + alpha,
+        RGB -> RGBA), and inverted pixels are opaque unless the input's alpha
+        says otherwise.
+    full_output : bool
+        Also return an :class:`InverseReport` over the pixels, shape (H, W).
+
+    Returns
+    -------
+    ndarray
+        Same dtype as ``image``; same shape, except for the alpha channel
+        added by ``outside="transparent"``.  A :class:`NotInvertibleWarning`
+        is issued if pixels inside the target cage could not be inverted.
+
+    Examples
+    --------
+    >>> img = np.zeros((32, 32), dtype=np.uint8); img[:, 16:] = 200
+    >>> P = 0.6 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]])
+    >>> out = warp_image(img, P, P + [0.15, 0.0])
+    >>> out.shape, out.dtype
+    ((32, 32), dtype('uint8'))
+    >>> img[16, 14:20]
+    array([  0,   0, 200, 200, 200, 200], dtype=uint8)
+    >>> out[16, 14:20]                          # the edge moved right by ~1.3 pixels
+    array([  0,   0,   0,  47, 200, 200], dtype=uint8)
+    """
+    from scipy.ndimage import map_coordinates
+
+    img = _check_image(image)
+    outside = check_choice(outside, "outside", OUTSIDE_CHOICES)
+    f = CageDeformation(source, target, kind=kind, model=model)
+    H, W, C = img.shape
+    y = _pixel_centres(H, W).reshape(-1, 2)
+    in_disk = one_minus_norm2(y) > 0.0
+    idx = np.flatnonzero(in_disk)
+    x_d, rep_d = f._inverse_flat(y[idx])
+    ok = idx[rep_d.converged]
+    x = x_d[rep_d.converged]
+    coords = np.stack([((1.0 - x[:, 1]) * H - 1.0) * 0.5, ((x[:, 0] + 1.0) * W - 1.0) * 0.5])
+
+    alpha_in = C in (2, 4)
+    add_alpha = outside == "transparent" and not alpha_in
+    Cout = C + 1 if add_alpha else C
+    if outside == "keep":
+        out = img.copy()
+    else:
+        out = np.zeros((H, W, Cout), dtype=img.dtype)
+    flat = out.reshape(-1, Cout)
+    integer = np.issubdtype(img.dtype, np.integer)
+    hi = _opaque(img.dtype)
+    for c in range(C):  # a loop over the channels
+        v = map_coordinates(img[:, :, c], coords, order=1, mode="nearest", output=np.float64)
+        if integer:
+            v = np.clip(np.rint(v), 0, hi)   # bilinear stays in range; this only guards rounding
+        flat[ok, c] = v.astype(img.dtype)
+    if add_alpha:
+        flat[ok, C] = hi
+
+    if image.ndim == 2 and Cout == 1:
+        out = out[:, :, 0]
+    n_failed = rep_d.n_failed
+    if n_failed:
+        warnings.warn(NotInvertibleWarning(
+            f"{n_failed} pixel(s) inside the target cage could not be inverted and were treated as outside"),
+            stacklevel=2)
+    if not full_output:
+        return out
+    conv = np.zeros(H * W, dtype=bool)
+    outs = np.ones(H * W, dtype=bool)
+    it = np.zeros(H * W, dtype=np.int64)
+    res = np.full(H * W, np.nan)
+    conv[idx], outs[idx], it[idx], res[idx] = rep_d.converged, rep_d.outside, rep_d.iterations, rep_d.residual
+    return out, InverseReport(conv.reshape(H, W), outs.reshape(H, W), it.reshape(H, W), res.reshape(H, W))
+
+
+# --------------------------------------------------------------------------
+# built-in picture and cages (CLI, demo)
+
+def example_cages():
+    """The built-in source and target cages of ``hyperbary deform``: a Fig. 7-like octagon pair.
+
+    The source is a regular geodesic octagon; the target pulls two vertices
+    outwards, pushes two in and twists the rest, so the deformation is easy
+    to see on :func:`checkerboard_image`.
+
+    Returns
+    -------
+    source, target : ndarray, shape (8, 2)
+
+    Examples
+    --------
+    >>> P, Q = example_cages()
+    >>> P.shape, Q.shape
+    ((8, 2), (8, 2))
+    """
+    t = np.arange(8) * (np.pi / 4) + np.pi / 8
+    P = 0.72 * np.c_[np.cos(t), np.sin(t)]
+    r = np.array([0.90, 0.62, 0.80, 0.55, 0.88, 0.70, 0.60, 0.78])
+    tq = t + np.array([0.20, -0.05, 0.15, 0.0, -0.20, 0.10, 0.0, -0.15])
+    Q = r[:, None] * np.c_[np.cos(tq), np.sin(tq)]
+    return P, Q
+
+
+def checkerboard_image(size=512):
+    """The built-in picture: a hyperbolic checkerboard with a face drawn on it.
+
+    The squares are cells of Fermi coordinates about the horizontal diameter
+    (arc length along it, and signed distance from it, in steps of 0.5), so
+    they shrink towards the rim as hyperbolic squares do; the face is a
+    disk of Euclidean radius 0.42 around the centre.  Outside the unit disk
+    the picture is white.
+
+    Parameters
+    ----------
+    size : int
+        Width and height in pixels (>= 8).
+
+    Returns
+    -------
+    ndarray, shape (size, size, 3), dtype uint8
+
+    Examples
+    --------
+    >>> img = checkerboard_image(64)
+    >>> img.shape, img.dtype
+    ((64, 64, 3), dtype('uint8'))
+    """
+    from ._validate import check_int
+
+    size = check_int(size, "size", minimum=8)
+    ss = 2                                           # 2 x 2 supersampling
+    u = _pixel_centres(size * ss, size * ss)
+    s = one_minus_norm2(u)
+    rgb = np.ones(u.shape[:2] + (3,))
+    inside = s > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        X, Y, Z = 2 * u[..., 0] / s, 2 * u[..., 1] / s, (2 - s) / s
+        a = np.arctanh(X / Z)                         # along the diameter
+        b = np.arcsinh(Y)                             # distance from it
+    step = 0.5
+    parity = ((np.floor(a / step) + np.floor(b / step)) % 2 == 0)[..., None]
+    light, dark = np.array([0.93, 0.90, 0.82]), np.array([0.35, 0.47, 0.62])
+    # near the rim the squares get smaller than a pixel: fade them to their mean
+    cell_px = step * 0.5 * np.where(inside, s, 0.0) * 0.5 * size    # ds_euclid = ds_hyp (1 - |u|^2) / 2
+    fade = np.clip((cell_px - 1.0) / 2.0, 0.0, 1.0)[..., None]
+    board = np.where(parity, light, dark) * fade + 0.5 * (light + dark) * (1.0 - fade)
+    rgb[inside] = board[inside]
+    # the face
+    c = u - np.array([0.0, 0.02])
+    rc = np.hypot(c[..., 0], c[..., 1])
+    ang = np.arctan2(c[..., 1], c[..., 0])
+    rgb[rc < 0.42] = (0.98, 0.80, 0.20)
+    rgb[(rc >= 0.40) & (rc < 0.44)] = (0.25, 0.12, 0.05)
+    for ex in (-0.15, 0.15):  # two eyes
+        rgb[np.hypot(u[..., 0] - ex, u[..., 1] - 0.17) < 0.065] = (0.10, 0.10, 0.12)
+        rgb[np.hypot(u[..., 0] - ex + 0.02, u[..., 1] - 0.19) < 0.02] = (1.0, 1.0, 1.0)
+    smile = (rc > 0.20) & (rc < 0.27) & (ang < -0.35) & (ang > -np.pi + 0.35)
+    rgb[smile] = (0.75, 0.10, 0.15)
+    rgb[np.hypot(u[..., 0], u[..., 1] + 0.01) < 0.04] = (0.90, 0.45, 0.15)   # nose
+    rgb[~inside] = 1.0
+    rgb = rgb.reshape(size, ss, size, ss, 3).mean(axis=(1, 3))
+    return np.rint(rgb * 255).astype(np.uint8)
