@@ -179,7 +179,10 @@ def test_inverse_backends_agree(rng):
         finally:
             D._BACKEND = "auto"
     (xa, ra), (xb, rb) = out["numpy"], out["numba"]
-    np.testing.assert_array_equal(ra.iterations, rb.iterations)
+    # the same algorithm on f's that agree to ~1e-15: the same iteration counts, except
+    # possibly where a residual lands within rounding of the tolerance
+    assert (ra.iterations == rb.iterations).mean() > 0.995
+    assert ra.converged.all() and rb.converged.all()
     assert hb.distance(xa, xb).max() < 1e-12
 
 
