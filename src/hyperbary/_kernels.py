@@ -14,7 +14,7 @@ import os
 
 import numpy as np
 
-from ._tolerances import MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from ._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
 
 __all__ = ["available", "coordinates_kernel", "KIND_ID", "MODEL_ID"]
 
@@ -37,21 +37,71 @@ def available():
 _BLOCK = 512
 
 
-def _coordinates_kernel_py(u, s, Z, S, kind, model, out):
-    m, n = u.shape[0], Z.shape[0]
+def _one_minus_norm2_py(x, y):
+    """1 - x^2 - y^2 with exactly split squares (as _validate.one_minus_norm2)."""
+    ax, ay = abs(x), abs(y)
+    big, small = max(ax, ay), min(ax, ay)
+    pb = big * big
+    c = 134217729.0 * big
+    hi = c - (c - big)
+    lo = big - hi
+    eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
+    ps = small * small
+    c = 134217729.0 * small
+    hi = c - (c - small)
+    lo = small - hi
+    es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
+    return ((1.0 - pb) - ps) - (eb + es)
+
+
+def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
+    """Coordinates of raw model points ``pts (m, d)``; ``flags[i]`` is set to 1 for
+    a non-finite point, 2 for one outside the model's domain, 3 below the
+    hyperboloid's upper sheet (the caller raises)."""
+    m, n = pts.shape[0], Z.shape[0]
     nblocks = (m + _BLOCK - 1) // _BLOCK
     for b in _prange(nblocks):
         kx = np.empty(n)
         ky = np.empty(n)
-        sw = np.empty(n)
+        cc = np.empty(n)
         r = np.empty(n)
         X = np.empty(n)
         D = np.empty(n)
         w = np.empty(n)
         T = np.empty(n)
         for i in range(b * _BLOCK, min(m, (b + 1) * _BLOCK)):
-            ux, uy = u[i, 0], u[i, 1]
-            si = s[i]
+            flag = 0
+            si = 1.0
+            if model == 1:
+                x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
+                if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+                    flag = 1
+                elif z <= 0.0:
+                    flag = 3
+                elif abs(x * x + y * y - z * z + 1.0) > HYPERBOLOID_TOL * (1.0 + z * z):
+                    flag = 2
+                zp1 = 1.0 + z
+                ux, uy, si = x / zp1, y / zp1, 2.0 / zp1
+            else:
+                x, y = pts[i, 0], pts[i, 1]
+                if not (np.isfinite(x) and np.isfinite(y)):
+                    flag = 1
+                ux, uy = x, y
+                if model == 2:
+                    si = _one_minus_norm2(x, y)
+                    if flag == 0 and not si > 0.0:
+                        flag = 2
+                elif model == 3:
+                    q2 = _one_minus_norm2(x, y)
+                    if flag == 0 and not q2 > 0.0:
+                        flag = 2
+                    q = np.sqrt(max(q2, 0.0))
+                    ux, uy, si = x / (1.0 + q), y / (1.0 + q), 2.0 * q / (1.0 + q)
+            flags[i] = flag
+            if flag:
+                for j in range(n):
+                    out[i, j] = np.nan
+                continue
             rmax = 0.0
             for j in range(n):
                 dx = Z[j, 0] - ux
@@ -59,23 +109,20 @@ def _coordinates_kernel_py(u, s, Z, S, kind, model, out):
                 if model == 0:
                     kx[j] = dx
                     ky[j] = dy
-                    sw[j] = 0.0
                 else:
                     dd = dx * dx + dy * dy
-                    ssc = S[j] * si
-                    mm = dd + ssc
+                    c = 1.0 / ((dd + S[j] * si) + dd)
+                    cc[j] = c
                     re = si - (ux * dx + uy * dy)
                     im = uy * dx - ux * dy
-                    # k = 2 w / (2 - sw) with w = delta conj(1 - conj(u) z) / m: one division
-                    g = 2.0 / (mm + dd)
-                    sw[j] = ssc / mm
+                    g = 2.0 * c
                     kx[j] = (dx * re + dy * im) * g
                     ky[j] = (dy * re - dx * im) * g
                 rj = np.sqrt(kx[j] * kx[j] + ky[j] * ky[j])
                 r[j] = rj
-                if rj > rmax:
-                    rmax = rj
+                rmax = max(rmax, rj)
             xsum = 0.0
+            special = False
             for j in range(n):
                 jn = j + 1 if j + 1 < n else 0
                 Xj = kx[j] * ky[jn] - ky[j] * kx[jn]
@@ -83,92 +130,111 @@ def _coordinates_kernel_py(u, s, Z, S, kind, model, out):
                 X[j] = Xj
                 D[j] = Dj
                 xsum += Xj
-                if kind == 0:   # tan(alpha_j / 2), the form without cancellation
-                    rr = r[j] * r[jn]
-                    T[j] = Xj / (rr + Dj) if Dj >= 0.0 else (rr - Dj) / Xj
-            # boundary cases first: vertex, then edge
-            iv = -1
-            best = np.inf
-            for j in range(n):
-                if r[j] <= VERTEX_TOL * rmax and r[j] < best:
-                    best = r[j]
-                    iv = j
-            ie = -1
-            if iv < 0:
-                for j in range(n):
-                    jn = j + 1 if j + 1 < n else 0
-                    if abs(X[j]) <= ON_EDGE_TOL * r[j] * r[jn] and D[j] < 0.0:
-                        ie = j
-                        break
-            if iv >= 0 or ie >= 0:
-                for j in range(n):
-                    w[j] = 0.0
-                if iv >= 0:
-                    w[iv] = 1.0
-                else:
-                    jn = ie + 1 if ie + 1 < n else 0
-                    a, c = r[ie], r[jn]
-                    w[ie] = c / (a + c)
-                    w[jn] = a / (a + c)
+                special |= (r[j] <= VERTEX_TOL * rmax) or (abs(Xj) <= ON_EDGE_TOL * r[j] * r[jn] and Dj < 0.0)
+            if special:
+                _boundary(r, X, D, rmax, w, n)
             else:
                 nan = False
                 if kind != 0:
                     sigma = 1.0 if xsum > 0 else (-1.0 if xsum < 0 else 0.0)
                     for j in range(n):
-                        if X[j] * sigma < 0.0:
-                            nan = True
-                            break
+                        nan |= X[j] * sigma < 0.0
                 tot = 0.0
                 atot = 0.0
                 if not nan:
-                    for j in range(n):
-                        jp = j - 1 if j > 0 else n - 1
-                        jn = j + 1 if j + 1 < n else 0
-                        if kind == 0:
+                    if kind == 0:
+                        for j in range(n):
+                            # tan(alpha_j / 2): the form without cancellation, one division
+                            jn = j + 1 if j + 1 < n else 0
+                            rr = r[j] * r[jn]
+                            pos = D[j] >= 0.0
+                            T[j] = (X[j] if pos else rr - D[j]) / (rr + D[j] if pos else X[j])
+                        for j in range(n):
+                            jp = j - 1 if j > 0 else n - 1
                             wj = (T[jp] + T[j]) / r[j]
-                        elif kind == 1:
-                            ex, ey = kx[jn] - kx[j], ky[jn] - ky[j]
-                            px, py = kx[j] - kx[jp], ky[j] - ky[jp]
-                            wj = (px * ey - py * ex) / (X[jp] * X[j])
-                        else:
-                            wj = (r[jp] * r[jp] - D[jp]) / X[jp] + (r[jn] * r[jn] - D[j]) / X[j]
-                        w[j] = wj
-                        tot += wj
-                        atot += abs(wj)
-                    if kind == 0 and not (abs(tot) > MVC_CANCELLATION_TOL * atot):
-                        nan = True
+                            w[j] = wj
+                            tot += wj
+                            atot += abs(wj)
+                        nan = not (abs(tot) > MVC_CANCELLATION_TOL * atot)
+                    else:
+                        for j in range(n):
+                            jp = j - 1 if j > 0 else n - 1
+                            jn = j + 1 if j + 1 < n else 0
+                            if kind == 1:
+                                ex, ey = kx[jn] - kx[j], ky[jn] - ky[j]
+                                px, py = kx[j] - kx[jp], ky[j] - ky[jp]
+                                wj = (px * ey - py * ex) / (X[jp] * X[j])
+                            else:
+                                wj = (r[jp] * r[jp] - D[jp]) / X[jp] + (r[jn] * r[jn] - D[j]) / X[j]
+                            w[j] = wj
+                            tot += wj
                 if nan:
                     for j in range(n):
                         out[i, j] = np.nan
                     continue
                 for j in range(n):
                     w[j] = w[j] / tot
-            for j in range(n):
-                v = w[j]
-                if model != 0:
-                    v = v * (sw[j] / (2.0 - sw[j]))
-                    if model == 2:
-                        v = v * (si / S[j])
-                    elif model == 3:
-                        v = v * ((2.0 - S[j]) / S[j]) * (si / (2.0 - si))
-                out[i, j] = v
+            if model == 0:
+                for j in range(n):
+                    out[i, j] = w[j]
+            elif model == 1:
+                for j in range(n):
+                    out[i, j] = w[j] * ((S[j] * si) * cc[j])
+            elif model == 2:
+                s2 = si * si
+                for j in range(n):
+                    out[i, j] = w[j] * (s2 * cc[j])
+            else:
+                s2 = si * si
+                for j in range(n):
+                    out[i, j] = w[j] * (s2 * cc[j]) * ((2.0 - S[j]) / (2.0 - si))
+
+
+def _boundary_py(r, X, D, rmax, w, n):
+    """Lagrange vector at the nearest vertex, else 1-D coordinates on the first edge."""
+    iv = -1
+    best = np.inf
+    for j in range(n):
+        if r[j] <= VERTEX_TOL * rmax and r[j] < best:
+            best = r[j]
+            iv = j
+    for j in range(n):
+        w[j] = 0.0
+    if iv >= 0:
+        w[iv] = 1.0
+        return
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        if abs(X[j]) <= ON_EDGE_TOL * r[j] * r[jn] and D[j] < 0.0:
+            a, c = r[j], r[jn]
+            w[j] = c / (a + c)
+            w[jn] = a / (a + c)
+            return
 
 
 if _numba is not None:
     _prange = _numba.prange
+    _boundary = _numba.njit(cache=True, nogil=True)(_boundary_py)
+    _one_minus_norm2 = _numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     _compiled = _numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
 else:  # pragma: no cover - exercised when numba is absent
     _prange = range
+    _boundary = _boundary_py
+    _one_minus_norm2 = _one_minus_norm2_py
     _compiled = None
 
 
-def coordinates_kernel(u, s, Z, S, kind, model, out=None):
-    """Model coordinates of disk queries ``u (m, 2)`` (with ``s = 1 - |u|^2``)
-    w.r.t. the validated disk polygon ``Z (n, 2)`` (with ``S``); for
-    ``model="euclidean"`` ``u``, ``Z`` are planar and ``s``, ``S`` unused.
-    Written into ``out (m, n)`` (C-contiguous) when given."""
+def coordinates_kernel(points, Z, S, kind, model, out=None):
+    """Model coordinates of raw ``model`` points ``(m, d)`` w.r.t. the validated disk
+    polygon ``Z (n, 2)`` with ``S = 1 - |Z|^2`` (for ``"euclidean"``: the planar
+    polygon, ``S`` unused), into ``out (m, n)`` (C-contiguous) when given.
+
+    Returns ``(out, flags)``; ``flags`` (uint8, m) is non-zero where a point was
+    invalid (1 non-finite, 2 outside the domain, 3 lower sheet) and that row is NaN.
+    """
+    pts = np.ascontiguousarray(points, dtype=np.float64)
     if out is None:
-        out = np.empty((u.shape[0], Z.shape[0]))
-    _compiled(np.ascontiguousarray(u), np.ascontiguousarray(s), np.ascontiguousarray(Z),
-              np.ascontiguousarray(S), KIND_ID[kind], MODEL_ID[model], out)
-    return out
+        out = np.empty((pts.shape[0], Z.shape[0]))
+    flags = np.empty(pts.shape[0], dtype=np.uint8)
+    _compiled(pts, np.ascontiguousarray(Z), np.ascontiguousarray(S), KIND_ID[kind], MODEL_ID[model], out, flags)
+    return out, flags

@@ -33,7 +33,7 @@ def check_model(model, name="model", allowed=ALL_MODELS):
     return check_choice(model, name, allowed)
 
 
-def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=None, convert=True):
+def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=None, convert=True, finite=True):
     """Convert to a float64 array, checking dtype, shape and finiteness.
 
     With ``convert=False`` the array keeps its (real, numeric) dtype, for
@@ -58,7 +58,8 @@ def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=Non
         raise ValueError(f"{name} must have at least {min_ndim} dimension(s); got shape {a.shape}")
     if last_dim is not None and a.shape[-1] != last_dim:
         raise ValueError(f"{name} must have shape {want}; got shape {a.shape}")
-    check_finite(a, name)
+    if finite:
+        check_finite(a, name)
     return a
 
 

@@ -38,9 +38,8 @@ from functools import partial
 
 import numpy as np
 
-from ._tolerances import REPEATED_VERTEX_TOL
+from ._tolerances import HYPERBOLOID_TOL, REPEATED_VERTEX_TOL
 from ._validate import (
-    BLOCK_ROWS,
     DIM,
     HYPERBOLIC_MODELS,
     as_float_array,
@@ -139,32 +138,44 @@ def gnomonic_disk(Z, S, u, s):
 
     That image is the Klein image ``k = 2 w / (1 + |w|^2)`` of ``w``, the
     Moebius translate of ``Z`` taking ``u`` to 0 (see
-    :func:`hyperbary.isometries.disk_translate`); written as
-    ``k = 2 delta conj(1 - conj(u) Z) / (|1 - conj(u) Z|^2 + |delta|^2)`` with
-    one division.  Also returns ``sw = 1 - |w|^2``.  Broadcasts; no checks.
+    :func:`hyperbary.isometries.disk_translate`), written with one division as
+    ``k = 2 delta conj(1 - conj(u) Z) c``, ``c = 1 / (|1 - conj(u) Z|^2 + |delta|^2)``,
+    ``delta = Z - u``.  Also returns ``c``: ``1 / cosh(theta) = S s c`` (``S``,
+    ``s`` the ``1 - |.|^2`` of ``Z`` and ``u``).  Broadcasts; no checks.
     """
     dx = Z[..., 0] - u[..., 0]
     dy = Z[..., 1] - u[..., 1]
     ux, uy = u[..., 0], u[..., 1]
     dd = dx * dx + dy * dy
-    ssc = S * s
-    m = dd + ssc
+    c = 1.0 / ((dd + S * s) + dd)
     re = s - (ux * dx + uy * dy)
     im = uy * dx - ux * dy
-    g = 2.0 / (m + dd)
+    g = 2.0 * c
     k = np.stack([(dx * re + dy * im) * g, (dy * re - dx * im) * g], axis=-1)
-    return k, ssc / m
+    return k, c
 
 
-def _scale_from_hat(lam_hat, sw, s, S, model):
-    """Model coordinates from the planar ones at the query frame."""
-    inv_cosh = sw / (2.0 - sw)              # 1 / cosh(theta_i)
+def _scale_from_hat(lam_hat, c, s, S, model):
+    """Model coordinates from the planar ones at the query frame (``c`` from gnomonic_disk)."""
     if model == "hyperboloid":
-        return lam_hat * inv_cosh
+        return lam_hat * ((S * s[:, None]) * c)                    # lambda_hat / cosh(theta)
     if model == "poincare":
-        return lam_hat * inv_cosh * (s[:, None] / S)
-    # klein: lambda_i z_i / z with z = (2 - s) / s
-    return lam_hat * inv_cosh * ((2.0 - S) / S) * (s / (2.0 - s))[:, None]
+        return lam_hat * ((s * s)[:, None] * c)                    # eq. (15)
+    return lam_hat * ((s * s)[:, None] * c) * ((2.0 - S) / (2.0 - s)[:, None])   # klein
+
+
+def _raise_bad_points(bad, model):
+    """The errors of :func:`hyperbary._validate.check_in_model`, from the kernel's counts."""
+    if bad[1]:
+        raise ValueError("points contains NaN or infinite values")
+    if bad[3]:
+        raise ValueError("points must lie on the upper sheet of the hyperboloid x^2 + y^2 - z^2 = -1, z > 0 "
+                         f"(time coordinate last); {bad[3]} point(s) have z <= 0")
+    if model == "hyperboloid":
+        raise ValueError(f"points must lie on the hyperboloid x^2 + y^2 - z^2 = -1 (z > 0, time coordinate "
+                         f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {bad[2]} point(s) are off it")
+    raise ValueError(f"points must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
+                     f"{bad[2]} point(s) are on or outside the unit circle")
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):
@@ -228,30 +239,32 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
             S = Z[:, 0]                                     # unused by the planar path
         else:
             Z, S = check_polygon(polygon, model, convex)
-        X = as_float_array(points, "points", last_dim=DIM[model], convert=False)
-        check_in_model(X, "points", model)
+        X = as_float_array(points, "points", last_dim=DIM[model], convert=False, finite=not compiled)
         lead = X.shape[:-1]
         flat = X.reshape(-1, X.shape[-1])
         m, n = len(flat), len(Z)
         out = np.empty((m, n))
+        if compiled:
+            # the kernel converts, checks and computes in one pass; it flags bad points
+            bad = np.zeros(4, dtype=np.int64)
+            for lo, hi in blocks(m):
+                _, flags = _kernels.coordinates_kernel(flat[lo:hi], Z, S, _kind, model, out=out[lo:hi])
+                bad += np.bincount(flags, minlength=4)[:4]
+            if bad[1:].any():
+                _raise_bad_points(bad, model)
+            return out.reshape(lead + (n,))
+        check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays
         # O(rows * n) however many points are asked for
-        rows = BLOCK_ROWS if compiled else max(1, _BLOCK_ELEMS // n)
-        for lo, hi in blocks(m, rows):
+        for lo, hi in blocks(m, max(1, _BLOCK_ELEMS // n)):
             xb = flat[lo:hi].astype(np.float64, copy=False)
             if model == "euclidean":
-                if compiled:
-                    _kernels.coordinates_kernel(xb, xb[:, 0], Z, S, _kind, model, out=out[lo:hi])
-                else:
-                    out[lo:hi] = planar_fn(xb, np.broadcast_to(Z, (hi - lo,) + Z.shape))
+                out[lo:hi] = planar_fn(xb, np.broadcast_to(Z, (hi - lo,) + Z.shape))
                 continue
             u, s = to_disk(xb, model)
-            if compiled:
-                _kernels.coordinates_kernel(u, s, Z, S, _kind, model, out=out[lo:hi])
-            else:
-                k, sw = gnomonic_disk(Z[None], S[None], u[:, None], s[:, None])
-                lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
-                out[lo:hi] = _scale_from_hat(lam_hat, sw, s, S, model)
+            k, c = gnomonic_disk(Z[None], S[None], u[:, None], s[:, None])
+            lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+            out[lo:hi] = _scale_from_hat(lam_hat, c, s, S, model)
         return out.reshape(lead + (n,))
 
     coords.__wrapped__ = planar_fn

@@ -48,7 +48,8 @@ def _mean_value_weights(d, r, X, D):
     rn = np.roll(r, -1, axis=-1)
     rr = r * rn
     # tan(alpha/2) in the form without cancellation on each side of alpha = pi/2
-    t = np.where(D >= 0.0, X / (rr + D), (rr - D) / X)
+    pos = D >= 0.0
+    t = np.where(pos, X, rr - D) / np.where(pos, rr + D, X)
     return (np.roll(t, 1, axis=-1) + t) / r
 
 
