@@ -34,10 +34,46 @@ from .coordinates import (
     wachspress_coordinates,
 )
 # [core-exports]
+from .param import (
+    TutteSolver,
+    boundary_loop,
+    boundary_positions,
+    disk_surface,
+    parameterization_quality,
+    parameterize,
+    tutte_weights,
+)
+from .meshio import read_mesh, validated_disk_mesh, write_obj
 # [param-exports]
 # [deform-exports]
+from .deform import (
+    CageDeformation,
+    InverseReport,
+    NotInvertibleWarning,
+    checkerboard_image,
+    disk_from_pixels,
+    example_cages,
+    interpolated_cages,
+    pixels_from_disk,
+    warp_image,
+)
 # [morph-exports]
+from .morph import (
+    align_curves,
+    blob_curve,
+    enclosing_cage,
+    glyph_curve,
+    intrinsic_description,
+    morph_curves,
+    read_curve,
+    resample_curve,
+    self_intersecting_frames,
+    self_intersections,
+    star_curve,
+    write_curve,
+)
 # [tiling-exports]
+from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
 
 __version__ = "0.1.0"
 
@@ -52,8 +88,17 @@ __all__ = [
     "discrete_harmonic_coordinates", "gnomonic_projection", "lift_planar",
     "mean_value_coordinates", "reconstruct", "wachspress_coordinates",
     # [core-all]
+    "TutteSolver", "boundary_loop", "boundary_positions", "disk_surface",
+    "parameterization_quality", "parameterize", "tutte_weights",
+    "read_mesh", "validated_disk_mesh", "write_obj",
     # [param-all]
     # [deform-all]
+    "CageDeformation", "InverseReport", "NotInvertibleWarning", "checkerboard_image",
+    "disk_from_pixels", "example_cages", "interpolated_cages", "pixels_from_disk", "warp_image",
     # [morph-all]
+    "align_curves", "blob_curve", "enclosing_cage", "glyph_curve", "intrinsic_description",
+    "morph_curves", "read_curve", "resample_curve", "self_intersecting_frames", "self_intersections",
+    "star_curve", "write_curve",
     # [tiling-all]
+    "RegularTiling", "animated_tiling", "regular_polygon", "regular_tiling", "tiled_motif",
 ]

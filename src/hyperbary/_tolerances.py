@@ -64,12 +64,25 @@ MORPH_CLOSURE_TOL = 1e-12
 #: step: 3-4 steps suffice for the curves of the benchmark).
 MORPH_MAX_NEWTON_STEPS = 12
 
-#: Edge weights of the closing step: an edge may change in proportion to how
-#: much its length differs between the two curves, plus this floor (relative
-#: to the mean edge length) so that edges of equal length may move a little.
-MORPH_EDGE_WEIGHT_FLOOR = 0.05
-
 #: Two tiles of a regular tiling are "the same" when their centres are closer
 #: than this fraction of the tiles' inradius (distinct tiles are at least two
 #: inradii apart, so any value below 1 is safe against rounding).
 TILE_DUPLICATE_FRACTION = 0.5
+
+# deformation
+#: The inverse of a cage deformation has converged when the hyperbolic
+#: distance d(f(x), y) is at most this.
+DEFORM_INVERSE_TOL = 1e-10
+
+#: Newton iterations of the inverse, and step halvings per iteration (each
+#: accepted step decreases d(f(x), y); a point where none does has stalled).
+DEFORM_MAX_NEWTON_STEPS = 40
+DEFORM_MAX_HALVINGS = 30
+
+#: Forward-difference step of the Jacobian, relative to 1 - |x|^2 (about
+#: sqrt(eps): Jacobian relative error ~1e-8, ample for Newton's method).
+DEFORM_FD_STEP = 2.0 ** -26
+
+#: Newton's method of the inverse keeps its last Jacobian while d(f(x), y) is
+#: below this (the chord steps then still gain ~4 digits each).
+DEFORM_JAC_REUSE = 1e-5
