@@ -235,9 +235,10 @@ def hyperbolic_checkerboard(UV, cell=0.5):
     """Checkerboard parity (0 or 1) of points of the Poincare disk.
 
     Cells are hyperbolic polar boxes of hyperbolic width ``cell``: ring k
-    (distance to 0 in [k cell, (k+1) cell)) is cut into a multiple of 4 of
-    sectors, as many as make the cells about ``cell`` long, so all cells have
-    about the same hyperbolic size (the rings' lengths grow like sinh).
+    (distance to 0 in [k cell, (k+1) cell)) is cut into 4 * 2**j sectors, the
+    power of two that makes the cells closest to ``cell`` long, so all cells
+    have about the same hyperbolic size (the rings' lengths grow like sinh)
+    and sector edges continue from ring to ring until the count doubles.
 
     Parameters
     ----------
@@ -256,7 +257,8 @@ def hyperbolic_checkerboard(UV, cell=0.5):
     UV = np.asarray(UV, dtype=float)
     r = 2.0 * np.arctanh(np.minimum(np.hypot(UV[..., 0], UV[..., 1]), 1.0 - 1e-16))
     ring = np.floor(r / cell).astype(np.int64)
-    sectors = 4 * np.maximum(1, np.round(2.0 * np.pi * np.sinh((ring + 0.5) * cell) / cell / 4.0)).astype(np.int64)
+    want = np.maximum(1.0, 2.0 * np.pi * np.sinh((ring + 0.5) * cell) / cell / 4.0)
+    sectors = 4 * 2 ** np.round(np.log2(want)).astype(np.int64)     # doubling, so most sector edges align
     theta = np.mod(np.arctan2(UV[..., 1], UV[..., 0]), 2.0 * np.pi)
     sector = np.floor(theta / (2.0 * np.pi) * sectors).astype(np.int64)
     return (ring + sector) % 2
@@ -286,7 +288,7 @@ def _subdivided(V, F, UV, level):
     return sub, Uc
 
 
-def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=60000, colors=None, light=(0.3, -0.5, 0.8)):
+def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=160000, colors=None, light=(0.3, -0.5, 0.8)):
     """Draw the 3-D surface textured, through the map ``UV``, by the
     hyperbolic checkerboard of :func:`hyperbolic_checkerboard`, Lambert-shaded.
 
@@ -299,7 +301,7 @@ def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=60000, colors=N
     cell : float
         Hyperbolic size of the checkerboard cells.
     max_polygons : int
-        Triangles are subdivided (up to 4 x 4) while this allows.
+        Triangles are subdivided (up to 6 x 6) while this allows.
 
     Returns
     -------
@@ -308,7 +310,7 @@ def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=60000, colors=N
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
     F = np.asarray(F, dtype=np.int64)
-    level = int(np.clip(np.floor(np.sqrt(max_polygons / max(len(F), 1))), 1, 4))
+    level = int(np.clip(np.floor(np.sqrt(max_polygons / max(len(F), 1))), 1, 6))
     sub, Uc = _subdivided(V, F, UV, level)
     parity = hyperbolic_checkerboard(Uc, cell)
     c0, c1 = colors if colors is not None else ((0.96, 0.78, 0.25), (0.12, 0.28, 0.58))
