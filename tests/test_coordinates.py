@@ -328,3 +328,17 @@ def test_memory_above_the_output_is_bounded(compiled):
     tracemalloc.stop()
     # a full-size temporary would be >= 400k x 16 x 8 B = 51 MB; the blocks stay under 12 MB
     assert peak - out.nbytes < 12e6
+
+
+@pytest.mark.parametrize("kind", ["wachspress", "discrete_harmonic"])
+def test_edge_points_near_vertices_are_on_the_edge(kind):
+    """Points made by geodesic() on an edge, close to a vertex, are off the edge's line only by
+    rounding; they get the edge's 1-D coordinates, not NaN (regression)."""
+    P = regular(5)
+    t = np.r_[np.geomspace(1e-6, 0.03, 200), 1 - np.geomspace(1e-6, 0.03, 200)]
+    for i in range(5):
+        a, b = P[i], P[(i + 1) % 5]
+        c = hb.barycentric_coordinates(hb.geodesic(a, b, t), P, kind)
+        assert not np.isnan(c).any()
+        mv = hb.mean_value_coordinates(hb.geodesic(a, b, t), P)
+        np.testing.assert_allclose(c, mv, atol=1e-9)      # all families agree on the boundary

@@ -138,7 +138,7 @@ def _planar(d, kind, xp, eps_scale):
     D = dx * dxn + dy * dyn
     rn = xp.roll(r, -1, axis=-1)
     at_vertex = r <= (VERTEX_TOL * eps_scale) * xp.max(r, axis=-1, keepdims=True)
-    on_edge = (xp.abs(X) <= (ON_EDGE_TOL * eps_scale) * r * rn) & (D < 0.0)
+    on_edge = (xp.abs(X) <= (ON_EDGE_TOL * eps_scale) * (r + rn) * xp.max(r, axis=-1, keepdims=True)) & (D < 0.0)
     special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
     one = xp.ones_like(r)
     # keep the masked-out branches finite, so that gradients through where() stay clean

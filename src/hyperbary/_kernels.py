@@ -54,6 +54,93 @@ def _one_minus_norm2_py(x, y):
     return ((1.0 - pb) - ps) - (eb + es)
 
 
+def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w):
+    """Planar coordinates of one query seen through the gnomonic projection.
+
+    Writes into ``w`` the normalized planar coordinates lambda_hat of the
+    query (``planar``: of the point ``(ux, uy)`` w.r.t. the planar polygon
+    ``Z``; else of 0 w.r.t. the gnomonic image of the disk polygon ``Z`` seen
+    from the disk point ``(ux, uy)`` with ``1 - |u|^2 = si``), and into ``cc``
+    the factors with ``1 / cosh(theta_j) = S_j si cc_j``.  The other arrays
+    are scratch space of length n.  Returns True where the coordinates are
+    NaN (outside a convex polygon, or mean value weights that cancel beyond
+    float64).  The arithmetic of :func:`hyperbary.planar.coordinates_from_offsets`
+    and :func:`hyperbary.coordinates.gnomonic_disk`, one query at a time.
+    """
+    n = Z.shape[0]
+    rmax = 0.0
+    for j in range(n):
+        dx = Z[j, 0] - ux
+        dy = Z[j, 1] - uy
+        if planar:
+            kx[j] = dx
+            ky[j] = dy
+        else:
+            dd = dx * dx + dy * dy
+            c = 1.0 / ((dd + S[j] * si) + dd)
+            cc[j] = c
+            re = si - (ux * dx + uy * dy)
+            im = uy * dx - ux * dy
+            g = 2.0 * c
+            kx[j] = (dx * re + dy * im) * g
+            ky[j] = (dy * re - dx * im) * g
+        rj = np.sqrt(kx[j] * kx[j] + ky[j] * ky[j])
+        r[j] = rj
+        rmax = max(rmax, rj)
+    xsum = 0.0
+    special = False
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        Xj = kx[j] * ky[jn] - ky[j] * kx[jn]
+        Dj = kx[j] * kx[jn] + ky[j] * ky[jn]
+        X[j] = Xj
+        D[j] = Dj
+        xsum += Xj
+        special |= (r[j] <= VERTEX_TOL * rmax) or (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax and Dj < 0.0)
+    if special:
+        _boundary(r, X, D, rmax, w, n)
+    else:
+        nan = False
+        if kind != 0:
+            sigma = 1.0 if xsum > 0 else (-1.0 if xsum < 0 else 0.0)
+            for j in range(n):
+                nan |= X[j] * sigma < 0.0
+        tot = 0.0
+        atot = 0.0
+        if not nan:
+            if kind == 0:
+                for j in range(n):
+                    # tan(alpha_j / 2): the form without cancellation, one division
+                    jn = j + 1 if j + 1 < n else 0
+                    rr = r[j] * r[jn]
+                    pos = D[j] >= 0.0
+                    T[j] = (X[j] if pos else rr - D[j]) / (rr + D[j] if pos else X[j])
+                for j in range(n):
+                    jp = j - 1 if j > 0 else n - 1
+                    wj = (T[jp] + T[j]) / r[j]
+                    w[j] = wj
+                    tot += wj
+                    atot += abs(wj)
+                nan = not (abs(tot) > MVC_CANCELLATION_TOL * atot)
+            else:
+                for j in range(n):
+                    jp = j - 1 if j > 0 else n - 1
+                    jn = j + 1 if j + 1 < n else 0
+                    if kind == 1:
+                        ex, ey = kx[jn] - kx[j], ky[jn] - ky[j]
+                        px, py = kx[j] - kx[jp], ky[j] - ky[jp]
+                        wj = (px * ey - py * ex) / (X[jp] * X[j])
+                    else:
+                        wj = (r[jp] * r[jp] - D[jp]) / X[jp] + (r[jn] * r[jn] - D[j]) / X[j]
+                    w[j] = wj
+                    tot += wj
+        if nan:
+            return True
+        for j in range(n):
+            w[j] = w[j] / tot
+    return False
+
+
 def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
     """Coordinates of raw model points ``pts (m, d)``; ``flags[i]`` is set to 1 for
     a non-finite point, 2 for one outside the model's domain, 3 below the
@@ -102,78 +189,10 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
                 for j in range(n):
                     out[i, j] = np.nan
                 continue
-            rmax = 0.0
-            for j in range(n):
-                dx = Z[j, 0] - ux
-                dy = Z[j, 1] - uy
-                if model == 0:
-                    kx[j] = dx
-                    ky[j] = dy
-                else:
-                    dd = dx * dx + dy * dy
-                    c = 1.0 / ((dd + S[j] * si) + dd)
-                    cc[j] = c
-                    re = si - (ux * dx + uy * dy)
-                    im = uy * dx - ux * dy
-                    g = 2.0 * c
-                    kx[j] = (dx * re + dy * im) * g
-                    ky[j] = (dy * re - dx * im) * g
-                rj = np.sqrt(kx[j] * kx[j] + ky[j] * ky[j])
-                r[j] = rj
-                rmax = max(rmax, rj)
-            xsum = 0.0
-            special = False
-            for j in range(n):
-                jn = j + 1 if j + 1 < n else 0
-                Xj = kx[j] * ky[jn] - ky[j] * kx[jn]
-                Dj = kx[j] * kx[jn] + ky[j] * ky[jn]
-                X[j] = Xj
-                D[j] = Dj
-                xsum += Xj
-                special |= (r[j] <= VERTEX_TOL * rmax) or (abs(Xj) <= ON_EDGE_TOL * r[j] * r[jn] and Dj < 0.0)
-            if special:
-                _boundary(r, X, D, rmax, w, n)
-            else:
-                nan = False
-                if kind != 0:
-                    sigma = 1.0 if xsum > 0 else (-1.0 if xsum < 0 else 0.0)
-                    for j in range(n):
-                        nan |= X[j] * sigma < 0.0
-                tot = 0.0
-                atot = 0.0
-                if not nan:
-                    if kind == 0:
-                        for j in range(n):
-                            # tan(alpha_j / 2): the form without cancellation, one division
-                            jn = j + 1 if j + 1 < n else 0
-                            rr = r[j] * r[jn]
-                            pos = D[j] >= 0.0
-                            T[j] = (X[j] if pos else rr - D[j]) / (rr + D[j] if pos else X[j])
-                        for j in range(n):
-                            jp = j - 1 if j > 0 else n - 1
-                            wj = (T[jp] + T[j]) / r[j]
-                            w[j] = wj
-                            tot += wj
-                            atot += abs(wj)
-                        nan = not (abs(tot) > MVC_CANCELLATION_TOL * atot)
-                    else:
-                        for j in range(n):
-                            jp = j - 1 if j > 0 else n - 1
-                            jn = j + 1 if j + 1 < n else 0
-                            if kind == 1:
-                                ex, ey = kx[jn] - kx[j], ky[jn] - ky[j]
-                                px, py = kx[j] - kx[jp], ky[j] - ky[jp]
-                                wj = (px * ey - py * ex) / (X[jp] * X[j])
-                            else:
-                                wj = (r[jp] * r[jp] - D[jp]) / X[jp] + (r[jn] * r[jn] - D[j]) / X[j]
-                            w[j] = wj
-                            tot += wj
-                if nan:
-                    for j in range(n):
-                        out[i, j] = np.nan
-                    continue
+            if _point_weights(ux, uy, si, Z, S, kind, model == 0, kx, ky, cc, r, X, D, T, w):
                 for j in range(n):
-                    w[j] = w[j] / tot
+                    out[i, j] = np.nan
+                continue
             if model == 0:
                 for j in range(n):
                     out[i, j] = w[j]
@@ -205,7 +224,7 @@ def _boundary_py(r, X, D, rmax, w, n):
         return
     for j in range(n):
         jn = j + 1 if j + 1 < n else 0
-        if abs(X[j]) <= ON_EDGE_TOL * r[j] * r[jn] and D[j] < 0.0:
+        if abs(X[j]) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax and D[j] < 0.0:
             a, c = r[j], r[jn]
             w[j] = c / (a + c)
             w[jn] = a / (a + c)
@@ -215,11 +234,13 @@ def _boundary_py(r, X, D, rmax, w, n):
 if _numba is not None:
     _prange = _numba.prange
     _boundary = _numba.njit(cache=True, nogil=True)(_boundary_py)
+    _point_weights = _numba.njit(cache=True, nogil=True)(_point_weights_py)
     _one_minus_norm2 = _numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     _compiled = _numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
 else:  # pragma: no cover - exercised when numba is absent
     _prange = range
     _boundary = _boundary_py
+    _point_weights = _point_weights_py
     _one_minus_norm2 = _one_minus_norm2_py
     _compiled = None
 

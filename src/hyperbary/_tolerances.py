@@ -19,8 +19,12 @@ REPEATED_VERTEX_TOL = 1e-12
 #: functions are continuous there, so the only purpose is to avoid 0/0.
 VERTEX_TOL = 1e-14
 
-#: A query is "on an edge" when the angle it subtends over the edge is within
-#: this of pi (|sin(alpha)| <= ON_EDGE_TOL with cos(alpha) < 0).
+#: A query is "on an edge" when it sees the edge's ends in opposite directions
+#: and its distance to the edge's line is at most this times the size of the
+#: configuration (the largest distance to a vertex; in the hyperbolic frame,
+#: where the query is 0 and the polygon its gnomonic image, about 1e-14 in
+#: hyperbolic distance).  Relative to the configuration, not to the edge, so
+#: that points on an edge near a vertex, off the line only by rounding, count.
 ON_EDGE_TOL = 1e-14
 
 #: Mean value coordinates far outside a polygon are a sum of weights of both

@@ -59,14 +59,10 @@ from ._tolerances import (
     DEFORM_JAC_REUSE,
     DEFORM_MAX_HALVINGS,
     DEFORM_MAX_NEWTON_STEPS,
-    ON_EDGE_TOL,
-    VERTEX_TOL,
 )
 from ._validate import as_float_array, as_model_points, check_choice, one_minus_norm2
-from .coordinates import barycentric_coordinates, check_polygon
+from .coordinates import barycentric_coordinates, check_polygon, gnomonic_disk
 from .geodesics import geodesic
-from .isometries import disk_translate
-from .models import disk_distance
 from .planar import KINDS, coordinates_from_offsets
 
 __all__ = [
@@ -139,16 +135,14 @@ def _combine_numpy(lam, s, cage):
 
 def _eval_numpy(x, cage):
     """f at disk points ``x (m, 2)``; NaN where undefined."""
-    m, n = len(x), len(cage.A)
+    m = len(x)
     out = np.empty((m, 2))
     kind = KINDS[cage.kind]
     for lo in range(0, m, _BLOCK):  # blocks of points, each vectorized
         xb = x[lo:lo + _BLOCK]
         sb = one_minus_norm2(xb)
-        w, sw = disk_translate(cage.A[None], cage.SA[None], xb[:, None], sb[:, None])
-        den = 2.0 - sw
-        k = 2.0 * w / den[..., None]                       # Klein image seen from the query
-        lam = coordinates_from_offsets(k, kind) * (sw / den)  # lambda_hat / cosh(theta)
+        k, c = gnomonic_disk(cage.A[None], cage.SA[None], xb[:, None], sb[:, None])
+        lam = coordinates_from_offsets(k, kind) * ((cage.SA * sb[:, None]) * c)   # lambda_hat / cosh(theta)
         out[lo:lo + _BLOCK] = _combine_numpy(lam, sb, cage)
     return out
 
@@ -162,7 +156,7 @@ def _eval_numpy(x, cage):
 # They compute exactly what _eval_numpy and _newton_numpy compute.
 
 _NUMBA = None
-_nb_om2 = _nb_point = _nb_z2 = None
+_nb_om2 = _nb_point = _nb_z2 = _nb_weights = None
 _prange = range
 _SPLIT = 134217729.0       # 2**27 + 1
 
@@ -185,88 +179,18 @@ def _py_om2(x, y):
 
 
 def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam):
-    """f at one point (the formulas of _eval_numpy, scalar); NaN where undefined."""
+    """f at one point (the formulas of _eval_numpy, scalar); NaN where undefined.
+
+    The coordinates come from the core's per-query kernel
+    (:func:`hyperbary._kernels._point_weights_py`), shared with the
+    coordinate functions.
+    """
     n = A.shape[0]
     s = _nb_om2(ux, uy)
-    scale = 0.0
-    for i in range(n):  # Moebius translation taking u to 0, then the Klein image
-        dx = A[i, 0] - ux
-        dy = A[i, 1] - uy
-        ssc = SA[i] * s
-        im_ = 1.0 / (dx * dx + dy * dy + ssc)
-        re = s - (ux * dx + uy * dy)
-        im = uy * dx - ux * dy
-        sw = ssc * im_
-        q = 2.0 * im_ / (2.0 - sw)
-        kx[i] = (dx * re + dy * im) * q
-        ky[i] = (dy * re - dx * im) * q
-        ic[i] = 0.5 * ssc * q                # 1 / cosh(theta_i)
-        r[i] = np.sqrt(kx[i] * kx[i] + ky[i] * ky[i])
-        if r[i] > scale:
-            scale = r[i]
-    ie = -1
+    if _nb_weights(ux, uy, s, A, SA, kind, False, kx, ky, ic, r, X, D, T, lam):
+        return np.nan, np.nan
     for i in range(n):
-        j = i + 1
-        if j == n:
-            j = 0
-        X[i] = kx[i] * ky[j] - ky[i] * kx[j]
-        D[i] = kx[i] * kx[j] + ky[i] * ky[j]
-        if ie < 0 and abs(X[i]) <= ON_EDGE_TOL * r[i] * r[j] and D[i] < 0.0:
-            ie = i
-        if kind == 0:                        # tan(alpha_i / 2) without cancellation
-            rr = r[i] * r[j]
-            if D[i] >= 0.0:
-                T[i] = X[i] / (rr + D[i])
-            else:
-                T[i] = (rr - D[i]) / X[i]
-    iv = -1
-    best = np.inf
-    for i in range(n):
-        if r[i] <= VERTEX_TOL * scale and r[i] < best:
-            iv = i
-            best = r[i]
-    if iv >= 0:                              # at a vertex: Lagrange
-        for i in range(n):
-            lam[i] = 0.0
-        lam[iv] = 1.0
-    elif ie >= 0:                            # on an edge: 1-D coordinates
-        for i in range(n):
-            lam[i] = 0.0
-        j = ie + 1
-        if j == n:
-            j = 0
-        a, b = r[ie], r[j]
-        lam[ie] = b / (a + b)
-        lam[j] = a / (a + b)
-    else:
-        if kind != 0:                        # NaN outside a convex polygon
-            sx = 0.0
-            for i in range(n):
-                sx += X[i]
-            sg = 1.0 if sx > 0.0 else (-1.0 if sx < 0.0 else 0.0)
-            for i in range(n):
-                if X[i] * sg < 0.0:
-                    return np.nan, np.nan
-        tot = 0.0
-        p = n - 1
-        for i in range(n):
-            q = i + 1
-            if q == n:
-                q = 0
-            if kind == 0:                    # mean value
-                w = (T[p] + T[i]) / r[i]
-            elif kind == 1:                  # Wachspress
-                epx, epy = kx[i] - kx[p], ky[i] - ky[p]
-                ex, ey = kx[q] - kx[i], ky[q] - ky[i]
-                w = (epx * ey - epy * ex) / (X[p] * X[i])
-            else:                            # discrete harmonic
-                w = ((r[p] * r[p] - D[p]) / X[p]) + ((r[q] * r[q] - D[i]) / X[i])
-            lam[i] = w
-            tot += w
-            p = i
-        inv = 1.0 / tot
-        for i in range(n):
-            lam[i] *= inv
+        ic[i] = SA[i] * s * ic[i]            # 1 / cosh(theta_i)
     fx = 0.0
     fy = 0.0
     if model == 0:                           # poincare: phi_i = s / S_i lambda_i
@@ -438,8 +362,13 @@ _EDGE_REL = 1e-13
 
 
 def _build_numba():
-    global _nb_om2, _nb_point, _nb_z2, _prange
+    global _nb_om2, _nb_point, _nb_z2, _nb_weights, _prange
     import numba
+
+    from . import _kernels
+    if not _kernels.available():
+        raise ImportError("numba is disabled (HYPERBARY_DISABLE_NUMBA)")
+    _nb_weights = _kernels._point_weights
 
     opts = dict(cache=True, error_model="numpy", nogil=True)
     _prange = numba.prange

@@ -89,7 +89,8 @@ def coordinates_from_offsets(d, kind):
         lam = w / tot
     at_vertex = r <= VERTEX_TOL * scale
     rn = np.roll(r, -1, axis=-1)
-    on_edge = (np.abs(X) <= ON_EDGE_TOL * r * rn) & (D < 0.0)
+    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's size
+    on_edge = (np.abs(X) <= ON_EDGE_TOL * (r + rn) * scale) & (D < 0.0)
     special = (at_vertex | on_edge).any(axis=-1)
     if kind == "mean_value":
         # far outside, the weights cancel beyond what float64 resolves: no digits left
