@@ -37,7 +37,7 @@ def _planar_weights(p, kind):
         e = 0 if kind == "wachspress" else 2
         w = []
         for i in range(n):
-            a, b, c = p[i - 1], p[i], p[(i + 1) % n]
+            a, c = p[i - 1], p[(i + 1) % n]
             B = (a[0] * c[1] - a[1] * c[0]) / 2
             w.append((r[(i + 1) % n] ** e * A[i - 1] - r[i] ** e * B + r[i - 1] ** e * A[i]) / (A[i - 1] * A[i]))
     tot = sum(w)

@@ -1,7 +1,6 @@
 """Cage deformation (Section 7.2): the map, its inverse, image warps, the CLI."""
 
 import json
-import warnings
 
 import numpy as np
 import pytest
