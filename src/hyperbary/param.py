@@ -556,7 +556,14 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
     -------
     ndarray, shape (n, 2)
         Texture coordinates in the Poincare disk; NaN rows for vertices that
-        no face uses.
+        no face uses (reported with a UserWarning).
+
+    Warns
+    -----
+    UserWarning
+        For unreferenced vertices; for negative weights (``"cotan"``), with
+        the number of flipped triangles; for an ``boundary`` array that is
+        not geodesically convex (``method="klein"``: no guarantee).
 
     Examples
     --------
@@ -566,6 +573,10 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
     0
     """
     solver = TutteSolver(V, F, weights=weights, method=method, t=t)
+    if len(solver.mesh.unreferenced):
+        warnings.warn(f"ignored {len(solver.mesh.unreferenced)} unreferenced vertex(es) (no face uses "
+                      f"them; first: {int(solver.mesh.unreferenced[0])}); their rows of UV are NaN",
+                      UserWarning, stacklevel=2)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # reported below with the flip count
         UV = solver.solve(boundary, radius, sides)
@@ -713,10 +724,11 @@ def parameterization_quality(V, F, UV, boundary=None, radius=DEFAULT_RADIUS, sid
         # J [l1 x2; 0 y2] = [d1 d2]  ->  J = [d1, (d2 - x2 d1 / l1) / y2] columnwise
         c1 = d1 / l1[:, None]
         c2 = (d2 - x2[:, None] * c1) / y2[:, None]
-        fro2 = np.sum(c1 ** 2 + c2 ** 2, axis=1)
-        det = np.abs(c1[:, 0] * c2[:, 1] - c1[:, 1] * c2[:, 0])
-        s1sq = 0.5 * (fro2 + np.sqrt(np.maximum(fro2 ** 2 - 4.0 * det ** 2, 0.0)))
-        conformal = s1sq / det
+        # singular values of [[a, b], [c, d]] without cancellation: sigma = Q +- R
+        a_, b_, c_, d_ = c1[:, 0], c2[:, 0], c1[:, 1], c2[:, 1]
+        Q = np.hypot(0.5 * (a_ + d_), 0.5 * (c_ - b_))
+        R = np.hypot(0.5 * (a_ - d_), 0.5 * (c_ + b_))
+        conformal = (Q + R) / np.abs(Q - R)
     b_err = None
     if boundary is not None:
         target = _boundary_positions(V, mesh.loop, boundary, radius, sides)
