@@ -82,8 +82,7 @@ def coordinate_field_figure(polygon, kind="mean_value", resolution=320):
     field[inside] = barycentric_coordinates(pts[inside], P, kind=kind)
     lo = min(np.nanmin(field), -1e-3)
     fig, axes = plt.subplots(1, n, figsize=(3.0 * n, 3.25))
-    cmap = plt.get_cmap("RdBu_r").copy()
-    cmap.set_bad("0.93")
+    cmap = plt.get_cmap("RdBu_r").with_extremes(bad="0.93")
     norm = TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=1.0)
     for i, ax in enumerate(axes):
         disk_axes(ax, title=f"$\\varphi_{{{i + 1}}}$")
