@@ -250,7 +250,7 @@ def hyperbolic_checkerboard(UV, cell=0.5):
 
     Examples
     --------
-    >>> hyperbolic_checkerboard([[0.0, 0.0], [0.5, 0.01]], cell=0.5).tolist()
+    >>> hyperbolic_checkerboard([[0.0, 0.0], [0.3, 0.01]], cell=0.5).tolist()   # rings 0 and 1
     [0, 1]
     """
     UV = np.asarray(UV, dtype=float)
