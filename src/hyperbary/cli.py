@@ -191,7 +191,7 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
     out, pngs = _param_outputs(output, png, mesh, stem)
     steps = ["read", "check", "weights + factor", "solve", "quality", "write OBJ"] + (["draw"] if pngs else [])
     with warnings.catch_warnings(record=True) as caught, \
-            tqdm(total=len(steps), desc="param", file=sys.stderr, leave=False) as bar:
+            tqdm(total=len(steps), desc="param", file=sys.stderr, leave=False, disable=None) as bar:
         warnings.simplefilter("always", UserWarning)
 
         def step(name):
