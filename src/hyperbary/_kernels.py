@@ -141,6 +141,154 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
     return False
 
 
+def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
+    """:func:`_point_weights_py` (disk queries) with forward-mode derivatives.
+
+    Writes ``w`` and ``cc`` exactly as ``_point_weights_py(..., planar=False, ...)``
+    does (same operations), and into ``d`` (scratch of shape ``(16, n)``) the
+    partial derivatives with respect to the query's coordinates, with
+    ``si = 1 - ux^2 - uy^2`` taken as a function of them: ``d[0]``, ``d[1]``
+    are d w / d ux, d w / d uy and ``d[2]``, ``d[3]`` are d cc / d ux,
+    d cc / d uy (rows 4..15 are scratch).  Returns 0, 1 where the
+    coordinates are NaN (as ``_point_weights_py`` returning True), or 2 where
+    the query is on the boundary (vertex or edge case): ``w`` and ``cc`` are
+    then right but the derivatives are not computed.
+
+    The chain: Moebius translation (``re = 1 - u.z``, ``im = u x z`` are linear
+    in ``u``), Klein offsets ``k``, their lengths ``r``, cross and dot products
+    ``X``, ``D``, then for mean value ``d tan(a/2) = (1 + tan^2(a/2)) / 2 da``
+    with ``da = (D dX - X dD) / (r_j r_j+1)^2``, and the quotient rule for
+    the weights and their normalisation.
+    """
+    n = Z.shape[0]
+    rmax = 0.0
+    dsa = -2.0 * ux
+    dsb = -2.0 * uy
+    for j in range(n):
+        zx = Z[j, 0]
+        zy = Z[j, 1]
+        dx = zx - ux
+        dy = zy - uy
+        dd = dx * dx + dy * dy
+        c = 1.0 / ((dd + S[j] * si) + dd)
+        cc[j] = c
+        re = si - (ux * dx + uy * dy)
+        im = uy * dx - ux * dy
+        g = 2.0 * c
+        A = dx * re + dy * im
+        B = dy * re - dx * im
+        kx[j] = A * g
+        ky[j] = B * g
+        # derivatives (a: d/dux, b: d/duy)
+        dca = -c * c * (-4.0 * dx + S[j] * dsa)
+        dcb = -c * c * (-4.0 * dy + S[j] * dsb)
+        d[2, j] = dca
+        d[3, j] = dcb
+        dAa = -re - dx * zx - dy * zy
+        dAb = -im - dx * zy + dy * zx
+        dBa = im - dy * zx + dx * zy
+        dBb = -re - dy * zy - dx * zx
+        d[4, j] = dAa * g + A * 2.0 * dca
+        d[5, j] = dAb * g + A * 2.0 * dcb
+        d[6, j] = dBa * g + B * 2.0 * dca
+        d[7, j] = dBb * g + B * 2.0 * dcb
+        rj = np.sqrt(kx[j] * kx[j] + ky[j] * ky[j])
+        r[j] = rj
+        rmax = max(rmax, rj)
+    for j in range(n):
+        if r[j] > 0.0:
+            d[8, j] = (kx[j] * d[4, j] + ky[j] * d[6, j]) / r[j]
+            d[9, j] = (kx[j] * d[5, j] + ky[j] * d[7, j]) / r[j]
+        else:
+            d[8, j] = 0.0
+            d[9, j] = 0.0
+    xsum = 0.0
+    special = False
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        Xj = kx[j] * ky[jn] - ky[j] * kx[jn]
+        Dj = kx[j] * kx[jn] + ky[j] * ky[jn]
+        X[j] = Xj
+        D[j] = Dj
+        d[10, j] = d[4, j] * ky[jn] + kx[j] * d[6, jn] - d[6, j] * kx[jn] - ky[j] * d[4, jn]
+        d[11, j] = d[5, j] * ky[jn] + kx[j] * d[7, jn] - d[7, j] * kx[jn] - ky[j] * d[5, jn]
+        d[12, j] = d[4, j] * kx[jn] + kx[j] * d[4, jn] + d[6, j] * ky[jn] + ky[j] * d[6, jn]
+        d[13, j] = d[5, j] * kx[jn] + kx[j] * d[5, jn] + d[7, j] * ky[jn] + ky[j] * d[7, jn]
+        xsum += Xj
+        special |= (r[j] <= VERTEX_TOL * rmax) or (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax and Dj < 0.0)
+    if special:
+        _boundary(r, X, D, rmax, w, n)
+        return 2
+    nan = False
+    if kind != 0:
+        sigma = 1.0 if xsum > 0 else (-1.0 if xsum < 0 else 0.0)
+        for j in range(n):
+            nan |= X[j] * sigma < 0.0
+    if nan:
+        return 1
+    tot = 0.0
+    atot = 0.0
+    ta = 0.0
+    tb = 0.0
+    if kind == 0:
+        for j in range(n):
+            jn = j + 1 if j + 1 < n else 0
+            rr = r[j] * r[jn]
+            pos = D[j] >= 0.0
+            Tj = (X[j] if pos else rr - D[j]) / (rr + D[j] if pos else X[j])
+            T[j] = Tj
+            h = 0.5 * (1.0 + Tj * Tj) / (rr * rr)
+            d[14, j] = h * (D[j] * d[10, j] - X[j] * d[12, j])
+            d[15, j] = h * (D[j] * d[11, j] - X[j] * d[13, j])
+        for j in range(n):
+            jp = j - 1 if j > 0 else n - 1
+            wj = (T[jp] + T[j]) / r[j]
+            w[j] = wj
+            tot += wj
+            atot += abs(wj)
+            d[0, j] = ((d[14, jp] + d[14, j]) - wj * d[8, j]) / r[j]
+            d[1, j] = ((d[15, jp] + d[15, j]) - wj * d[9, j]) / r[j]
+            ta += d[0, j]
+            tb += d[1, j]
+        if not (abs(tot) > MVC_CANCELLATION_TOL * atot):
+            return 1
+    else:
+        for j in range(n):
+            jp = j - 1 if j > 0 else n - 1
+            jn = j + 1 if j + 1 < n else 0
+            if kind == 1:
+                ex, ey = kx[jn] - kx[j], ky[jn] - ky[j]
+                px, py = kx[j] - kx[jp], ky[j] - ky[jp]
+                q = X[jp] * X[j]
+                wj = (px * ey - py * ex) / q
+                dexa, deya = d[4, jn] - d[4, j], d[6, jn] - d[6, j]
+                dexb, deyb = d[5, jn] - d[5, j], d[7, jn] - d[7, j]
+                dpxa, dpya = d[4, j] - d[4, jp], d[6, j] - d[6, jp]
+                dpxb, dpyb = d[5, j] - d[5, jp], d[7, j] - d[7, jp]
+                dCa = dpxa * ey + px * deya - dpya * ex - py * dexa
+                dCb = dpxb * ey + px * deyb - dpyb * ex - py * dexb
+                d[0, j] = (dCa - wj * (d[10, jp] * X[j] + X[jp] * d[10, j])) / q
+                d[1, j] = (dCb - wj * (d[11, jp] * X[j] + X[jp] * d[11, j])) / q
+            else:
+                a1 = r[jp] * r[jp] - D[jp]
+                a2 = r[jn] * r[jn] - D[j]
+                wj = a1 / X[jp] + a2 / X[j]
+                d[0, j] = ((2.0 * r[jp] * d[8, jp] - d[12, jp]) - a1 / X[jp] * d[10, jp]) / X[jp] \
+                    + ((2.0 * r[jn] * d[8, jn] - d[12, j]) - a2 / X[j] * d[10, j]) / X[j]
+                d[1, j] = ((2.0 * r[jp] * d[9, jp] - d[13, jp]) - a1 / X[jp] * d[11, jp]) / X[jp] \
+                    + ((2.0 * r[jn] * d[9, jn] - d[13, j]) - a2 / X[j] * d[11, j]) / X[j]
+            w[j] = wj
+            tot += wj
+            ta += d[0, j]
+            tb += d[1, j]
+    for j in range(n):
+        wj = w[j] / tot
+        w[j] = wj
+        d[0, j] = (d[0, j] - wj * ta) / tot
+        d[1, j] = (d[1, j] - wj * tb) / tot
+    return 0
+
+
 def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
     """Coordinates of raw model points ``pts (m, d)``; ``flags[i]`` is set to 1 for
     a non-finite point, 2 for one outside the model's domain, 3 below the
@@ -234,13 +382,15 @@ def _boundary_py(r, X, D, rmax, w, n):
 if _numba is not None:
     _prange = _numba.prange
     _boundary = _numba.njit(cache=True, nogil=True)(_boundary_py)
-    _point_weights = _numba.njit(cache=True, nogil=True)(_point_weights_py)
+    _point_weights = _numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
+    _point_weights_jac = _numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
     _one_minus_norm2 = _numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     _compiled = _numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
 else:  # pragma: no cover - exercised when numba is absent
     _prange = range
     _boundary = _boundary_py
     _point_weights = _point_weights_py
+    _point_weights_jac = _point_weights_jac_py
     _one_minus_norm2 = _one_minus_norm2_py
     _compiled = None
 

@@ -157,6 +157,7 @@ def _eval_numpy(x, cage):
 
 _NUMBA = None
 _nb_om2 = _nb_point = _nb_z2 = _nb_weights = None
+_nb_weights_jac = _nb_point_jac = _nb_fd_jac = _nb_solve = _nb_in_poly = None
 _prange = range
 _SPLIT = 134217729.0       # 2**27 + 1
 
@@ -218,6 +219,257 @@ def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
     return fx * t, fy * t
 
 
+def _py_point_jac(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam, d):
+    """f and its Jacobian at one point, by forward-mode derivatives through the
+    per-query kernel (:func:`hyperbary._kernels._point_weights_jac_py`).
+
+    Returns ``(fx, fy, j00, j01, j10, j11, code)``, ``j_ab = d f_a / d u_b``;
+    code 0, 1 where f is undefined (NaN), 2 where the Jacobian is not
+    available (a boundary case of the coordinates: f is right, the caller
+    takes differences).  f is computed by the operations of :func:`_py_point`.
+    """
+    n = A.shape[0]
+    nan = np.nan
+    s = _nb_om2(ux, uy)
+    code = _nb_weights_jac(ux, uy, s, A, SA, kind, kx, ky, ic, r, X, D, T, lam, d)
+    if code == 1:
+        return nan, nan, nan, nan, nan, nan, 1
+    dsa = -2.0 * ux
+    dsb = -2.0 * uy
+    for i in range(n):
+        cc = ic[i]
+        ic[i] = SA[i] * s * cc               # 1 / cosh(theta_i) and its derivatives
+        d[4, i] = SA[i] * (dsa * cc + s * d[2, i])
+        d[5, i] = SA[i] * (dsb * cc + s * d[3, i])
+    fx = fy = 0.0
+    j00 = j01 = j10 = j11 = 0.0
+    if model == 0:
+        for i in range(n):
+            q = s / SA[i]
+            phi = lam[i] * ic[i] * q
+            pa = d[0, i] * ic[i] * q + lam[i] * (d[4, i] * q + ic[i] * (dsa / SA[i]))
+            pb = d[1, i] * ic[i] * q + lam[i] * (d[5, i] * q + ic[i] * (dsb / SA[i]))
+            fx += phi * B[i, 0]
+            fy += phi * B[i, 1]
+            j00 += pa * B[i, 0]
+            j01 += pb * B[i, 0]
+            j10 += pa * B[i, 1]
+            j11 += pb * B[i, 1]
+        return fx, fy, j00, j01, j10, j11, code
+    bz = 0.0
+    bza = bzb = 0.0
+    for i in range(n):
+        la = d[0, i] * ic[i] + lam[i] * d[4, i]
+        lb = d[1, i] * ic[i] + lam[i] * d[5, i]
+        d[6, i] = la
+        d[7, i] = lb
+        lam[i] = lam[i] * ic[i]
+        c = lam[i] / SB[i]
+        fx += 2.0 * c * B[i, 0]
+        fy += 2.0 * c * B[i, 1]
+        bz += c * (2.0 - SB[i])
+        ca = la / SB[i]
+        cb = lb / SB[i]
+        j00 += 2.0 * ca * B[i, 0]
+        j01 += 2.0 * cb * B[i, 0]
+        j10 += 2.0 * ca * B[i, 1]
+        j11 += 2.0 * cb * B[i, 1]
+        bza += ca * (2.0 - SB[i])
+        bzb += cb * (2.0 - SB[i])
+    N2 = 0.0
+    na = nb = 0.0
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += G[i, j] * lam[j]
+        N2 += lam[i] * acc
+        na += d[6, i] * acc
+        nb += d[7, i] * acc
+    if not (N2 > 0.0 and bz > 0.0):
+        return nan, nan, nan, nan, nan, nan, 1
+    N = np.sqrt(N2)
+    t = 1.0 / (N + bz)
+    ga = (na / N + bza) * t                  # d log(N + bz): dN = d(N2) / (2N), d(N2) = 2 lam G dlam
+    gb = (nb / N + bzb) * t
+    Fx, Fy = fx * t, fy * t
+    return Fx, Fy, j00 * t - Fx * ga, j01 * t - Fx * gb, j10 * t - Fy * ga, j11 * t - Fy * gb, code
+
+
+def _py_fd_jac(xx, xy, fx, fy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam):
+    """The forward-difference Jacobian (where the analytic one is not available)."""
+    h = DEFORM_FD_STEP * _nb_om2(xx, xy)
+    gx, gy = _nb_point(xx + h, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+    j00, j10 = (gx - fx) / h, (gy - fy) / h
+    gx, gy = _nb_point(xx, xy + h, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+    return j00, (gx - fx) / h, j10, (gy - fy) / h
+
+
+def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
+              kx, ky, ic, r, X, D, T, lam, d):
+    """Newton's method for f(x) = y at one point from the start (xx, xy).
+
+    The Jacobian is analytic (:func:`_py_point_jac`; differences in the
+    boundary cases), recomputed at the current iterate unless the residual
+    is below DEFORM_JAC_REUSE (then the last one is kept while it gives a
+    decrease); each step is halved until the residual decreases.
+
+    Returns ``(xx, xy, fx, fy, z2, iterations, status, j00, j01, j10, j11)``
+    with the last Jacobian computed; status 0 converged, 1 bad start,
+    2 stalled, 3 out of iterations.
+    """
+    nan = np.nan
+    sy = _nb_om2(yx, yy)
+    if not (np.isfinite(xx) and np.isfinite(xy) and _nb_om2(xx, xy) > 0.0):
+        return xx, xy, nan, nan, np.inf, 0, 1, nan, nan, nan, nan
+    fx, fy, j00, j01, j10, j11, code = _nb_point_jac(xx, xy, A, SA, B, SB, G, kind, model,
+                                                     kx, ky, ic, r, X, D, T, lam, d)
+    zz = _nb_z2(fx, fy, yx, yy, sy)
+    if not zz < np.inf:
+        return xx, xy, fx, fy, zz, 0, 1, j00, j01, j10, j11
+    if code == 2:
+        j00, j01, j10, j11 = _nb_fd_jac(xx, xy, fx, fy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+    have_j = True
+    fresh = True
+    it = 0
+    st = 0
+    while zz > z2tol:
+        if it >= maxit:
+            st = 3
+            break
+        if not have_j:
+            gx, gy, j00, j01, j10, j11, code = _nb_point_jac(xx, xy, A, SA, B, SB, G, kind, model,
+                                                             kx, ky, ic, r, X, D, T, lam, d)
+            if code == 2:
+                j00, j01, j10, j11 = _nb_fd_jac(xx, xy, fx, fy, A, SA, B, SB, G, kind, model,
+                                                kx, ky, ic, r, X, D, T, lam)
+            have_j = True
+            fresh = True
+        it += 1
+        rx, ry = yx - fx, yy - fy
+        det = j00 * j11 - j01 * j10
+        sx = (j11 * rx - j01 * ry) / det
+        sy_ = (j00 * ry - j10 * rx) / det
+        t = 1.0
+        ok = False
+        if np.isfinite(sx) and np.isfinite(sy_):
+            for _h in range(maxhalv):
+                nx, ny = xx + t * sx, xy + t * sy_
+                if _nb_om2(nx, ny) > 0.0:
+                    gx, gy = _nb_point(nx, ny, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+                    zn = _nb_z2(gx, gy, yx, yy, sy)
+                    if zn < zz:
+                        xx, xy, fx, fy, zz = nx, ny, gx, gy, zn
+                        ok = True
+                        break
+                t *= 0.5
+        if ok:
+            fresh = False
+            have_j = zz <= z2reuse
+        elif fresh:
+            st = 2
+            break
+        else:
+            have_j = False                   # retry with a fresh Jacobian
+    return xx, xy, fx, fy, zz, it, st, j00, j01, j10, j11
+
+
+def _py_in_poly(px, py, K):
+    """Whether the planar point (px, py) is in the polygon K, boundary included (crossing number)."""
+    n = K.shape[0]
+    inside = False
+    edge = False
+    for i in range(n):
+        j = i + 1
+        if j == n:
+            j = 0
+        ax, ay, bx, by = K[i, 0], K[i, 1], K[j, 0], K[j, 1]
+        ex, ey = bx - ax, by - ay
+        cross = ex * (py - ay) - ey * (px - ax)
+        along = ex * (px - ax) + ey * (py - ay)
+        le2 = ex * ex + ey * ey
+        if abs(cross) <= _EDGE_REL * le2 and along >= 0.0 and along <= le2:
+            edge = True
+        if (ay > py) != (by > py):
+            if px < ax + (py - ay) * ex / ey:
+                inside = not inside
+    return inside or edge
+
+
+#: Columns of an image row inverted as one chain (each pixel's Newton start
+#: predicted from its left neighbour's solution); chains start at multiples
+#: of this absolute column, so a tiled warp inverts every pixel exactly as
+#: the whole-image warp does.
+_CHAIN = 64
+
+
+def _py_warp_grid(H, W, r0, r1, c0, c1, stride, KQ, A, SA, B, SB, G, A2, SA2, B2, SB2, G2, kind, model,
+                  z2tol, z2reuse, maxit, maxhalv, x, z2, it, status):
+    """Invert f at the pixel centres of rows r0:r1, columns c0:c1 of an H x W image.
+
+    Pixels outside the disk or the target cage get status 4; the others are
+    solved by :func:`_py_solve`, the first pixel of a chain (and any pixel
+    whose predicted start fails) from the backward map, the next ones from
+    the previous pixel's solution plus its Jacobian's inverse applied to the
+    step in y (error O(pixel^2)), so that one Newton step usually converges.
+    """
+    n = A.shape[0]
+    nr = r1 - r0
+    cs = (c0 // _CHAIN) * _CHAIN
+    nch = (c1 - cs + _CHAIN - 1) // _CHAIN
+    ntask = nr * nch
+    for tk in _prange(ntask):
+        kx, ky, ic, r = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        X, D, T, lam = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        d = np.empty((16, n))
+        task = (tk * stride) % ntask          # interleaved, so both halves of the picture share the threads
+        ri = task // nch
+        row = r0 + ri
+        yy = 1.0 - (2.0 * row + 1.0) / H
+        chain = False
+        px = py = pfx = pfy = i00 = i01 = i10 = i11 = 0.0
+        lo = cs + (task % nch) * _CHAIN
+        for col in range(lo, min(c1, lo + _CHAIN)):
+            yx = (2.0 * col + 1.0) / W - 1.0
+            sy = _nb_om2(yx, yy)
+            inside = False
+            if sy > 0.0:
+                q = 2.0 - sy
+                inside = _nb_in_poly(2.0 * yx / q, 2.0 * yy / q, KQ)
+            if not inside:
+                chain = False
+                if col >= c0:
+                    x[ri, col - c0, 0] = np.nan
+                    x[ri, col - c0, 1] = np.nan
+                    z2[ri, col - c0] = np.nan
+                    it[ri, col - c0] = 0
+                    status[ri, col - c0] = 4
+                continue
+            st = 1
+            if chain:
+                ex, ey = yx - pfx, yy - pfy
+                out = _nb_solve(yx, yy, px + i00 * ex + i01 * ey, py + i10 * ex + i11 * ey,
+                                A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
+                                kx, ky, ic, r, X, D, T, lam, d)
+                st = out[6]
+            if st != 0:
+                sx, sy_ = _nb_point(yx, yy, A2, SA2, B2, SB2, G2, kind, model, kx, ky, ic, r, X, D, T, lam)
+                out = _nb_solve(yx, yy, sx, sy_, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
+                                kx, ky, ic, r, X, D, T, lam, d)
+                st = out[6]
+            xx, xy, fx, fy, zz, nit, st, j00, j01, j10, j11 = out
+            det = j00 * j11 - j01 * j10
+            chain = st == 0 and np.isfinite(det) and det != 0.0
+            if chain:
+                px, py, pfx, pfy = xx, xy, fx, fy
+                i00, i01, i10, i11 = j11 / det, -j01 / det, -j10 / det, j00 / det
+            if col >= c0:
+                x[ri, col - c0, 0] = xx
+                x[ri, col - c0, 1] = xy
+                z2[ri, col - c0] = zz
+                it[ri, col - c0] = nit
+                status[ri, col - c0] = st
+
+
 def _py_batch(x, A, SA, B, SB, G, kind, model, f):
     """f at every point, in parallel chunks."""
     m = x.shape[0]
@@ -243,7 +495,7 @@ def _py_z2(fx, fy, yx, yy, sy):
 
 def _py_newton(y, x0, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
                x, z2, it, status):
-    """Newton's method of _newton_numpy, one point at a time, in parallel chunks.
+    """Newton's method (:func:`_py_solve`) at every point, in parallel chunks.
 
     status: 0 converged, 1 bad start, 2 stalled, 3 out of iterations.
     """
@@ -253,87 +505,21 @@ def _py_newton(y, x0, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxha
     for c in _prange((m + chunk - 1) // chunk):
         kx, ky, ic, r = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
         X, D, T, lam = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+        d = np.empty((16, n))
         for p in range(c * chunk, min(m, (c + 1) * chunk)):
-            yx, yy = y[p, 0], y[p, 1]
-            sy = _nb_om2(yx, yy)
-            xx, xy = x0[p, 0], x0[p, 1]
-            it[p] = 0
-            if not (np.isfinite(xx) and np.isfinite(xy) and _nb_om2(xx, xy) > 0.0):
-                status[p] = 1
-                z2[p] = np.inf
-                x[p, 0], x[p, 1] = xx, xy
-                continue
-            fx, fy = _nb_point(xx, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
-            zz = _nb_z2(fx, fy, yx, yy, sy)
-            st = 0
-            if not zz < np.inf:
-                st = 1
-            have_j = False
-            j00 = j01 = j10 = j11 = 0.0
-            while st == 0 and zz > z2tol:
-                if it[p] >= maxit:
-                    st = 3
-                    break
-                fresh = False
-                if not (have_j and zz <= z2reuse):
-                    h = DEFORM_FD_STEP * _nb_om2(xx, xy)
-                    gx, gy = _nb_point(xx + h, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
-                    j00, j10 = (gx - fx) / h, (gy - fy) / h
-                    gx, gy = _nb_point(xx, xy + h, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
-                    j01, j11 = (gx - fx) / h, (gy - fy) / h
-                    have_j = True
-                    fresh = True
-                it[p] += 1
-                rx, ry = yx - fx, yy - fy
-                det = j00 * j11 - j01 * j10
-                sx = (j11 * rx - j01 * ry) / det
-                sy_ = (j00 * ry - j10 * rx) / det
-                t = 1.0
-                ok = False
-                if np.isfinite(sx) and np.isfinite(sy_):
-                    for _h in range(maxhalv):
-                        nx, ny = xx + t * sx, xy + t * sy_
-                        if _nb_om2(nx, ny) > 0.0:
-                            gx, gy = _nb_point(nx, ny, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
-                            zn = _nb_z2(gx, gy, yx, yy, sy)
-                            if zn < zz:
-                                xx, xy, fx, fy, zz = nx, ny, gx, gy, zn
-                                ok = True
-                                break
-                        t *= 0.5
-                if not ok:
-                    if fresh:
-                        st = 2
-                    else:
-                        have_j = False               # retry with a fresh Jacobian
-            x[p, 0], x[p, 1] = xx, xy
-            z2[p] = zz
-            status[p] = st
+            out = _nb_solve(y[p, 0], y[p, 1], x0[p, 0], x0[p, 1], A, SA, B, SB, G, kind, model,
+                            z2tol, z2reuse, maxit, maxhalv, kx, ky, ic, r, X, D, T, lam, d)
+            x[p, 0] = out[0]
+            x[p, 1] = out[1]
+            z2[p] = out[4]
+            it[p] = out[5]
+            status[p] = out[6]
 
 
 def _py_in_polygon(k, K, out):
     """Crossing-number test of planar points ``k`` against the polygon ``K``, boundary included."""
-    m = k.shape[0]
-    n = K.shape[0]
-    for p in _prange(m):
-        px, py = k[p, 0], k[p, 1]
-        inside = False
-        edge = False
-        for i in range(n):
-            j = i + 1
-            if j == n:
-                j = 0
-            ax, ay, bx, by = K[i, 0], K[i, 1], K[j, 0], K[j, 1]
-            ex, ey = bx - ax, by - ay
-            cross = ex * (py - ay) - ey * (px - ax)
-            along = ex * (px - ax) + ey * (py - ay)
-            le2 = ex * ex + ey * ey
-            if abs(cross) <= _EDGE_REL * le2 and along >= 0.0 and along <= le2:
-                edge = True
-            if (ay > py) != (by > py):
-                if px < ax + (py - ay) * ex / ey:
-                    inside = not inside
-        out[p] = inside or edge
+    for p in _prange(k.shape[0]):
+        out[p] = _nb_in_poly(k[p, 0], k[p, 1], K)
 
 
 def _in_polygon_numpy(k, K):
@@ -363,21 +549,28 @@ _EDGE_REL = 1e-13
 
 def _build_numba():
     global _nb_om2, _nb_point, _nb_z2, _nb_weights, _prange
+    global _nb_weights_jac, _nb_point_jac, _nb_fd_jac, _nb_solve, _nb_in_poly
     import numba
 
     from . import _kernels
     if not _kernels.available():
         raise ImportError("numba is disabled (HYPERBARY_DISABLE_NUMBA)")
     _nb_weights = _kernels._point_weights
+    _nb_weights_jac = _kernels._point_weights_jac
 
     opts = dict(cache=True, error_model="numpy", nogil=True)
     _prange = numba.prange
     _nb_om2 = numba.njit(**opts)(_py_om2)
     _nb_point = numba.njit(**opts)(_py_point)
     _nb_z2 = numba.njit(**opts)(_py_z2)
+    _nb_point_jac = numba.njit(**opts)(_py_point_jac)
+    _nb_fd_jac = numba.njit(**opts)(_py_fd_jac)
+    _nb_solve = numba.njit(**opts)(_py_solve)
+    _nb_in_poly = numba.njit(**opts)(_py_in_poly)
     return (numba.njit(parallel=True, **opts)(_py_batch),
             numba.njit(parallel=True, **opts)(_py_newton),
-            numba.njit(parallel=True, **opts)(_py_in_polygon))
+            numba.njit(parallel=True, **opts)(_py_in_polygon),
+            numba.njit(parallel=True, **opts)(_py_warp_grid))
 
 
 def _numba_kernels():
@@ -915,53 +1108,124 @@ def warp_image(image, source, target, kind="mean_value", model="poincare", outsi
     >>> out[16, 14:20]                          # the edge moved right by ~1.3 pixels
     array([  0,   0,   0,  47, 200, 200], dtype=uint8)
     """
-    from scipy.ndimage import map_coordinates
-
     img = _check_image(image)
     outside = check_choice(outside, "outside", OUTSIDE_CHOICES)
     f = CageDeformation(source, target, kind=kind, model=model)
     H, W, C = img.shape
-    y = _pixel_centres(H, W).reshape(-1, 2)
-    in_disk = one_minus_norm2(y) > 0.0
-    idx = np.flatnonzero(in_disk)
-    x_d, rep_d = f._inverse_flat(y[idx])
-    ok = idx[rep_d.converged]
-    x = x_d[rep_d.converged]
-    coords = np.stack([((1.0 - x[:, 1]) * H - 1.0) * 0.5, ((x[:, 0] + 1.0) * W - 1.0) * 0.5])
-
-    alpha_in = C in (2, 4)
-    add_alpha = outside == "transparent" and not alpha_in
-    Cout = C + 1 if add_alpha else C
-    if outside == "keep":
-        out = img.copy()
-    else:
-        out = np.zeros((H, W, Cout), dtype=img.dtype)
-    flat = out.reshape(-1, Cout)
-    integer = np.issubdtype(img.dtype, np.integer)
-    hi = _opaque(img.dtype)
-    for c in range(C):  # a loop over the channels
-        v = map_coordinates(img[:, :, c], coords, order=1, mode="nearest", output=np.float64)
-        if integer:
-            v = np.clip(np.rint(v), 0, hi)   # bilinear stays in range; this only guards rounding
-        flat[ok, c] = v.astype(img.dtype)
-    if add_alpha:
-        flat[ok, C] = hi
-
-    if image.ndim == 2 and Cout == 1:
+    x, status, it, res = _invert_block(f, H, W, 0, H, 0, W)
+    out = _render_block(img, H, W, 0, 0, x, status, outside)
+    if image.ndim == 2 and out.shape[2] == 1:
         out = out[:, :, 0]
-    n_failed = rep_d.n_failed
+    n_failed = int(np.count_nonzero((status != 0) & (status != _OUTSIDE)))
     if n_failed:
         warnings.warn(NotInvertibleWarning(
             f"{n_failed} pixel(s) inside the target cage could not be inverted and were treated as outside"),
             stacklevel=2)
     if not full_output:
         return out
-    conv = np.zeros(H * W, dtype=bool)
-    outs = np.ones(H * W, dtype=bool)
-    it = np.zeros(H * W, dtype=np.int64)
-    res = np.full(H * W, np.nan)
-    conv[idx], outs[idx], it[idx], res[idx] = rep_d.converged, rep_d.outside, rep_d.iterations, rep_d.residual
-    return out, InverseReport(conv.reshape(H, W), outs.reshape(H, W), it.reshape(H, W), res.reshape(H, W))
+    return out, InverseReport(status == 0, status == _OUTSIDE, it, res)
+
+
+#: status of a pixel outside the disk or the target cage (not attempted)
+_OUTSIDE = 4
+
+
+def _block_centres(H, W, r0, r1, c0, c1):
+    """Pixel centres of rows r0:r1, columns c0:c1 (the values of _pixel_centres there)."""
+    x = (2.0 * np.arange(c0, c1) + 1.0) / W - 1.0
+    y = 1.0 - (2.0 * np.arange(r0, r1) + 1.0) / H
+    return np.stack(np.broadcast_arrays(x[None, :], y[:, None]), axis=-1)
+
+
+def _invert_block(f, H, W, r0, r1, c0, c1):
+    """f^-1 at the pixel centres of a block of an H x W image.
+
+    Returns ``x (nr, nc, 2)`` (NaN where not inverted), ``status (nr, nc)``
+    (0 inverted, _OUTSIDE outside the disk or Q, else failed), iterations
+    and residuals.  Each pixel's result depends on its position only, not on
+    the block (numba: chains start at absolute multiples of _CHAIN columns).
+    """
+    nr, nc = r1 - r0, c1 - c0
+    kernels = _backend()
+    z2tol, z2reuse = _z2_thresholds(DEFORM_INVERSE_TOL)
+    if kernels is not None:
+        x = np.empty((nr, nc, 2))
+        z2 = np.empty((nr, nc))
+        it = np.empty((nr, nc), dtype=np.int64)
+        status = np.empty((nr, nc), dtype=np.int8)
+        if nr and nc:
+            cs = (c0 // _CHAIN) * _CHAIN
+            ntask = nr * ((c1 - cs + _CHAIN - 1) // _CHAIN)
+            stride = next(p for p in (7919, 7907, 7901) if ntask % p)
+            fw, bw = f._forward, f._backward
+            kernels[3](H, W, r0, r1, c0, c1, stride, f._klein_target, fw.A, fw.SA, fw.B, fw.SB, fw.G,
+                       bw.A, bw.SA, bw.B, bw.SB, bw.G, fw.kind, fw.model, z2tol, z2reuse,
+                       DEFORM_MAX_NEWTON_STEPS, DEFORM_MAX_HALVINGS, x, z2, it, status)
+        x[status != 0] = np.nan
+        with np.errstate(invalid="ignore"):
+            res = 2.0 * np.arcsinh(np.sqrt(z2))
+        return x, status, it, res
+    y = _block_centres(H, W, r0, r1, c0, c1).reshape(-1, 2)
+    idx = np.flatnonzero(one_minus_norm2(y) > 0.0)
+    x = np.full((nr * nc, 2), np.nan)
+    status = np.full(nr * nc, _OUTSIDE, dtype=np.int8)
+    it = np.zeros(nr * nc, dtype=np.int64)
+    res = np.full(nr * nc, np.nan)
+    xd, rep = f._inverse_flat(y[idx])
+    x[idx] = xd
+    status[idx] = np.where(rep.converged, 0, np.where(rep.outside, _OUTSIDE, 2))
+    it[idx], res[idx] = rep.iterations, rep.residual
+    return x.reshape(nr, nc, 2), status.reshape(nr, nc), it.reshape(nr, nc), res.reshape(nr, nc)
+
+
+def _preimage_window(x, H, W):
+    """Rows r0:r1, columns c0:c1 of the input that bilinear sampling at the disk points x (k, 2) reads."""
+    if not len(x):
+        return 0, 0, 0, 0
+    rows = ((1.0 - x[:, 1]) * H - 1.0) * 0.5
+    cols = ((x[:, 0] + 1.0) * W - 1.0) * 0.5
+    r0 = int(min(max(np.floor(rows.min()), 0), H - 1))
+    c0 = int(min(max(np.floor(cols.min()), 0), W - 1))
+    r1 = int(min(max(np.floor(rows.max()) + 2, r0 + 1), H))
+    c1 = int(min(max(np.floor(cols.max()) + 2, c0 + 1), W))
+    return r0, r1, c0, c1
+
+
+def _render_block(src, H, W, r0, c0, x, status, outside):
+    """Output pixels of a block (rows r0:, columns c0:, shape of ``status``) of the warp of
+    ``src (H, W, C)`` (array or memory map: only the block and the preimage window are read)."""
+    from scipy.ndimage import map_coordinates
+
+    nr, nc = status.shape
+    C = src.shape[2]
+    dtype = src.dtype
+    alpha_in = C in (2, 4)
+    add_alpha = outside == "transparent" and not alpha_in
+    Cout = C + 1 if add_alpha else C
+    if outside == "keep":
+        out = np.array(src[r0:r0 + nr, c0:c0 + nc])
+    else:
+        out = np.zeros((nr, nc, Cout), dtype=dtype)
+    flat = out.reshape(-1, Cout)
+    ok = np.flatnonzero(status.reshape(-1) == 0)
+    xo = x.reshape(-1, 2)[ok]
+    wr0, wr1, wc0, wc1 = _preimage_window(xo, H, W)
+    if len(ok):
+        win = np.asarray(src[wr0:wr1, wc0:wc1])
+        if win.dtype.kind == "f" and not np.all(np.isfinite(win)):
+            raise ValueError("image contains NaN or infinite values")
+        # exact: the shift by an integer below the coordinate loses no bits
+        coords = np.stack([((1.0 - xo[:, 1]) * H - 1.0) * 0.5 - wr0, ((xo[:, 0] + 1.0) * W - 1.0) * 0.5 - wc0])
+        integer = np.issubdtype(dtype, np.integer)
+        hi = _opaque(dtype)
+        for c in range(C):  # a loop over the channels
+            v = map_coordinates(win[:, :, c], coords, order=1, mode="nearest", output=np.float64)
+            if integer:
+                v = np.clip(np.rint(v), 0, hi)   # bilinear stays in range; this only guards rounding
+            flat[ok, c] = v.astype(dtype)
+        if add_alpha:
+            flat[ok, C] = hi
+    return out
 
 
 # --------------------------------------------------------------------------
