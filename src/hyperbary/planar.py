@@ -179,6 +179,32 @@ def _orient(a, b, c):
     return cr, np.hypot(u[..., 0], u[..., 1]) * np.hypot(v[..., 0], v[..., 1])
 
 
+def _box_overlapping_pairs(A, B):
+    """Pairs ``i < j`` of segments ``[A_i, B_i]`` whose bounding boxes overlap.
+
+    A sweep along x (sort, then ``searchsorted``) enumerates only the pairs
+    whose x-ranges overlap, so the cost is O(n log n + pairs) instead of
+    O(n^2); the y-ranges then filter them.  The boxes are padded a little, so
+    that no pair the exact tests below could flag is missed.
+    """
+    lo, hi = np.minimum(A, B), np.maximum(A, B)
+    pad = 1e-12 * max(1.0, float(np.abs(A).max(initial=0.0)))
+    lo, hi = lo - pad, hi + pad
+    order = np.argsort(lo[:, 0], kind="stable")
+    lox, hix = lo[order, 0], hi[order, 0]
+    end = np.searchsorted(lox, hix, side="right")           # sorted segments k < end[a] start before a ends
+    start = np.arange(len(order)) + 1
+    counts = np.maximum(end - start, 0)
+    a = np.repeat(np.arange(len(order)), counts)
+    offs = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    b = np.repeat(start, counts) + offs
+    ia, ib = order[a], order[b]
+    keep = (lo[ia, 1] <= hi[ib, 1]) & (lo[ib, 1] <= hi[ia, 1])
+    i, j = np.minimum(ia, ib)[keep], np.maximum(ia, ib)[keep]
+    srt = np.lexsort((j, i))
+    return i[srt], j[srt]
+
+
 def polygon_self_intersections(polygon, closed=True):
     """Pairs ``(i, j)``, ``i < j``, of edges of a planar polyline that cross or touch.
 
@@ -201,7 +227,7 @@ def polygon_self_intersections(polygon, closed=True):
     n = len(P)
     ne = n if closed else n - 1
     A, B = P[:ne], np.roll(P, -1, axis=0)[:ne]
-    i, j = np.triu_indices(ne, k=1)
+    i, j = _box_overlapping_pairs(A, B)
     adjacent = (j == i + 1) | (closed & (i == 0) & (j == ne - 1))
     a, b, c, d = A[i], B[i], A[j], B[j]
     o1, s1 = _orient(a, b, c)
