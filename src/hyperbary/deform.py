@@ -305,7 +305,7 @@ def _py_fd_jac(xx, xy, fx, fy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D
 
 
 def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
-              kx, ky, ic, r, X, D, T, lam, d):
+              kx, ky, ic, r, X, D, T, lam, d, use_j, j00, j01, j10, j11):
     """Newton's method for f(x) = y at one point from the start (xx, xy).
 
     The Jacobian is analytic (:func:`_py_point_jac`; differences in the
@@ -313,23 +313,33 @@ def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxi
     is below DEFORM_JAC_REUSE (then the last one is kept while it gives a
     decrease); each step is halved until the residual decreases.
 
+    With ``use_j`` the given Jacobian (a neighbour's) is tried first, while
+    the residual is below DEFORM_JAC_REUSE.
+
     Returns ``(xx, xy, fx, fy, z2, iterations, status, j00, j01, j10, j11)``
-    with the last Jacobian computed; status 0 converged, 1 bad start,
+    with the last Jacobian used; status 0 converged, 1 bad start,
     2 stalled, 3 out of iterations.
     """
     nan = np.nan
     sy = _nb_om2(yx, yy)
     if not (np.isfinite(xx) and np.isfinite(xy) and _nb_om2(xx, xy) > 0.0):
         return xx, xy, nan, nan, np.inf, 0, 1, nan, nan, nan, nan
-    fx, fy, j00, j01, j10, j11, code = _nb_point_jac(xx, xy, A, SA, B, SB, G, kind, model,
-                                                     kx, ky, ic, r, X, D, T, lam, d)
-    zz = _nb_z2(fx, fy, yx, yy, sy)
+    if use_j:
+        fx, fy = _nb_point(xx, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
+        zz = _nb_z2(fx, fy, yx, yy, sy)
+        have_j = zz <= z2reuse
+        fresh = False
+    else:
+        fx, fy, j00, j01, j10, j11, code = _nb_point_jac(xx, xy, A, SA, B, SB, G, kind, model,
+                                                         kx, ky, ic, r, X, D, T, lam, d)
+        zz = _nb_z2(fx, fy, yx, yy, sy)
+        if code == 2 and zz < np.inf:
+            j00, j01, j10, j11 = _nb_fd_jac(xx, xy, fx, fy, A, SA, B, SB, G, kind, model,
+                                            kx, ky, ic, r, X, D, T, lam)
+        have_j = True
+        fresh = True
     if not zz < np.inf:
         return xx, xy, fx, fy, zz, 0, 1, j00, j01, j10, j11
-    if code == 2:
-        j00, j01, j10, j11 = _nb_fd_jac(xx, xy, fx, fy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
-    have_j = True
-    fresh = True
     it = 0
     st = 0
     while zz > z2tol:
@@ -399,14 +409,20 @@ def _py_in_poly(px, py, K):
 #: predicted from its left neighbour's solution); chains start at multiples
 #: of this absolute column, so a tiled warp inverts every pixel exactly as
 #: the whole-image warp does.
-_CHAIN = 64
+_CHAIN = 128
+
+#: In a chain, a pixel's Newton step uses its left neighbour's Jacobian when
+#: that was computed fewer than this many pixels before (the prediction
+#: error is then ~h^3, and the neighbour's Jacobian, off by ~h, leaves ~h^4).
+_JAC_EVERY = 1
 
 
-def _py_warp_grid(H, W, r0, r1, c0, c1, stride, KQ, A, SA, B, SB, G, A2, SA2, B2, SB2, G2, kind, model,
+def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA2, B2, SB2, G2, kind, model,
                   z2tol, z2reuse, maxit, maxhalv, x, z2, it, status):
     """Invert f at the pixel centres of rows r0:r1, columns c0:c1 of an H x W image.
 
-    Pixels outside the disk or the target cage get status 4; the others are
+    ``box`` is ``(xmin, xmax, ymin, ymax)`` of a box containing Q (pixels
+    outside it are outside Q).  Pixels outside the disk or Q get status 4; the others are
     solved by :func:`_py_solve`, the first pixel of a chain (and any pixel
     whose predicted start fails) from the backward map, the next ones from
     the previous pixel's solution plus its Jacobian's inverse applied to the
@@ -427,11 +443,16 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, KQ, A, SA, B, SB, G, A2, SA2, B2
         yy = 1.0 - (2.0 * row + 1.0) / H
         chain = False
         px = py = pfx = pfy = i00 = i01 = i10 = i11 = 0.0
+        ax = ay = bx = by = c00 = c01 = c10 = c11 = 0.0
+        nfresh = 0
         lo = cs + (task % nch) * _CHAIN
+        rowin = yy >= box[2] and yy <= box[3]
         for col in range(lo, min(c1, lo + _CHAIN)):
             yx = (2.0 * col + 1.0) / W - 1.0
-            sy = _nb_om2(yx, yy)
             inside = False
+            sy = 0.0
+            if rowin and yx >= box[0] and yx <= box[1]:
+                sy = _nb_om2(yx, yy)
             if sy > 0.0:
                 q = 2.0 - sy
                 inside = _nb_in_poly(2.0 * yx / q, 2.0 * yy / q, KQ)
@@ -446,22 +467,38 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, KQ, A, SA, B, SB, G, A2, SA2, B2
                 continue
             st = 1
             if chain:
+                # first-order prediction plus the last prediction's error (~ x'' h^2 / 2, slowly varying)
                 ex, ey = yx - pfx, yy - pfy
-                out = _nb_solve(yx, yy, px + i00 * ex + i01 * ey, py + i10 * ex + i11 * ey,
-                                A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
-                                kx, ky, ic, r, X, D, T, lam, d)
+                bx = px + i00 * ex + i01 * ey
+                by = py + i10 * ex + i11 * ey
+                qx = bx + ax
+                qy = by + ay
+                reuse = nfresh < _JAC_EVERY
+                out = _nb_solve(yx, yy, qx, qy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
+                                kx, ky, ic, r, X, D, T, lam, d, reuse, c00, c01, c10, c11)
                 st = out[6]
             if st != 0:
                 sx, sy_ = _nb_point(yx, yy, A2, SA2, B2, SB2, G2, kind, model, kx, ky, ic, r, X, D, T, lam)
+                qx, qy = sx, sy_
+                reuse = False
                 out = _nb_solve(yx, yy, sx, sy_, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
-                                kx, ky, ic, r, X, D, T, lam, d)
+                                kx, ky, ic, r, X, D, T, lam, d, False, 0.0, 0.0, 0.0, 0.0)
                 st = out[6]
             xx, xy, fx, fy, zz, nit, st, j00, j01, j10, j11 = out
             det = j00 * j11 - j01 * j10
-            chain = st == 0 and np.isfinite(det) and det != 0.0
-            if chain:
+            newchain = st == 0 and np.isfinite(det) and det != 0.0
+            if newchain:
+                if chain:
+                    ax, ay = xx - bx, xy - by            # the first-order prediction's error, for the next one
+                else:
+                    ax = ay = 0.0
+                if j00 != c00 or j01 != c01 or j10 != c10 or j11 != c11:
+                    nfresh = 0
+                nfresh += 1
+                c00, c01, c10, c11 = j00, j01, j10, j11
                 px, py, pfx, pfy = xx, xy, fx, fy
                 i00, i01, i10, i11 = j11 / det, -j01 / det, -j10 / det, j00 / det
+            chain = newchain
             if col >= c0:
                 x[ri, col - c0, 0] = xx
                 x[ri, col - c0, 1] = xy
@@ -508,7 +545,8 @@ def _py_newton(y, x0, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxha
         d = np.empty((16, n))
         for p in range(c * chunk, min(m, (c + 1) * chunk)):
             out = _nb_solve(y[p, 0], y[p, 1], x0[p, 0], x0[p, 1], A, SA, B, SB, G, kind, model,
-                            z2tol, z2reuse, maxit, maxhalv, kx, ky, ic, r, X, D, T, lam, d)
+                            z2tol, z2reuse, maxit, maxhalv, kx, ky, ic, r, X, D, T, lam, d,
+                            False, 0.0, 0.0, 0.0, 0.0)
             x[p, 0] = out[0]
             x[p, 1] = out[1]
             z2[p] = out[4]
@@ -838,6 +876,10 @@ class CageDeformation:
         self._backward = _Cage.make(Q, SQ, P, SP, kind, model)
         # Klein images of Q for the containment test (geodesic edges are chords)
         self._klein_target = 2.0 * Q / (2.0 - SQ)[:, None]
+        # a box holding Q: each geodesic edge lies in the triangle of its ends and the
+        # origin (it bows towards the origin and meets the rays to its ends only there)
+        lo, hi = np.minimum(Q.min(axis=0), 0.0) - 1e-9, np.maximum(Q.max(axis=0), 0.0) + 1e-9
+        self._target_box = np.array([lo[0], hi[0], lo[1], hi[1]])
 
     def __repr__(self):
         return (f"CageDeformation(n={len(self.source)}, kind={self.kind!r}, model={self.model!r})")
@@ -1112,7 +1154,7 @@ def warp_image(image, source, target, kind="mean_value", model="poincare", outsi
     outside = check_choice(outside, "outside", OUTSIDE_CHOICES)
     f = CageDeformation(source, target, kind=kind, model=model)
     H, W, C = img.shape
-    x, status, it, res = _invert_block(f, H, W, 0, H, 0, W)
+    x, status, it, z2 = _invert_block(f, H, W, 0, H, 0, W)
     out = _render_block(img, H, W, 0, 0, x, status, outside)
     if image.ndim == 2 and out.shape[2] == 1:
         out = out[:, :, 0]
@@ -1123,7 +1165,9 @@ def warp_image(image, source, target, kind="mean_value", model="poincare", outsi
             stacklevel=2)
     if not full_output:
         return out
-    return out, InverseReport(status == 0, status == _OUTSIDE, it, res)
+    with np.errstate(invalid="ignore"):
+        res = np.where(status == _OUTSIDE, np.nan, 2.0 * np.arcsinh(np.sqrt(z2)))
+    return out, InverseReport(status == 0, status == _OUTSIDE, it.astype(np.int64), res)
 
 
 #: status of a pixel outside the disk or the target cage (not attempted)
@@ -1140,9 +1184,9 @@ def _block_centres(H, W, r0, r1, c0, c1):
 def _invert_block(f, H, W, r0, r1, c0, c1):
     """f^-1 at the pixel centres of a block of an H x W image.
 
-    Returns ``x (nr, nc, 2)`` (NaN where not inverted), ``status (nr, nc)``
-    (0 inverted, _OUTSIDE outside the disk or Q, else failed), iterations
-    and residuals.  Each pixel's result depends on its position only, not on
+    Returns ``x (nr, nc, 2)`` (NaN outside; the last iterate where Newton's
+    method failed), ``status (nr, nc)`` (0 inverted, _OUTSIDE outside the
+    disk or Q, else failed), iterations and ``sinh^2(residual / 2)``.  Each pixel's result depends on its position only, not on
     the block (numba: chains start at absolute multiples of _CHAIN columns).
     """
     nr, nc = r1 - r0, c1 - c0
@@ -1151,20 +1195,17 @@ def _invert_block(f, H, W, r0, r1, c0, c1):
     if kernels is not None:
         x = np.empty((nr, nc, 2))
         z2 = np.empty((nr, nc))
-        it = np.empty((nr, nc), dtype=np.int64)
+        it = np.empty((nr, nc), dtype=np.int8)
         status = np.empty((nr, nc), dtype=np.int8)
         if nr and nc:
             cs = (c0 // _CHAIN) * _CHAIN
             ntask = nr * ((c1 - cs + _CHAIN - 1) // _CHAIN)
             stride = next(p for p in (7919, 7907, 7901) if ntask % p)
             fw, bw = f._forward, f._backward
-            kernels[3](H, W, r0, r1, c0, c1, stride, f._klein_target, fw.A, fw.SA, fw.B, fw.SB, fw.G,
-                       bw.A, bw.SA, bw.B, bw.SB, bw.G, fw.kind, fw.model, z2tol, z2reuse,
-                       DEFORM_MAX_NEWTON_STEPS, DEFORM_MAX_HALVINGS, x, z2, it, status)
-        x[status != 0] = np.nan
-        with np.errstate(invalid="ignore"):
-            res = 2.0 * np.arcsinh(np.sqrt(z2))
-        return x, status, it, res
+            kernels[3](H, W, r0, r1, c0, c1, stride, f._target_box, f._klein_target,
+                       fw.A, fw.SA, fw.B, fw.SB, fw.G, bw.A, bw.SA, bw.B, bw.SB, bw.G, fw.kind, fw.model,
+                       z2tol, z2reuse, DEFORM_MAX_NEWTON_STEPS, DEFORM_MAX_HALVINGS, x, z2, it, status)
+        return x, status, it, z2
     y = _block_centres(H, W, r0, r1, c0, c1).reshape(-1, 2)
     idx = np.flatnonzero(one_minus_norm2(y) > 0.0)
     x = np.full((nr * nc, 2), np.nan)
@@ -1174,7 +1215,8 @@ def _invert_block(f, H, W, r0, r1, c0, c1):
     xd, rep = f._inverse_flat(y[idx])
     x[idx] = xd
     status[idx] = np.where(rep.converged, 0, np.where(rep.outside, _OUTSIDE, 2))
-    it[idx], res[idx] = rep.iterations, rep.residual
+    it[idx] = rep.iterations
+    res[idx] = np.sinh(0.5 * rep.residual) ** 2
     return x.reshape(nr, nc, 2), status.reshape(nr, nc), it.reshape(nr, nc), res.reshape(nr, nc)
 
 
