@@ -106,6 +106,16 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
     ------
     ValueError
         Naming ``name`` and what was wrong.
+
+    Examples
+    --------
+    >>> Z, S = check_polygon([[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]])
+    >>> S
+    array([0.75, 0.75, 0.75])
+    >>> check_polygon([[0.5, 0.0], [0.0, 0.5], [0.5, 0.0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: polygon has repeated vertices (0 and 2)
     """
     d = DIM[model]
     P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")

@@ -151,7 +151,13 @@ def apply_lorentz(L, points):
 
 
 def is_lorentz(L, tol=GROUP_TOL):
-    """Whether ``L`` lies in O+(2,1): ``L^T J L = J`` and ``L`` keeps the upper sheet."""
+    """Whether ``L`` lies in O+(2,1): ``L^T J L = J`` and ``L`` keeps the upper sheet.
+
+    Examples
+    --------
+    >>> is_lorentz(boost(2.0) @ rotation(1.0)), is_lorentz(np.diag([1.0, 1.0, -1.0]))
+    (True, False)
+    """
     L = np.asarray(L, dtype=np.float64)
     if L.shape[-2:] != (3, 3):
         return False
@@ -232,6 +238,12 @@ def mobius_translation(w):
     """The Moebius map ``z -> (z - w) / (1 - conj(w) z)`` taking ``w`` to 0.
 
     ``w`` is a complex number or a length-2 sequence with ``|w| < 1``.
+
+    Examples
+    --------
+    >>> mobius_translation([0.0, 0.5])([[0.0, 0.5], [0.0, 0.0]]).round(12) + 0.0
+    array([[ 0. ,  0. ],
+           [ 0. , -0.5]])
     """
     w = _as_complex_point(w, "w")
     c = 1.0 / np.sqrt((1.0 - abs(w)) * (1.0 + abs(w)))
@@ -283,6 +295,12 @@ def lorentz_to_mobius(L):
     ValueError
         If ``L`` is not in O+(2,1), or reverses orientation (a reflection has
         no Moebius counterpart in SU(1,1)).
+
+    Examples
+    --------
+    >>> m = lorentz_to_mobius(boost(1.0))              # the translation of length 1 along x
+    >>> m([[0.0, 0.0]]).round(12)
+    array([[0.46211716, 0.        ]])
     """
     L = _check_lorentz(L)
     if L.ndim != 2:
