@@ -26,6 +26,8 @@ def cages(kind):
 def backend(request, monkeypatch):
     if request.param == "numba":
         pytest.importorskip("numba")
+        if D._numba_kernels() is None:
+            pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
     monkeypatch.setattr(D, "_BACKEND", request.param)
     return request.param
 
@@ -169,6 +171,8 @@ def test_inverse_round_trip(rng, model, backend):
 
 def test_inverse_backends_agree(rng):
     pytest.importorskip("numba")
+    if D._numba_kernels() is None:
+        pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
     y = points_in(Q8, rng, 1500)
     out = {}
     for b in ("numpy", "numba"):
@@ -312,6 +316,8 @@ def test_dtypes_and_channels_are_kept(rng, dtype, channels):
 
 def test_backends_give_the_same_picture():
     pytest.importorskip("numba")
+    if D._numba_kernels() is None:
+        pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
     img = hb.checkerboard_image(96)
     outs = []
     for b in ("numpy", "numba"):

@@ -56,6 +56,7 @@ from .deform import (
     interpolated_cages,
     pixels_from_disk,
     warp_image,
+    warp_image_to_file,
 )
 # [morph-exports]
 from .morph import (
@@ -95,6 +96,7 @@ __all__ = [
     # [deform-all]
     "CageDeformation", "InverseReport", "NotInvertibleWarning", "checkerboard_image",
     "disk_from_pixels", "example_cages", "interpolated_cages", "pixels_from_disk", "warp_image",
+    "warp_image_to_file",
     # [morph-all]
     "align_curves", "blob_curve", "enclosing_cage", "glyph_curve", "intrinsic_description",
     "morph_curves", "read_curve", "resample_curve", "self_intersecting_frames", "self_intersections",

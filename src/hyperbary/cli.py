@@ -361,7 +361,10 @@ def _gif_frame(arr, cage):
               help="Also write an animation of the cage moving from P to Q.")
 @click.option("--frames", type=click.IntRange(min=2, max=500), default=16, show_default=True,
               help="Frames of the --gif animation.")
-def deform(image, source, target, kind, model, outside, size, output, gif, frames):
+@click.option("--tile", type=click.IntRange(min=16), default=None,
+              help="Warp tile by tile (images too large for memory): IMAGE may be a .npy file (memory-mapped), "
+                   "-o a .npy or .png file (written tile by tile).")
+def deform(image, source, target, kind, model, outside, size, output, gif, frames, tile):
     """Deform IMAGE by the hyperbolic cage deformation taking --source to --target.
 
     The image is placed on the Poincare disk's bounding square [-1, 1]^2, y up.
@@ -369,7 +372,9 @@ def deform(image, source, target, kind, model, outside, size, output, gif, frame
     without cages, the built-in Fig. 7-like octagons.  Cages are in disk
     coordinates unless their JSON file says "units": "pixels" ((col, row) of
     pixel centres, row 0 at the top).  --gif animates the cage along the
-    geodesics from each p_i to q_i (an 8-bit preview, cage drawn).
+    geodesics from each p_i to q_i (an 8-bit preview, cage drawn).  --tile N
+    warps N x N blocks at a time, reading only the input windows they need
+    (e.g. hyperbary deform BIG.npy --tile 1024 -o OUT.npy).
     """
     import warnings
 
@@ -384,6 +389,8 @@ def deform(image, source, target, kind, model, outside, size, output, gif, frame
         raise CliError("--gif and -o name the same file")
     if (source is None) != (target is None):
         raise CliError("give both --source and --target, or neither (for the built-in cages)")
+    if tile is not None:
+        return _deform_tiled(image, source, target, kind, model, outside, size, out, gif, tile)
     img = _read_image(image) if image else checkerboard_image(size)
     if source is None:
         P, Q = example_cages()
@@ -401,6 +408,51 @@ def deform(image, source, target, kind, model, outside, size, output, gif, frame
             click.echo(f"wrote {gif_out} ({frames} frames)")
     if rep.n_failed:
         click.echo(f"warning: {rep.n_failed} pixel(s) inside the target cage could not be inverted "
+                   f"and were treated as outside", err=True)
+
+
+def _deform_tiled(image, source, target, kind, model, outside, size, out, gif, tile):
+    """``deform --tile``: warp_image_to_file, input read lazily, output written tile by tile."""
+    import warnings
+
+    import numpy as np
+
+    from .deform import NotInvertibleWarning, checkerboard_image, example_cages, warp_image_to_file
+
+    if gif:
+        raise CliError("--gif needs the whole image in memory; leave out --tile")
+    if out.suffix.lower() not in (".npy", ".png"):
+        raise CliError(f"output {out}: with --tile, write .npy or .png")
+    if image is None:
+        src = checkerboard_image(size)
+        shape = src.shape
+    elif Path(image).suffix.lower() == ".npy":
+        if not Path(image).is_file():
+            raise CliError(f"IMAGE {image}: no such file")
+        src = image
+        try:
+            shape = np.load(image, mmap_mode="r").shape
+        except ValueError as e:
+            raise CliError(f"IMAGE {image}: not a .npy array ({e})") from None
+    else:
+        src = _read_image(image)
+        shape = src.shape
+    if source is None:
+        P, Q = example_cages()
+    else:
+        P, Q = _load_cage(source, "--source", shape), _load_cage(target, "--target", shape)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NotInvertibleWarning)   # reported below
+        try:
+            _, rep = warp_image_to_file(src, out, P, Q, kind=kind, model=model, outside=outside, tile=tile,
+                                        full_output=True)
+        except ValueError as e:
+            raise CliError(str(e)) from None
+    click.echo(f"wrote {out} ({shape[1]} x {shape[0]}, tiles of {tile}): {rep['inverted']} pixel(s) inverted, "
+               f"{rep['not_invertible']} not invertible, {rep['outside']} outside; largest input window "
+               f"{rep['max_window'][0]} x {rep['max_window'][1]}")
+    if rep["not_invertible"]:
+        click.echo(f"warning: {rep['not_invertible']} pixel(s) inside the target cage could not be inverted "
                    f"and were treated as outside", err=True)
 
 

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _array_api
 from ._tolerances import (
     DEFORM_FD_STEP,
     DEFORM_INVERSE_TOL,
@@ -70,6 +71,7 @@ __all__ = [
     "InverseReport",
     "NotInvertibleWarning",
     "warp_image",
+    "warp_image_to_file",
     "disk_from_pixels",
     "pixels_from_disk",
     "interpolated_cages",
@@ -862,6 +864,11 @@ class CageDeformation:
         self.kind = check_choice(kind, "kind", KINDS)
         self.model = check_choice(model, "model", DEFORM_MODELS)
         convex = kind != "mean_value"
+        # arrays of other array-API libraries (PyTorch, ...) are kept for __call__, so that
+        # gradients flow to the cage; the checks and the NumPy paths use host copies
+        self._foreign = [a if not _array_api.is_numpy(a) else None for a in (source, target)]
+        source, target = (_array_api.to_numpy(a) if f is not None else a
+                          for a, f in zip((source, target), self._foreign))
         P, SP = check_polygon(source, "poincare", convex=convex, name="source")
         Q, SQ = check_polygon(target, "poincare", convex=convex, name="target")
         if len(P) != len(Q):
@@ -885,7 +892,64 @@ class CageDeformation:
         return (f"CageDeformation(n={len(self.source)}, kind={self.kind!r}, model={self.model!r})")
 
     def __call__(self, points):
-        """Images ``f(points)``, shape ``(..., 2)``, from :func:`hyperbary.barycentric_coordinates`."""
+        """Images ``f(points)``, shape ``(..., 2)``, from :func:`hyperbary.barycentric_coordinates`.
+
+        ``points`` may be an array of any array-API library (PyTorch,
+        array-api-strict, ...; through ``array-api-compat``): the result is of
+        the same library, on the same device, in its floating dtype, and
+        differentiable (PyTorch autograd) with respect to the points and to
+        the cages when those were given as such arrays.  A dask array gives a
+        lazy dask array, computed chunk by chunk.
+        """
+        if _array_api.is_dask(points):
+            return _array_api.dask_map_points(self._call_numpy, points, 2)
+        if not _array_api.is_numpy(points) or any(a is not None for a in self._foreign):
+            return self._call_xp(points)
+        return self._call_numpy(points)
+
+    def _call_xp(self, points):
+        """__call__ on array-API arrays: the formulas of _call_numpy, in the caller's library."""
+        src = self.source if self._foreign[0] is None else self._foreign[0]
+        tgt = self.target if self._foreign[1] is None else self._foreign[1]
+        foreign = [a for a in (points, src, tgt) if not _array_api.is_numpy(a)]
+        xp = _array_api.namespace(*foreign)
+        dev = _array_api._device(foreign[0])
+        dtype = xp.result_type(*foreign)             # NumPy data takes the foreign arrays' dtype
+        if not xp.isdtype(dtype, "real floating"):
+            dtype = xp.float64
+        u, P, Q = (a if not _array_api.is_numpy(a) else xp.asarray(np.array(a, dtype=np.float64), device=dev)
+                   for a in (points, src, tgt))
+        u, P, Q = (xp.astype(a, dtype) for a in (u, P, Q))
+        if u.ndim < 1 or u.shape[-1] != 2:
+            raise ValueError(f"points must have shape (..., 2); got shape {tuple(u.shape)}")
+        lead = tuple(u.shape[:-1])
+        u = xp.reshape(u, (-1, 2))
+        om2 = _array_api._one_minus_norm2
+        if self.model == "poincare":
+            phi = barycentric_coordinates(u, P, kind=self.kind, model="poincare")
+            f = phi @ Q
+        else:
+            s, SP, SQ = om2(u, xp), om2(P, xp), om2(Q, xp)
+            X = xp.concat([2.0 * u / s[:, None], ((2.0 - s) / s)[:, None]], axis=1)
+            Pt = xp.concat([2.0 * P / SP[:, None], ((2.0 - SP) / SP)[:, None]], axis=1)
+            lam = barycentric_coordinates(X, Pt, kind=self.kind, model="hyperboloid")
+            # as _combine_numpy: f = a / (N + b), N^2 = lam^T G lam (positive terms)
+            c = lam / SQ
+            a = 2.0 * (c @ Q)
+            b = xp.sum(c * (2.0 - SQ), axis=-1)
+            dq = Q[:, None, :] - Q[None, :, :]
+            G = 1.0 + 2.0 * (dq[..., 0] ** 2 + dq[..., 1] ** 2) / (SQ[:, None] * SQ[None, :])
+            N2 = xp.sum((lam @ G) * lam, axis=-1)
+            good = (N2 > 0.0) & (b > 0.0)
+            one = xp.ones_like(N2)
+            N = xp.sqrt(xp.where(good, N2, one))
+            f = xp.where(good[:, None], a / (N + xp.where(good, b, one))[:, None],
+                         xp.full_like(a, float("nan")))
+        off = ~(om2(f, xp) > 0.0)
+        f = xp.where(off[:, None], xp.full_like(f, float("nan")), f)
+        return xp.reshape(f, lead + (2,))
+
+    def _call_numpy(self, points):
         u = as_model_points(points, "points", "poincare")
         lead = u.shape[:-1]
         u = u.reshape(-1, 2)
@@ -967,6 +1031,10 @@ class CageDeformation:
         array([False,  True])
         """
         check_choice(errors, "errors", ("raise", "nan"))
+        if _array_api.is_dask(points) or not _array_api.is_numpy(points):
+            raise TypeError(f"points: the inverse takes NumPy arrays (got {type(points).__module__}."
+                            f"{type(points).__name__}); it is an iterative solve whose gradients would "
+                            "need the implicit-function theorem, so convert with numpy.asarray")
         y = as_model_points(points, "points", "poincare")
         lead = y.shape[:-1]
         x, rep = self._inverse_flat(y.reshape(-1, 2))
@@ -1268,6 +1336,190 @@ def _render_block(src, H, W, r0, c0, x, status, outside):
         if add_alpha:
             flat[ok, C] = hi
     return out
+
+
+def warp_image_to_file(image, out_path, source, target, kind="mean_value", model="poincare",
+                       outside="keep", tile=1024, full_output=False):
+    """Warp an image too large for memory, tile by tile, into a file; pixels as :func:`warp_image`.
+
+    The input is read lazily: for each ``tile x tile`` block of the output,
+    the block itself (for ``outside="keep"``) and the *preimage window*
+    (the bounding box, plus one pixel, of the preimages ``f^-1(y)`` of the
+    block's pixels in the target cage).  The window is at most the whole
+    image; it is ``<= L * tile * sqrt(2) + 2`` pixels on a side where ``L``
+    is the Euclidean Lipschitz constant of ``f^-1`` on the block (for the
+    built-in cages ``L < 2``), so the memory used is bounded by a few times
+    ``tile^2`` pixels (about ``40 tile^2`` bytes of work arrays plus the
+    window and the output block), whatever the image's size.  The output
+    pixels are those of :func:`warp_image` on the same input, exactly.
+
+    Parameters
+    ----------
+    image : str, path or ndarray
+        A ``.npy`` file (memory-mapped, never loaded whole), an array (a
+        ``numpy.memmap`` is read window by window), or an image file that
+        Pillow reads (PNG, TIFF, ...: Pillow decodes such files whole, so
+        for inputs larger than memory use ``.npy``).  Shape ``(H, W)`` or
+        ``(H, W, C)`` as for :func:`warp_image`.
+    out_path : str or path
+        ``.npy`` (written through a memory map) or ``.png`` (8- or 16-bit,
+        streamed: one band of ``tile`` rows in memory at a time).
+    source, target, kind, model, outside
+        As in :func:`warp_image`.
+    tile : int
+        Side of the blocks (>= 16).
+    full_output : bool
+        Also return a summary dict: pixels inverted, not invertible,
+        outside, and the largest preimage window read ``(rows, cols)``.
+
+    Returns
+    -------
+    pathlib.Path
+        ``out_path``; with ``full_output`` also the summary.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> d = pathlib.Path(tempfile.mkdtemp())
+    >>> img = checkerboard_image(64)
+    >>> P, Q = example_cages()
+    >>> out = warp_image_to_file(img, d / "warped.npy", P, Q, tile=32)
+    >>> bool((np.load(out) == warp_image(img, P, Q)).all())
+    True
+    """
+    from pathlib import Path
+
+    from ._validate import check_int
+
+    tile = check_int(tile, "tile", minimum=16)
+    outside = check_choice(outside, "outside", OUTSIDE_CHOICES)
+    src = _open_image_lazily(image)
+    f = CageDeformation(source, target, kind=kind, model=model)
+    H, W = src.shape[:2]
+    src3 = src if src.ndim == 3 else src.reshape(H, W, 1)
+    C = src3.shape[2]
+    Cout = C + 1 if (outside == "transparent" and C in (1, 3)) else C
+    out_shape = (H, W) if (src.ndim == 2 and Cout == 1) else (H, W, Cout)
+    out_path = Path(out_path)
+    suffix = out_path.suffix.lower()
+    if suffix == ".npy":
+        out = np.lib.format.open_memmap(out_path, mode="w+", dtype=src.dtype, shape=out_shape)
+        writer = None
+    elif suffix == ".png":
+        writer = _PngWriter(out_path, H, W, Cout, src.dtype)
+        out = None
+    else:
+        raise ValueError(f"out_path must end in .npy or .png; got {str(out_path)!r}")
+    counts = {"inverted": 0, "not_invertible": 0, "outside": 0, "max_window": (0, 0)}
+    try:
+        for r0 in range(0, H, tile):  # a loop over bands of tiles
+            r1 = min(H, r0 + tile)
+            band = None if writer is None else np.empty((r1 - r0, W, Cout), dtype=src.dtype)
+            for c0 in range(0, W, tile):  # a loop over the tiles of a band
+                c1 = min(W, c0 + tile)
+                x, status, _it, _z2 = _invert_block(f, H, W, r0, r1, c0, c1)
+                blk = _render_block(src3, H, W, r0, c0, x, status, outside)
+                ok = status == 0
+                counts["inverted"] += int(ok.sum())
+                counts["outside"] += int((status == _OUTSIDE).sum())
+                counts["not_invertible"] += int((~ok & (status != _OUTSIDE)).sum())
+                wr0, wr1, wc0, wc1 = _preimage_window(x.reshape(-1, 2)[ok.reshape(-1)], H, W)
+                mw = counts["max_window"]
+                counts["max_window"] = (max(mw[0], wr1 - wr0), max(mw[1], wc1 - wc0))
+                if writer is None:
+                    out[r0:r1, c0:c1] = blk.reshape((r1 - r0, c1 - c0) + out_shape[2:])
+                else:
+                    band[:, c0:c1] = blk
+            if writer is not None:
+                writer.write_rows(band)
+        if writer is not None:
+            writer.close()
+        else:
+            out.flush()
+    finally:
+        if writer is not None:
+            writer.file.close()
+        del out
+    if counts["not_invertible"]:
+        warnings.warn(NotInvertibleWarning(
+            f"{counts['not_invertible']} pixel(s) inside the target cage could not be inverted and were "
+            f"treated as outside"), stacklevel=2)
+    return (out_path, counts) if full_output else out_path
+
+
+def _open_image_lazily(image):
+    """The input of warp_image_to_file as an array (memory-mapped for .npy), checked without reading it all."""
+    from pathlib import Path
+
+    if isinstance(image, (str, Path)):
+        path = Path(image)
+        if not path.is_file():
+            raise ValueError(f"image: no such file {str(path)!r}")
+        if path.suffix.lower() == ".npy":
+            try:
+                arr = np.load(path, mmap_mode="r")
+            except ValueError as e:
+                raise ValueError(f"image: {path} is not a .npy array file ({e})") from None
+        else:
+            from PIL import Image, UnidentifiedImageError
+            try:
+                with Image.open(path) as im:
+                    if im.mode not in ("L", "LA", "RGB", "RGBA", "I;16"):
+                        im = im.convert("RGBA" if "A" in im.mode or "transparency" in im.info else "RGB")
+                    arr = np.array(im)
+            except UnidentifiedImageError:
+                raise ValueError(f"image: {path} is not .npy nor an image Pillow can read") from None
+    elif isinstance(image, np.ndarray):
+        arr = image
+    else:
+        raise ValueError(f"image must be a path or a NumPy array; got {type(image).__name__}")
+    if arr.ndim not in (2, 3) or (arr.ndim == 3 and arr.shape[2] not in (1, 2, 3, 4)):
+        raise ValueError(f"image must have shape (H, W) or (H, W, C) with C in 1..4; got shape {arr.shape}")
+    if arr.shape[0] < 2 or arr.shape[1] < 2:
+        raise ValueError(f"image must be at least 2 x 2 pixels; got shape {arr.shape}")
+    if arr.dtype.type not in _IMAGE_DTYPES:
+        raise ValueError(f"image must have dtype uint8, uint16, float16, float32 or float64; got {arr.dtype}")
+    return arr
+
+
+class _PngWriter:
+    """A PNG file written band by band (filter type 0, one zlib stream), without holding the image."""
+
+    _COLOR = {1: 0, 2: 4, 3: 2, 4: 6}
+
+    def __init__(self, path, H, W, C, dtype):
+        import zlib
+
+        if np.dtype(dtype) not in (np.dtype(np.uint8), np.dtype(np.uint16)):
+            raise ValueError(f"out_path: PNG holds 8- or 16-bit integer pixels; got dtype {np.dtype(dtype)} "
+                             "(write .npy instead)")
+        self.depth = 8 * np.dtype(dtype).itemsize
+        self.W, self.C = W, C
+        self.file = open(path, "wb")
+        self.file.write(b"\x89PNG\r\n\x1a\n")
+        self._chunk(b"IHDR", np.array([W, H], dtype=">u4").tobytes()
+                    + bytes([self.depth, self._COLOR[C], 0, 0, 0]))
+        self.z = zlib.compressobj(6)
+
+    def _chunk(self, kind, data):
+        import zlib
+
+        self.file.write(np.array([len(data)], dtype=">u4").tobytes() + kind + data
+                        + np.array([zlib.crc32(kind + data)], dtype=">u4").tobytes())
+
+    def write_rows(self, rows):
+        k = rows.shape[0]
+        raw = np.ascontiguousarray(rows.reshape(k, self.W * self.C)).astype(">u2" if self.depth == 16 else np.uint8)
+        buf = np.zeros((k, 1 + raw.shape[1] * raw.itemsize), dtype=np.uint8)  # filter byte 0 per row
+        buf[:, 1:] = raw.view(np.uint8).reshape(k, -1)
+        data = self.z.compress(buf.tobytes())
+        if data:
+            self._chunk(b"IDAT", data)
+
+    def close(self):
+        self._chunk(b"IDAT", self.z.flush())
+        self._chunk(b"IEND", b"")
+        self.file.close()
 
 
 # --------------------------------------------------------------------------
