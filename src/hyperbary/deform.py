@@ -556,6 +556,36 @@ def _py_newton(y, x0, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxha
             status[p] = out[6]
 
 
+def _py_sample(win, wr0, wc0, H, W, x, status, out, C, integer, hi, add_alpha):
+    """Bilinear samples (edges clamped, as map_coordinates(order=1, mode="nearest")) of the input
+    window ``win`` (rows from wr0, columns from wc0 of an H x W image) at the inverted pixels'
+    preimages ``x``, into ``out``; integers rounded and clipped to [0, hi]."""
+    nr, nc = status.shape
+    h, w = win.shape[0], win.shape[1]
+    for i in _prange(nr):
+        for j in range(nc):
+            if status[i, j] != 0:
+                continue
+            rr = ((1.0 - x[i, j, 1]) * H - 1.0) * 0.5 - wr0
+            cc = ((x[i, j, 0] + 1.0) * W - 1.0) * 0.5 - wc0
+            fr = np.floor(rr)
+            fc = np.floor(cc)
+            tr = rr - fr
+            tc = cc - fc
+            i0 = min(max(int(fr), 0), h - 1)
+            i1 = min(max(int(fr) + 1, 0), h - 1)
+            j0 = min(max(int(fc), 0), w - 1)
+            j1 = min(max(int(fc) + 1, 0), w - 1)
+            for k in range(C):
+                v = ((1.0 - tr) * ((1.0 - tc) * win[i0, j0, k] + tc * win[i0, j1, k])
+                     + tr * ((1.0 - tc) * win[i1, j0, k] + tc * win[i1, j1, k]))
+                if integer:
+                    v = min(max(np.rint(v), 0.0), hi)
+                out[i, j, k] = v
+            if add_alpha:
+                out[i, j, C] = hi
+
+
 def _py_in_polygon(k, K, out):
     """Crossing-number test of planar points ``k`` against the polygon ``K``, boundary included."""
     for p in _prange(k.shape[0]):
@@ -610,7 +640,8 @@ def _build_numba():
     return (numba.njit(parallel=True, **opts)(_py_batch),
             numba.njit(parallel=True, **opts)(_py_newton),
             numba.njit(parallel=True, **opts)(_py_in_polygon),
-            numba.njit(parallel=True, **opts)(_py_warp_grid))
+            numba.njit(parallel=True, **opts)(_py_warp_grid),
+            numba.njit(parallel=True, **opts)(_py_sample))
 
 
 def _numba_kernels():
@@ -1324,6 +1355,11 @@ def _render_block(src, H, W, r0, c0, x, status, outside):
         win = np.asarray(src[wr0:wr1, wc0:wc1])
         if win.dtype.kind == "f" and not np.all(np.isfinite(win)):
             raise ValueError("image contains NaN or infinite values")
+        kernels = _backend()
+        if kernels is not None and dtype != np.float16:     # numba has no float16
+            kernels[4](win, wr0, wc0, H, W, x, status, out, C, np.issubdtype(dtype, np.integer),
+                       float(_opaque(dtype)), add_alpha)
+            return out
         # exact: the shift by an integer below the coordinate loses no bits
         coords = np.stack([((1.0 - xo[:, 1]) * H - 1.0) * 0.5 - wr0, ((xo[:, 0] + 1.0) * W - 1.0) * 0.5 - wc0])
         integer = np.issubdtype(dtype, np.integer)
