@@ -535,3 +535,110 @@ def test_disk_surface_is_a_curved_disk():
     assert np.all(cz > 0)
     L = V[mesh.loop, :2]
     assert np.sum(L[:, 0] * np.roll(L[:, 1], -1) - np.roll(L[:, 0], -1) * L[:, 1]) > 0
+
+
+# --------------------------------------------------------------------------
+# Linear solvers (issue 6): optional PARDISO and AMG agree with SuperLU
+
+OPTIONAL_SOLVERS = ["pardiso", "amg"]
+
+
+def _need(solver):
+    from hyperbary.param import available_solvers
+
+    if solver not in available_solvers():
+        pytest.skip(f"{solver} is not installed (pip install 'hyperbary[solvers]')")
+
+
+@pytest.mark.parametrize("solver", OPTIONAL_SOLVERS)
+@pytest.mark.parametrize("name", REAL)
+@pytest.mark.parametrize("boundary", ["circle", "square"])
+def test_optional_solvers_agree_with_superlu_and_keep_the_embedding(real_meshes, solver, name, boundary):
+    _need(solver)
+    V, F = real_meshes[name]
+    ref = parameterize(V, F, boundary=boundary, solver="superlu")
+    UV = parameterize(V, F, boundary=boundary, solver=solver)
+    assert np.abs(UV - ref).max() < 1e-10
+    q = parameterization_quality(V, F, UV, boundary=boundary)
+    assert q.flipped == 0 and q.degenerate == 0
+    loop = boundary_loop(F)
+    assert np.array_equal(UV[loop], boundary_positions(V, F, boundary))   # boundary exact
+
+
+@pytest.mark.parametrize("solver", OPTIONAL_SOLVERS)
+def test_optional_solvers_on_the_paper_system(real_meshes, solver):
+    _need(solver)
+    V, F = real_meshes["lilium.obj"]
+    kw = dict(boundary="square", method="poincare", weights="paper", t=1e-2)
+    assert np.abs(parameterize(V, F, solver=solver, **kw) - parameterize(V, F, solver="superlu", **kw)).max() < 1e-10
+
+
+def test_auto_solver_and_the_scipy_path_without_optional_solvers(monkeypatch, rng):
+    import hyperbary.param as param
+
+    V, F = disk_surface(400)
+    assert "superlu" in param.available_solvers()
+    assert TutteSolver(V, F).solver == "superlu"              # small: SuperLU
+    monkeypatch.setattr(param, "AUTO_PARDISO_MIN_INTERIOR", 0)
+    big = "pardiso" if "pardiso" in param.available_solvers() else "superlu"
+    assert TutteSolver(V, F).solver == big
+    # as if neither pypardiso nor pyamg were installed
+    monkeypatch.setattr(param, "_solver_works", lambda name: False)
+    assert param.available_solvers() == ("superlu",)
+    solver = TutteSolver(V, F)
+    assert solver.solver == "superlu"
+    assert parameterization_quality(V, F, solver.solve("square")).flipped == 0
+    for name in OPTIONAL_SOLVERS:
+        with pytest.raises(ValueError, match=rf"solver='{name}' is not installed"):
+            parameterize(V, F, solver=name)
+    with pytest.raises(ValueError, match="solver"):
+        parameterize(V, F, solver="cholmod")
+
+
+def test_a_failed_solve_raises_instead_of_returning_garbage(monkeypatch):
+    V, F = disk_surface(400)
+    solver = TutteSolver(V, F, solver="superlu")
+    good = solver._lu.solve
+    monkeypatch.setattr(solver._lu, "solve", lambda b, x0=None: 1.01 * good(b))
+    with pytest.raises(RuntimeError, match="failed its check"):
+        solver.solve("circle")
+
+
+def test_amg_non_convergence_is_an_error_and_warm_start(monkeypatch):
+    _need("amg")
+    import hyperbary.param as param
+
+    V, F = disk_surface(2000)
+    solver = TutteSolver(V, F, solver="amg")
+    UV = solver.solve("circle")
+    first = list(solver._lu.iterations)
+    assert all(0 < k < 40 for k in first)
+    UV2 = solver.solve("circle")                              # warm start from the last solution
+    assert max(solver._lu.iterations) < min(first) and np.abs(UV2 - UV).max() < 1e-10
+    monkeypatch.setattr(param, "PARAM_ITER_MAXITER", 1)
+    with pytest.raises(RuntimeError, match="not converged"):
+        TutteSolver(V, F, solver="amg").solve("square")
+
+
+def test_solver_from_checked_mesh_and_weights_attribute(rng):
+    V, F = disk_surface(400)
+    mesh = validated_disk_mesh(V, F)
+    a = TutteSolver.from_mesh(mesh, weights="paper", method="poincare")
+    b = TutteSolver(V, F, weights="paper", method="poincare")
+    assert np.array_equal(a.solve("square"), b.solve("square"))
+    assert np.allclose(a.W.toarray(), tutte_weights(V, F, "paper").toarray(), rtol=0, atol=1e-15)
+    with pytest.raises(TypeError, match="DiskMesh"):
+        TutteSolver.from_mesh((V, F))
+
+
+def test_cli_param_solver_option_and_folder(meshes_dir, tmp_path):
+    from click.testing import CliRunner
+
+    from hyperbary.cli import cli
+
+    runner = CliRunner()
+    res = runner.invoke(cli, ["param", str(meshes_dir / "lilium.obj"), "--solver", "superlu",
+                              "-o", str(tmp_path / "l.obj")])
+    assert res.exit_code == 0 and "flipped triangles    0" in res.output
+    res = runner.invoke(cli, ["param", str(meshes_dir), "-o", str(tmp_path / "x.obj")])
+    assert res.exit_code == 2 and "param-batch" in res.output

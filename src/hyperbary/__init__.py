@@ -36,6 +36,7 @@ from .coordinates import (
 # [core-exports]
 from .param import (
     TutteSolver,
+    available_solvers,
     boundary_loop,
     boundary_positions,
     disk_surface,
@@ -44,6 +45,7 @@ from .param import (
     tutte_weights,
 )
 from .meshio import read_mesh, validated_disk_mesh, write_obj
+from .batch import parameterize_batch
 # [param-exports]
 # [deform-exports]
 from .deform import (
@@ -92,6 +94,7 @@ __all__ = [
     "TutteSolver", "boundary_loop", "boundary_positions", "disk_surface",
     "parameterization_quality", "parameterize", "tutte_weights",
     "read_mesh", "validated_disk_mesh", "write_obj",
+    "available_solvers", "parameterize_batch",
     # [param-all]
     # [deform-all]
     "CageDeformation", "InverseReport", "NotInvertibleWarning", "checkerboard_image",

@@ -58,6 +58,20 @@ PARAM_T_RANGE = (1e-5, 1e-1)
 #: within 1e-13 of 1 and the disk coordinates lose their digits.
 PARAM_MAX_RADIUS = 30.0
 
+#: Iterative Tutte solves (``solver="amg"``) stop at this relative residual
+#: ``|b - M x| / |b|``; on the shared meshes and on 1e6-vertex surfaces the
+#: result then agrees with a direct solve to about 1e-10 in UV, far below the
+#: size of the smallest triangles, so the embedding is kept.
+PARAM_ITER_RTOL = 1e-13
+
+#: Most Krylov iterations of an iterative Tutte solve before it is reported
+#: as not converged (AMG-preconditioned BiCGSTAB needs 10-20).
+PARAM_ITER_MAXITER = 300
+
+#: Every Tutte solve, direct or iterative, is checked afterwards: a relative
+#: residual above this raises instead of returning a wrong layout.
+PARAM_RESIDUAL_TOL = 1e-10
+
 # morphing / tiling
 #: The intrinsic morph closes each frame by Gauss-Newton steps on the edge
 #: lengths; it stops when the walk ends within this hyperbolic distance of

@@ -156,7 +156,7 @@ def _param_outputs(out, png, mesh, stem):
 
 
 @cli.command()
-@click.argument("mesh", required=False, type=click.Path(dir_okay=False))
+@click.argument("mesh", required=False, type=click.Path())
 @click.option("--boundary", type=click.Choice(["circle", "square", "polygon"]), default="circle",
               show_default=True, help="Target of the boundary loop.")
 @click.option("--sides", type=int, default=None, help="Sides of --boundary polygon.")
@@ -173,20 +173,26 @@ def _param_outputs(out, png, mesh, stem):
               help="OBJ to write (default: STEM-hyperbolic.obj).")
 @click.option("--png", type=click.Path(dir_okay=False), default=None,
               help="Write OUT.png (the mesh in the disk) and OUT-surface.png (checkerboard).")
-def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, png):
+@click.option("--solver", type=click.Choice(["auto", "superlu", "pardiso", "amg"]), default="auto",
+              show_default=True, help="Linear solver: auto = MKL PARDISO for large meshes if installed "
+              "(pip install 'hyperbary[solvers]'), else SciPy's SuperLU; amg = multigrid + BiCGSTAB.")
+def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, png, solver):
     """Lay out a disk-like MESH (OBJ, OFF, PLY, STL) in the Poincare disk.
 
     Without MESH, a built-in curved disk surface is used.  Writes an OBJ with
     the original positions and the disk coordinates as `vt`, optionally the
-    pictures, and prints the quality figures.
+    pictures, and prints the quality figures.  For a folder of meshes, see
+    `hyperbary param-batch`.
     """
     import warnings
 
     from tqdm import tqdm
 
     from .meshio import read_mesh, validated_disk_mesh, write_obj
-    from .param import TutteSolver, disk_surface, parameterization_quality
+    from .param import TutteSolver, _quality, disk_surface
 
+    if mesh and Path(mesh).is_dir():
+        raise CliError(f"{mesh} is a folder; use: hyperbary param-batch {mesh} -o OUTDIR")
     stem = Path(mesh).stem if mesh else "surface"
     out, pngs = _param_outputs(output, png, mesh, stem)
     steps = ["read", "check", "weights + factor", "solve", "quality", "write OBJ"] + (["draw"] if pngs else [])
@@ -204,13 +210,13 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
         dm = validated_disk_mesh(V, F)
         bar.update()
         step("weights + factor")
-        solver = TutteSolver(dm.V, dm.F, weights=weights, method=method, t=t)
+        solver = TutteSolver.from_mesh(dm, weights=weights, method=method, t=t, solver=solver)
         bar.update()
         step("solve")
         UV = solver.solve(boundary, radius, sides)
         bar.update()
         step("quality")
-        q = parameterization_quality(dm.V, dm.F, UV, boundary=boundary, radius=radius, sides=sides)
+        q = _quality(dm, UV, boundary=boundary, radius=radius, sides=sides)
         bar.update()
         step("write OBJ")
         write_obj(out, V, dm.F, UV)
@@ -235,6 +241,57 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
     click.echo(str(q))
     for p in written:
         click.echo(f"wrote {p}")
+
+
+@cli.command("param-batch")
+@click.argument("folder", type=click.Path(exists=True, file_okay=False))
+@click.option("-o", "--outdir", required=True, type=click.Path(file_okay=False),
+              help="Folder for STEM-hyperbolic.obj per mesh and summary.csv / summary.json.")
+@click.option("--scheduler", default=None, metavar="ADDRESS",
+              help="Dask scheduler to run on (e.g. tcp://host:8786; its workers need hyperbary and "
+              "the same file system). Default: a LocalCluster on this machine.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="Worker processes of the LocalCluster (default: min(CPUs, meshes)).")
+@click.option("--boundary", type=click.Choice(["circle", "square", "polygon"]), default="circle",
+              show_default=True, help="Target of the boundary loops.")
+@click.option("--sides", type=int, default=None, help="Sides of --boundary polygon.")
+@click.option("--radius", type=float, default=2.0, show_default=True,
+              help="Hyperbolic radius of the circle (circumradius of the polygon).")
+@click.option("--method", type=click.Choice(["klein", "poincare"]), default="klein", show_default=True)
+@click.option("--weights", type=click.Choice(["mean_value", "paper", "uniform", "cotan"]),
+              default="mean_value", show_default=True)
+@click.option("-t", "t", type=float, default=1e-3, show_default=True, help="Parameter of --weights paper.")
+@click.option("--solver", type=click.Choice(["auto", "superlu", "pardiso", "amg"]), default="auto",
+              show_default=True, help="Linear solver (see hyperbary param --help).")
+@click.option("--png", is_flag=True, help="Also write STEM-hyperbolic.png and STEM-hyperbolic-surface.png.")
+def param_batch(folder, outdir, scheduler, workers, boundary, sides, radius, method, weights, t, solver, png):
+    """Lay out every mesh (OBJ, OFF, PLY, STL) in FOLDER in the Poincare disk, as
+    a batch on a Dask cluster, one task per mesh.
+
+    Writes OUTDIR/STEM-hyperbolic.obj (positions and `vt`) for each mesh that
+    is a disk, and OUTDIR/summary.csv and summary.json (mesh, vertices, faces,
+    flipped, distortion medians, time, status, error), and prints the table.
+    A mesh that fails (closed, several boundary loops, unreadable) is
+    reported in the summary and does not stop the batch.
+
+    Exit status: 0 if every mesh succeeded; 1 if some failed (the summary
+    and the other results are still written); 2 for a usage error.
+    """
+    from .batch import mesh_paths, parameterize_batch, summary_table
+
+    paths = mesh_paths(folder)
+    if not paths:
+        raise CliError(f"{folder}: no mesh files (OBJ, OFF, PLY, STL)")
+    out = Path(outdir)
+    rows = parameterize_batch(paths, out, scheduler=scheduler, n_workers=workers, boundary=boundary,
+                              radius=radius, sides=sides, method=method, weights=weights, t=t,
+                              solver=solver, png=png)
+    click.echo(summary_table(rows))
+    failed = [r for r in rows if r["status"] != "ok"]
+    click.echo(f"wrote {out / 'summary.csv'} and {out / 'summary.json'}: {len(rows) - len(failed)} of "
+               f"{len(rows)} mesh(es) parameterized" + (f", {len(failed)} failed" if failed else ""))
+    if failed:
+        click.get_current_context().exit(1)
 
 
 def _demo_param(outdir):

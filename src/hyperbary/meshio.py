@@ -340,8 +340,10 @@ def _edge_name(n, key):
     return f"({int(key // n)}, {int(key % n)})"
 
 
-def _next_half_edge(h):
-    return h - h % 3 + (h % 3 + 1) % 3
+def _next_half_edges(m):
+    """``nxt[h]``: the half-edge after ``h = 3 f + c`` in its face, for all ``3 m``
+    half-edges (a table: gathers are much cheaper than ``%`` on int64)."""
+    return np.arange(3 * m, dtype=np.int64).reshape(m, 3)[:, [1, 2, 0]].reshape(-1)
 
 
 def _weak_components(succ):
@@ -391,7 +393,7 @@ def _topology(F, n):
     # --- vertices: one fan each.  Across the edge h = (i -> j), the corner of h (at i)
     # is linked to the corner at i of the twin's face, i.e. of next(twin(h)).
     has = twin >= 0
-    succ = np.where(has, _next_half_edge(np.where(has, twin, 0)), -1)
+    succ = np.where(has, _next_half_edges(m)[twin], -1)   # twin = -1 reads a value that is masked
     nfan, clab = _weak_components(succ)
     fan_vertex = np.empty(nfan, dtype=np.int64)
     fan_vertex[clab] = a

@@ -29,7 +29,9 @@ hyperbolic length along the target curve.
 
 from __future__ import annotations
 
+import functools
 import warnings
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,18 +41,23 @@ import scipy.sparse.linalg as spla
 from ._tolerances import (
     PARAM_CONVEX_TOL,
     PARAM_DEGENERATE_AREA_TOL,
+    PARAM_ITER_MAXITER,
+    PARAM_ITER_RTOL,
     PARAM_MAX_RADIUS,
+    PARAM_RESIDUAL_TOL,
     PARAM_T_RANGE,
 )
 from ._validate import as_float_array, check_choice, check_int, check_real, one_minus_norm2
 from .geodesics import geodesic
-from .meshio import _topology, checked_faces, validated_disk_mesh
+from .meshio import DiskMesh, _next_half_edges, _topology, checked_faces, validated_disk_mesh
 from .models import distance, from_disk, to_disk
 
 __all__ = [
     "WEIGHT_KINDS",
     "BOUNDARY_KINDS",
     "METHODS",
+    "SOLVERS",
+    "available_solvers",
     "boundary_loop",
     "tutte_weights",
     "boundary_positions",
@@ -67,6 +74,8 @@ WEIGHT_KINDS = ("paper", "mean_value", "uniform", "cotan")
 BOUNDARY_KINDS = ("circle", "square", "polygon")
 #: Linear systems of :func:`parameterize`.
 METHODS = ("klein", "poincare")
+#: Linear solvers of :class:`TutteSolver` (see :func:`available_solvers`).
+SOLVERS = ("auto", "superlu", "pardiso", "amg")
 #: Default hyperbolic radius of the target circle / circumradius of the polygon.
 DEFAULT_RADIUS = 2.0
 
@@ -134,15 +143,13 @@ def _corner_geometry(V, F, with_angle=False):
 def _half_edges(mesh):
     """Half-edges leaving interior vertices: (h, a[h], b[h], g) with g the
     corner at a[h] of the twin's face (the half-edge a[h] -> previous neighbour)."""
-    F = mesh.F
-    a = F.reshape(-1)
-    b = F[:, [1, 2, 0]].reshape(-1)
+    a = mesh.F.reshape(-1)
+    nxt = _next_half_edges(len(mesh.F))
     interior = np.zeros(mesh.n, dtype=bool)
     interior[mesh.interior] = True
     h = np.flatnonzero(interior[a])
-    tw = mesh.twin[h]
-    g = tw - tw % 3 + (tw % 3 + 1) % 3
-    return h, a[h], b[h], g
+    nh = nxt[h]
+    return h, a[h], a[nh], nxt[mesh.twin[h]]
 
 
 def _paper_weights(n, angle, tan_half, l1, l2, he, t):
@@ -160,8 +167,7 @@ def _paper_weights(n, angle, tan_half, l1, l2, he, t):
     c = 1.0 + t * np.abs(C) / (np.abs(A_f) + np.abs(A_g))
     w_hat = (th[h] + th[g]) / lij                 # mean value, Floater (2003)
     row_sum = np.bincount(i, weights=w_hat, minlength=n)
-    lam = w_hat / row_sum[i] / c
-    return sp.csr_matrix((lam, (i, j)), shape=(n, n))
+    return w_hat / row_sum[i] / c
 
 
 def tutte_weights(V, F, kind="mean_value", t=1e-3):
@@ -220,7 +226,9 @@ def tutte_weights(V, F, kind="mean_value", t=1e-3):
     return _weights(mesh, kind, t)
 
 
-def _weights(mesh, kind, t):
+def _weight_entries(mesh, kind, t):
+    """The weights as entries ``(i, j, w)``, one per half-edge leaving an
+    interior vertex; rows normalized to 1 except for ``"paper"`` (< 1)."""
     n = mesh.n
     he = _half_edges(mesh)
     h, i, j, g = he
@@ -229,28 +237,32 @@ def _weights(mesh, kind, t):
     else:
         angle, tan_half, cot, l1, l2 = _corner_geometry(mesh.V, mesh.F, with_angle=kind == "paper")
         if kind == "paper":
-            return _paper_weights(n, angle, tan_half, l1, l2, he, t)
+            return i, j, _paper_weights(n, angle, tan_half, l1, l2, he, t)
         if kind == "mean_value":
             # tan(half the angle at i) over |v_j - v_i|, from both faces on the edge
-            data = tan_half.reshape(-1)[h] / l1.reshape(-1)[h] + tan_half.reshape(-1)[g] / l2.reshape(-1)[g]
+            th = tan_half.reshape(-1)
+            data = th[h] / l1.reshape(-1)[h] + th[g] / l2.reshape(-1)[g]
         else:  # cotan: the corners opposite the edge in both faces
             ct = cot.reshape(-1)
-            tw = mesh.twin[h]
-            data = 0.5 * (ct[h - h % 3 + (h % 3 + 2) % 3] + ct[tw - tw % 3 + (tw % 3 + 2) % 3])
-    return _row_normalized(sp.csr_matrix((data, (i, j)), shape=(n, n)))
+            nxt = _next_half_edges(len(mesh.F))
+            prv = nxt[nxt]
+            data = 0.5 * (ct[prv[h]] + ct[prv[mesh.twin[h]]])
+    return i, j, _normalized_entries(n, i, data)
 
 
-def _row_normalized(W):
-    W = W.tocsr()
-    s = np.asarray(W.sum(axis=1)).ravel()
-    nz = W.getnnz(axis=1) > 0
-    if np.any(s[nz] <= 0.0):
-        bad = np.flatnonzero(nz & (s <= 0.0))
+def _normalized_entries(n, i, w):
+    """``w`` divided by its row sums (rows given by ``i``); refuses sums <= 0."""
+    s = np.bincount(i, weights=w, minlength=n)
+    if np.any(s[i] <= 0.0):
+        bad = np.unique(i[s[i] <= 0.0])
         raise ValueError(f"{len(bad)} vertex(es) have weights summing to <= 0 (first: vertex {bad[0]}); "
                          "the Tutte system is undefined there (use positive weights, e.g. 'mean_value')")
-    inv = np.zeros_like(s)
-    inv[nz] = 1.0 / s[nz]
-    return sp.diags(inv) @ W
+    return w / s[i]
+
+
+def _weights(mesh, kind, t):
+    i, j, w = _weight_entries(mesh, kind, t)
+    return sp.csr_matrix((w, (i, j)), shape=(mesh.n, mesh.n))
 
 
 # --------------------------------------------------------------------------
@@ -372,6 +384,150 @@ def _klein_convexity(K):
 
 
 # --------------------------------------------------------------------------
+# Linear solvers of the Tutte system
+
+class _SuperLU:
+    """SciPy's SuperLU (always available).  The Tutte matrix is an M-matrix
+    for positive weights: no pivoting is needed."""
+
+    name = "superlu"
+
+    def __init__(self, M):
+        self._lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                             options={"SymmetricMode": True})
+
+    def solve(self, b, x0=None):
+        return self._lu.solve(b)
+
+
+class _Pardiso:
+    """Intel MKL PARDISO through ``pypardiso`` (optional: ``hyperbary[solvers]``):
+    nested-dissection ordering and a multithreaded factorization."""
+
+    name = "pardiso"
+
+    def __init__(self, M):
+        import pypardiso
+
+        _solver_works("pardiso")                            # locates MKL once
+        s = pypardiso.PyPardisoSolver(mtype=11)            # real, nonsymmetric
+        # our own parameters (iparm(1) = 1): METIS ordering, pivot perturbation
+        # 1e-13, scaling and matching on, and iterative refinement only where a
+        # pivot was perturbed (never, for an M-matrix)
+        for k, v in {1: 1, 2: 2, 8: 0, 10: 13, 11: 1, 13: 1}.items():
+            s.iparm[k - 1] = v
+        self._A = M.tocsr()
+        self._A.sort_indices()
+        s.factorize(self._A)
+        self._s = s
+        weakref.finalize(self, s.free_memory, True)         # MKL's memory is not Python's
+
+    def solve(self, b, x0=None):
+        return np.ascontiguousarray(self._s.solve(self._A, np.asfortranarray(b)))
+
+
+class _AMG:
+    """Classical (Ruge-Stuben) algebraic multigrid from ``pyamg`` (optional:
+    ``hyperbary[solvers]``) as the preconditioner of BiCGSTAB, one column at a
+    time, to the relative residual ``PARAM_ITER_RTOL``; warm-started from
+    ``x0`` when given.  Not converging raises RuntimeError."""
+
+    name = "amg"
+
+    def __init__(self, M):
+        import pyamg
+
+        self._M = M.tocsr()
+        ml = pyamg.ruge_stuben_solver(self._M, coarse_solver="splu")
+        self._P = ml.aspreconditioner(cycle="V")
+        self.iterations = []
+
+    def solve(self, b, x0=None):
+        X = np.empty_like(b)
+        its = []
+        for k in range(b.shape[1]):
+            count = [0]
+
+            def tick(_xk, count=count):
+                count[0] += 1
+
+            guess = None if x0 is None else x0[:, k]
+            x, info = spla.bicgstab(self._M, b[:, k], x0=guess, M=self._P, rtol=PARAM_ITER_RTOL,
+                                    atol=0.0, maxiter=PARAM_ITER_MAXITER, callback=tick)
+            if info != 0:
+                why = f"not converged after {PARAM_ITER_MAXITER} iterations" if info > 0 else "breakdown"
+                raise RuntimeError(f"the AMG-BiCGSTAB solve of the Tutte system failed ({why}) for column "
+                                   f"{k}; use solver='superlu' or 'pardiso' (negative weights?)")
+            X[:, k] = x
+            its.append(count[0])
+        self.iterations = its
+        return X
+
+
+_BACKENDS = {"superlu": _SuperLU, "pardiso": _Pardiso, "amg": _AMG}
+
+
+@functools.lru_cache(maxsize=None)
+def _solver_works(name):
+    try:
+        if name == "pardiso":
+            import os
+
+            import pypardiso
+
+            s = pypardiso.PyPardisoSolver()                 # finds MKL's runtime or raises
+            # pypardiso looks for libmkl_rt by a recursive glob of sys.prefix
+            # (over a second) on every PyPardisoSolver(); tell it where it is
+            # through its own variable, unless the user already did
+            os.environ.setdefault("PYPARDISO_MKL_RT", s.libmkl._name)
+        elif name == "amg":
+            import pyamg  # noqa: F401
+    except Exception:  # ImportError, OSError of a broken MKL, ...
+        return False
+    return True
+
+
+def available_solvers():
+    """The linear solvers of the Tutte system that work here, best first.
+
+    ``"pardiso"`` (MKL PARDISO, from the optional ``pypardiso``) and
+    ``"amg"`` (algebraic multigrid + BiCGSTAB, from the optional ``pyamg``)
+    are detected; ``"superlu"`` (SciPy) is always there.  ``solver="auto"``
+    takes PARDISO for systems of at least ``AUTO_PARDISO_MIN_INTERIOR``
+    interior vertices when it is installed, else SuperLU.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> "superlu" in available_solvers()
+    True
+    """
+    return tuple(name for name in ("pardiso", "superlu", "amg") if name == "superlu" or _solver_works(name))
+
+
+#: ``solver="auto"`` takes PARDISO from this many interior vertices on; below,
+#: its fixed costs (threads, METIS) make SciPy's SuperLU as fast or faster.
+AUTO_PARDISO_MIN_INTERIOR = 150_000
+
+
+def _chosen_solver(solver, size=None):
+    """The backend for ``solver``; ``"auto"`` is resolved once ``size`` (the
+    number of interior vertices) is known."""
+    check_choice(solver, "solver", SOLVERS)
+    if solver == "auto":
+        if size is None:
+            return "auto"
+        return "pardiso" if size >= AUTO_PARDISO_MIN_INTERIOR and _solver_works("pardiso") else "superlu"
+    if not _solver_works(solver):
+        raise ValueError(f"solver={solver!r} is not installed here (pip install 'hyperbary[solvers]'); "
+                         f"available: {', '.join(available_solvers())}")
+    return solver
+
+
+# --------------------------------------------------------------------------
 # The solver
 
 def _poincare_to_klein(u):
@@ -402,6 +558,14 @@ class TutteSolver:
         it stands, which needs row sums <= 1.
     t : float
         Parameter of the ``"paper"`` weights.
+    solver : {"auto", "superlu", "pardiso", "amg"}
+        The linear solver (see :func:`available_solvers`): ``"superlu"``
+        (SciPy's sparse LU, always there), ``"pardiso"`` (MKL PARDISO, the
+        fastest direct solver, optional), ``"amg"`` (multigrid-preconditioned
+        BiCGSTAB to a relative residual of 1e-13, the least memory, optional;
+        raises RuntimeError if it does not converge).  ``"auto"``: PARDISO if
+        installed and the mesh is large, else SuperLU.  All agree to about 1e-10 in UV.  Every
+        solve is checked (relative residual <= 1e-10) or raises RuntimeError.
 
     Attributes
     ----------
@@ -412,6 +576,8 @@ class TutteSolver:
         The weights in use (after the normalization of ``"klein"``).
     negative_weights : int
         How many weights are negative (possible with ``"cotan"``).
+    solver : str
+        The linear solver in use (``"auto"`` resolved).
 
     Examples
     --------
@@ -421,17 +587,36 @@ class TutteSolver:
     >>> UV2 = solver.solve("square", radius=2.0)          # same factorization
     >>> bool(np.all(np.hypot(*UV1.T) < 1)), UV2.shape
     (True, (271, 2))
+    >>> UV3 = TutteSolver(V, F, solver="superlu").solve("circle", radius=2.0)
+    >>> bool(np.abs(UV3 - UV1).max() < 1e-10)
+    True
     """
 
-    def __init__(self, V, F, weights="mean_value", method="klein", t=1e-3):
+    def __init__(self, V, F, weights="mean_value", method="klein", t=1e-3, solver="auto"):
         self.method = check_choice(method, "method", METHODS)
-        self.mesh = validated_disk_mesh(V, F)
+        self._requested_solver = _chosen_solver(solver)
+        self.mesh = V if isinstance(V, DiskMesh) and F is None else validated_disk_mesh(V, F)
         self.loop = self.mesh.loop
         self.set_weights(weights, t=t)
+
+    @classmethod
+    def from_mesh(cls, mesh, weights="mean_value", method="klein", t=1e-3, solver="auto"):
+        """The solver of an already checked :class:`~hyperbary.meshio.DiskMesh`
+        (no second check), e.g. ``TutteSolver.from_mesh(validated_disk_mesh(V, F))``."""
+        if not isinstance(mesh, DiskMesh):
+            raise TypeError(f"mesh must be a DiskMesh (from validated_disk_mesh); got {type(mesh).__name__}")
+        return cls(mesh, None, weights=weights, method=method, t=t, solver=solver)
 
     @property
     def n(self):
         return self.mesh.n
+
+    @property
+    def W(self):
+        if self._W is None:
+            i, j, w = self._entries
+            self._W = sp.csr_matrix((w, (i, j)), shape=(self.n, self.n))
+        return self._W
 
     def set_weights(self, weights, t=1e-3):
         """Use new weights (a kind name or an (n, n) sparse matrix) and factor
@@ -441,44 +626,60 @@ class TutteSolver:
         if isinstance(weights, str):
             check_choice(weights, "weights", WEIGHT_KINDS)
             t = check_real(t, "t", lo=PARAM_T_RANGE[0], hi=PARAM_T_RANGE[1])
-            W = _weights(mesh, weights, t)
+            i, j, w = _weight_entries(mesh, weights, t)
+            normalized = weights != "paper"
             self.kind = weights
         else:
             if not sp.issparse(weights) and not isinstance(weights, np.ndarray):
                 raise TypeError("weights must be a kind name or an (n, n) sparse matrix; "
                                 f"got {type(weights).__name__}")
-            W = sp.csr_matrix(weights, dtype=np.float64)
+            W = sp.coo_matrix(weights, dtype=np.float64)
             if W.shape != (n, n):
                 raise ValueError(f"weights must have shape ({n}, {n}); got {W.shape}")
+            W.sum_duplicates()
             if not np.all(np.isfinite(W.data)):
                 raise ValueError("weights contain NaN or infinite values")
-            keep = np.zeros(n)
-            keep[mesh.interior] = 1.0
-            W = sp.diags(keep) @ W
-            W.setdiag(0.0)
-            W.eliminate_zeros()
+            interior = np.zeros(n, dtype=bool)
+            interior[mesh.interior] = True
+            keep = interior[W.row] & (W.row != W.col) & (W.data != 0.0)
+            i, j, w = W.row[keep].astype(np.int64), W.col[keep].astype(np.int64), W.data[keep]
+            normalized = False
             self.kind = "custom"
-        W = W.tocsr()
         if self.method == "klein":
-            W = _row_normalized(W)
+            if not normalized:
+                w = _normalized_entries(n, i, w)
         else:
-            s = np.asarray(W.sum(axis=1)).ravel()
+            s = np.bincount(i, weights=w, minlength=n)
             if np.any(s > 1.0 + 1e-12):
                 bad = np.flatnonzero(s > 1.0 + 1e-12)
                 raise ValueError(f"method='poincare' needs weights whose rows sum to <= 1 (condition (18)); "
                                  f"{len(bad)} row(s) sum to more (largest {s.max():.6g})")
-        self.W = W
-        self.negative_weights = int(np.count_nonzero(W.data < 0))
+        self._entries = (i, j, w)
+        self._W = None
+        self.negative_weights = int(np.count_nonzero(w < 0))
         if self.negative_weights:
             warnings.warn(
                 f"{self.negative_weights} of the {self.kind} weights are negative (obtuse angles): "
                 "no embedding is guaranteed; check the flipped triangles "
                 "(parameterization_quality)", UserWarning, stacklevel=2)
-        I_idx = mesh.interior
-        B_idx = self.loop
-        self._W_IB = W[I_idx][:, B_idx].tocsr()
-        M = (sp.identity(len(I_idx), format="csr") - W[I_idx][:, I_idx]).tocsc()
-        self._lu = _factor(M) if len(I_idx) else None
+        # the system (I - W_II) x_I = W_IB x_B, assembled from the entries
+        k, L = len(mesh.interior), len(self.loop)
+        pos = np.full(n, -1, dtype=np.int64)
+        pos[mesh.interior] = np.arange(k)
+        bpos = np.full(n, -1, dtype=np.int64)
+        bpos[self.loop] = np.arange(L)
+        ri, cj = pos[i], pos[j]
+        inner = cj >= 0
+        on_b = ~inner & (bpos[j] >= 0)                     # columns of unreferenced vertices: dropped
+        diag = np.arange(k)
+        self._M = sp.csr_matrix((np.r_[-w[inner], np.ones(k)], (np.r_[ri[inner], diag], np.r_[cj[inner], diag])),
+                                shape=(k, k))
+        self._W_IB = sp.csr_matrix((w[on_b], (ri[on_b], bpos[j[on_b]])), shape=(k, L))
+        self._lu = None
+        self._x_last = None
+        self.solver = _chosen_solver(self._requested_solver, k)
+        if k:
+            self._lu = _BACKENDS[self.solver](self._M)
         return self
 
     def boundary_positions(self, boundary="circle", radius=DEFAULT_RADIUS, sides=None):
@@ -499,6 +700,12 @@ class TutteSolver:
         ndarray, shape (n, 2)
             Poincare coordinates; the boundary rows are exactly the given
             positions; rows of unreferenced vertices are NaN.
+
+        Raises
+        ------
+        RuntimeError
+            If the linear solve fails its residual check (or, for
+            ``solver="amg"``, does not converge).
         """
         B = self.boundary_positions(boundary, radius, sides)
         if self.method == "klein":
@@ -511,7 +718,16 @@ class TutteSolver:
         UV = np.full((self.n, 2), np.nan)
         UV[self.loop] = B
         if self._lu is not None:
-            XI = self._lu.solve(np.ascontiguousarray(self._W_IB @ XB))
+            rhs = np.ascontiguousarray(self._W_IB @ XB)
+            XI = self._lu.solve(rhs, x0=self._x_last)
+            # Frobenius norms without BLAS (whose threads wake slowly for small arrays)
+            scale = np.sqrt(np.einsum("ij,ij->", rhs, rhs))
+            r = rhs - self._M @ XI
+            res = np.sqrt(np.einsum("ij,ij->", r, r))
+            if not np.all(np.isfinite(XI)) or res > PARAM_RESIDUAL_TOL * max(scale, np.finfo(float).tiny):
+                raise RuntimeError(f"the {self.solver} solve of the Tutte system failed its check (relative "
+                                   f"residual {res / scale if scale else res:.3g} > {PARAM_RESIDUAL_TOL:g})")
+            self._x_last = XI
             if self.method == "klein":
                 if np.any(one_minus_norm2(XI) <= 0.0):
                     raise ValueError("the Klein solution left the disk (weights or boundary invalid)")
@@ -522,15 +738,8 @@ class TutteSolver:
         return UV
 
 
-def _factor(M):
-    """Sparse LU of the (n_I, n_I) Tutte matrix (an M-matrix for positive
-    weights: no pivoting is needed)."""
-    return spla.splu(M, permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                     options={"SymmetricMode": True})
-
-
 def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_value",
-                 method="klein", t=1e-3, sides=None):
+                 method="klein", t=1e-3, sides=None, solver="auto"):
     """Hyperbolic parameterization of a disk-like mesh into the Poincare disk.
 
     Parameters
@@ -551,12 +760,21 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
         Parameter of the ``"paper"`` weights, in [1e-5, 1e-1].
     sides : int, optional
         For ``boundary="polygon"``.
+    solver : {"auto", "superlu", "pardiso", "amg"}
+        The linear solver (see :class:`TutteSolver`, :func:`available_solvers`).
 
     Returns
     -------
     ndarray, shape (n, 2)
         Texture coordinates in the Poincare disk; NaN rows for vertices that
         no face uses (reported with a UserWarning).
+
+    Raises
+    ------
+    ValueError, TypeError
+        For a mesh that is not a disk, and other bad arguments.
+    RuntimeError
+        If the linear solve fails (see :class:`TutteSolver`).
 
     Warns
     -----
@@ -572,7 +790,7 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
     >>> parameterization_quality(V, F, UV).flipped
     0
     """
-    solver = TutteSolver(V, F, weights=weights, method=method, t=t)
+    solver = TutteSolver(V, F, weights=weights, method=method, t=t, solver=solver)
     if len(solver.mesh.unreferenced):
         warnings.warn(f"ignored {len(solver.mesh.unreferenced)} unreferenced vertex(es) (no face uses "
                       f"them; first: {int(solver.mesh.unreferenced[0])}); their rows of UV are NaN",
@@ -585,7 +803,7 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
         warnings.warn("the boundary positions do not form a geodesically convex polygon "
                       "(counterclockwise): no embedding is guaranteed", UserWarning, stacklevel=2)
     if solver.negative_weights:
-        q = parameterization_quality(solver.mesh.V, solver.mesh.F, UV)
+        q = _quality(solver.mesh, UV)
         warnings.warn(f"{solver.negative_weights} {solver.kind} weights are negative: no embedding "
                       f"guarantee; the result has {q.flipped} flipped and {q.degenerate} degenerate "
                       "triangle(s)", UserWarning, stacklevel=2)
@@ -693,7 +911,11 @@ def parameterization_quality(V, F, UV, boundary=None, radius=DEFAULT_RADIUS, sid
     >>> q.flipped, q.degenerate, q.boundary_error < 1e-12
     (0, 0, True)
     """
-    mesh = validated_disk_mesh(V, F)
+    return _quality(validated_disk_mesh(V, F), UV, boundary, radius, sides)
+
+
+def _quality(mesh, UV, boundary=None, radius=DEFAULT_RADIUS, sides=None):
+    """:func:`parameterization_quality` of an already checked DiskMesh."""
     V, F = mesh.V, mesh.F
     UV = np.asarray(UV, dtype=np.float64)
     if UV.shape != (mesh.n, 2):

@@ -1,0 +1,143 @@
+"""Batch parameterization on a Dask cluster (issue 6): one OBJ per good mesh,
+the summary rows and files, failures reported without stopping the batch,
+and the ``hyperbary param-batch`` command."""
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from hyperbary.batch import SUMMARY_FIELDS, _output_names, mesh_paths, parameterize_batch, summary_table
+from hyperbary.meshio import read_mesh
+from hyperbary.param import parameterization_quality, parameterize
+
+GOOD = ["bump-domain.obj", "lilium.obj"]
+BAD = {"bunny.off": "closed", "beetle.off": "11 boundary loops"}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False, dashboard_address=":0") as c:
+        yield c
+
+
+@pytest.fixture
+def client(cluster):
+    from distributed import Client
+
+    with Client(cluster) as c:
+        yield c
+
+
+@pytest.fixture
+def folder(meshes_dir, tmp_path):
+    """Links to two good shared meshes and one bad one (closed)."""
+    d = tmp_path / "meshes"
+    d.mkdir()
+    for name in GOOD + ["bunny.off"]:
+        (d / name).symlink_to(meshes_dir / name)
+    (d / "notes.txt").write_text("not a mesh\n")
+    return d
+
+
+def vt_lines(path):
+    return np.array([line.split()[1:3] for line in path.read_text().splitlines() if line.startswith("vt ")],
+                    dtype=float)
+
+
+def test_batch_on_a_local_cluster(folder, tmp_path, client):
+    out = tmp_path / "out"
+    rows = parameterize_batch(folder, out, client=client, boundary="square")
+    assert [r["mesh"] for r in rows] == ["bump-domain.obj", "bunny.off", "lilium.obj"]
+    assert all(set(r) == set(SUMMARY_FIELDS) for r in rows)
+    by = {r["mesh"]: r for r in rows}
+    for name in GOOD:
+        r = by[name]
+        V, F = read_mesh(folder / name)
+        assert r["status"] == "ok" and r["error"] == ""
+        assert (r["vertices"], r["faces"], r["flipped"], r["degenerate"]) == (len(V), len(F), 0, 0)
+        obj = out / f"{name[:-4]}-hyperbolic.obj"
+        assert r["output"] == str(obj.absolute())
+        UV = vt_lines(obj)
+        assert UV.shape == (len(V), 2)                      # one vt per vertex
+        ref = parameterize(V, F, boundary="square")
+        assert np.abs(UV - ref).max() < 1e-12
+        q = parameterization_quality(V, F, ref)
+        assert r["conformal_distortion_median"] == pytest.approx(q.conformal_distortion[1], rel=1e-9)
+        assert r["area_distortion_median"] == pytest.approx(q.area_distortion[1], rel=1e-9)
+        assert r["seconds"] > 0
+    bad = by["bunny.off"]
+    assert bad["status"] == "error" and "closed" in bad["error"] and bad["error"].startswith("ValueError")
+    assert bad["flipped"] is None and bad["output"] == ""
+    assert sorted(p.name for p in out.iterdir()) == ["bump-domain-hyperbolic.obj", "lilium-hyperbolic.obj",
+                                                    "summary.csv", "summary.json"]
+    with open(out / "summary.csv") as f:
+        table = list(csv.DictReader(f))
+    assert [t["mesh"] for t in table] == [r["mesh"] for r in rows]
+    assert [t["status"] for t in table] == ["ok", "error", "ok"]
+    assert json.loads((out / "summary.json").read_text())[1]["error"] == bad["error"]
+    text = summary_table(rows)
+    assert text.splitlines()[0].split()[:4] == ["mesh", "vertices", "faces", "flipped"]
+    assert "error: ValueError: the mesh is closed" in text
+
+
+def test_batch_pictures_and_explicit_paths(meshes_dir, tmp_path, client):
+    paths = [meshes_dir / "bump-domain.obj", meshes_dir / "beetle.off"]
+    rows = parameterize_batch(paths, tmp_path, client=client, png=True, solver="superlu")
+    assert [r["status"] for r in rows] == ["ok", "error"] and BAD["beetle.off"] in rows[1]["error"]
+    assert rows[0]["solver"] == "superlu"
+    for name in ("bump-domain-hyperbolic.png", "bump-domain-hyperbolic-surface.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_batch_refusals(folder, tmp_path, client):
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(ValueError, match="no mesh files"):
+        parameterize_batch(tmp_path / "empty", tmp_path / "o", client=client)
+    with pytest.raises(ValueError, match="not both"):
+        parameterize_batch(folder, tmp_path / "o", client=client, scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(ValueError, match="method"):
+        parameterize_batch(folder, tmp_path / "o", client=client, method="euclid")
+    with pytest.raises(ValueError, match="sides"):
+        parameterize_batch(folder, tmp_path / "o", client=client, boundary="polygon")
+    with pytest.raises(ValueError, match="radius"):
+        parameterize_batch(folder, tmp_path / "o", client=client, radius=-1.0)
+    # an output that would overwrite an input is refused before anything runs
+    (folder / "lilium-hyperbolic.obj").write_text("v 0 0 0\n")
+    with pytest.raises(ValueError, match="overwrite an input"):
+        parameterize_batch(folder, folder, client=client)
+    assert _output_names([folder / "a.obj", folder / "a.off", folder / "b.ply"]) == ["a_obj", "a_off", "b"]
+    assert [p.name for p in mesh_paths(folder)] == ["bump-domain.obj", "bunny.off", "lilium-hyperbolic.obj",
+                                                    "lilium.obj"]
+
+
+def test_batch_starts_its_own_local_cluster(meshes_dir, tmp_path):
+    rows = parameterize_batch([meshes_dir / "lilium.obj"], tmp_path, n_workers=1)
+    assert rows[0]["status"] == "ok" and rows[0]["flipped"] == 0
+    assert vt_lines(tmp_path / "lilium-hyperbolic.obj").shape == (rows[0]["vertices"], 2)
+
+
+def test_cli_param_batch(folder, tmp_path, cluster):
+    from click.testing import CliRunner
+
+    from hyperbary.cli import cli
+
+    runner = CliRunner()
+    out = tmp_path / "out"
+    res = runner.invoke(cli, ["param-batch", str(folder), "-o", str(out), "--scheduler", cluster.scheduler_address])
+    assert res.exit_code == 1, res.output                    # one mesh failed: non-zero, summary written
+    assert "2 of 3 mesh(es) parameterized, 1 failed" in res.output and "Traceback" not in res.output
+    assert "bunny.off" in res.output and "closed" in res.output
+    assert (out / "summary.csv").exists() and (out / "lilium-hyperbolic.obj").exists()
+    (folder / "bunny.off").unlink()
+    res = runner.invoke(cli, ["param-batch", str(folder), "-o", str(out), "--scheduler", cluster.scheduler_address,
+                              "--boundary", "polygon", "--sides", "5"])
+    assert res.exit_code == 0, res.output
+    assert "2 of 2 mesh(es) parameterized" in res.output
+    res = runner.invoke(cli, ["param-batch", str(tmp_path / "nowhere"), "-o", str(out)])
+    assert res.exit_code == 2
+    help_text = runner.invoke(cli, ["param-batch", "--help"]).output
+    assert "--scheduler" in help_text and "Exit status" in help_text
