@@ -116,19 +116,20 @@ def test_chained_image_inverse_is_the_pointwise_inverse(model):
     """The row chains (predicted starts) give each pixel the preimage that f.inverse gives, to the
     tolerance, and every converged pixel passed the convergence test."""
     needs_numba()
-    H, W = 160, 200
+    H, W, r0, r1 = 1024, 1024, 400, 440          # a band of a 1024 x 1024 image
     f = hb.CageDeformation(P8, Q8, model=model)
-    x, status, it, z2 = D._invert_block(f, H, W, 0, H, 0, W)
+    x, status, it, z2 = D._invert_block(f, H, W, r0, r1, 0, W)
     ok = status == 0
-    y = D._pixel_centres(H, W)
-    inq = np.zeros((H, W), dtype=bool)
+    y = D._pixel_centres(H, W)[r0:r1]
+    inq = np.zeros(y.shape[:2], dtype=bool)
     ind = one_minus_norm2(y) > 0
     inq[ind] = f.contains_target(y[ind])
     np.testing.assert_array_equal(ok, inq)
+    assert ok.sum() > 15000
     assert (2 * np.arcsinh(np.sqrt(z2[ok]))).max() <= hb._tolerances.DEFORM_INVERSE_TOL
     assert hb.distance(f(x[ok]), y[ok]).max() < 1.5e-10
     np.testing.assert_allclose(x[ok], f.inverse(y[ok]), atol=1e-9)
-    assert np.mean(it[ok] == 1) > 0.5               # one Newton step for most pixels (more at higher resolution)
+    assert np.mean(it[ok] == 1) > 0.75              # one Newton step for most pixels
 
 
 # ---------------------------------------------------------------- array API

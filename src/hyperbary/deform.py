@@ -192,19 +192,18 @@ def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
     s = _nb_om2(ux, uy)
     if _nb_weights(ux, uy, s, A, SA, kind, False, kx, ky, ic, r, X, D, T, lam):
         return np.nan, np.nan
-    for i in range(n):
-        ic[i] = SA[i] * s * ic[i]            # 1 / cosh(theta_i)
     fx = 0.0
     fy = 0.0
-    if model == 0:                           # poincare: phi_i = s / S_i lambda_i
+    if model == 0:                           # poincare: phi_i = lambda_hat_i s^2 cc_i, as the core
+        s2 = s * s
         for i in range(n):
-            phi = lam[i] * ic[i] * (s / SA[i])
+            phi = lam[i] * (s2 * ic[i])
             fx += phi * B[i, 0]
             fy += phi * B[i, 1]
         return fx, fy
     bz = 0.0                                 # hyperboloid: normalize(sum lambda_i B~_i)
     for i in range(n):
-        lam[i] = lam[i] * ic[i]
+        lam[i] = lam[i] * ((SA[i] * s) * ic[i])     # lambda_i = lambda_hat_i / cosh(theta_i), as the core
         c = lam[i] / SB[i]
         fx += 2.0 * c * B[i, 0]
         fy += 2.0 * c * B[i, 1]
@@ -238,19 +237,17 @@ def _py_point_jac(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, 
         return nan, nan, nan, nan, nan, nan, 1
     dsa = -2.0 * ux
     dsb = -2.0 * uy
-    for i in range(n):
-        cc = ic[i]
-        ic[i] = SA[i] * s * cc               # 1 / cosh(theta_i) and its derivatives
-        d[4, i] = SA[i] * (dsa * cc + s * d[2, i])
-        d[5, i] = SA[i] * (dsb * cc + s * d[3, i])
     fx = fy = 0.0
     j00 = j01 = j10 = j11 = 0.0
-    if model == 0:
+    if model == 0:                           # phi_i = lambda_hat_i s^2 cc_i
+        s2 = s * s
+        ta = 2.0 * s * dsa
+        tb = 2.0 * s * dsb
         for i in range(n):
-            q = s / SA[i]
-            phi = lam[i] * ic[i] * q
-            pa = d[0, i] * ic[i] * q + lam[i] * (d[4, i] * q + ic[i] * (dsa / SA[i]))
-            pb = d[1, i] * ic[i] * q + lam[i] * (d[5, i] * q + ic[i] * (dsb / SA[i]))
+            q = s2 * ic[i]
+            phi = lam[i] * q
+            pa = d[0, i] * q + lam[i] * (ta * ic[i] + s2 * d[2, i])
+            pb = d[1, i] * q + lam[i] * (tb * ic[i] + s2 * d[3, i])
             fx += phi * B[i, 0]
             fy += phi * B[i, 1]
             j00 += pa * B[i, 0]
@@ -261,11 +258,13 @@ def _py_point_jac(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, 
     bz = 0.0
     bza = bzb = 0.0
     for i in range(n):
-        la = d[0, i] * ic[i] + lam[i] * d[4, i]
-        lb = d[1, i] * ic[i] + lam[i] * d[5, i]
+        cc = ic[i]
+        q = (SA[i] * s) * cc                 # 1 / cosh(theta_i) and its derivatives
+        la = d[0, i] * q + lam[i] * (SA[i] * (dsa * cc + s * d[2, i]))
+        lb = d[1, i] * q + lam[i] * (SA[i] * (dsb * cc + s * d[3, i]))
         d[6, i] = la
         d[7, i] = lb
-        lam[i] = lam[i] * ic[i]
+        lam[i] = lam[i] * q
         c = lam[i] / SB[i]
         fx += 2.0 * c * B[i, 0]
         fy += 2.0 * c * B[i, 1]
@@ -318,14 +317,16 @@ def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxi
     With ``use_j`` the given Jacobian (a neighbour's) is tried first, while
     the residual is below DEFORM_JAC_REUSE.
 
-    Returns ``(xx, xy, fx, fy, z2, iterations, status, j00, j01, j10, j11)``
-    with the last Jacobian used; status 0 converged, 1 bad start,
-    2 stalled, 3 out of iterations.
+    Returns ``(xx, xy, fx, fy, z2, iterations, status, j00, j01, j10, j11,
+    computed)`` with the last Jacobian used (``computed``: by this call, not
+    the given one); status 0 converged, 1 bad start, 2 stalled, 3 out of
+    iterations.
     """
     nan = np.nan
     sy = _nb_om2(yx, yy)
     if not (np.isfinite(xx) and np.isfinite(xy) and _nb_om2(xx, xy) > 0.0):
-        return xx, xy, nan, nan, np.inf, 0, 1, nan, nan, nan, nan
+        return xx, xy, nan, nan, np.inf, 0, 1, nan, nan, nan, nan, False
+    computed = not use_j
     if use_j:
         fx, fy = _nb_point(xx, xy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
         zz = _nb_z2(fx, fy, yx, yy, sy)
@@ -341,7 +342,7 @@ def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxi
         have_j = True
         fresh = True
     if not zz < np.inf:
-        return xx, xy, fx, fy, zz, 0, 1, j00, j01, j10, j11
+        return xx, xy, fx, fy, zz, 0, 1, j00, j01, j10, j11, computed
     it = 0
     st = 0
     while zz > z2tol:
@@ -356,6 +357,7 @@ def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxi
                                                 kx, ky, ic, r, X, D, T, lam)
             have_j = True
             fresh = True
+            computed = True
         it += 1
         rx, ry = yx - fx, yy - fy
         det = j00 * j11 - j01 * j10
@@ -382,7 +384,7 @@ def _py_solve(yx, yy, xx, xy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxi
             break
         else:
             have_j = False                   # retry with a fresh Jacobian
-    return xx, xy, fx, fy, zz, it, st, j00, j01, j10, j11
+    return xx, xy, fx, fy, zz, it, st, j00, j01, j10, j11, computed
 
 
 def _py_in_poly(px, py, K):
@@ -416,7 +418,7 @@ _CHAIN = 128
 #: In a chain, a pixel's Newton step uses its left neighbour's Jacobian when
 #: that was computed fewer than this many pixels before (the prediction
 #: error is then ~h^3, and the neighbour's Jacobian, off by ~h, leaves ~h^4).
-_JAC_EVERY = 1
+_JAC_EVERY = 3
 
 
 def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA2, B2, SB2, G2, kind, model,
@@ -445,8 +447,10 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
         yy = 1.0 - (2.0 * row + 1.0) / H
         chain = False
         px = py = pfx = pfy = i00 = i01 = i10 = i11 = 0.0
-        ax = ay = bx = by = c00 = c01 = c10 = c11 = 0.0
-        nfresh = 0
+        ax = ay = bx = by = 0.0
+        # the last two Jacobians computed in the chain, at columns col1 > col2 (0 = none)
+        a00 = a01 = a10 = a11 = b00 = b01 = b10 = b11 = 0.0
+        col1 = col2 = -1
         lo = cs + (task % nch) * _CHAIN
         rowin = yy >= box[2] and yy <= box[3]
         for col in range(lo, min(c1, lo + _CHAIN)):
@@ -475,9 +479,16 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
                 by = py + i10 * ex + i11 * ey
                 qx = bx + ax
                 qy = by + ay
-                reuse = nfresh < _JAC_EVERY
+                reuse = col2 >= 0 and col - col1 < _JAC_EVERY
+                g00 = g01 = g10 = g11 = 0.0
+                if reuse:                             # linear extrapolation of the last two
+                    t = (col - col1) / (col1 - col2)
+                    g00 = a00 + t * (a00 - b00)
+                    g01 = a01 + t * (a01 - b01)
+                    g10 = a10 + t * (a10 - b10)
+                    g11 = a11 + t * (a11 - b11)
                 out = _nb_solve(yx, yy, qx, qy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
-                                kx, ky, ic, r, X, D, T, lam, d, reuse, c00, c01, c10, c11)
+                                kx, ky, ic, r, X, D, T, lam, d, reuse, g00, g01, g10, g11)
                 st = out[6]
             if st != 0:
                 sx, sy_ = _nb_point(yx, yy, A2, SA2, B2, SB2, G2, kind, model, kx, ky, ic, r, X, D, T, lam)
@@ -486,7 +497,7 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
                 out = _nb_solve(yx, yy, sx, sy_, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
                                 kx, ky, ic, r, X, D, T, lam, d, False, 0.0, 0.0, 0.0, 0.0)
                 st = out[6]
-            xx, xy, fx, fy, zz, nit, st, j00, j01, j10, j11 = out
+            xx, xy, fx, fy, zz, nit, st, j00, j01, j10, j11, computed = out
             det = j00 * j11 - j01 * j10
             newchain = st == 0 and np.isfinite(det) and det != 0.0
             if newchain:
@@ -494,13 +505,17 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
                     ax, ay = xx - bx, xy - by            # the first-order prediction's error, for the next one
                 else:
                     ax = ay = 0.0
-                if j00 != c00 or j01 != c01 or j10 != c10 or j11 != c11:
-                    nfresh = 0
-                nfresh += 1
-                c00, c01, c10, c11 = j00, j01, j10, j11
+                if computed:
+                    if not chain:
+                        col2 = -1
+                    else:
+                        b00, b01, b10, b11, col2 = a00, a01, a10, a11, col1
+                    a00, a01, a10, a11, col1 = j00, j01, j10, j11, col
                 px, py, pfx, pfy = xx, xy, fx, fy
                 i00, i01, i10, i11 = j11 / det, -j01 / det, -j10 / det, j00 / det
             chain = newchain
+            if not chain:
+                col1 = col2 = -1
             if col >= c0:
                 x[ri, col - c0, 0] = xx
                 x[ri, col - c0, 1] = xy
