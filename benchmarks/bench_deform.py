@@ -3,12 +3,16 @@ as a ratio to ``scipy.ndimage.map_coordinates(order=1)`` sampling the same numbe
 of pixels (the floor no warp can beat), run in the same process; also megapixels
 per second and the inverse's convergence figures.
 
-    python benchmarks/bench_deform.py [--size 1024] [--repeat 3] [--numpy]
+    python benchmarks/bench_deform.py [--size 1024] [--repeat 3] [--numpy] [--threads N]
 
 The floor samples every pixel of the image, all three channels, at coherent
 (smoothly varying) positions, as a warp does.  The warp only inverts the pixels
 inside the target cage, so the benchmark says what fraction of the picture that
 is; ``--cage large`` uses a target cage covering most of the disk.
+
+Besides the wall-clock ratio, ``cpu`` is the ratio of the process's CPU time
+(all threads) for the warp to that of the (single-threaded) floor: the work
+done, which other programs on the machine disturb less than the wall clock.
 """
 
 import argparse
@@ -22,12 +26,14 @@ from hyperbary import deform as D
 
 
 def best_of(fn, repeat):
-    best = np.inf
+    """Best wall-clock and best CPU time of ``repeat`` runs."""
+    best, cpu = np.inf, np.inf
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
         best = min(best, time.perf_counter() - t)
-    return best
+        cpu = min(cpu, time.process_time() - c)
+    return best, cpu
 
 
 def large_cages():
@@ -45,7 +51,11 @@ def main():
     ap.add_argument("--cage", choices=["example", "large"], default="example",
                     help="example: the CLI's built-in Fig. 7-like octagons; large: a cage filling most of the disk")
     ap.add_argument("--numpy", action="store_true", help="also time the NumPy fallback (slow)")
+    ap.add_argument("--threads", type=int, default=None, help="numba threads (default: all cores)")
     args = ap.parse_args()
+    if args.threads:
+        import numba
+        numba.set_num_threads(args.threads)
 
     N = args.size
     rng = np.random.default_rng(0)
@@ -64,10 +74,10 @@ def main():
 
     backends = ["auto"] + (["numpy"] if args.numpy else [])
     floor()
-    base = best_of(floor, args.repeat)
+    base, base_cpu = best_of(floor, args.repeat)
     print(f"{N} x {N} RGB, {len(P)}-vertex cage ({args.cage}); floor map_coordinates(order=1) "
           f"on {pixels} pixels x 3 channels: {base * 1e3:.1f} ms ({pixels / base / 1e6:.1f} MP/s)")
-    print(f"{'model':<12} {'backend':<8} {'time':>9} {'ratio':>7} {'MP/s':>7}  inverse")
+    print(f"{'model':<12} {'backend':<8} {'time':>9} {'ratio':>7} {'cpu':>6} {'MP/s':>7}  inverse")
     for model in ("poincare", "hyperboloid"):
         for b in backends:
             D._BACKEND = b
@@ -78,11 +88,12 @@ def main():
             def warp():
                 rep["r"] = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
 
-            dt = best_of(warp, args.repeat if name == "numba" else 1)
+            dt, cpu = best_of(warp, args.repeat if name == "numba" else 1)
             R = rep["r"]
             inside = R.n_points - R.n_outside
             its = np.bincount(R.iterations[R.converged])
-            print(f"{model:<12} {name:<8} {dt * 1e3:7.0f}ms {dt / base:6.1f}x {pixels / dt / 1e6:7.2f}  "
+            print(f"{model:<12} {name:<8} {dt * 1e3:7.0f}ms {dt / base:6.1f}x {cpu / base_cpu:5.1f}x "
+                  f"{pixels / dt / 1e6:7.2f}  "
                   f"{inside} px in Q ({inside / pixels:.0%}), {R.n_failed} not invertible, iterations "
                   f"{dict(enumerate(its.tolist()))}, max residual {R.max_residual:.1e}")
     D._BACKEND = "auto"

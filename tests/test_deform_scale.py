@@ -266,6 +266,13 @@ def test_tiled_warp_has_the_pixels_of_warp_image(tmp_path, rng, backend, outside
         np.testing.assert_array_equal(got, ref)
 
 
+def test_half_precision_images_are_warped(rng, backend):
+    img = rng.random((40, 50, 3)).astype(np.float16)
+    out = hb.warp_image(img, P8, Q8)
+    assert out.dtype == np.float16
+    np.testing.assert_allclose(out.astype(float), hb.warp_image(img.astype(np.float32), P8, Q8), atol=1e-3)
+
+
 def test_tiled_warp_gray_16_bit_float_and_memmap(tmp_path, rng):
     g = (rng.random((90, 70)) * 65535).astype(np.uint16)
     out = hb.warp_image_to_file(g, tmp_path / "g.png", P8, Q8, tile=32)

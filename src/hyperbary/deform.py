@@ -23,7 +23,10 @@ coordinates need convex cages and define ``f`` inside ``P`` only.
 
 :class:`CageDeformation` is the map (call it on points or mesh vertices) and
 its exact inverse on ``Q`` (Newton's method on ``f``); :func:`warp_image`
-deforms a picture with it.
+deforms a picture with it, and :func:`warp_image_to_file` one too large for
+memory, tile by tile.  The map takes arrays of any array-API library
+(PyTorch, ...: differentiable with respect to the points and both cages,
+so cages can be fitted by optimisation) and dask arrays (lazily).
 
 Image convention
 ----------------
@@ -39,8 +42,13 @@ Speed
 -----
 The inverse needs ``f`` and its Jacobian at every pixel.  With numba
 installed (the ``[fast]`` extra) a compiled, multi-threaded kernel evaluates
-them; otherwise a NumPy version of the same formulas does (slower, same
-results to rounding).  Both follow the core's rim-accurate evaluation
+them, the Jacobian analytically (forward-mode derivatives through the
+per-query kernel); for an image it walks each row in chains of
+``_CHAIN`` pixels, predicting each pixel's preimage from its left
+neighbour's (error ~h^3 in the pixel size h), so that one Newton step,
+checked by the full convergence test, usually suffices.  Without numba a
+NumPy version of the same formulas (Jacobian by differences) does it
+(slower, same results to the inverse's tolerance).  Both follow the core's rim-accurate evaluation
 (Moebius translation of the cage to the query, planar coordinates of the
 Klein image there), so ``f`` here is the ``f`` of
 :func:`hyperbary.barycentric_coordinates` to ~1e-15.
@@ -1370,8 +1378,10 @@ def _render_block(src, H, W, r0, c0, x, status, outside):
         win = np.asarray(src[wr0:wr1, wc0:wc1])
         if win.dtype.kind == "f" and not np.all(np.isfinite(win)):
             raise ValueError("image contains NaN or infinite values")
+        if win.dtype == np.float16:                        # neither numba nor map_coordinates take float16
+            win = win.astype(np.float32)
         kernels = _backend()
-        if kernels is not None and dtype != np.float16:     # numba has no float16
+        if kernels is not None and dtype != np.float16:
             kernels[4](win, wr0, wc0, H, W, x, status, out, C, np.issubdtype(dtype, np.integer),
                        float(_opaque(dtype)), add_alpha)
             return out
