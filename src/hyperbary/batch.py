@@ -164,7 +164,14 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
     list of dict
         One row per mesh, in the order of ``paths``, with the keys
         :data:`SUMMARY_FIELDS`; ``status`` is ``"ok"`` or ``"error"``
-        (then ``error`` says why and the quality fields are None).
+        (then ``error`` says why and the quality fields are None; for an
+        ``"ok"`` row it lists the warnings, if any).  ``seconds`` is the
+        task's time on its worker (read to write).
+
+    Notes
+    -----
+    With the default ``LocalCluster`` the workers are processes: a script
+    that calls this needs the usual ``if __name__ == "__main__":`` guard.
 
     Examples
     --------

@@ -343,7 +343,7 @@ def _edge_name(n, key):
 def _next_half_edges(m):
     """``nxt[h]``: the half-edge after ``h = 3 f + c`` in its face, for all ``3 m``
     half-edges (a table: gathers are much cheaper than ``%`` on int64)."""
-    return np.arange(3 * m, dtype=np.int64).reshape(m, 3)[:, [1, 2, 0]].reshape(-1)
+    return np.arange(3 * m, dtype=np.int64) + np.tile(np.array([1, 1, -2], dtype=np.int64), m)
 
 
 def _weak_components(succ):
