@@ -310,7 +310,8 @@ def test_tiled_warp_memory_is_bounded(tmp_path):
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     image_bytes = N * N * 3
-    assert peak < 0.6 * image_bytes, peak
+    assert peak < 0.25 * image_bytes, peak                        # measured: 2.1 MiB of a 12 MiB image
+    assert peak < 40 * tile ** 2 + 3 * np.prod(rep["max_window"]) + 2 ** 20, peak   # the documented bound
     # the preimage window of a tile is bounded (the built-in cages stretch by less than 2)
     assert max(rep["max_window"]) <= 2 * tile * np.sqrt(2) + 2
     assert rep["inverted"] > 0.25 * N * N and rep["not_invertible"] == 0

@@ -525,8 +525,8 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
             if not chain:
                 col1 = col2 = -1
             if col >= c0:
-                x[ri, col - c0, 0] = xx
-                x[ri, col - c0, 1] = xy
+                x[ri, col - c0, 0] = xx if st == 0 else np.nan
+                x[ri, col - c0, 1] = xy if st == 0 else np.nan
                 z2[ri, col - c0] = zz
                 it[ri, col - c0] = nit
                 status[ri, col - c0] = st
@@ -1277,7 +1277,7 @@ def warp_image(image, source, target, kind="mean_value", model="poincare", outsi
     f = CageDeformation(source, target, kind=kind, model=model)
     H, W, C = img.shape
     x, status, it, z2 = _invert_block(f, H, W, 0, H, 0, W)
-    out = _render_block(img, H, W, 0, 0, x, status, outside)
+    out, _ = _render_block(img, H, W, 0, 0, x, status, outside)
     if image.ndim == 2 and out.shape[2] == 1:
         out = out[:, :, 0]
     n_failed = int(np.count_nonzero((status != 0) & (status != _OUTSIDE)))
@@ -1306,8 +1306,7 @@ def _block_centres(H, W, r0, r1, c0, c1):
 def _invert_block(f, H, W, r0, r1, c0, c1):
     """f^-1 at the pixel centres of a block of an H x W image.
 
-    Returns ``x (nr, nc, 2)`` (NaN outside; the last iterate where Newton's
-    method failed), ``status (nr, nc)`` (0 inverted, _OUTSIDE outside the
+    Returns ``x (nr, nc, 2)`` (NaN where not inverted), ``status (nr, nc)`` (0 inverted, _OUTSIDE outside the
     disk or Q, else failed), iterations and ``sinh^2(residual / 2)``.  Each pixel's result depends on its position only, not on
     the block (numba: chains start at absolute multiples of _CHAIN columns).
     """
@@ -1343,21 +1342,31 @@ def _invert_block(f, H, W, r0, r1, c0, c1):
 
 
 def _preimage_window(x, H, W):
-    """Rows r0:r1, columns c0:c1 of the input that bilinear sampling at the disk points x (k, 2) reads."""
-    if not len(x):
+    """Rows r0:r1, columns c0:c1 of the input that bilinear sampling at the disk points
+    ``x (..., 2)`` (NaN: none) reads; empty when there are none.
+
+    From the extreme coordinates only (the pixel coordinates are monotone in
+    them, and so is their rounding), without temporaries of the size of x.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)       # all-NaN
+        lo0, hi0 = np.nanmin(x[..., 0], initial=np.inf), np.nanmax(x[..., 0], initial=-np.inf)
+        lo1, hi1 = np.nanmin(x[..., 1], initial=np.inf), np.nanmax(x[..., 1], initial=-np.inf)
+    if not lo0 <= hi0:
         return 0, 0, 0, 0
-    rows = ((1.0 - x[:, 1]) * H - 1.0) * 0.5
-    cols = ((x[:, 0] + 1.0) * W - 1.0) * 0.5
-    r0 = int(min(max(np.floor(rows.min()), 0), H - 1))
-    c0 = int(min(max(np.floor(cols.min()), 0), W - 1))
-    r1 = int(min(max(np.floor(rows.max()) + 2, r0 + 1), H))
-    c1 = int(min(max(np.floor(cols.max()) + 2, c0 + 1), W))
+    rmin, rmax = ((1.0 - hi1) * H - 1.0) * 0.5, ((1.0 - lo1) * H - 1.0) * 0.5
+    cmin, cmax = ((lo0 + 1.0) * W - 1.0) * 0.5, ((hi0 + 1.0) * W - 1.0) * 0.5
+    r0 = int(min(max(np.floor(rmin), 0), H - 1))
+    c0 = int(min(max(np.floor(cmin), 0), W - 1))
+    r1 = int(min(max(np.floor(rmax) + 2, r0 + 1), H))
+    c1 = int(min(max(np.floor(cmax) + 2, c0 + 1), W))
     return r0, r1, c0, c1
 
 
 def _render_block(src, H, W, r0, c0, x, status, outside):
     """Output pixels of a block (rows r0:, columns c0:, shape of ``status``) of the warp of
-    ``src (H, W, C)`` (array or memory map: only the block and the preimage window are read)."""
+    ``src (H, W, C)`` (array or memory map: only the block and the preimage window are read),
+    and the window ``(r0, r1, c0, c1)`` read."""
     from scipy.ndimage import map_coordinates
 
     nr, nc = status.shape
@@ -1371,10 +1380,8 @@ def _render_block(src, H, W, r0, c0, x, status, outside):
     else:
         out = np.zeros((nr, nc, Cout), dtype=dtype)
     flat = out.reshape(-1, Cout)
-    ok = np.flatnonzero(status.reshape(-1) == 0)
-    xo = x.reshape(-1, 2)[ok]
-    wr0, wr1, wc0, wc1 = _preimage_window(xo, H, W)
-    if len(ok):
+    window = wr0, wr1, wc0, wc1 = _preimage_window(x, H, W)
+    if wr1 > wr0:
         win = np.asarray(src[wr0:wr1, wc0:wc1])
         if win.dtype.kind == "f" and not np.all(np.isfinite(win)):
             raise ValueError("image contains NaN or infinite values")
@@ -1384,7 +1391,9 @@ def _render_block(src, H, W, r0, c0, x, status, outside):
         if kernels is not None and dtype != np.float16:
             kernels[4](win, wr0, wc0, H, W, x, status, out, C, np.issubdtype(dtype, np.integer),
                        float(_opaque(dtype)), add_alpha)
-            return out
+            return out, window
+        ok = np.flatnonzero(status.reshape(-1) == 0)
+        xo = x.reshape(-1, 2)[ok]
         # exact: the shift by an integer below the coordinate loses no bits
         coords = np.stack([((1.0 - xo[:, 1]) * H - 1.0) * 0.5 - wr0, ((xo[:, 0] + 1.0) * W - 1.0) * 0.5 - wc0])
         integer = np.issubdtype(dtype, np.integer)
@@ -1396,7 +1405,7 @@ def _render_block(src, H, W, r0, c0, x, status, outside):
             flat[ok, c] = v.astype(dtype)
         if add_alpha:
             flat[ok, C] = hi
-    return out
+    return out, window
 
 
 def warp_image_to_file(image, out_path, source, target, kind="mean_value", model="poincare",
@@ -1409,10 +1418,12 @@ def warp_image_to_file(image, out_path, source, target, kind="mean_value", model
     block's pixels in the target cage).  The window is at most the whole
     image; it is ``<= L * tile * sqrt(2) + 2`` pixels on a side where ``L``
     is the Euclidean Lipschitz constant of ``f^-1`` on the block (for the
-    built-in cages ``L < 2``), so the memory used is bounded by a few times
-    ``tile^2`` pixels (about ``40 tile^2`` bytes of work arrays plus the
-    window and the output block), whatever the image's size.  The output
-    pixels are those of :func:`warp_image` on the same input, exactly.
+    built-in cages ``L < 2``), so the memory used is bounded in ``tile``
+    whatever the image's size: about ``30 tile^2`` bytes of work arrays,
+    plus the window and the output block (for PNG output, the band of
+    ``tile`` rows); measured: 8 MiB for a 4096 x 4096 RGB image with tiles
+    of 512.  The output pixels are those of :func:`warp_image` on the same
+    input, exactly.
 
     Parameters
     ----------
@@ -1479,18 +1490,18 @@ def warp_image_to_file(image, out_path, source, target, kind="mean_value", model
             for c0 in range(0, W, tile):  # a loop over the tiles of a band
                 c1 = min(W, c0 + tile)
                 x, status, _it, _z2 = _invert_block(f, H, W, r0, r1, c0, c1)
-                blk = _render_block(src3, H, W, r0, c0, x, status, outside)
+                blk, (wr0, wr1, wc0, wc1) = _render_block(src3, H, W, r0, c0, x, status, outside)
                 ok = status == 0
                 counts["inverted"] += int(ok.sum())
                 counts["outside"] += int((status == _OUTSIDE).sum())
                 counts["not_invertible"] += int((~ok & (status != _OUTSIDE)).sum())
-                wr0, wr1, wc0, wc1 = _preimage_window(x.reshape(-1, 2)[ok.reshape(-1)], H, W)
                 mw = counts["max_window"]
                 counts["max_window"] = (max(mw[0], wr1 - wr0), max(mw[1], wc1 - wc0))
                 if writer is None:
                     out[r0:r1, c0:c1] = blk.reshape((r1 - r0, c1 - c0) + out_shape[2:])
                 else:
                     band[:, c0:c1] = blk
+                del x, status, _it, _z2, blk, ok        # before the next tile's arrays are made
             if writer is not None:
                 writer.write_rows(band)
         if writer is not None:
@@ -1569,13 +1580,15 @@ class _PngWriter:
                         + np.array([zlib.crc32(kind + data)], dtype=">u4").tobytes())
 
     def write_rows(self, rows):
-        k = rows.shape[0]
-        raw = np.ascontiguousarray(rows.reshape(k, self.W * self.C)).astype(">u2" if self.depth == 16 else np.uint8)
-        buf = np.zeros((k, 1 + raw.shape[1] * raw.itemsize), dtype=np.uint8)  # filter byte 0 per row
-        buf[:, 1:] = raw.view(np.uint8).reshape(k, -1)
-        data = self.z.compress(buf.tobytes())
-        if data:
-            self._chunk(b"IDAT", data)
+        for lo in range(0, rows.shape[0], 64):  # a loop over groups of rows, to keep the copies small
+            part = rows[lo:lo + 64]
+            k = part.shape[0]
+            raw = part.reshape(k, self.W * self.C).astype(">u2" if self.depth == 16 else np.uint8)
+            buf = np.zeros((k, 1 + raw.shape[1] * raw.itemsize), dtype=np.uint8)  # filter byte 0 per row
+            buf[:, 1:] = raw.view(np.uint8).reshape(k, -1)
+            data = self.z.compress(buf.tobytes())
+            if data:
+                self._chunk(b"IDAT", data)
 
     def close(self):
         self._chunk(b"IDAT", self.z.flush())
