@@ -132,6 +132,24 @@ def test_chained_image_inverse_is_the_pointwise_inverse(model):
     assert np.mean(it[ok] == 1) > 0.75              # one Newton step for most pixels
 
 
+def test_target_box_holds_the_target_cage(rng):
+    """The image kernel skips pixels outside a box around Q (vertices and origin): check that
+    no point of Q is outside it, for random cages reaching towards the rim."""
+    for _ in range(60):
+        n = rng.integers(3, 9)
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+        Q = rng.uniform(0.2, 0.97, n)[:, None] * np.c_[np.cos(t), np.sin(t)] * 0.75 + rng.uniform(-0.1, 0.1, 2)
+        try:
+            f = hb.CageDeformation(Q, Q)
+        except ValueError:
+            continue
+        u = rng.uniform(-1, 1, (5000, 2))
+        u = u[np.hypot(*u.T) < 0.9999]
+        b = f._target_box
+        inbox = (u[:, 0] >= b[0]) & (u[:, 0] <= b[1]) & (u[:, 1] >= b[2]) & (u[:, 1] <= b[3])
+        assert not (f.contains_target(u) & ~inbox).any()
+
+
 # ---------------------------------------------------------------- array API
 
 xps = pytest.importorskip("array_api_strict")
