@@ -1275,7 +1275,7 @@ def warp_image(image, source, target, kind="mean_value", model="poincare", outsi
     img = _check_image(image)
     outside = check_choice(outside, "outside", OUTSIDE_CHOICES)
     f = CageDeformation(source, target, kind=kind, model=model)
-    H, W, C = img.shape
+    H, W = img.shape[:2]
     x, status, it, z2 = _invert_block(f, H, W, 0, H, 0, W)
     out, _ = _render_block(img, H, W, 0, 0, x, status, outside)
     if image.ndim == 2 and out.shape[2] == 1:
@@ -1544,7 +1544,7 @@ def _open_image_lazily(image):
     elif isinstance(image, np.ndarray):
         arr = image
     else:
-        raise ValueError(f"image must be a path or a NumPy array; got {type(image).__name__}")
+        raise TypeError(f"image must be a path or a NumPy array; got {type(image).__name__}")
     if arr.ndim not in (2, 3) or (arr.ndim == 3 and arr.shape[2] not in (1, 2, 3, 4)):
         raise ValueError(f"image must have shape (H, W) or (H, W, C) with C in 1..4; got shape {arr.shape}")
     if arr.shape[0] < 2 or arr.shape[1] < 2:
@@ -1557,7 +1557,7 @@ def _open_image_lazily(image):
 class _PngWriter:
     """A PNG file written band by band (filter type 0, one zlib stream), without holding the image."""
 
-    _COLOR = {1: 0, 2: 4, 3: 2, 4: 6}
+    _COLOR = (None, 0, 4, 2, 6)             # PNG colour type by channel count
 
     def __init__(self, path, H, W, C, dtype):
         import zlib
@@ -1567,7 +1567,7 @@ class _PngWriter:
                              "(write .npy instead)")
         self.depth = 8 * np.dtype(dtype).itemsize
         self.W, self.C = W, C
-        self.file = open(path, "wb")
+        self.file = open(path, "wb")  # noqa: SIM115 - closed by close() or the caller's finally
         self.file.write(b"\x89PNG\r\n\x1a\n")
         self._chunk(b"IHDR", np.array([W, H], dtype=">u4").tobytes()
                     + bytes([self.depth, self._COLOR[C], 0, 0, 0]))
