@@ -423,10 +423,11 @@ def _py_in_poly(px, py, K):
 #: the whole-image warp does.
 _CHAIN = 128
 
-#: In a chain, a pixel's Newton step uses its left neighbour's Jacobian when
-#: that was computed fewer than this many pixels before (the prediction
-#: error is then ~h^3, and the neighbour's Jacobian, off by ~h, leaves ~h^4).
-_JAC_EVERY = 3
+#: In a chain, the Jacobian is computed at one pixel in this many; the others
+#: step with the Jacobian extrapolated (quadratically) from the last three
+#: computed.  From a prediction off by ~h^3 one such step usually converges;
+#: where it does not, Newton's method goes on (measured best of 1..4).
+_JAC_EVERY = 4
 
 
 def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA2, B2, SB2, G2, kind, model,
@@ -456,9 +457,9 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
         chain = False
         px = py = pfx = pfy = i00 = i01 = i10 = i11 = 0.0
         ax = ay = bx = by = 0.0
-        # the last two Jacobians computed in the chain, at columns col1 > col2 (0 = none)
-        a00 = a01 = a10 = a11 = b00 = b01 = b10 = b11 = 0.0
-        col1 = col2 = -1
+        # the last three Jacobians computed in the chain, at columns col1 > col2 > col3 (-1: none)
+        a00 = a01 = a10 = a11 = b00 = b01 = b10 = b11 = e00 = e01 = e10 = e11 = 0.0
+        col1 = col2 = col3 = -1
         lo = cs + (task % nch) * _CHAIN
         rowin = yy >= box[2] and yy <= box[3]
         for col in range(lo, min(c1, lo + _CHAIN)):
@@ -489,7 +490,15 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
                 qy = by + ay
                 reuse = col2 >= 0 and col - col1 < _JAC_EVERY
                 g00 = g01 = g10 = g11 = 0.0
-                if reuse:                             # linear extrapolation of the last two
+                if reuse and col3 >= 0:               # quadratic extrapolation of the last three
+                    w1 = (col - col2) * (col - col3) / ((col1 - col2) * (col1 - col3))
+                    w2 = (col - col1) * (col - col3) / ((col2 - col1) * (col2 - col3))
+                    w3 = (col - col1) * (col - col2) / ((col3 - col1) * (col3 - col2))
+                    g00 = w1 * a00 + w2 * b00 + w3 * e00
+                    g01 = w1 * a01 + w2 * b01 + w3 * e01
+                    g10 = w1 * a10 + w2 * b10 + w3 * e10
+                    g11 = w1 * a11 + w2 * b11 + w3 * e11
+                elif reuse:                           # linear extrapolation of the last two
                     t = (col - col1) / (col1 - col2)
                     g00 = a00 + t * (a00 - b00)
                     g01 = a01 + t * (a01 - b01)
@@ -515,15 +524,16 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
                     ax = ay = 0.0
                 if computed:
                     if not chain:
-                        col2 = -1
+                        col2 = col3 = -1
                     else:
+                        e00, e01, e10, e11, col3 = b00, b01, b10, b11, col2
                         b00, b01, b10, b11, col2 = a00, a01, a10, a11, col1
                     a00, a01, a10, a11, col1 = j00, j01, j10, j11, col
                 px, py, pfx, pfy = xx, xy, fx, fy
                 i00, i01, i10, i11 = j11 / det, -j01 / det, -j10 / det, j00 / det
             chain = newchain
             if not chain:
-                col1 = col2 = -1
+                col1 = col2 = col3 = -1
             if col >= c0:
                 x[ri, col - c0, 0] = xx if st == 0 else np.nan
                 x[ri, col - c0, 1] = xy if st == 0 else np.nan
