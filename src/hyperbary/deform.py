@@ -507,10 +507,9 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, A, SA, B, SB, G, A2, SA
                 out = _nb_solve(yx, yy, qx, qy, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
                                 kx, ky, ic, r, X, D, T, lam, d, reuse, g00, g01, g10, g11)
                 st = out[6]
-            if st != 0:
+            if st != 0:                               # a chain (re)starts from the backward map
+                chain = False
                 sx, sy_ = _nb_point(yx, yy, A2, SA2, B2, SB2, G2, kind, model, kx, ky, ic, r, X, D, T, lam)
-                qx, qy = sx, sy_
-                reuse = False
                 out = _nb_solve(yx, yy, sx, sy_, A, SA, B, SB, G, kind, model, z2tol, z2reuse, maxit, maxhalv,
                                 kx, ky, ic, r, X, D, T, lam, d, False, 0.0, 0.0, 0.0, 0.0)
                 st = out[6]
@@ -730,9 +729,10 @@ def _z2_thresholds(tol):
 def _newton(y, x0, cage, tol=DEFORM_INVERSE_TOL):
     """Solve f(x) = y for all points, from the starts ``x0``.
 
-    Newton's method with the Jacobian by forward differences, reused while
-    the residual is below DEFORM_JAC_REUSE (recomputed if a reused one fails
-    to give a decrease); each step is halved until the residual decreases.
+    Newton's method with the Jacobian analytic (numba) or by forward
+    differences (NumPy), reused while the residual is below DEFORM_JAC_REUSE
+    (recomputed if a reused one fails to give a decrease); each step is
+    halved until the residual decreases.
 
     Returns ``x`` (NaN where it failed), converged mask, iterations, residual
     (the hyperbolic distance ``d(f(x), y)``).
@@ -1059,8 +1059,9 @@ class CageDeformation:
     def inverse(self, points, errors="raise", full_output=False):
         """The exact inverse ``f^-1`` on the target cage ``Q``.
 
-        Newton's method on ``f`` (Jacobian by forward differences, with
-        backtracking so that every step decreases the residual), started from
+        Newton's method on ``f`` (Jacobian analytic with numba, by forward
+        differences without, with backtracking so that every step decreases
+        the residual), started from
         the backward map ``sum_i phi_i(y; Q) p_i`` (its hyperboloid analogue
         for ``model="hyperboloid"``), until ``d(f(x), y) <= 1e-10`` in the
         disk's hyperbolic metric.
@@ -1082,6 +1083,14 @@ class CageDeformation:
             ``f(x) = y``.
         report : InverseReport
             Only with ``full_output``.
+
+        Raises
+        ------
+        TypeError
+            For arrays other than NumPy's (PyTorch, dask, ...): the inverse
+            is an iterative solve; its gradients would need the implicit
+            function theorem (``dx = -J^-1 df``), which is not implemented,
+            so it is not offered where autograd would be expected.
 
         Examples
         --------
