@@ -21,3 +21,16 @@ def meshes_dir():
     if not MESHES.is_dir():
         raise FileNotFoundError(f"the shared test meshes are missing: expected them in {MESHES}")
     return MESHES
+
+
+@pytest.fixture(params=["numpy", "numba"])
+def backend(request, monkeypatch):
+    """Run a deformation test on the NumPy path and on the compiled one."""
+    from hyperbary import deform
+
+    if request.param == "numba":
+        pytest.importorskip("numba")
+        if deform._numba_kernels() is None:
+            pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
+    monkeypatch.setattr(deform, "_BACKEND", request.param)
+    return request.param

@@ -22,16 +22,6 @@ def cages(kind):
     return (P8, Q8) if kind == "mean_value" else (PENT, PENT_Q)
 
 
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request, monkeypatch):
-    if request.param == "numba":
-        pytest.importorskip("numba")
-        if D._numba_kernels() is None:
-            pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
-    monkeypatch.setattr(D, "_BACKEND", request.param)
-    return request.param
-
-
 def points_in(cage, rng, m):
     """m random points inside the geodesic polygon ``cage`` (rejection sampling)."""
     inside = hb.CageDeformation(cage, cage)

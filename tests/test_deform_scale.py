@@ -16,24 +16,8 @@ from hyperbary._validate import one_minus_norm2
 from hyperbary.cli import cli
 
 MODELS = ("poincare", "hyperboloid")
-P8, Q8 = hb.example_cages()
-_t = np.arange(5) * 2 * np.pi / 5
-PENT = 0.6 * np.c_[np.cos(_t), np.sin(_t)]
-PENT_Q = np.c_[0.85 * np.cos(_t + 0.3), 0.5 * np.sin(_t + 0.3)] + [0.05, 0.0]
-
-
-def cages(kind):
-    return (P8, Q8) if kind == "mean_value" else (PENT, PENT_Q)
-
-
-@pytest.fixture(params=["numpy", "numba"])
-def backend(request, monkeypatch):
-    if request.param == "numba":
-        pytest.importorskip("numba")
-        if not K.available():
-            pytest.skip("numba disabled")
-    monkeypatch.setattr(D, "_BACKEND", request.param)
-    return request.param
+# the cages and the numpy/numba backend fixture are those of test_deform
+from test_deform import P8, PENT, PENT_Q, Q8, cages  # noqa: E402,F401
 
 
 def needs_numba():
