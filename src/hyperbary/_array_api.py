@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tolerances import MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from ._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
 from ._validate import DIM
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points"]
@@ -122,7 +122,6 @@ def _check_points(X, model, xp):
         x, y, z = X[..., 0], X[..., 1], X[..., 2]
         if bool(xp.any(z <= 0.0)):
             raise ValueError("points must lie on the upper sheet of the hyperboloid (z > 0, time coordinate last)")
-        from ._tolerances import HYPERBOLOID_TOL
         if bool(xp.any(xp.abs(x * x + y * y - z * z + 1.0) > HYPERBOLOID_TOL * (1.0 + z * z))):
             raise ValueError(f"points must lie on the hyperboloid x^2 + y^2 - z^2 = -1 to relative tolerance "
                              f"{HYPERBOLOID_TOL:g}")

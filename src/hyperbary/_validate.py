@@ -156,8 +156,14 @@ def check_in_model(a, name, model):
         if model == "hyperboloid":
             lower += int(np.count_nonzero(flat[lo:hi, 2] <= 0.0))
             defect = max(defect, dft)
-    if not bad:
-        return a
+    if bad:
+        raise_outside_domain(name, model, bad, lower, defect)
+    return a
+
+
+def raise_outside_domain(name, model, bad, lower=0, defect=None):
+    """The ValueError for ``bad`` points of ``name`` outside ``model``'s domain
+    (``lower`` of them below the hyperboloid's upper sheet)."""
     if model in ("poincare", "klein"):
         raise ValueError(
             f"{name} must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
@@ -167,10 +173,10 @@ def check_in_model(a, name, model):
             raise ValueError(
                 f"{name} must lie on the upper sheet of the hyperboloid x^2 + y^2 - z^2 = -1, z > 0 "
                 f"(time coordinate last); {lower} point(s) have z <= 0")
+        largest = f" (largest defect {defect:.3g})" if defect is not None else ""
         raise ValueError(
             f"{name} must lie on the hyperboloid x^2 + y^2 - z^2 = -1 (z > 0, time coordinate "
-            f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {bad} point(s) are off it "
-            f"(largest defect {defect:.3g})")
+            f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {bad} point(s) are off it{largest}")
     raise ValueError(
         f"{name} must lie in the upper half-plane (y > 0) for model='halfplane'; {bad} point(s) have y <= 0")
 

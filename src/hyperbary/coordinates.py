@@ -38,21 +38,22 @@ from functools import partial
 
 import numpy as np
 
-from ._tolerances import HYPERBOLOID_TOL, REPEATED_VERTEX_TOL
+from ._tolerances import REPEATED_VERTEX_TOL
 from ._validate import (
     DIM,
-    HYPERBOLIC_MODELS,
     as_float_array,
     as_model_points,
     blocks,
     check_choice,
     check_in_model,
     check_model,
+    raise_outside_domain,
 )
 from . import _array_api, _kernels
 from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
 from .planar import (
+    _BLOCK_ELEMS,
     KINDS,
     check_planar_polygon,
     check_polygon_shape,
@@ -74,7 +75,6 @@ __all__ = [
 ]
 
 _COORD_MODELS = ("hyperboloid", "poincare", "klein", "euclidean")
-_BLOCK_ELEMS = 1 << 15
 
 
 def _check_coord_model(model):
@@ -175,17 +175,11 @@ def _scale_from_hat(lam_hat, c, s, S, model):
 
 
 def _raise_bad_points(bad, model):
-    """The errors of :func:`hyperbary._validate.check_in_model`, from the kernel's counts."""
+    """The errors of :func:`hyperbary._validate.check_in_model`, from the kernel's flag counts
+    (1 non-finite, 2 outside the domain, 3 below the upper sheet)."""
     if bad[1]:
         raise ValueError("points contains NaN or infinite values")
-    if bad[3]:
-        raise ValueError("points must lie on the upper sheet of the hyperboloid x^2 + y^2 - z^2 = -1, z > 0 "
-                         f"(time coordinate last); {bad[3]} point(s) have z <= 0")
-    if model == "hyperboloid":
-        raise ValueError(f"points must lie on the hyperboloid x^2 + y^2 - z^2 = -1 (z > 0, time coordinate "
-                         f"last) to relative tolerance {HYPERBOLOID_TOL:g}; {bad[2]} point(s) are off it")
-    raise ValueError(f"points must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
-                     f"{bad[2]} point(s) are on or outside the unit circle")
+    raise_outside_domain("points", model, int(bad[2] + bad[3]), lower=int(bad[3]))
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):
@@ -501,5 +495,3 @@ def closed_form_coordinates(points, polygon, kind="mean_value"):
                 omega = (np.roll(cot_d / cosh_t, 1, axis=-1) + cot_g / np.roll(cosh_t, -1, axis=-1)) / cosh_t
         return omega / (cosh_t * omega).sum(axis=-1, keepdims=True)
 
-
-HYPERBOLIC_COORD_MODELS = tuple(m for m in HYPERBOLIC_MODELS if m != "halfplane")

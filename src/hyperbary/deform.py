@@ -169,24 +169,6 @@ _NUMBA = None
 _nb_om2 = _nb_point = _nb_z2 = _nb_weights = None
 _nb_weights_jac = _nb_point_jac = _nb_fd_jac = _nb_solve = _nb_in_poly = None
 _prange = range
-_SPLIT = 134217729.0       # 2**27 + 1
-
-
-def _py_om2(x, y):
-    """1 - x^2 - y^2 by exact splitting, as _validate.one_minus_norm2."""
-    ax, ay = abs(x), abs(y)
-    big, small = max(ax, ay), min(ax, ay)
-    pb = big * big
-    c = _SPLIT * big
-    hi = c - (c - big)
-    lo = big - hi
-    eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
-    ps = small * small
-    c = _SPLIT * small
-    hi = c - (c - small)
-    lo = small - hi
-    es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
-    return ((1.0 - pb) - ps) - (eb + es)
 
 
 def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam):
@@ -662,7 +644,7 @@ def _build_numba():
 
     opts = dict(cache=True, error_model="numpy", nogil=True)
     _prange = numba.prange
-    _nb_om2 = numba.njit(**opts)(_py_om2)
+    _nb_om2 = _kernels._one_minus_norm2
     _nb_point = numba.njit(**opts)(_py_point)
     _nb_z2 = numba.njit(**opts)(_py_z2)
     _nb_point_jac = numba.njit(**opts)(_py_point_jac)
