@@ -45,7 +45,7 @@ def main():
 
     base = best_of(lambda: igl.mvc(pts, poly), args.repeat)
     print(f"{m:.0e} points x {n}-gon; baseline igl.mvc (planar, C++): {base / pairs * 1e9:.1f} ns/pair")
-    from hyperbary import _kernels
+    from hyperbary._backends import kernels as _kernels
     from hyperbary.coordinates import _LIFTED
     paths = [("numpy", False)] + ([("numba", True)] if _kernels.available() else [])
     print(f"{'kind':<18} {'model':<12} " + " ".join(f"{p + ' ns/pair':>15} {'ratio':>6}" for p, _ in paths))

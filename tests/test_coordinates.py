@@ -315,7 +315,7 @@ def test_klein_refuses_points_it_cannot_represent():
 def test_memory_above_the_output_is_bounded(compiled):
     import tracemalloc
 
-    from hyperbary import _kernels
+    from hyperbary._backends import kernels as _kernels
     from hyperbary.coordinates import _LIFTED
     if compiled and not _kernels.available():
         pytest.skip("numba is part of the [test] extra")

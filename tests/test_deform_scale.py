@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from PIL import Image
 
 import hyperbary as hb
-from hyperbary import _kernels as K
+from hyperbary._backends import kernels as K
 from hyperbary import deform as D
 from hyperbary._validate import one_minus_norm2
 from hyperbary.cli import cli
@@ -42,8 +42,8 @@ def _weights(fn, u, Z, kind):
 def test_point_weights_jac_is_the_kernel_and_its_derivative(rng, kind, compiled):
     if compiled and not K.available():
         pytest.skip("numba disabled")
-    fw = K._point_weights if compiled else K._point_weights_py
-    fj = K._point_weights_jac if compiled else K._point_weights_jac_py
+    fw = K.point_weights if compiled else K._point_weights_py
+    fj = K.point_weights_jac if compiled else K._point_weights_jac_py
     Z = cages(kind)[0]
     kid = K.KIND_ID[kind]
     n = len(Z)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import hyperbary as hb
-from hyperbary import _kernels
+from hyperbary._backends import kernels as _kernels
 from hyperbary.coordinates import _LIFTED
 
 pytestmark = pytest.mark.skipif(not _kernels.available(), reason="numba is part of the [test] extra")

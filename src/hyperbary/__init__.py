@@ -5,6 +5,7 @@ the Poincare disk and the Klein disk (Bensad & Ikemakhen, CAGD 2022), with the
 planar families under the same API, and the applications built on them.
 """
 
+from ._backends import get_backend, set_backend, use_backend
 from .models import MODELS, convert, distance, lorentz_inner
 from .isometries import (
     Mobius,
@@ -81,6 +82,7 @@ from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_til
 __version__ = "0.1.0"
 
 __all__ = [
+    "get_backend", "set_backend", "use_backend",
     "MODELS", "convert", "distance", "lorentz_inner",
     "Mobius", "apply_lorentz", "boost", "boost_to_apex", "is_lorentz",
     "lorentz_to_mobius", "mobius_to_lorentz", "mobius_translation", "reflection", "rotation",

@@ -49,7 +49,7 @@ from ._validate import (
     check_model,
     raise_outside_domain,
 )
-from . import _array_api, _kernels
+from ._backends import kernels as _kernels, xp as _array_api
 from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
 from .planar import (

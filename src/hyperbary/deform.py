@@ -61,7 +61,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _array_api
+from ._backends import xp as _array_api
 from ._tolerances import (
     DEFORM_FD_STEP,
     DEFORM_INVERSE_TOL,
@@ -175,7 +175,7 @@ def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
     """f at one point (the formulas of _eval_numpy, scalar); NaN where undefined.
 
     The coordinates come from the core's per-query kernel
-    (:func:`hyperbary._kernels._point_weights_py`), shared with the
+    (:func:`hyperbary._backends.kernels._point_weights_py`), shared with the
     coordinate functions.
     """
     n = A.shape[0]
@@ -212,7 +212,7 @@ def _py_point(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam)
 
 def _py_point_jac(ux, uy, A, SA, B, SB, G, kind, model, kx, ky, ic, r, X, D, T, lam, d):
     """f and its Jacobian at one point, by forward-mode derivatives through the
-    per-query kernel (:func:`hyperbary._kernels._point_weights_jac_py`).
+    per-query kernel (:func:`hyperbary._backends.kernels._point_weights_jac_py`).
 
     Returns ``(fx, fy, j00, j01, j10, j11, code)``, ``j_ab = d f_a / d u_b``;
     code 0, 1 where f is undefined (NaN), 2 where the Jacobian is not
@@ -636,15 +636,15 @@ def _build_numba():
     global _nb_weights_jac, _nb_point_jac, _nb_fd_jac, _nb_solve, _nb_in_poly
     import numba
 
-    from . import _kernels
-    if not _kernels.available():
-        raise ImportError("numba is disabled (HYPERBARY_DISABLE_NUMBA)")
-    _nb_weights = _kernels._point_weights
-    _nb_weights_jac = _kernels._point_weights_jac
+    from ._backends import kernels as _kernels
+    if not _kernels.compiled():
+        raise ImportError("numba is not installed, or HYPERBARY_BACKEND=numpy")
+    _nb_weights = _kernels.point_weights
+    _nb_weights_jac = _kernels.point_weights_jac
 
     opts = dict(cache=True, error_model="numpy", nogil=True)
     _prange = numba.prange
-    _nb_om2 = _kernels._one_minus_norm2
+    _nb_om2 = _kernels.one_minus_norm2
     _nb_point = numba.njit(**opts)(_py_point)
     _nb_z2 = numba.njit(**opts)(_py_z2)
     _nb_point_jac = numba.njit(**opts)(_py_point_jac)
@@ -670,7 +670,8 @@ def _numba_kernels():
 
 
 def _backend():
-    if _BACKEND == "numpy":
+    from ._backends import get_backend
+    if _BACKEND == "numpy" or (_BACKEND == "auto" and get_backend() == "numpy"):
         return None
     kernels = _numba_kernels()
     if kernels is None and _BACKEND == "numba":

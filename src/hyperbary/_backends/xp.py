@@ -14,8 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
-from ._validate import DIM
+from .._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from .._validate import DIM
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points"]
 

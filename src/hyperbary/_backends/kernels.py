@@ -1,6 +1,6 @@
 """Compiled CPU kernels (numba, the ``[fast]`` extra), used automatically when
 numba imports; every kernel has a NumPy reference that it must match to 1e-13
-(tests/test_kernels.py).  Set ``HYPERBARY_DISABLE_NUMBA=1`` to force NumPy.
+(tests/test_kernels.py).  Choose NumPy with ``hyperbary.set_backend("numpy")`` or ``HYPERBARY_BACKEND=numpy``.
 
 The coordinate kernel fuses, per query, the Moebius translation to the origin,
 the Klein (= gnomonic) image, the planar weights with the boundary cases, the
@@ -10,28 +10,26 @@ NumPy path in :mod:`hyperbary.planar` and :mod:`hyperbary.coordinates`.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-from ._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
+from .._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
 
-__all__ = ["available", "coordinates_kernel", "KIND_ID", "MODEL_ID"]
+__all__ = ["available", "coordinates_kernel", "point_weights", "point_weights_jac", "one_minus_norm2",
+           "KIND_ID", "MODEL_ID"]
 
-KIND_ID = {"mean_value": 0, "wachspress": 1, "discrete_harmonic": 2}
-MODEL_ID = {"euclidean": 0, "hyperboloid": 1, "poincare": 2, "klein": 3}
 
-_numba = None
-if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
-    try:
-        import numba as _numba
-    except ImportError:  # the [fast] extra is optional
-        _numba = None
+_numba = numba_module() if _choice_allows_numba() else None
+
+
+def compiled():
+    """Whether the kernels of this module were compiled (numba importable and allowed)."""
+    return _numba is not None
 
 
 def available():
-    """Whether the compiled kernels are in use."""
-    return _numba is not None
+    """Whether the compiled kernels are in use (numba installed and chosen)."""
+    return _numba is not None and get_backend() == "numba"
 
 
 _BLOCK = 512
@@ -323,11 +321,11 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
                     flag = 1
                 ux, uy = x, y
                 if model == 2:
-                    si = _one_minus_norm2(x, y)
+                    si = one_minus_norm2(x, y)
                     if flag == 0 and not si > 0.0:
                         flag = 2
                 elif model == 3:
-                    q2 = _one_minus_norm2(x, y)
+                    q2 = one_minus_norm2(x, y)
                     if flag == 0 and not q2 > 0.0:
                         flag = 2
                     q = np.sqrt(max(q2, 0.0))
@@ -337,7 +335,7 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
                 for j in range(n):
                     out[i, j] = np.nan
                 continue
-            if _point_weights(ux, uy, si, Z, S, kind, model == 0, kx, ky, cc, r, X, D, T, w):
+            if point_weights(ux, uy, si, Z, S, kind, model == 0, kx, ky, cc, r, X, D, T, w):
                 for j in range(n):
                     out[i, j] = np.nan
                 continue
@@ -382,16 +380,16 @@ def _boundary_py(r, X, D, rmax, w, n):
 if _numba is not None:
     _prange = _numba.prange
     _boundary = _numba.njit(cache=True, nogil=True)(_boundary_py)
-    _point_weights = _numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
-    _point_weights_jac = _numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
-    _one_minus_norm2 = _numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
+    point_weights = _numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
+    point_weights_jac = _numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
+    one_minus_norm2 = _numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     _compiled = _numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
 else:  # pragma: no cover - exercised when numba is absent
     _prange = range
     _boundary = _boundary_py
-    _point_weights = _point_weights_py
-    _point_weights_jac = _point_weights_jac_py
-    _one_minus_norm2 = _one_minus_norm2_py
+    point_weights = _point_weights_py
+    point_weights_jac = _point_weights_jac_py
+    one_minus_norm2 = _one_minus_norm2_py
     _compiled = None
 
 

@@ -1,0 +1,1 @@
+"""Reading and writing: meshes, point sets and curves, images."""
