@@ -82,6 +82,7 @@ def test_console_script_exits_nonzero_without_traceback(files):
     import subprocess
     import sys
     d, _ = files
-    p = subprocess.run([sys.executable, "-m", "hyperbary.cli", "coords", str(d / "nope.npy"), str(d / "poly.csv"),
-                        "-o", str(d / "o.npy")], capture_output=True, text=True)
-    assert p.returncode == 2 and "Traceback" not in p.stderr and "no such file" in p.stderr
+    for module in ("hyperbary", "hyperbary.cli"):         # python -m hyperbary, as the console script
+        p = subprocess.run([sys.executable, "-m", module, "coords", str(d / "nope.npy"), str(d / "poly.csv"),
+                            "-o", str(d / "o.npy")], capture_output=True, text=True)
+        assert p.returncode == 2 and "Traceback" not in p.stderr and "no such file" in p.stderr

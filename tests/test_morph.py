@@ -10,19 +10,16 @@ from scipy.spatial import ConvexHull
 from hyperbary import Mobius, apply_lorentz, boost, convert, distance, geodesic, rotation
 from hyperbary.cli import cli
 from hyperbary.coordinates import barycentric_coordinates, reconstruct
+from hyperbary.data import blob_curve, glyph_curve, star_curve
+from hyperbary.io import read_curve, write_curve
 from hyperbary.morph import (
     align_curves,
-    blob_curve,
     enclosing_cage,
-    glyph_curve,
     intrinsic_description,
     morph_curves,
-    read_curve,
     resample_curve,
     self_intersecting_frames,
     self_intersections,
-    star_curve,
-    write_curve,
 )
 
 T = np.linspace(0.0, 1.0, 9)
@@ -250,9 +247,16 @@ def test_curve_files_roundtrip_and_errors(tmp_path):
     (tmp_path / "bad.json").write_text(json.dumps({"model": "klein", "points": c.tolist()}))
     with pytest.raises(ValueError, match="model must be one of"):
         read_curve(tmp_path / "bad.json")
+    # a plain list of points is a Poincare curve (the README's point format)
     (tmp_path / "list.json").write_text(json.dumps(c.tolist()))
-    with pytest.raises(ValueError, match="a curve file is a JSON object"):
-        read_curve(tmp_path / "list.json")
+    back, model = read_curve(tmp_path / "list.json")
+    assert model == "poincare"
+    np.testing.assert_array_equal(back, c)
+    (tmp_path / "out.json").write_text(json.dumps((c * 2).tolist()))
+    with pytest.raises(ValueError, match="out.json"):
+        read_curve(tmp_path / "out.json")            # outside the disk, named by its file
+    np.save(tmp_path / "c.npy", c)
+    np.testing.assert_array_equal(read_curve(tmp_path / "c.npy")[0], c)
 
 
 # ---------------------------------------------------------------- CLI
@@ -290,7 +294,7 @@ def test_cli_morph_errors(tmp_path):
 
 
 def test_demo_morph_strip(tmp_path):
-    from hyperbary.cli import _demo_morph
+    from hyperbary.cli.demo import demo_morphing as _demo_morph
 
     (path,) = _demo_morph(tmp_path)
     assert path.exists() and path.stat().st_size > 10_000

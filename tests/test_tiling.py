@@ -10,7 +10,8 @@ from hyperbary.cli import cli
 from hyperbary.coordinates import barycentric_coordinates
 from hyperbary.isometries import disk_translate
 from hyperbary.models import to_disk
-from hyperbary.morph import blob_curve, glyph_curve, morph_curves, star_curve
+from hyperbary.data import blob_curve, glyph_curve, star_curve
+from hyperbary.morph import morph_curves
 from hyperbary.tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
 
 CASES = [(7, 3, 4), (5, 4, 3), (4, 5, 3), (3, 7, 4), (6, 4, 2)]
@@ -152,7 +153,7 @@ def test_cli_tiling(tmp_path):
 
 
 def test_demo_tiling_frame(tmp_path):
-    from hyperbary.cli import _demo_tiling
+    from hyperbary.cli.demo import demo_tiling as _demo_tiling
 
     (path,) = _demo_tiling(tmp_path)
     assert path.exists() and path.stat().st_size > 10_000

@@ -3,6 +3,12 @@
 Mean value, Wachspress and discrete harmonic coordinates on the hyperboloid,
 the Poincare disk and the Klein disk (Bensad & Ikemakhen, CAGD 2022), with the
 planar families under the same API, and the applications built on them.
+
+The layers, bottom to top: the core (``models``, ``isometries``,
+``geodesics``, ``planar``, ``triangle``, ``coordinates``) and its compiled and
+array-API ``_backends``; the applications (``param``, ``deform``, ``morph``,
+``tiling``); ``data`` (built-in examples); ``io``; ``plot``; ``cli``.
+Everything public is re-exported here.
 """
 
 from ._backends import get_backend, set_backend, use_backend
@@ -34,7 +40,6 @@ from .coordinates import (
     reconstruct,
     wachspress_coordinates,
 )
-# [core-exports]
 from .param import (
     TutteSolver,
     available_solvers,
@@ -47,8 +52,6 @@ from .param import (
 )
 from .meshio import read_mesh, validated_disk_mesh, write_obj
 from .batch import parameterize_batch
-# [param-exports]
-# [deform-exports]
 from .deform import (
     CageDeformation,
     InverseReport,
@@ -61,28 +64,25 @@ from .deform import (
     warp_image,
     warp_image_to_file,
 )
-# [morph-exports]
 from .morph import (
     align_curves,
-    blob_curve,
     enclosing_cage,
-    glyph_curve,
     intrinsic_description,
     morph_curves,
-    read_curve,
     resample_curve,
     self_intersecting_frames,
     self_intersections,
-    star_curve,
-    write_curve,
 )
-# [tiling-exports]
 from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
+from .data import blob_curve, glyph_curve, star_curve
+from .io import read_curve, read_points, write_curve, write_points
 
 __version__ = "0.1.0"
 
 __all__ = [
+    # backends
     "get_backend", "set_backend", "use_backend",
+    # core
     "MODELS", "convert", "distance", "lorentz_inner",
     "Mobius", "apply_lorentz", "boost", "boost_to_apex", "is_lorentz",
     "lorentz_to_mobius", "mobius_to_lorentz", "mobius_translation", "reflection", "rotation",
@@ -92,20 +92,19 @@ __all__ = [
     "KINDS", "barycentric_coordinates", "check_polygon", "closed_form_coordinates",
     "discrete_harmonic_coordinates", "gnomonic_projection", "lift_planar",
     "mean_value_coordinates", "reconstruct", "wachspress_coordinates",
-    # [core-all]
-    "TutteSolver", "boundary_loop", "boundary_positions", "disk_surface",
-    "parameterization_quality", "parameterize", "tutte_weights",
-    "read_mesh", "validated_disk_mesh", "write_obj",
-    "available_solvers", "parameterize_batch",
-    # [param-all]
-    # [deform-all]
-    "CageDeformation", "InverseReport", "NotInvertibleWarning", "checkerboard_image",
-    "disk_from_pixels", "example_cages", "interpolated_cages", "pixels_from_disk", "warp_image",
-    "warp_image_to_file",
-    # [morph-all]
-    "align_curves", "blob_curve", "enclosing_cage", "glyph_curve", "intrinsic_description",
-    "morph_curves", "read_curve", "resample_curve", "self_intersecting_frames", "self_intersections",
-    "star_curve", "write_curve",
-    # [tiling-all]
+    # parameterization
+    "TutteSolver", "available_solvers", "boundary_loop", "boundary_positions",
+    "parameterization_quality", "parameterize", "parameterize_batch", "tutte_weights",
+    "validated_disk_mesh",
+    # deformation
+    "CageDeformation", "InverseReport", "NotInvertibleWarning", "disk_from_pixels",
+    "interpolated_cages", "pixels_from_disk", "warp_image", "warp_image_to_file",
+    # morphing and tilings
+    "align_curves", "enclosing_cage", "intrinsic_description", "morph_curves", "resample_curve",
+    "self_intersecting_frames", "self_intersections",
     "RegularTiling", "animated_tiling", "regular_polygon", "regular_tiling", "tiled_motif",
+    # built-in data
+    "blob_curve", "checkerboard_image", "disk_surface", "example_cages", "glyph_curve", "star_curve",
+    # files
+    "read_curve", "read_mesh", "read_points", "write_curve", "write_obj", "write_points",
 ]

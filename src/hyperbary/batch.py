@@ -89,7 +89,7 @@ def _param_one(path, obj_path, png_base, options):
             q = _quality(dm, UV, options["boundary"], options["radius"], options["sides"])
             outputs = [write_obj(obj_path, V, dm.F, UV)]
             if png_base is not None:
-                from .render import parameterization_figures
+                from .plot import parameterization_figures
 
                 base = Path(png_base)
                 title = f"{row['mesh']}: {options['boundary']}, {options['method']}, {options['weights']}"

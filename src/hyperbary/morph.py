@@ -42,17 +42,14 @@ Helpers: :func:`resample_curve` (equal hyperbolic arc length),
 hyperbolic distance), :func:`self_intersections` and
 :func:`self_intersecting_frames` (crossings of geodesic edges, as straight
 segments in the Klein model), :func:`enclosing_cage`, built-in shapes
-(:func:`star_curve`, :func:`blob_curve`, :func:`glyph_curve`) and curve files
-(:func:`read_curve`, :func:`write_curve`).
+(:func:`hyperbary.data.star_curve`, ``blob_curve``, ``glyph_curve``) and curve files
+(:func:`hyperbary.io.read_curve`, ``write_curve``).
 
 Models: ``"poincare"`` (points ``(n, 2)``) and ``"hyperboloid"`` (points
 ``(n, 3)``, time coordinate last).
 """
 
 from __future__ import annotations
-
-import json
-from pathlib import Path
 
 import numpy as np
 
@@ -74,11 +71,6 @@ __all__ = [
     "self_intersecting_frames",
     "intrinsic_description",
     "enclosing_cage",
-    "star_curve",
-    "blob_curve",
-    "glyph_curve",
-    "read_curve",
-    "write_curve",
 ]
 
 #: Models in which curves can be morphed.
@@ -420,6 +412,7 @@ def morph_curves(curve0, curve1, cage, times, model="poincare", kind="mean_value
 
     Examples
     --------
+    >>> from hyperbary.data import blob_curve, star_curve
     >>> cage = enclosing_cage([star_curve(40)])
     >>> c0, c1 = star_curve(40), blob_curve(40, seed=1)
     >>> frames = morph_curves(c0, c1, cage, np.linspace(0, 1, 5))
@@ -516,6 +509,7 @@ def align_curves(curve0, curve1, model="poincare", orientation="any"):
 
     Examples
     --------
+    >>> from hyperbary.data import star_curve
     >>> c = star_curve(30)
     >>> _, back = align_curves(c, np.roll(c[::-1], 7, axis=0))
     >>> bool(np.array_equal(back, c))
@@ -594,6 +588,7 @@ def self_intersecting_frames(frames, model="poincare"):
     Examples
     --------
     >>> from hyperbary import Mobius
+    >>> from hyperbary.data import glyph_curve
     >>> c0 = glyph_curve("F", 40, radius=0.4)
     >>> c0, c1 = align_curves(c0, Mobius.rotation(2.0)(c0))     # the F, turned
     >>> cage = enclosing_cage([c0, c1])
@@ -639,6 +634,7 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
 
     Examples
     --------
+    >>> from hyperbary.data import star_curve
     >>> cage = enclosing_cage([star_curve(40)], sides=5)
     >>> cage.shape
     (5, 2)
@@ -665,183 +661,3 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
             f"(its Klein circumradius would be {circ:.3g} >= 1); use more sides or a smaller margin")
     va = 2.0 * np.pi * np.arange(sides) / sides
     return convert(circ * np.c_[np.cos(va), np.sin(va)], "klein", model)
-
-
-def _finish_shape(points_disk, n, model):
-    """Counter-clockwise, resampled by arc length, in ``model``."""
-    u = np.asarray(points_disk, dtype=np.float64)
-    if polygon_signed_area(u) < 0:
-        u = u[::-1]
-    r = resample_curve(u, n, model="poincare")
-    return convert(r, "poincare", model)
-
-
-def star_curve(n, arms=5, inner=0.25, outer=0.5, rotation=0.0, center=(0.0, 0.0), model="poincare"):
-    """A star with ``arms`` geodesic spikes, resampled to ``n`` points.
-
-    ``inner`` and ``outer`` are Poincare radii of the star's valleys and tips
-    around the disk point ``center``; the star is built around the origin and
-    moved there by a Moebius translation.
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-        Counter-clockwise.
-
-    Examples
-    --------
-    >>> star_curve(50, arms=6).shape
-    (50, 2)
-    """
-    n = check_int(n, "n", minimum=3)
-    arms = check_int(arms, "arms", minimum=2)
-    inner = check_real(inner, "inner", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-    outer = check_real(outer, "outer", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-    rotation = check_real(rotation, "rotation")
-    c = as_float_array(center, "center", last_dim=2, ndim=1)
-    ang = rotation + np.pi * np.arange(2 * arms) / arms
-    rad = np.where(np.arange(2 * arms) % 2 == 0, outer, inner)
-    z = rad * np.exp(1j * ang)
-    return _finish_shape(_disk_points(_moved(z, c)), n, model)
-
-
-def _moved(z, c):
-    cz = complex(c[0], c[1])
-    if abs(cz) >= 1.0:
-        raise ValueError(f"center must lie inside the unit disk; got {tuple(c)}")
-    a, b = _translation_pair(np.asarray(cz))
-    return _apply_pair(a, b, z)
-
-
-def blob_curve(n, seed=0, radius=0.5, roughness=0.25, modes=5, center=(0.0, 0.0), model="poincare"):
-    """A smooth random star-shaped blob, resampled to ``n`` points (seeded).
-
-    Its Poincare radius is ``radius * (1 + sum_k c_k cos(k theta + p_k))``
-    with random ``c_k`` of size ``roughness / k``.
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-        Counter-clockwise.
-
-    Examples
-    --------
-    >>> b = blob_curve(64, seed=3)
-    >>> b.shape, bool((np.hypot(*b.T) < 1).all())
-    ((64, 2), True)
-    """
-    n = check_int(n, "n", minimum=3)
-    seed = check_int(seed, "seed", minimum=0)
-    radius = check_real(radius, "radius", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-    roughness = check_real(roughness, "roughness", lo=0.0)
-    modes = check_int(modes, "modes", minimum=1)
-    c = as_float_array(center, "center", last_dim=2, ndim=1)
-    rng = np.random.default_rng(seed)
-    k = np.arange(1, modes + 1)
-    amp = rng.uniform(-1.0, 1.0, modes) * roughness / k
-    ph = rng.uniform(0.0, 2.0 * np.pi, modes)
-    th = np.linspace(0.0, 2.0 * np.pi, max(4 * n, 256), endpoint=False)
-    r = radius * (1.0 + np.cos(np.outer(th, k) + ph) @ amp)
-    if np.any(r <= 0.0) or np.any(r >= 1.0):
-        raise ValueError("the blob leaves the disk or crosses its centre: lower roughness or radius")
-    return _finish_shape(_disk_points(_moved(r * np.exp(1j * th), c)), n, model)
-
-
-def glyph_curve(char, n, radius=0.6, center=(0.0, 0.0), weight="bold", model="poincare"):
-    """The outer contour of a glyph of matplotlib's bundled DejaVu Sans font.
-
-    The glyph's outline (``matplotlib.textpath.TextPath``, Bezier curves
-    flattened) is scaled so that its largest contour fits in the Euclidean
-    disk of ``radius`` around the origin, read as Poincare points, moved to
-    ``center`` and resampled to ``n`` points by hyperbolic arc length.
-    Holes (the inside of "O", "A", ...) are dropped.
-
-    Returns
-    -------
-    ndarray, shape (n, d)
-        Counter-clockwise.
-
-    Examples
-    --------
-    >>> g = glyph_curve("S", 200)
-    >>> g.shape, len(self_intersections(g))
-    ((200, 2), 0)
-    """
-    from matplotlib.font_manager import FontProperties
-    from matplotlib.textpath import TextPath
-
-    if not isinstance(char, str) or len(char) != 1 or char.isspace():
-        raise ValueError(f"char must be one visible character; got {char!r}")
-    n = check_int(n, "n", minimum=3)
-    radius = check_real(radius, "radius", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
-    c = as_float_array(center, "center", last_dim=2, ndim=1)
-    path = TextPath((0.0, 0.0), char, size=1.0, prop=FontProperties(family="DejaVu Sans", weight=weight))
-    polys = [p[:-1] if len(p) > 1 and np.allclose(p[0], p[-1]) else p
-             for p in path.to_polygons(closed_only=True)]
-    polys = [p for p in polys if len(p) >= 3]
-    if not polys:
-        raise ValueError(f"the glyph {char!r} has no closed outline in DejaVu Sans")
-    P = max(polys, key=lambda p: abs(polygon_signed_area(p)))
-    # drop repeated consecutive vertices that the flattening may leave
-    keep = np.hypot(*(P - np.roll(P, 1, axis=0)).T) > 1e-9
-    P = P[keep]
-    mid = 0.5 * (P.min(axis=0) + P.max(axis=0))
-    P = P - mid
-    P = P * (radius / np.hypot(*P.T).max())
-    return _finish_shape(_disk_points(_moved(P[:, 0] + 1j * P[:, 1], c)), n, model)
-
-
-# --------------------------------------------------------------------------
-# curve files
-
-def read_curve(path, model=None):
-    """Read a curve file: JSON ``{"model": "poincare", "points": [[x, y], ...]}``.
-
-    Parameters
-    ----------
-    path : str or Path
-    model : {"poincare", "hyperboloid"}, optional
-        Convert to this model (default: the file's).
-
-    Returns
-    -------
-    points : ndarray, shape (n, d)
-    model : str
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> f = os.path.join(tempfile.mkdtemp(), "c.json")
-    >>> write_curve(f, star_curve(12))
-    >>> pts, m = read_curve(f, model="hyperboloid")
-    >>> pts.shape, m
-    ((12, 3), 'hyperboloid')
-    """
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ValueError(f"{path}: not a JSON curve file ({exc.msg} at line {exc.lineno})") from None
-    if not isinstance(data, dict) or "points" not in data or "model" not in data:
-        raise ValueError(f'{path}: a curve file is a JSON object {{"model": ..., "points": [[...], ...]}}')
-    src = data["model"]
-    if src not in MORPH_MODELS:
-        raise ValueError(f"{path}: model must be one of {', '.join(map(repr, MORPH_MODELS))}; got {src!r}")
-    pts, _, _ = _curve(data["points"], f"{path}: points", src)
-    if model is None:
-        return pts, src
-    _check_morph_model(model)
-    return convert(pts, src, model), model
-
-
-def write_curve(path, curve, model="poincare"):
-    """Write a curve file (see :func:`read_curve`).
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> write_curve(os.path.join(tempfile.mkdtemp(), "c.json"), star_curve(8))
-    """
-    _check_morph_model(model)
-    pts, _, _ = _curve(curve, "curve", model)
-    Path(path).write_text(json.dumps({"model": model, "points": pts.tolist()}))

@@ -259,7 +259,7 @@ def tiled_motif(motif, tiling, model="poincare", kind="mean_value"):
 
     Examples
     --------
-    >>> from hyperbary.morph import star_curve
+    >>> from hyperbary.data import star_curve
     >>> t = regular_tiling(5, 4, 1)
     >>> m = tiled_motif(star_curve(30, inner=0.1, outer=0.2), t)
     >>> m.shape
@@ -296,7 +296,7 @@ def animated_tiling(motif0, motif1, tiling, times, model="poincare", kind="mean_
 
     Examples
     --------
-    >>> from hyperbary.morph import star_curve, blob_curve
+    >>> from hyperbary.data import star_curve, blob_curve
     >>> t = regular_tiling(7, 3, 1)
     >>> a = star_curve(40, inner=0.08, outer=0.2)
     >>> b = blob_curve(40, radius=0.12, seed=4)

@@ -1,1 +1,8 @@
-"""Reading and writing: meshes, point sets and curves, images."""
+"""Reading and writing: meshes, point sets and curves, images.
+
+One reader per kind of file, used by the library and every CLI command.
+"""
+
+from .points import CURVE_MODELS, POINT_SUFFIXES, read_curve, read_points, write_curve, write_points
+
+__all__ = ["CURVE_MODELS", "POINT_SUFFIXES", "read_curve", "read_points", "write_curve", "write_points"]

@@ -1,0 +1,73 @@
+"""What every command shares: the one-line error, output paths that never
+overwrite an input, the point reader, and options whose choices come from the
+library's own constants."""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import click
+
+from ..coordinates import KINDS
+from ..io import read_points
+
+__all__ = ["CliError", "HyperbaryGroup", "check_output_path", "load_points", "kind_option", "progress"]
+
+
+class CliError(click.ClickException):
+    """An error to report in one line (exit status 2)."""
+
+    exit_code = 2
+
+
+class HyperbaryGroup(click.Group):
+    """A click group that turns the library's errors into one line, never a traceback."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except (click.ClickException, click.exceptions.Exit, click.Abort):
+            raise
+        except (ValueError, TypeError, OSError, KeyError, RuntimeError, ImportError) as exc:
+            msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+            raise CliError(msg) from None
+
+
+def _same_file(a, b):
+    try:
+        return os.path.samefile(a, b)      # hard links and symlinks too, not just equal paths
+    except OSError:
+        return False
+
+
+def check_output_path(out, *inputs):
+    """Refuse an output path that is one of the input files; create its folder."""
+    out = Path(out)
+    for inp in inputs:
+        if inp is not None and out.exists() and _same_file(out, inp):
+            raise CliError(f"output {out} is an input file; refusing to overwrite it")
+    if out.parent and not out.parent.exists():
+        out.parent.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def load_points(path, name):
+    """Points of a ``.npy``/``.csv``/``.json`` file, and the JSON object's other entries."""
+    try:
+        return read_points(path, name)
+    except ValueError as exc:
+        raise CliError(str(exc).splitlines()[0]) from None
+
+
+def kind_option(help="Coordinate family."):
+    """``--kind``, with the library's families as choices."""
+    return click.option("--kind", type=click.Choice(KINDS), default=KINDS[0], show_default=True, help=help)
+
+
+def progress(total, desc):
+    """A tqdm bar on a terminal's stderr; silent in logs and pipes."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, file=sys.stderr, leave=False, disable=None)

@@ -1,0 +1,186 @@
+"""``hyperbary deform``: an image deformed by a hyperbolic cage deformation."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..deform import (DEFORM_MODELS, OUTSIDE_CHOICES, NotInvertibleWarning, checkerboard_image, disk_from_pixels,
+                      example_cages, interpolated_cages, pixels_from_disk, warp_image, warp_image_to_file)
+from ..geodesics import geodesic_polyline
+from ..plot import write_animation
+from ._common import CliError, check_output_path, kind_option, load_points
+
+
+def _read_image(path):
+    """An image file as an array: gray / gray+alpha / RGB / RGBA, uint8 or 16-bit gray."""
+    from PIL import Image, UnidentifiedImageError
+
+    path = Path(path)
+    if not path.is_file():
+        raise CliError(f"IMAGE {path}: no such file")
+    try:
+        with Image.open(path) as im:
+            im.load()
+            mode = im.mode
+            if mode in ("1", "CMYK", "YCbCr", "LAB", "HSV"):
+                im = im.convert("RGB")
+            elif mode == "P":
+                im = im.convert("RGBA" if "transparency" in im.info else "RGB")
+            elif mode == "PA":
+                im = im.convert("RGBA")
+            elif mode.startswith("I;16"):
+                return np.array(im).astype(np.uint16)
+            elif mode == "I":
+                a = np.array(im)
+                if a.min() < 0 or a.max() > 65535:
+                    raise CliError(f"IMAGE {path}: 32-bit integer pixels outside 0..65535 are not supported")
+                return a.astype(np.uint16)
+            return np.array(im)
+    except UnidentifiedImageError:
+        raise CliError(f"IMAGE {path}: not an image Pillow can read") from None
+
+
+def _write_image(path, arr):
+    from PIL import Image
+
+    if arr.dtype == np.uint16 and arr.ndim == 3:
+        raise CliError(f"output {path}: Pillow cannot write 16-bit images with several channels; "
+                       f"use --outside keep for a 16-bit gray image")
+    if arr.ndim == 3 and arr.shape[2] == 1:
+        arr = arr[:, :, 0]
+    Image.fromarray(arr).save(path)
+    return path
+
+
+def _load_cage(path, name, shape):
+    """A cage from .json/.npy/.csv; JSON objects may say ``"units": "pixels"`` (col, row)."""
+    arr, meta = load_points(path, name)
+    units = meta.get("units", "disk")
+    if units not in ("disk", "pixels"):
+        raise CliError(f"{name} {path}: 'units' must be 'disk' or 'pixels'; got {units!r}")
+    return disk_from_pixels(arr, shape) if units == "pixels" else arr
+
+
+def _gif_frame(arr, cage):
+    """An 8-bit RGB preview of a warped image with its cage drawn."""
+    from PIL import Image, ImageDraw
+
+    a = arr if arr.ndim == 3 else arr[:, :, None]
+    a = a.astype(np.float64) / (np.iinfo(a.dtype).max if np.issubdtype(a.dtype, np.integer) else 1.0)
+    a = np.clip(a, 0.0, 1.0)                        # a preview: float images may hold any value
+    if a.shape[2] in (2, 4):                        # composite on white
+        alpha = a[:, :, -1:]
+        a = a[:, :, :-1] * alpha + (1.0 - alpha)
+    if a.shape[2] == 1:
+        a = np.repeat(a, 3, axis=2)
+    im = Image.fromarray(np.rint(a * 255).astype(np.uint8))
+    n = len(cage)
+    pts = np.concatenate([geodesic_polyline(cage[i], cage[(i + 1) % n], n=32) for i in range(n)])
+    px = pixels_from_disk(pts, arr.shape)
+    ImageDraw.Draw(im).line([tuple(p) for p in px] + [tuple(px[0])], fill=(200, 20, 60),
+                            width=max(1, arr.shape[0] // 256))
+    return im
+
+
+@click.command()
+@click.argument("image", required=False, type=click.Path(dir_okay=False))
+@click.option("--source", type=click.Path(dir_okay=False),
+              help="Source cage P: .json (list of [x, y], or {\"points\": ..., \"units\": \"disk\"|\"pixels\"}), "
+                   ".npy or .csv.")
+@click.option("--target", type=click.Path(dir_okay=False), help="Target cage Q, same format and length.")
+@kind_option()
+@click.option("--model", type=click.Choice(DEFORM_MODELS), default=DEFORM_MODELS[0], show_default=True,
+              help="poincare: the paper's f; hyperboloid: the isometry-equivariant map through H^2.")
+@click.option("--outside", type=click.Choice(OUTSIDE_CHOICES), default=OUTSIDE_CHOICES[0], show_default=True,
+              help="Pixels outside the target cage keep their colour or become transparent.")
+@click.option("--size", type=click.IntRange(min=16, max=4096), default=512, show_default=True,
+              help="Side of the built-in picture (without IMAGE).")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output image (PNG).")
+@click.option("--gif", type=click.Path(dir_okay=False), default=None,
+              help="Also write an animation of the cage moving from P to Q.")
+@click.option("--frames", type=click.IntRange(min=2, max=500), default=16, show_default=True,
+              help="Frames of the --gif animation.")
+@click.option("--tile", type=click.IntRange(min=16), default=None,
+              help="Warp tile by tile (images too large for memory): IMAGE may be a .npy file (memory-mapped), "
+                   "-o a .npy or .png file (written tile by tile).")
+def deform(image, source, target, kind, model, outside, size, output, gif, frames, tile):
+    """Deform IMAGE by the hyperbolic cage deformation taking --source to --target.
+
+    The image is placed on the Poincare disk's bounding square [-1, 1]^2, y up.
+    Without IMAGE, a built-in hyperbolic checkerboard with a face on it;
+    without cages, the built-in Fig. 7-like octagons.  Cages are in disk
+    coordinates unless their JSON file says "units": "pixels" ((col, row) of
+    pixel centres, row 0 at the top).  --gif animates the cage along the
+    geodesics from each p_i to q_i (an 8-bit preview, cage drawn).  --tile N
+    warps N x N blocks at a time, reading only the input windows they need
+    (e.g. hyperbary deform BIG.npy --tile 1024 -o OUT.npy).
+    """
+    out = check_output_path(output, image, source, target)
+    gif_out = check_output_path(gif, image, source, target, output) if gif else None
+    if gif_out is not None and gif_out.resolve() == out.resolve():
+        raise CliError("--gif and -o name the same file")
+    if (source is None) != (target is None):
+        raise CliError("give both --source and --target, or neither (for the built-in cages)")
+    if tile is not None:
+        return _deform_tiled(image, source, target, kind, model, outside, size, out, gif, tile)
+    img = _read_image(image) if image else checkerboard_image(size)
+    if source is None:
+        P, Q = example_cages()
+    else:
+        P, Q = _load_cage(source, "--source", img.shape), _load_cage(target, "--target", img.shape)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NotInvertibleWarning)   # reported below
+        warped, rep = warp_image(img, P, Q, kind=kind, model=model, outside=outside, full_output=True)
+        _write_image(out, warped)
+        click.echo(f"wrote {out} ({warped.shape[1]} x {warped.shape[0]}, {warped.dtype}): {rep.summary()}")
+        if gif_out is not None:
+            cages = interpolated_cages(P, Q, np.linspace(0.0, 1.0, frames))
+            ims = [_gif_frame(warp_image(img, P, c, kind=kind, model=model, outside=outside), c) for c in cages]
+            write_animation(ims, gif_out, fps=1000 / 90, hold_last=4, colors=256)
+            click.echo(f"wrote {gif_out} ({frames} frames)")
+    if rep.n_failed:
+        click.echo(f"warning: {rep.n_failed} pixel(s) inside the target cage could not be inverted "
+                   f"and were treated as outside", err=True)
+
+
+def _deform_tiled(image, source, target, kind, model, outside, size, out, gif, tile):
+    """``deform --tile``: warp_image_to_file, input read lazily, output written tile by tile."""
+    if gif:
+        raise CliError("--gif needs the whole image in memory; leave out --tile")
+    if out.suffix.lower() not in (".npy", ".png"):
+        raise CliError(f"output {out}: with --tile, write .npy or .png")
+    if image is None:
+        src = checkerboard_image(size)
+        shape = src.shape
+    elif Path(image).suffix.lower() == ".npy":
+        if not Path(image).is_file():
+            raise CliError(f"IMAGE {image}: no such file")
+        src = image
+        try:
+            shape = np.load(image, mmap_mode="r").shape
+        except ValueError as e:
+            raise CliError(f"IMAGE {image}: not a .npy array ({e})") from None
+    else:
+        src = _read_image(image)
+        shape = src.shape
+    if source is None:
+        P, Q = example_cages()
+    else:
+        P, Q = _load_cage(source, "--source", shape), _load_cage(target, "--target", shape)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", NotInvertibleWarning)   # reported below
+        try:
+            _, rep = warp_image_to_file(src, out, P, Q, kind=kind, model=model, outside=outside, tile=tile,
+                                        full_output=True)
+        except ValueError as e:
+            raise CliError(str(e)) from None
+    click.echo(f"wrote {out} ({shape[1]} x {shape[0]}, tiles of {tile}): {rep['inverted']} pixel(s) inverted, "
+               f"{rep['not_invertible']} not invertible, {rep['outside']} outside; largest input window "
+               f"{rep['max_window'][0]} x {rep['max_window'][1]}")
+    if rep["not_invertible"]:
+        click.echo(f"warning: {rep['not_invertible']} pixel(s) inside the target cage could not be inverted "
+                   f"and were treated as outside", err=True)

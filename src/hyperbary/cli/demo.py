@@ -1,0 +1,96 @@
+"""``hyperbary demo``: every figure of the library, on built-in data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+import numpy as np
+
+from ..coordinates import KINDS
+from ..data import DEMO_PENTAGON
+from ..deform import checkerboard_image, example_cages, warp_image
+from ..morph import morph_curves, self_intersecting_frames
+from ..param import boundary_loop, disk_surface, parameterize
+from ..plot import (coordinate_field_figure, deformation_figure, models_figure, morph_strip_figure,
+                    parameterization_figures, save_figure, tiling_figure)
+from ..tiling import animated_tiling, regular_tiling
+from .morph import morph_setup
+from .tiling import tiling_motifs
+
+
+def demo_coordinates(outdir):
+    """The three coordinate fields of the demo pentagon, and the pentagon in four models."""
+    paths = []
+    for kind in KINDS:
+        fig = coordinate_field_figure(DEMO_PENTAGON, kind)
+        paths.append(save_figure(fig, Path(outdir) / f"coordinates-{kind.replace('_', '-')}.png"))
+    paths.append(save_figure(models_figure(DEMO_PENTAGON), Path(outdir) / "models.png"))
+    return paths
+
+
+def demo_parameterization(outdir):
+    """Fig. 8: the built-in surface on a hyperbolic circle and a hyperbolic square."""
+    V, F = disk_surface(3000)
+    loop = boundary_loop(F)
+    paths = []
+    for name in ("circle", "square"):
+        UV = parameterize(V, F, boundary=name, method="klein")
+        paths += parameterization_figures(V, F, UV, Path(outdir) / f"param-{name}.png",
+                                          Path(outdir) / f"param-{name}-surface.png", boundary=loop,
+                                          title=f"Fig. 8: hyperbolic {name} (Klein-Tutte)")
+    return paths
+
+
+def demo_deformation(outdir):
+    """Fig. 7: the built-in picture deformed by both maps."""
+    img = checkerboard_image(400)
+    P, Q = example_cages()
+    warped = [warp_image(img, P, Q, model=m) for m in ("poincare", "hyperboloid")]
+    fig = deformation_figure(img, warped, P, Q, titles=[
+        "before: source cage P", "after: the paper's f (Poincare)", "after: f through H^2 (hyperboloid)"])
+    return [save_figure(fig, Path(outdir) / "deformation.png")]
+
+
+def demo_morphing(outdir):
+    """Figs. 5-6: the paper's and the intrinsic morph of two glyphs, as strips."""
+    c0, c1, cage = morph_setup(None, None, "poincare", 300)
+    t = np.linspace(0.0, 1.0, 7)
+    strips = {}
+    for method in ("paper", "intrinsic"):
+        F = morph_curves(c0, c1, cage, t, method=method)
+        strips[method] = (F, self_intersecting_frames(F))
+    fig = morph_strip_figure(strips, cage, t, title="morphing in the Poincare disk (red: crosses itself)")
+    return [save_figure(fig, Path(outdir) / "morphing.png")]
+
+
+def demo_tiling(outdir):
+    """Fig. 4: a {7,3} tiling with the motif halfway through its morph."""
+    T = regular_tiling(7, 3, 3)
+    a, b = tiling_motifs(T)
+    M = animated_tiling(a, b, T, [0.5])[0]
+    fig = tiling_figure(T, M, title="{7,3} tiling, motif halfway between a star and an S")
+    return [save_figure(fig, Path(outdir) / "tiling.png")]
+
+
+#: The parts of ``hyperbary demo``: (name, function(outdir) -> list of written paths).
+DEMO_PARTS = (
+    ("coordinates", demo_coordinates),
+    ("parameterization", demo_parameterization),
+    ("deformation", demo_deformation),
+    ("morphing", demo_morphing),
+    ("tiling", demo_tiling),
+)
+
+
+@click.command()
+@click.option("-o", "--outdir", default="hyperbary-demo", show_default=True,
+              type=click.Path(file_okay=False), help="Folder for the figures.")
+def demo(outdir):
+    """Write the demonstration figures, on built-in defaults, to OUTDIR."""
+    out = Path(outdir)
+    out.mkdir(parents=True, exist_ok=True)
+    for name, fn in DEMO_PARTS:
+        click.echo(f"[{name}]", err=True)
+        for path in fn(out):
+            click.echo(str(path))

@@ -1,0 +1,66 @@
+"""``hyperbary morph``: an animated morph between two closed curves (Section 7.3)."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from ..data import glyph_curve
+from ..io import read_curve
+from ..morph import (MORPH_METHODS, MORPH_MODELS, align_curves, enclosing_cage, morph_curves, resample_curve,
+                     self_intersecting_frames)
+from ..plot import check_animation_path, morph_animation
+from ._common import CliError, check_output_path, kind_option
+
+
+#: The built-in curves of ``hyperbary morph``: two glyphs of the bundled DejaVu Sans font.
+MORPH_DEFAULT_GLYPHS = ("G", "Q")
+
+
+def morph_setup(source, target, model, vertices):
+    """Source and target (read or built in), resampled, aligned; and a cage around them."""
+    if (source is None) != (target is None):
+        raise CliError("give both --source and --target, or neither (for the built-in curves)")
+    if source is None:
+        c0 = glyph_curve(MORPH_DEFAULT_GLYPHS[0], vertices, radius=0.45, model=model)
+        c1 = glyph_curve(MORPH_DEFAULT_GLYPHS[1], vertices, radius=0.45, model=model)
+    else:
+        c0 = resample_curve(read_curve(source, model=model)[0], vertices, model=model)
+        c1 = resample_curve(read_curve(target, model=model)[0], vertices, model=model)
+    c0, c1 = align_curves(c0, c1, model=model, orientation="same")
+    return c0, c1, enclosing_cage([c0, c1], sides=10, model=model)
+
+
+@click.command()
+@click.option("--source", type=click.Path(dir_okay=False),
+              help='Source curve: .json ({"model": "poincare"|"hyperboloid", "points": [[...], ...]}, or a list of '
+                   'Poincare points), .npy or .csv.')
+@click.option("--target", type=click.Path(dir_okay=False), help="Target curve, same format.")
+@click.option("--method", type=click.Choice(MORPH_METHODS), default=MORPH_METHODS[0], show_default=True,
+              help="paper: interpolate coordinates w.r.t. the cage; intrinsic: interpolate edge lengths "
+                   "and turning angles (fewer self-intersections).")
+@click.option("--model", type=click.Choice(MORPH_MODELS), default=MORPH_MODELS[0], show_default=True,
+              help="Model in which the morph is computed (poincare: linear, hyperboloid: sinh weights).")
+@kind_option(help="Coordinate family of the paper's method.")
+@click.option("--frames", type=click.IntRange(min=2, max=2000), default=48, show_default=True)
+@click.option("--vertices", type=click.IntRange(min=8, max=5000), default=300, show_default=True,
+              help="Both curves are resampled to this many points by hyperbolic arc length.")
+@click.option("--fps", type=click.IntRange(min=1, max=100), default=20, show_default=True)
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Animation: .gif, or .mp4 (needs imageio-ffmpeg).")
+def morph(source, target, method, model, kind, frames, vertices, fps, output):
+    """Animate a morph between two closed curves (Section 7.3), drawing the cage.
+
+    Without --source/--target, morphs two built-in glyph outlines.  Curves are
+    resampled by hyperbolic arc length and aligned (cyclic shift, same
+    orientation); frames that cross themselves are drawn in red and counted.
+    """
+    out = check_output_path(output, source, target)
+    check_animation_path(out)
+    c0, c1, cage = morph_setup(source, target, model, vertices)
+    t = np.linspace(0.0, 1.0, frames)
+    F = morph_curves(c0, c1, cage, t, model=model, kind=kind, method=method)
+    flags = self_intersecting_frames(F, model=model)
+    morph_animation(F, cage, out, model=model, flags=flags, fps=fps, title=f"{method} morph ({model})")
+    click.echo(f"wrote {out}: {frames} frames of {vertices} points, {int(flags.sum())} self-intersecting "
+               f"({method}, {model})")

@@ -1,0 +1,56 @@
+"""``hyperbary tiling``: the regular {p,q} tiling with a morphing motif in every tile (Fig. 4)."""
+
+from __future__ import annotations
+
+import click
+import numpy as np
+
+from ..data import glyph_curve, star_curve
+from ..morph import MORPH_METHODS, align_curves
+from ..plot import check_animation_path, save_figure, tiling_animation, tiling_figure
+from ..tiling import animated_tiling, regular_tiling
+from ._common import check_output_path
+
+
+def tiling_motifs(tiling, n=120):
+    """Built-in motifs of the tiling animation: a star and a glyph inside the central tile."""
+    r = np.tanh(0.5 * tiling.inradius())          # Poincare inradius of the central tile
+    a = star_curve(n, arms=tiling.p, inner=0.3 * r, outer=0.8 * r, rotation=np.pi / tiling.p)
+    b = glyph_curve("S", n, radius=0.75 * r)
+    return align_curves(a, b, orientation="same")
+
+
+@click.command()
+@click.option("--p", "p", type=int, default=7, show_default=True, help="Sides of each tile.")
+@click.option("--q", "q", type=int, default=3, show_default=True, help="Tiles at each vertex; (p-2)(q-2) > 4.")
+@click.option("--depth", type=int, default=3, show_default=True, help="Layers around the central tile.")
+@click.option("--method", type=click.Choice(MORPH_METHODS), default=MORPH_METHODS[0], show_default=True,
+              help="How the motif morphs inside the central tile.")
+@click.option("--frames", type=click.IntRange(min=2, max=1000), default=32, show_default=True)
+@click.option("--fps", type=click.IntRange(min=1, max=100), default=16, show_default=True)
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Animation (.gif, .mp4 with imageio-ffmpeg) or a still frame (.png).")
+def tiling(p, q, depth, method, frames, fps, output):
+    """Animate the regular {p,q} tiling of the disk with a morphing motif in every tile (Fig. 4).
+
+    The motif's hyperboloid coordinates with respect to the central tile are
+    carried into every tile by reconstruction; the animation goes from a star
+    to a glyph and back.
+    """
+    out = check_output_path(output)
+    still = out.suffix.lower() == ".png"
+    if not still:
+        check_animation_path(out)
+    T = regular_tiling(p, q, depth)
+    a, b = tiling_motifs(T)
+    title = f"{{{p},{q}}} tiling, depth {depth}"
+    if still:
+        M = animated_tiling(a, b, T, [0.5], method=method)[0]
+        save_figure(tiling_figure(T, M, title=title), out)
+        click.echo(f"wrote {out}: {len(T)} tiles")
+        return
+    half = np.linspace(0.0, 1.0, (frames + 1) // 2 + 1)
+    t = np.concatenate([half, half[-2:0:-1]])[:frames] if frames > 2 else half[[0, -1]]
+    F = animated_tiling(a, b, T, t, method=method)
+    tiling_animation(T, F, out, fps=fps, title=title)
+    click.echo(f"wrote {out}: {len(T)} tiles, {len(t)} frames")
