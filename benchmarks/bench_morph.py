@@ -15,20 +15,12 @@ reports frames per second and the ratio intrinsic / paper time per frame.
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
+from _timing import best_of
 
-from hyperbary import Mobius, convert
-from hyperbary.morph import (
-    align_curves,
-    blob_curve,
-    enclosing_cage,
-    glyph_curve,
-    morph_curves,
-    self_intersecting_frames,
-    star_curve,
-)
+from hyperbary import (Mobius, align_curves, blob_curve, convert, enclosing_cage, glyph_curve, morph_curves,
+                       self_intersecting_frames, star_curve)
 
 R = 0.45   # Poincare radius of the shapes
 
@@ -89,12 +81,8 @@ def timing(n, frames, repeats=5):
     for model in ("poincare", "hyperboloid"):
         c0, c1, cage = prepared(a, b, model)
         for method in ("paper", "intrinsic"):
-            best = np.inf
-            for _ in range(repeats):
-                t0 = time.perf_counter()
-                morph_curves(c0, c1, cage, t, model=model, method=method)
-                best = min(best, time.perf_counter() - t0)
-            out[model, method] = best / frames
+            best = best_of(lambda: morph_curves(c0, c1, cage, t, model=model, method=method), repeats)
+            out[model, method] = best.wall / frames
     return out
 
 

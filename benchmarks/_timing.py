@@ -1,0 +1,47 @@
+"""The one timing helper of the benchmarks: best wall and CPU time of repeated runs.
+
+Each benchmark prints its figures as ratios against a baseline timed by the
+same helper in the same process, so machine speed cancels out.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+__all__ = ["Timing", "best_of", "ratio"]
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Best wall-clock and CPU seconds over the repeats, and the last result."""
+
+    wall: float
+    cpu: float
+    result: object = None
+
+    @property
+    def parallelism(self):
+        """CPU seconds per wall second (about the number of busy cores)."""
+        return self.cpu / self.wall if self.wall > 0 else float("nan")
+
+
+def best_of(fn, repeat=3, warmup=0):
+    """Time ``fn()``: ``warmup`` untimed calls, then the best of ``repeat`` timed calls."""
+    for _ in range(warmup):
+        fn()
+    wall = cpu = float("inf")
+    result = None
+    for _ in range(max(1, int(repeat))):
+        t, c = time.perf_counter(), time.process_time()
+        result = fn()
+        wall = min(wall, time.perf_counter() - t)
+        cpu = min(cpu, time.process_time() - c)
+    return Timing(wall, cpu, result)
+
+
+def ratio(a, b):
+    """``a / b`` of two Timings (or seconds), as printed by every benchmark."""
+    a = a.wall if isinstance(a, Timing) else a
+    b = b.wall if isinstance(b, Timing) else b
+    return a / b
