@@ -82,6 +82,14 @@ MORPH_CLOSURE_TOL = 1e-12
 #: step: 3-4 steps suffice for the curves of the benchmark).
 MORPH_MAX_NEWTON_STEPS = 12
 
+#: Step halvings of one Gauss-Newton step of the closure before it counts as stalled.
+MORPH_MAX_HALVINGS = 30
+
+#: Below this hyperbolic distance between a point's two positions, the paper's
+#: morph on H^2 weights them by the limit (1 - t, t): sinh(t d) / sinh(d) is 0/0
+#: at d = 0, and the limit is exact to rounding below 1e-8.
+MORPH_SMALL_DISTANCE = 1e-8
+
 #: Two tiles of a regular tiling are "the same" when their centres are closer
 #: than this fraction of the tiles' inradius (distinct tiles are at least two
 #: inradii apart, so any value below 1 is safe against rounding).

@@ -53,7 +53,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tolerances import MORPH_CLOSURE_TOL, MORPH_MAX_NEWTON_STEPS
+from ._tolerances import MORPH_CLOSURE_TOL, MORPH_MAX_HALVINGS, MORPH_MAX_NEWTON_STEPS, MORPH_SMALL_DISTANCE
 from ._validate import as_float_array, as_model_points, check_choice, check_int, check_real
 from .coordinates import KINDS, barycentric_coordinates, centred_klein, check_polygon, reconstruct
 from .geodesics import geodesic
@@ -231,9 +231,6 @@ def _walk(lengths, turning):
     return _prefix_products(a, b)
 
 
-_MAX_HALVINGS = 30
-
-
 def _gap(p):
     """Hyperbolic distance from 0 to the disk points ``p`` (complex); inf if not finite."""
     r = np.abs(p)
@@ -278,7 +275,7 @@ def _close_walk(lengths, turning, weights):
         # damped: halve the step of the frames whose gap would not shrink
         frac = np.ones(len(L))
         todo = gap > MORPH_CLOSURE_TOL
-        for _ in range(_MAX_HALVINGS):
+        for _ in range(MORPH_MAX_HALVINGS):
             Lc = L + frac[:, None] * step
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
                 ac, bc = _walk(Lc[todo], turning[todo])
@@ -355,7 +352,7 @@ def _paper_frames(X0, X1, cage, t, model, kind):
         lam = (1.0 - T) * lam0 + T * lam1
     else:
         theta = distance(X0, X1, model="hyperboloid")[:, None]     # (n, 1)
-        small = theta <= 1e-8
+        small = theta <= MORPH_SMALL_DISTANCE
         with np.errstate(invalid="ignore", divide="ignore"):
             st = np.sinh(theta)
             w0 = np.where(small, 1.0 - T, np.sinh((1.0 - T) * theta) / st)
