@@ -157,3 +157,12 @@ def test_demo_tiling_frame(tmp_path):
 
     (path,) = _demo_tiling(tmp_path)
     assert path.exists() and path.stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("p,q", [(7, 3), (8, 3), (5, 4)])
+def test_cli_intrinsic_tiling_on_its_defaults(tmp_path, p, q):
+    # the built-in motifs shrink until every intrinsic frame fits the tile (they did not before)
+    r = CliRunner().invoke(cli, ["tiling", "--p", str(p), "--q", str(q), "--depth", "1", "--method", "intrinsic",
+                                 "--frames", "5", "-o", str(tmp_path / "t.gif")])
+    assert r.exit_code == 0, r.output
+    assert "5 frames" in r.output
