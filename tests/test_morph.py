@@ -298,3 +298,30 @@ def test_demo_morph_strip(tmp_path):
 
     (path,) = _demo_morph(tmp_path)
     assert path.exists() and path.stat().st_size > 10_000
+
+
+def test_cli_morph_near_the_rim_fits_a_cage_and_takes_one(tmp_path):
+    th = np.linspace(0.0, 2.0 * np.pi, 60, endpoint=False)
+    rim = 0.85 * np.c_[np.cos(th), np.sin(th)]
+    (tmp_path / "rim.json").write_text(json.dumps(rim.tolist()))        # a plain list of points
+    np.save(tmp_path / "small.npy", 0.3 * rim)
+    r = CliRunner().invoke(cli, ["morph", "--source", str(tmp_path / "rim.json"), "--target",
+                                 str(tmp_path / "small.npy"), "--frames", "3", "-o", str(tmp_path / "a.gif")])
+    assert r.exit_code == 0, r.output
+    with pytest.raises(ValueError, match="no regular 10-gon"):
+        enclosing_cage([rim], sides=10)                 # the old fixed cage did not fit
+    assert len(enclosing_cage([rim], sides="auto")) > 10
+    # a cage of one's own, and a still strip
+    cage = enclosing_cage([rim], sides=40)
+    (tmp_path / "cage.json").write_text(json.dumps(cage.tolist()))
+    r = CliRunner().invoke(cli, ["morph", "--source", str(tmp_path / "small.npy"), "--target",
+                                 str(tmp_path / "rim.json"), "--cage", str(tmp_path / "cage.json"),
+                                 "-o", str(tmp_path / "s.png")])
+    assert r.exit_code == 0, r.output
+    assert "7 frames" in r.output
+    assert (tmp_path / "s.png").stat().st_size > 5_000
+    # a .npy curve file that is no curve names itself
+    np.save(tmp_path / "bad.npy", np.zeros((4, 5)))
+    r = CliRunner().invoke(cli, ["morph", "--source", str(tmp_path / "bad.npy"), "--target",
+                                 str(tmp_path / "small.npy"), "-o", str(tmp_path / "b.gif")])
+    assert r.exit_code == 2 and "bad.npy" in r.output and "Traceback" not in r.output

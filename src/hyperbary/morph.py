@@ -606,13 +606,19 @@ def self_intersecting_frames(frames, model="poincare"):
 # --------------------------------------------------------------------------
 # cages and built-in shapes
 
+#: Sides tried, in order, by ``enclosing_cage(..., sides="auto")``.
+AUTO_CAGE_SIDES = (8, 10, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256)
+
+
 def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
     """A regular geodesic polygon centred at the origin that contains the curves.
 
     Parameters
     ----------
     curves : sequence of array_like, each shape (n_k, d)
-    sides : int, >= 3
+    sides : int >= 3, or "auto"
+        ``"auto"``: the fewest sides of :data:`AUTO_CAGE_SIDES` that fit in the
+        disk (curves near the rim need many sides).
     model : {"poincare", "hyperboloid"}
     margin : float in [0, 1)
         Fraction of the remaining Klein distance to the rim left between the
@@ -626,8 +632,8 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
     Raises
     ------
     ValueError
-        If a regular ``sides``-gon around the origin containing the points
-        does not fit in the disk (use more sides).
+        If no regular polygon of the allowed sides around the origin
+        contains the points inside the disk.
 
     Examples
     --------
@@ -637,9 +643,12 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
     (5, 2)
     >>> bool(np.isfinite(barycentric_coordinates(star_curve(40), cage, "wachspress")).all())
     True
+    >>> rim = 0.85 * np.c_[np.cos(np.arange(40) / 6.4), np.sin(np.arange(40) / 6.4)]
+    >>> len(enclosing_cage([rim], sides="auto"))   # a circle of radius 0.85
+    24
     """
     _check_morph_model(model)
-    sides = check_int(sides, "sides", minimum=3)
+    tries = AUTO_CAGE_SIDES if isinstance(sides, str) and sides == "auto" else (check_int(sides, "sides", minimum=3),)
     margin = check_real(margin, "margin", lo=0.0, hi=1.0, hi_open=True)
     if isinstance(curves, np.ndarray) and curves.ndim == 2:
         curves = [curves]
@@ -647,14 +656,19 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
     if not pts:
         raise ValueError("curves must hold at least one curve")
     k = np.concatenate(pts)
-    ang = 2.0 * np.pi * (np.arange(sides) + 0.5) / sides          # edge normals
-    normals = np.c_[np.cos(ang), np.sin(ang)]
-    reach = max(float((k @ normals.T).max()), 0.0)
-    inr = reach + margin * (1.0 - reach)
-    circ = inr / np.cos(np.pi / sides)
-    if not circ < 1.0:
+    for sides in tries:                 # a few candidate polygons, each test vectorized
+        ang = 2.0 * np.pi * (np.arange(sides) + 0.5) / sides          # edge normals
+        normals = np.c_[np.cos(ang), np.sin(ang)]
+        reach = max(float((k @ normals.T).max()), 0.0)
+        inr = reach + margin * (1.0 - reach)
+        circ = inr / np.cos(np.pi / sides)
+        if circ < 1.0:
+            break
+    else:
         raise ValueError(
             f"no regular {sides}-gon around the origin contains the curves inside the disk "
-            f"(its Klein circumradius would be {circ:.3g} >= 1); use more sides or a smaller margin")
+            f"(its Klein circumradius would be {circ:.3g} >= 1); "
+            + ("use more sides or a smaller margin" if len(tries) == 1 else
+               "the curves come too close to the rim: give a cage of your own"))
     va = 2.0 * np.pi * np.arange(sides) / sides
     return convert(circ * np.c_[np.cos(va), np.sin(va)], "klein", model)

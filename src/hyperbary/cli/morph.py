@@ -9,7 +9,7 @@ from ..data import glyph_curve
 from ..io import read_curve
 from ..morph import (MORPH_METHODS, MORPH_MODELS, align_curves, enclosing_cage, morph_curves, resample_curve,
                      self_intersecting_frames)
-from ..plot import check_animation_path, morph_animation
+from ..plot import check_animation_path, morph_animation, morph_strip_figure, save_figure
 from ._common import CliError, check_output_path, kind_option
 
 
@@ -17,8 +17,16 @@ from ._common import CliError, check_output_path, kind_option
 MORPH_DEFAULT_GLYPHS = ("G", "Q")
 
 
-def morph_setup(source, target, model, vertices):
-    """Source and target (read or built in), resampled, aligned; and a cage around them."""
+#: Sides of the built-in cage; curves near the rim get more (``enclosing_cage(sides="auto")``).
+DEFAULT_CAGE_SIDES = 10
+
+#: Most frames drawn in a still strip (``-o OUT.png``).
+STRIP_FRAMES = 7
+
+
+def morph_setup(source, target, model, vertices, cage=None, sides=None):
+    """Source and target (read or built in), resampled, aligned; and a cage around them
+    (read from ``cage``, else regular with ``sides``, else fitted)."""
     if (source is None) != (target is None):
         raise CliError("give both --source and --target, or neither (for the built-in curves)")
     if source is None:
@@ -28,7 +36,14 @@ def morph_setup(source, target, model, vertices):
         c0 = resample_curve(read_curve(source, model=model)[0], vertices, model=model)
         c1 = resample_curve(read_curve(target, model=model)[0], vertices, model=model)
     c0, c1 = align_curves(c0, c1, model=model, orientation="same")
-    return c0, c1, enclosing_cage([c0, c1], sides=10, model=model)
+    if cage is not None:
+        return c0, c1, read_curve(cage, model=model)[0]
+    if sides is not None:
+        return c0, c1, enclosing_cage([c0, c1], sides=sides, model=model)
+    try:
+        return c0, c1, enclosing_cage([c0, c1], sides=DEFAULT_CAGE_SIDES, model=model)
+    except ValueError:                  # near the rim: more sides
+        return c0, c1, enclosing_cage([c0, c1], sides="auto", model=model)
 
 
 @click.command()
@@ -45,22 +60,34 @@ def morph_setup(source, target, model, vertices):
 @click.option("--frames", type=click.IntRange(min=2, max=2000), default=48, show_default=True)
 @click.option("--vertices", type=click.IntRange(min=8, max=5000), default=300, show_default=True,
               help="Both curves are resampled to this many points by hyperbolic arc length.")
-@click.option("--fps", type=click.IntRange(min=1, max=100), default=20, show_default=True)
+@click.option("--fps", type=click.IntRange(min=1, max=100), default=20, show_default=True,
+              help="Frames per second of the animation.")
+@click.option("--cage", type=click.Path(dir_okay=False), default=None,
+              help="Cage polygon (same formats as --source); default: a regular polygon around both curves.")
+@click.option("--sides", type=click.IntRange(min=3), default=None,
+              help=f"Sides of the regular default cage (default: {DEFAULT_CAGE_SIDES}, more for curves near the rim).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Animation: .gif, or .mp4 (needs imageio-ffmpeg).")
-def morph(source, target, method, model, kind, frames, vertices, fps, output):
+              help=f"Animation: .gif, or .mp4 (needs imageio-ffmpeg); .png: a still strip of up to {STRIP_FRAMES} frames.")
+def morph(source, target, method, model, kind, frames, vertices, fps, cage, sides, output):
     """Animate a morph between two closed curves (Section 7.3), drawing the cage.
 
     Without --source/--target, morphs two built-in glyph outlines.  Curves are
     resampled by hyperbolic arc length and aligned (cyclic shift, same
     orientation); frames that cross themselves are drawn in red and counted.
     """
-    out = check_output_path(output, source, target)
-    check_animation_path(out)
-    c0, c1, cage = morph_setup(source, target, model, vertices)
+    out = check_output_path(output, source, target, cage)
+    still = out.suffix.lower() == ".png"
+    if not still:
+        check_animation_path(out)
+    c0, c1, C = morph_setup(source, target, model, vertices, cage, sides)
+    frames = min(frames, STRIP_FRAMES) if still else frames
     t = np.linspace(0.0, 1.0, frames)
-    F = morph_curves(c0, c1, cage, t, model=model, kind=kind, method=method)
+    F = morph_curves(c0, c1, C, t, model=model, kind=kind, method=method)
     flags = self_intersecting_frames(F, model=model)
-    morph_animation(F, cage, out, model=model, flags=flags, fps=fps, title=f"{method} morph ({model})")
+    if still:
+        save_figure(morph_strip_figure({method: (F, flags)}, C, t, model=model,
+                                       title=f"{method} morph ({model}; red: crosses itself)"), out)
+    else:
+        morph_animation(F, C, out, model=model, flags=flags, fps=fps, title=f"{method} morph ({model})")
     click.echo(f"wrote {out}: {frames} frames of {vertices} points, {int(flags.sum())} self-intersecting "
                f"({method}, {model})")
