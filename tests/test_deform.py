@@ -403,7 +403,7 @@ def test_other_refusals():
 def test_cli_builtin_picture_and_gif(tmp_path):
     out, gif = tmp_path / "d.png", tmp_path / "d.gif"
     r = CliRunner().invoke(cli, ["deform", "--size", "64", "-o", str(out), "--gif", str(gif),
-                                 "--frames", "3", "--model", "hyperboloid"])
+                                 "--frames", "3", "--model", "hyperboloid", "--outside", "keep", "--no-cages"])
     assert r.exit_code == 0, r.output
     assert "0 not invertible" in r.output
     im = np.array(Image.open(out))
@@ -422,7 +422,7 @@ def test_cli_user_image_pixel_cages_and_no_overwrite(tmp_path, rng):
                                                  "units": "pixels"}))
     (tmp_path / "Q.json").write_text(json.dumps(Q8.tolist()))
     args = [str(src), "--source", str(tmp_path / "P.json"), "--target", str(tmp_path / "Q.json")]
-    r = CliRunner().invoke(cli, ["deform", *args, "-o", str(tmp_path / "out.png"), "--outside", "transparent"])
+    r = CliRunner().invoke(cli, ["deform", *args, "-o", str(tmp_path / "out.png"), "--no-cages"])
     assert r.exit_code == 0, r.output
     got = np.array(Image.open(tmp_path / "out.png"))
     np.testing.assert_array_equal(got, hb.warp_image(rgba, P8, Q8, outside="transparent"))

@@ -11,7 +11,7 @@ import numpy as np
 from ..deform import (DEFORM_MODELS, OUTSIDE_CHOICES, NotInvertibleWarning, checkerboard_image, disk_from_pixels,
                       example_cages, interpolated_cages, pixels_from_disk, warp_image, warp_image_to_file)
 from ..geodesics import geodesic_polyline
-from ..plot import write_animation
+from ..plot import geodesic_edges, write_animation
 from ._common import CliError, check_output_path, kind_option, load_points
 
 
@@ -65,6 +65,33 @@ def _load_cage(path, name, shape):
     return disk_from_pixels(arr, shape) if units == "pixels" else arr
 
 
+#: Colour of a drawn cage (RGB in [0, 1]); gray images get black.
+CAGE_RGB = (0.78, 0.08, 0.24)
+
+
+def draw_cage(arr, cage):
+    """``arr`` (H, W[, C]) with the geodesic edges of the disk polygon ``cage`` drawn on it, in place.
+
+    Lines are about H/200 pixels wide (at least 2), in :data:`CAGE_RGB` (black on gray
+    images), opaque where the image has alpha; the dtype is kept.
+    """
+    H, W = arr.shape[:2]
+    width = max(2, H // 200)
+    n = 2 * max(H, W)                  # no edge is longer than twice the image: no gaps
+    pts = geodesic_edges(np.asarray(cage, dtype=float), n=n).reshape(-1, 2)
+    px = np.rint(pixels_from_disk(pts, arr.shape)).astype(np.int64)           # (col, row)
+    off = np.arange(width) - width // 2
+    cols = (px[:, None, None, 0] + off[None, :, None]).ravel()
+    rows = (px[:, None, None, 1] + off[None, None, :]).ravel()
+    ok = (cols >= 0) & (cols < W) & (rows >= 0) & (rows < H)
+    rows, cols = rows[ok], cols[ok]
+    top = np.iinfo(arr.dtype).max if np.issubdtype(arr.dtype, np.integer) else 1.0
+    C = 1 if arr.ndim == 2 else arr.shape[2]
+    colour = {1: (0.0,), 2: (0.0, 1.0), 3: CAGE_RGB, 4: CAGE_RGB + (1.0,)}[C]
+    arr[rows, cols] = np.asarray(colour, dtype=np.float64) * top if C > 1 else 0
+    return arr
+
+
 def _gif_frame(arr, cage):
     """An 8-bit RGB preview of a warped image with its cage drawn."""
     from PIL import Image, ImageDraw
@@ -95,8 +122,11 @@ def _gif_frame(arr, cage):
 @kind_option()
 @click.option("--model", type=click.Choice(DEFORM_MODELS), default=DEFORM_MODELS[0], show_default=True,
               help="poincare: the paper's f; hyperboloid: the isometry-equivariant map through H^2.")
-@click.option("--outside", type=click.Choice(OUTSIDE_CHOICES), default=OUTSIDE_CHOICES[0], show_default=True,
-              help="Pixels outside the target cage keep their colour or become transparent.")
+@click.option("--outside", type=click.Choice(OUTSIDE_CHOICES), default="transparent", show_default=True,
+              help="Pixels outside the target cage become transparent, or keep their colour (the paper's f "
+                   "does not carry the cage's edges onto each other, so 'keep' shows seams along the cage).")
+@click.option("--cages/--no-cages", default=True, show_default=True,
+              help="Draw the target cage on the output image (not with --tile).")
 @click.option("--size", type=click.IntRange(min=16, max=4096), default=512, show_default=True,
               help="Side of the built-in picture (without IMAGE).")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output image (PNG).")
@@ -107,7 +137,7 @@ def _gif_frame(arr, cage):
 @click.option("--tile", type=click.IntRange(min=16), default=None,
               help="Warp tile by tile (images too large for memory): IMAGE may be a .npy file (memory-mapped), "
                    "-o a .npy or .png file (written tile by tile).")
-def deform(image, source, target, kind, model, outside, size, output, gif, frames, tile):
+def deform(image, source, target, kind, model, outside, cages, size, output, gif, frames, tile):
     """Deform IMAGE by the hyperbolic cage deformation taking --source to --target.
 
     The image is placed on the Poincare disk's bounding square [-1, 1]^2, y up.
@@ -135,7 +165,7 @@ def deform(image, source, target, kind, model, outside, size, output, gif, frame
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NotInvertibleWarning)   # reported below
         warped, rep = warp_image(img, P, Q, kind=kind, model=model, outside=outside, full_output=True)
-        _write_image(out, warped)
+        _write_image(out, draw_cage(warped.copy(), Q) if cages else warped)
         click.echo(f"wrote {out} ({warped.shape[1]} x {warped.shape[0]}, {warped.dtype}): {rep.summary()}")
         if gif_out is not None:
             cages = interpolated_cages(P, Q, np.linspace(0.0, 1.0, frames))
