@@ -21,3 +21,14 @@ def test_demo_writes_every_figure(tmp_path):
     for kind in ("mean-value", "wachspress", "discrete-harmonic"):
         assert (tmp_path / "demo" / f"coordinates-{kind}.png").is_file()
     assert (tmp_path / "demo" / "models.png").is_file()
+    # the animations: Fig. 4's tiling and a morph, each with frames that differ
+    gifs = [line for line in res.output.splitlines() if line.endswith(".gif")]
+    assert sorted(p.rsplit("/", 1)[-1] for p in gifs) == ["morphing.gif", "tiling.gif"]
+    for path in gifs:
+        with Image.open(path) as g:
+            assert g.n_frames >= 20
+            g.seek(0)
+            first = np.asarray(g.convert("L"), dtype=float)
+            g.seek(g.n_frames // 2)
+            middle = np.asarray(g.convert("L"), dtype=float)
+        assert first.std() > 10 and np.abs(first - middle).mean() > 0.1

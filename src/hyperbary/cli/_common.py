@@ -13,7 +13,8 @@ import click
 from ..coordinates import KINDS
 from ..io import read_points
 
-__all__ = ["CliError", "HyperbaryGroup", "check_output_path", "load_points", "kind_option", "progress"]
+__all__ = ["CliError", "HyperbaryGroup", "check_output_path", "load_points", "kind_option", "progress",
+           "refuse_ignored"]
 
 
 class CliError(click.ClickException):
@@ -51,6 +52,15 @@ def check_output_path(out, *inputs):
     if out.parent and not out.parent.exists():
         out.parent.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def refuse_ignored(condition, option, reason):
+    """Refuse an option the user gave (on the command line) that would have no effect."""
+    ctx = click.get_current_context()
+    source = ctx.get_parameter_source(option)
+    if condition and source is click.core.ParameterSource.COMMANDLINE:
+        name = next(p for p in ctx.command.params if p.name == option).opts[0]
+        raise CliError(f"{name} has no effect {reason}; leave it out")
 
 
 def load_points(path, name):

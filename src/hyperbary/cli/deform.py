@@ -129,7 +129,8 @@ def _gif_frame(arr, cage):
               help="Draw the target cage on the output image (not with --tile).")
 @click.option("--size", type=click.IntRange(min=16, max=4096), default=512, show_default=True,
               help="Side of the built-in picture (without IMAGE).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False), help="Output image (PNG).")
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="Output image, PNG (default: STEM-deformed.png in the current folder).")
 @click.option("--gif", type=click.Path(dir_okay=False), default=None,
               help="Also write an animation of the cage moving from P to Q.")
 @click.option("--frames", type=click.IntRange(min=2, max=500), default=16, show_default=True,
@@ -149,7 +150,8 @@ def deform(image, source, target, kind, model, outside, cages, size, output, gif
     warps N x N blocks at a time, reading only the input windows they need
     (e.g. hyperbary deform BIG.npy --tile 1024 -o OUT.npy).
     """
-    out = check_output_path(output, image, source, target)
+    stem = Path(image).stem if image else "picture"
+    out = check_output_path(output if output is not None else f"{stem}-deformed.png", image, source, target)
     gif_out = check_output_path(gif, image, source, target, output) if gif else None
     if gif_out is not None and gif_out.resolve() == out.resolve():
         raise CliError("--gif and -o name the same file")

@@ -12,9 +12,10 @@ from ..data import DEMO_PENTAGON
 from ..deform import checkerboard_image, example_cages, warp_image
 from ..morph import morph_curves, self_intersecting_frames
 from ..param import boundary_loop, disk_surface, parameterize
-from ..plot import (coordinate_field_figure, deformation_figure, models_figure, morph_strip_figure,
-                    parameterization_figures, save_figure, tiling_figure)
+from ..plot import (coordinate_field_figure, deformation_figure, models_figure, morph_animation, morph_strip_figure,
+                    parameterization_figures, save_figure, tiling_animation, tiling_figure)
 from ..tiling import animated_tiling, regular_tiling
+from ._common import progress
 from .morph import morph_setup
 from .tiling import tiling_motifs
 
@@ -73,6 +74,22 @@ def demo_tiling(outdir):
     return [save_figure(fig, Path(outdir) / "tiling.png")]
 
 
+def demo_animations(outdir):
+    """Fig. 4 as an animation (the {7,3} tiling, its motif morphing from a star to an S and
+    back) and the intrinsic morph of the two glyphs, as GIFs."""
+    T = regular_tiling(7, 3, 3)
+    half = np.linspace(0.0, 1.0, 13)
+    t = np.concatenate([half, half[-2:0:-1]])
+    a, b = tiling_motifs(T, "paper", t)
+    tiling_gif = tiling_animation(T, animated_tiling(a, b, T, t), Path(outdir) / "tiling.gif", fps=12,
+                                  title="Fig. 4: {7,3} tiling, morphing motif")
+    c0, c1, cage = morph_setup(None, None, "poincare", 300)
+    F = morph_curves(c0, c1, cage, np.linspace(0.0, 1.0, 36), method="intrinsic")
+    morph_gif = morph_animation(F, cage, Path(outdir) / "morphing.gif", flags=self_intersecting_frames(F),
+                                fps=12, title="intrinsic morph (Poincare disk)")
+    return [tiling_gif, morph_gif]
+
+
 #: The parts of ``hyperbary demo``: (name, function(outdir) -> list of written paths).
 DEMO_PARTS = (
     ("coordinates", demo_coordinates),
@@ -80,6 +97,7 @@ DEMO_PARTS = (
     ("deformation", demo_deformation),
     ("morphing", demo_morphing),
     ("tiling", demo_tiling),
+    ("animations", demo_animations),
 )
 
 
@@ -90,7 +108,9 @@ def demo(outdir):
     """Write the demonstration figures, on built-in defaults, to OUTDIR."""
     out = Path(outdir)
     out.mkdir(parents=True, exist_ok=True)
-    for name, fn in DEMO_PARTS:
-        click.echo(f"[{name}]", err=True)
-        for path in fn(out):
-            click.echo(str(path))
+    with progress(len(DEMO_PARTS), "demo") as bar:
+        for name, fn in DEMO_PARTS:
+            bar.set_postfix_str(name)
+            for path in fn(out):
+                click.echo(str(path))
+            bar.update()

@@ -66,7 +66,7 @@ def morph_setup(source, target, model, vertices, cage=None, sides=None):
               help="Cage polygon (same formats as --source); default: a regular polygon around both curves.")
 @click.option("--sides", type=click.IntRange(min=3), default=None,
               help=f"Sides of the regular default cage (default: {DEFAULT_CAGE_SIDES}, more for curves near the rim).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+@click.option("-o", "--output", default="morph.gif", show_default=True, type=click.Path(dir_okay=False),
               help=f"Animation: .gif, or .mp4 (needs imageio-ffmpeg); .png: a still strip of up to {STRIP_FRAMES} frames.")
 def morph(source, target, method, model, kind, frames, vertices, fps, cage, sides, output):
     """Animate a morph between two closed curves (Section 7.3), drawing the cage.

@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 
 from ..param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS
-from ._common import CliError, check_output_path, progress
+from ._common import CliError, check_output_path, progress, refuse_ignored
 
 
 def boundary_options(f):
@@ -66,6 +66,9 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
 
     if mesh and Path(mesh).is_dir():
         raise CliError(f"{mesh} is a folder; use: hyperbary param-batch {mesh} -o OUTDIR")
+    refuse_ignored(weights != "paper", "t", "without --weights paper")
+    refuse_ignored(mesh is not None, "vertices", "with a MESH file (it sizes the built-in surface)")
+    refuse_ignored(boundary != "polygon", "sides", "without --boundary polygon")
     stem = Path(mesh).stem if mesh else "surface"
     out, pngs = _param_outputs(output, png, mesh, stem)
     steps = ["read", "check", "weights + factor", "solve", "quality", "write OBJ"] + (["draw"] if pngs else [])
@@ -141,6 +144,9 @@ def param_batch(folder, outdir, scheduler, workers, boundary, sides, radius, met
     and the other results are still written); 2 for a usage error.
     """
     from ..batch import mesh_paths, parameterize_batch, summary_table
+
+    refuse_ignored(weights != "paper", "t", "without --weights paper")
+    refuse_ignored(boundary != "polygon", "sides", "without --boundary polygon")
 
     paths = mesh_paths(folder)
     if not paths:

@@ -49,8 +49,9 @@ def tiling_motifs(tiling, method="paper", times=(0.0, 0.5, 1.0), n=120):
               help="How the motif morphs inside the central tile.")
 @click.option("--frames", type=click.IntRange(min=2, max=1000), default=32, show_default=True)
 @click.option("--fps", type=click.IntRange(min=1, max=100), default=16, show_default=True)
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Animation (.gif, .mp4 with imageio-ffmpeg) or a still frame (.png).")
+@click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
+              help="Animation (.gif, .mp4 with imageio-ffmpeg) or a still frame (.png) "
+                   "(default: tiling-P-Q.gif in the current folder).")
 def tiling(p, q, depth, method, frames, fps, output):
     """Animate the regular {p,q} tiling of the disk with a morphing motif in every tile (Fig. 4).
 
@@ -58,7 +59,7 @@ def tiling(p, q, depth, method, frames, fps, output):
     carried into every tile by reconstruction; the animation goes from a star
     to a glyph and back.
     """
-    out = check_output_path(output)
+    out = check_output_path(output if output is not None else f"tiling-{p}-{q}.gif")
     still = out.suffix.lower() == ".png"
     if not still:
         check_animation_path(out)
