@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import matplotlib
 import numpy as np
-from matplotlib.colors import TwoSlopeNorm
+from matplotlib.colors import LinearSegmentedColormap, Normalize
 
 from ..coordinates import barycentric_coordinates, mean_value_coordinates
 from ..geodesics import geodesic
@@ -22,6 +22,19 @@ def disk_grid(resolution=320):
     return pts, (X * X + Y * Y) < 1.0
 
 
+def _signed_colours(lo, hi):
+    """A linear colour scale from ``lo <= 0`` to ``hi > 0`` with white at 0: blues below
+    zero, reds above, each part as long as its share of the range (no stretched half)."""
+    reds = matplotlib.colormaps["Reds"]
+    if lo >= 0:
+        cmap = LinearSegmentedColormap.from_list("phi", [(0.0, "white"), (1.0, reds(0.9))])
+    else:
+        z = -lo / (hi - lo)
+        cmap = LinearSegmentedColormap.from_list(
+            "phi", [(0.0, matplotlib.colormaps["Blues"](0.85)), (z, "white"), (1.0, reds(0.9))])
+    return cmap.with_extremes(bad="0.82"), Normalize(vmin=lo, vmax=hi)
+
+
 def coordinate_field_figure(polygon, kind="mean_value", resolution=320):
     """One panel per vertex: the Poincare coordinate function phi_i as a colour field.
 
@@ -33,11 +46,10 @@ def coordinate_field_figure(polygon, kind="mean_value", resolution=320):
     pts, inside = disk_grid(resolution)
     field = np.full(pts.shape[:2] + (n,), np.nan)
     field[inside] = barycentric_coordinates(pts[inside], P, kind=kind)
-    lo = min(np.nanmin(field), -1e-3)
+    lo = min(float(np.nanmin(field)), 0.0)
     fig = new_figure((3.0 * n, 3.25))
     axes = fig.subplots(1, n)
-    cmap = matplotlib.colormaps["RdBu_r"].with_extremes(bad="0.93")
-    norm = TwoSlopeNorm(vmin=lo, vcenter=0.0, vmax=1.0)
+    cmap, norm = _signed_colours(lo, 1.0)
     for i, ax in enumerate(axes):
         disk_axes(ax, title=f"$\\varphi_{{{i + 1}}}$")
         im = ax.imshow(field[..., i], extent=(-1, 1, -1, 1), cmap=cmap, norm=norm, interpolation="bilinear")
@@ -46,7 +58,8 @@ def coordinate_field_figure(polygon, kind="mean_value", resolution=320):
         draw_geodesic_polygon(ax, P, lw=1.4)
         ax.plot(*P.T, "o", color="k", ms=3)
         ax.plot(*P[i], "o", color="gold", mec="k", ms=7)
-    fig.colorbar(im, ax=axes, shrink=0.8, pad=0.01)
+    bar = fig.colorbar(im, ax=axes, shrink=0.8, pad=0.01)
+    bar.set_label("$\\varphi_i$ (negative: blue)" if lo < 0 else "$\\varphi_i$")
     fig.suptitle(f"hyperbolic {kind.replace('_', ' ')} coordinates in the Poincare disk", y=1.0)
     return fig
 
@@ -113,8 +126,10 @@ def models_figure(polygon, resolution=300):
         ax.scatter(*v.T, c=VERTEX_COLOURS[: len(P)], edgecolors="k", s=30, zorder=3)
     ax = fig.add_subplot(1, 4, 4, projection="3d")
     zmax = convert(P, "poincare", "hyperboloid")[:, 2].max() * 1.05
-    r = np.linspace(0, np.arccosh(zmax), 120)
-    th = np.linspace(0, 2 * np.pi, 240)
+    # rings of constant hyperbolic radius, denser where the sheet is flat, so the picture
+    # shows the pentagon's own shape rather than the sheet's steep sides
+    r = np.arccosh(np.linspace(1.0, zmax, 160))
+    th = np.linspace(0, 2 * np.pi, 360)
     R, TH = np.meshgrid(r, th)
     Xs, Ys, Zs = np.sinh(R) * np.cos(TH), np.sinh(R) * np.sin(TH), np.cosh(R)
     q = convert(np.stack([Xs, Ys, Zs], -1).reshape(-1, 3), "hyperboloid", "poincare")
@@ -123,12 +138,19 @@ def models_figure(polygon, resolution=300):
     alpha = np.where(np.isnan(rgb[..., :1]), 0.0, 1.0)
     ax.plot_surface(Xs, Ys, Zs, facecolors=np.concatenate([face, alpha], -1), rstride=1, cstride=1,
                     linewidth=0, antialiased=False, shade=False)
-    ax.plot_wireframe(Xs, Ys, Zs, rstride=20, cstride=12, color="0.6", linewidth=0.3)
+    ax.plot_wireframe(Xs, Ys, Zs, rstride=30, cstride=32, color="0.7", linewidth=0.3)
     e = convert(edges, "poincare", "hyperboloid")
     ax.plot(*e.T, color="k", lw=1.2, zorder=5)
-    ax.set_title("hyperboloid, time coordinate last (up)", fontsize=10)
-    ax.set_box_aspect((1, 1, 0.8))
-    ax.view_init(elev=30, azim=-75)
+    ax.scatter(*convert(P, "poincare", "hyperboloid").T, c=VERTEX_COLOURS[: len(P)], edgecolors="k", s=30,
+               depthshade=False, zorder=6)
+    ax.set_title("hyperboloid (time coordinate up)", fontsize=10)
+    half = float(np.abs(e[:, :2]).max())
+    ax.set_xlim(-half, half)
+    ax.set_ylim(-half, half)
+    ax.set_zlim(1.0, zmax)
+    ax.set_box_aspect((1, 1, 0.55))
+    ax.set_axis_off()
+    ax.view_init(elev=52, azim=-62)
     fig.suptitle("one geodesic pentagon in four models, points coloured by their mean value coordinates",
                  y=1.0)
     return fig
