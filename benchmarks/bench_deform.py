@@ -22,7 +22,6 @@ import numpy as np
 from scipy.ndimage import map_coordinates
 
 import hyperbary as hb
-from hyperbary import deform as D
 
 
 def best_of(fn, repeat):
@@ -72,31 +71,29 @@ def main():
         for ch in range(3):
             map_coordinates(img[:, :, ch], coords, order=1, mode="nearest", output=np.float64)
 
-    backends = ["auto"] + (["numpy"] if args.numpy else [])
+    backends = [hb.get_backend()] + (["numpy"] if args.numpy else [])
     floor()
     base, base_cpu = best_of(floor, args.repeat)
     print(f"{N} x {N} RGB, {len(P)}-vertex cage ({args.cage}); floor map_coordinates(order=1) "
           f"on {pixels} pixels x 3 channels: {base * 1e3:.1f} ms ({pixels / base / 1e6:.1f} MP/s)")
     print(f"{'model':<12} {'backend':<8} {'time':>9} {'ratio':>7} {'cpu':>6} {'MP/s':>7}  inverse")
     for model in ("poincare", "hyperboloid"):
-        for b in backends:
-            D._BACKEND = b
-            name = "numba" if (b == "auto" and D._numba_kernels()) else "numpy"
-            hb.warp_image(img[:64, :64], P, Q, model=model)           # compile outside the timing
-            rep = {}
+        for name in backends:
+            with hb.use_backend(name):
+                hb.warp_image(img[:64, :64], P, Q, model=model)           # compile outside the timing
+                rep = {}
 
-            def warp():
-                rep["r"] = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
+                def warp():
+                    rep["r"] = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
 
-            dt, cpu = best_of(warp, args.repeat if name == "numba" else 1)
-            R = rep["r"]
-            inside = R.n_points - R.n_outside
-            its = np.bincount(R.iterations[R.converged])
-            print(f"{model:<12} {name:<8} {dt * 1e3:7.0f}ms {dt / base:6.1f}x {cpu / base_cpu:5.1f}x "
-                  f"{pixels / dt / 1e6:7.2f}  "
-                  f"{inside} px in Q ({inside / pixels:.0%}), {R.n_failed} not invertible, iterations "
-                  f"{dict(enumerate(its.tolist()))}, max residual {R.max_residual:.1e}")
-    D._BACKEND = "auto"
+                dt, cpu = best_of(warp, args.repeat if name == "numba" else 1)
+                R = rep["r"]
+                inside = R.n_points - R.n_outside
+                its = np.bincount(R.iterations[R.converged])
+                print(f"{model:<12} {name:<8} {dt * 1e3:7.0f}ms {dt / base:6.1f}x {cpu / base_cpu:5.1f}x "
+                      f"{pixels / dt / 1e6:7.2f}  "
+                      f"{inside} px in Q ({inside / pixels:.0%}), {R.n_failed} not invertible, iterations "
+                      f"{dict(enumerate(its.tolist()))}, max residual {R.max_residual:.1e}")
 
 
 if __name__ == "__main__":

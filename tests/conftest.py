@@ -24,13 +24,14 @@ def meshes_dir():
 
 
 @pytest.fixture(params=["numpy", "numba"])
-def backend(request, monkeypatch):
+def backend(request):
     """Run a deformation test on the NumPy path and on the compiled one."""
-    from hyperbary import deform
+    import hyperbary as hb
+    from hyperbary._backends import deform_kernels
 
     if request.param == "numba":
         pytest.importorskip("numba")
-        if deform._numba_kernels() is None:
-            pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
-    monkeypatch.setattr(deform, "_BACKEND", request.param)
-    return request.param
+        if deform_kernels.compiled() is None:
+            pytest.skip("numba disabled (HYPERBARY_BACKEND=numpy)")
+    with hb.use_backend(request.param):
+        yield request.param

@@ -8,7 +8,10 @@ from click.testing import CliRunner
 from PIL import Image
 
 import hyperbary as hb
-from hyperbary import deform as D
+from hyperbary._backends import deform_kernels
+from hyperbary.deform.cage import map_through_coordinates
+from hyperbary.deform.forward import evaluate
+from hyperbary.deform.warp import pixel_centres
 from hyperbary.cli import cli
 
 MODELS = ("poincare", "hyperboloid")
@@ -52,7 +55,7 @@ def test_vertices_go_to_target_vertices(kind, model, backend):
     P, Q = cages(kind)
     f = hb.CageDeformation(P, Q, kind=kind, model=model)
     np.testing.assert_allclose(f(P), Q, atol=1e-15)
-    np.testing.assert_allclose(D._evaluate(P, f._forward), Q, atol=1e-15)
+    np.testing.assert_allclose(evaluate(P, f.prepared.forward), Q, atol=1e-15)
     np.testing.assert_allclose(f.inverse(Q), P, atol=1e-15)
 
 
@@ -63,7 +66,7 @@ def test_same_cages_give_the_identity(rng, kind, model, backend):
     f = hb.CageDeformation(P, P, kind=kind, model=model)
     u = np.concatenate([points_in(P, rng, 300), edge_points(P, np.array([0.3, 0.8]))])
     np.testing.assert_allclose(f(u), u, atol=1e-14)
-    np.testing.assert_allclose(D._evaluate(u, f._forward), u, atol=1e-14)
+    np.testing.assert_allclose(evaluate(u, f.prepared.forward), u, atol=1e-14)
     np.testing.assert_allclose(f.inverse(u), u, atol=1e-13)
 
 
@@ -76,11 +79,14 @@ def test_fast_kernel_is_the_core_map(rng, kind, model, backend):
     f = hb.CageDeformation(P, Q, kind=kind, model=model)
     u = rng.uniform(-0.9, 0.9, (3000, 2))
     u = np.concatenate([u[np.hypot(*u.T) < 0.97], edge_points(P, np.array([0.25, 0.5])), P])
-    ref = f(u)
-    fast = D._evaluate(u, f._forward)
+    ref = map_through_coordinates(u, f.source, f.target, kind, model)     # the core's coordinates
+    with np.errstate(invalid="ignore"):
+        ref[~(1.0 - (ref ** 2).sum(axis=1) > 0.0)] = np.nan                # as f: NaN off the disk
+    fast = evaluate(u, f.prepared.forward)
     ok = np.isfinite(ref).all(axis=1)
     assert ok.sum() > 500
     np.testing.assert_allclose(fast[ok], ref[ok], atol=1e-13)
+    np.testing.assert_allclose(f(u)[ok], ref[ok], atol=1e-13)
     if kind != "mean_value":             # undefined outside P, in both
         outside_p = ~hb.CageDeformation(P, P).contains_target(u)
         assert np.isnan(ref[outside_p]).all() and np.isnan(fast[outside_p]).all()
@@ -161,16 +167,13 @@ def test_inverse_round_trip(rng, model, backend):
 
 def test_inverse_backends_agree(rng):
     pytest.importorskip("numba")
-    if D._numba_kernels() is None:
+    if deform_kernels.compiled() is None:
         pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
     y = points_in(Q8, rng, 1500)
     out = {}
     for b in ("numpy", "numba"):
-        D._BACKEND = b
-        try:
+        with hb.use_backend(b):
             out[b] = hb.CageDeformation(P8, Q8, model="hyperboloid").inverse(y, full_output=True)
-        finally:
-            D._BACKEND = "auto"
     (xa, ra), (xb, rb) = out["numpy"], out["numba"]
     # the same algorithm on f's that agree to ~1e-15: the same iteration counts, except
     # possibly where a residual lands within rounding of the tolerance
@@ -208,7 +211,7 @@ def test_points_outside_the_image_of_the_cage_are_reported(kind, backend):
     undefined outside P some points of Q have no preimage: they are reported, and they are
     exactly the points that f(boundary of P) does not wind around."""
     f = hb.CageDeformation(PENT, PENT_Q, kind=kind)
-    y = D._pixel_centres(128, 128).reshape(-1, 2)
+    y = pixel_centres(128, 128).reshape(-1, 2)
     y = y[np.hypot(*y.T) < 1]
     y = y[f.contains_target(y)]
     x, rep = f.inverse(y, errors="nan", full_output=True)
@@ -233,7 +236,7 @@ def test_points_outside_the_image_of_the_cage_are_reported(kind, backend):
 
 def linear_image(H, W):
     """Channels: the disk coordinates x, y of the pixel centres, and a constant."""
-    u = D._pixel_centres(H, W)
+    u = pixel_centres(H, W)
     return np.concatenate([u, np.full((H, W, 1), 0.25)], axis=2)
 
 
@@ -245,7 +248,7 @@ def test_warp_is_the_image_of_the_exact_map(model, backend):
     H, W = 96, 80
     img = linear_image(H, W)
     out, rep = hb.warp_image(img, P8, Q8, model=model, full_output=True)
-    y = D._pixel_centres(H, W)
+    y = pixel_centres(H, W)
     inv = rep.converged
     assert inv.sum() > 0.25 * H * W and rep.n_failed == 0
     f = hb.CageDeformation(P8, Q8, model=model)
@@ -273,7 +276,7 @@ def test_warp_of_a_photo_like_image_matches_direct_sampling(rng):
     img = rng.integers(0, 256, (70, 90, 3)).astype(np.uint8)
     out = hb.warp_image(img, P8, Q8, model="hyperboloid")
     f = hb.CageDeformation(P8, Q8, model="hyperboloid")
-    y = D._pixel_centres(70, 90)
+    y = pixel_centres(70, 90)
     inq = np.hypot(y[..., 0], y[..., 1]) < 1
     inq[inq] = f.contains_target(y[inq])
     x = f.inverse(y[inq])
@@ -306,16 +309,13 @@ def test_dtypes_and_channels_are_kept(rng, dtype, channels):
 
 def test_backends_give_the_same_picture():
     pytest.importorskip("numba")
-    if D._numba_kernels() is None:
+    if deform_kernels.compiled() is None:
         pytest.skip("numba disabled (HYPERBARY_DISABLE_NUMBA)")
     img = hb.checkerboard_image(96)
     outs = []
     for b in ("numpy", "numba"):
-        D._BACKEND = b
-        try:
+        with hb.use_backend(b):
             outs.append(hb.warp_image(img, P8, Q8).astype(int))
-        finally:
-            D._BACKEND = "auto"
     assert np.abs(outs[0] - outs[1]).max() <= 1 and (outs[0] == outs[1]).mean() > 0.999
 
 

@@ -11,7 +11,8 @@ from PIL import Image
 
 import hyperbary as hb
 from hyperbary._backends import kernels as K
-from hyperbary import deform as D
+from hyperbary._backends import deform_kernels
+from hyperbary.deform.warp import invert_block, pixel_centres
 from hyperbary._validate import one_minus_norm2
 from hyperbary.cli import cli
 
@@ -22,7 +23,7 @@ from test_deform import P8, PENT, PENT_Q, Q8, cages  # noqa: E402,F401
 
 def needs_numba():
     pytest.importorskip("numba")
-    if not K.available() or D._numba_kernels() is None:
+    if not K.available() or deform_kernels.compiled() is None:
         pytest.skip("numba disabled")
 
 
@@ -78,7 +79,7 @@ def test_map_jacobian_matches_differences(rng, kind, model):
     needs_numba()
     P, Q = cages(kind)
     f = hb.CageDeformation(P, Q, kind=kind, model=model)
-    c = f._forward
+    c = f.prepared.forward
     n = len(P)
     u = rng.uniform(-0.3, 0.3, (30, 2))
     fu = f(u)
@@ -86,7 +87,7 @@ def test_map_jacobian_matches_differences(rng, kind, model):
         if np.isnan(fp).any():
             continue
         scratch = [np.empty(n) for _ in range(8)]
-        out = D._nb_point_jac(p[0], p[1], c.A, c.SA, c.B, c.SB, c.G, c.kind, c.model, *scratch, np.empty((16, n)))
+        out = deform_kernels.compiled().point_jac(p[0], p[1], c, (*scratch, np.empty((16, n))))
         assert out[6] == 0
         np.testing.assert_allclose(out[:2], fp, atol=1e-14)
         J = np.array(out[2:6]).reshape(2, 2)
@@ -102,9 +103,9 @@ def test_chained_image_inverse_is_the_pointwise_inverse(model):
     needs_numba()
     H, W, r0, r1 = 1024, 1024, 400, 440          # a band of a 1024 x 1024 image
     f = hb.CageDeformation(P8, Q8, model=model)
-    x, status, it, z2 = D._invert_block(f, H, W, r0, r1, 0, W)
+    x, status, it, z2 = invert_block(f, H, W, r0, r1, 0, W)
     ok = status == 0
-    y = D._pixel_centres(H, W)[r0:r1]
+    y = pixel_centres(H, W)[r0:r1]
     inq = np.zeros(y.shape[:2], dtype=bool)
     ind = one_minus_norm2(y) > 0
     inq[ind] = f.contains_target(y[ind])
@@ -129,7 +130,7 @@ def test_target_box_holds_the_target_cage(rng):
             continue
         u = rng.uniform(-1, 1, (5000, 2))
         u = u[np.hypot(*u.T) < 0.9999]
-        b = f._target_box
+        b = f.prepared.target_box
         inbox = (u[:, 0] >= b[0]) & (u[:, 0] <= b[1]) & (u[:, 1] >= b[2]) & (u[:, 1] <= b[3])
         assert not (f.contains_target(u) & ~inbox).any()
 

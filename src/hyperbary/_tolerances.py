@@ -104,3 +104,35 @@ DEFORM_FD_STEP = 2.0 ** -26
 #: Newton's method of the inverse keeps its last Jacobian while d(f(x), y) is
 #: below this (the chord steps then still gain ~4 digits each).
 DEFORM_JAC_REUSE = 1e-5
+
+#: A point is on a (Klein) edge of a deformation's target cage when its
+#: distance to the edge's line is at most this times the edge's length.
+DEFORM_EDGE_REL = 1e-13
+
+#: The box around the target cage that the image kernel tests first is widened
+#: by this (disk units), so rounding cannot put a point of the cage outside it.
+DEFORM_BOX_MARGIN = 1e-9
+
+#: Columns of an image row inverted as one chain (each pixel's Newton start
+#: predicted from its left neighbour's solution); chains start at multiples of
+#: this absolute column, so a tiled warp inverts every pixel exactly as the
+#: whole-image warp does.
+DEFORM_CHAIN = 128
+
+#: In a chain, the Jacobian is computed at one pixel in this many; the others
+#: step with the Jacobian extrapolated (quadratically) from the last three
+#: computed.  From a prediction off by ~h^3 one such step usually converges;
+#: where it does not, Newton's method goes on (measured best of 1..4).
+DEFORM_JAC_EVERY = 4
+
+#: Points per block of the NumPy evaluation of a deformation (bounds the
+#: (block, n) temporaries).
+DEFORM_BLOCK = 1 << 14
+
+#: Points per parallel task of the compiled map and of the compiled Newton
+#: solve (one scratch allocation per task).
+DEFORM_MAP_CHUNK = 256
+DEFORM_NEWTON_CHUNK = 64
+
+#: Rows packed per call when a PNG is streamed (bounds the packed copy).
+PNG_ROWS_PER_PACK = 64

@@ -17,7 +17,7 @@ import numpy as np
 from .._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
 from .._validate import DIM
 
-__all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points"]
+__all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "one_minus_norm2", "device"]
 
 
 def is_dask(x):
@@ -240,3 +240,10 @@ def reconstruct(coords, polygon):
     c = xp.asarray(coords)
     P = xp.asarray(polygon, device=_device(c)) if not hasattr(polygon, "__array_namespace__") else polygon
     return xp.squeeze(xp.matmul(c[..., None, :], P), axis=-2)
+
+
+# public seams for the applications (deform's array-API path)
+#: ``1 - |u|^2`` of points ``u (..., 2)`` in namespace ``xp``, squares split exactly.
+one_minus_norm2 = _one_minus_norm2
+#: The device of an array of any array-API library.
+device = _device
