@@ -5,6 +5,7 @@ Mode rules of :func:`read_image` (Pillow's modes on the left):
 ====================================  =======================================
 ``L``, ``LA``, ``RGB``, ``RGBA``      as stored: (H, W), (H, W, 2), (H, W, 3), (H, W, 4), uint8
 ``I;16``, ``I;16B``, ``I;16L``, ...   16-bit gray: (H, W) uint16
+16-bit PNG with colour or alpha       (H, W, C) uint16 (read by pypng: Pillow cuts these to 8 bits)
 ``I`` (32-bit integer)                (H, W) uint16 when every value is in 0..65535, else ValueError
 ``F`` (32-bit float)                  (H, W) float32
 ``P`` (palette)                       RGBA if the palette has transparency, else RGB (uint8)
@@ -76,6 +77,10 @@ def read_image(path, mmap=True, name="image"):
             return np.load(path, mmap_mode="r" if mmap else None)
         except ValueError as e:
             raise ValueError(f"{name}: {path} is not a .npy array file ({e})") from None
+    if path.suffix.lower() == ".png":
+        arr = _read_png_16bit_colour(path)
+        if arr is not None:
+            return arr
     from PIL import Image, UnidentifiedImageError
 
     try:
@@ -84,6 +89,22 @@ def read_image(path, mmap=True, name="image"):
             return _from_pillow(im, path, name)
     except UnidentifiedImageError:
         raise ValueError(f"{name}: {path} is not .npy nor an image Pillow can read") from None
+
+
+def _read_png_16bit_colour(path):
+    """A 16-bit PNG with colour or alpha, which Pillow would cut to 8 bits; None for any other file."""
+    import png
+
+    try:
+        reader = png.Reader(filename=str(path))
+        reader.preamble()
+        if reader.bitdepth != 16 or (reader.greyscale and not reader.alpha):
+            return None
+        W, H, rows, info = reader.asDirect()
+        a = np.vstack([np.asarray(r, dtype=np.uint16) for r in rows])  # a loop over rows, as pypng yields them
+    except png.Error:
+        return None                          # not a PNG pypng reads: Pillow decides
+    return a.reshape(H, W, info["planes"])
 
 
 def _from_pillow(im, path, name):
