@@ -11,16 +11,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._backends import MODEL_CODE
+from .._backends import KIND_CODE, MODEL_CODE
 from .._backends import deform_kernels
 from .._tolerances import DEFORM_BLOCK, DEFORM_EDGE_REL
 from .._validate import one_minus_norm2
 from ..coordinates import gnomonic_disk
-from ..planar import KINDS, coordinates_from_offsets
+from ..planar import coordinates_from_offsets
 
 __all__ = ["evaluate", "evaluate_numpy", "combine", "in_polygon"]
 
 _POINCARE = MODEL_CODE["poincare"]
+_KIND_NAME = {code: name for name, code in KIND_CODE.items()}
 
 
 def combine(lam, s, cage):
@@ -47,7 +48,7 @@ def evaluate_numpy(x, cage):
     """f at disk points ``x (m, 2)`` in NumPy, in blocks; NaN where undefined."""
     m = len(x)
     out = np.empty((m, 2))
-    kind = KINDS[cage.kind]
+    kind = _KIND_NAME[cage.kind]
     for lo in range(0, m, DEFORM_BLOCK):  # blocks of points, each vectorized
         xb = x[lo:lo + DEFORM_BLOCK]
         sb = one_minus_norm2(xb)

@@ -343,7 +343,7 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
     built-in cages ``L < 2``), so the memory used is bounded in ``tile``
     whatever the image's size: about ``30 tile^2`` bytes of work arrays,
     plus the window and the output block (for PNG output, the band of
-    ``tile`` rows); measured: 8 MiB for a 4096 x 4096 RGB image with tiles
+    ``tile`` rows); measured: 16.5 MiB for a 4096 x 4096 RGB image to PNG with tiles
     of 512.  The output pixels are those of :func:`warp_image` on the same
     input, exactly.
 
@@ -428,8 +428,10 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
             if c0 == 0:
                 band = np.empty((blk.shape[0], W) + out_shape[2:], dtype=src.dtype)
             band[:, c0:c0 + blk.shape[1]] = blk
-            if c0 + blk.shape[1] == W:
+            del blk
+            if min(W, c0 + tile) == W:
                 yield band
+                band = None                  # one band alive at a time, not two
 
     if suffix == ".png":
         write_png(out_path, bands(), out_shape, src.dtype)

@@ -181,6 +181,8 @@ def write_png(path, bands, shape, dtype, compression=6):
                 for i in range(len(part)):  # pypng takes rows; each is a slice of one packed buffer
                     yield memoryview(data)[i * step:(i + 1) * step]
                 n += len(part)
+                del part, data
+            del band                         # before the next band is made
         if n != H:
             raise ValueError(f"bands: {n} rows for a PNG of {H}")
 
