@@ -337,6 +337,8 @@ def _py_in_poly(px, py, K):
 def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, it, status):
     """Invert f at the pixel centres of rows r0:r1, columns c0:c1 of an H x W image.
 
+    ``fwd`` is the map's :class:`DeformCage`, ``bwd`` the backward map's (the
+    starts), ``opts`` :class:`NewtonOptions`, ``KQ`` the Klein images of Q;
     ``box`` is ``(xmin, xmax, ymin, ymax)`` of a box containing Q (pixels
     outside it are outside Q).  Pixels outside the disk or Q get status OUTSIDE; the others are
     solved by :func:`_py_solve`, the first pixel of a chain (and any pixel
