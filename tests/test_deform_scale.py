@@ -328,7 +328,8 @@ def test_tiled_warp_memory_is_bounded(tmp_path):
 def test_cli_tile(tmp_path):
     img = hb.checkerboard_image(200)
     np.save(tmp_path / "in.npy", img)
-    r = CliRunner().invoke(cli, ["deform", str(tmp_path / "in.npy"), "--tile", "64", "-o", str(tmp_path / "o.npy")])
+    r = CliRunner().invoke(cli, ["deform", str(tmp_path / "in.npy"), "--tile", "64", "--outside", "keep",
+                                 "-o", str(tmp_path / "o.npy")])
     assert r.exit_code == 0, r.output
     assert "tiles of 64" in r.output and "0 not invertible" in r.output
     np.testing.assert_array_equal(np.load(tmp_path / "o.npy"), hb.warp_image(img, P8, Q8))

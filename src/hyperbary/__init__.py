@@ -55,6 +55,7 @@ from .batch import parameterize_batch
 from .deform import (
     CageDeformation,
     InverseReport,
+    InverseStatus,
     NotInvertibleWarning,
     checkerboard_image,
     disk_from_pixels,
@@ -75,7 +76,7 @@ from .morph import (
 )
 from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
 from .data import blob_curve, glyph_curve, star_curve
-from .io import read_curve, read_points, write_curve, write_points
+from .io import read_curve, read_image, read_points, write_curve, write_points
 
 __version__ = "0.1.0"
 
@@ -97,7 +98,7 @@ __all__ = [
     "parameterization_quality", "parameterize", "parameterize_batch", "tutte_weights",
     "validated_disk_mesh",
     # deformation
-    "CageDeformation", "InverseReport", "NotInvertibleWarning", "disk_from_pixels",
+    "CageDeformation", "InverseReport", "InverseStatus", "NotInvertibleWarning", "disk_from_pixels",
     "interpolated_cages", "pixels_from_disk", "warp_image", "warp_image_to_file",
     # morphing and tilings
     "align_curves", "enclosing_cage", "intrinsic_description", "morph_curves", "resample_curve",
@@ -106,5 +107,5 @@ __all__ = [
     # built-in data
     "blob_curve", "checkerboard_image", "disk_surface", "example_cages", "glyph_curve", "star_curve",
     # files
-    "read_curve", "read_mesh", "read_points", "write_curve", "write_obj", "write_points",
+    "read_curve", "read_image", "read_mesh", "read_points", "write_curve", "write_obj", "write_points",
 ]

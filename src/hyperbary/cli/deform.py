@@ -11,48 +11,28 @@ import numpy as np
 from ..deform import (DEFORM_MODELS, OUTSIDE_CHOICES, NotInvertibleWarning, checkerboard_image, disk_from_pixels,
                       example_cages, interpolated_cages, pixels_from_disk, warp_image, warp_image_to_file)
 from ..geodesics import geodesic_polyline
+from ..io.images import read_image, write_png
 from ..plot import geodesic_edges, write_animation
-from ._common import CliError, check_output_path, kind_option, load_points
+from ._common import CliError, check_output_path, kind_option, load_points, refuse_ignored
 
 
 def _read_image(path):
-    """An image file as an array: gray / gray+alpha / RGB / RGBA, uint8 or 16-bit gray."""
-    from PIL import Image, UnidentifiedImageError
-
-    path = Path(path)
-    if not path.is_file():
-        raise CliError(f"IMAGE {path}: no such file")
+    """The IMAGE argument as an array (the library's one image reader), errors in one line."""
     try:
-        with Image.open(path) as im:
-            im.load()
-            mode = im.mode
-            if mode in ("1", "CMYK", "YCbCr", "LAB", "HSV"):
-                im = im.convert("RGB")
-            elif mode == "P":
-                im = im.convert("RGBA" if "transparency" in im.info else "RGB")
-            elif mode == "PA":
-                im = im.convert("RGBA")
-            elif mode.startswith("I;16"):
-                return np.array(im).astype(np.uint16)
-            elif mode == "I":
-                a = np.array(im)
-                if a.min() < 0 or a.max() > 65535:
-                    raise CliError(f"IMAGE {path}: 32-bit integer pixels outside 0..65535 are not supported")
-                return a.astype(np.uint16)
-            return np.array(im)
-    except UnidentifiedImageError:
-        raise CliError(f"IMAGE {path}: not an image Pillow can read") from None
+        return read_image(path, mmap=False, name="IMAGE")
+    except ValueError as exc:
+        raise CliError(str(exc).splitlines()[0]) from None
 
 
 def _write_image(path, arr):
+    """PNG through the library's writer (8 or 16 bits, 1-4 channels); other formats through Pillow."""
+    if Path(path).suffix.lower() == ".png":
+        return write_png(path, [arr], arr.shape, arr.dtype)
     from PIL import Image
 
-    if arr.dtype == np.uint16 and arr.ndim == 3:
-        raise CliError(f"output {path}: Pillow cannot write 16-bit images with several channels; "
-                       f"use --outside keep for a 16-bit gray image")
-    if arr.ndim == 3 and arr.shape[2] == 1:
-        arr = arr[:, :, 0]
-    Image.fromarray(arr).save(path)
+    if arr.dtype != np.uint8:
+        raise CliError(f"output {path}: only PNG holds {arr.dtype} pixels; write a .png")
+    Image.fromarray(arr[:, :, 0] if arr.ndim == 3 and arr.shape[2] == 1 else arr).save(path)
     return path
 
 
@@ -157,6 +137,7 @@ def deform(image, source, target, kind, model, outside, cages, size, output, gif
         raise CliError("--gif and -o name the same file")
     if (source is None) != (target is None):
         raise CliError("give both --source and --target, or neither (for the built-in cages)")
+    refuse_ignored(tile is not None, "cages", "with --tile (tiles are written as they are warped)")
     if tile is not None:
         return _deform_tiled(image, source, target, kind, model, outside, size, out, gif, tile)
     img = _read_image(image) if image else checkerboard_image(size)
