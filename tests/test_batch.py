@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 
-from hyperbary.batch import SUMMARY_FIELDS, _output_names, mesh_paths, parameterize_batch, summary_table
-from hyperbary.meshio import read_mesh
+from hyperbary.io.meshes import read_mesh
+from hyperbary.param.batch import SUMMARY_FIELDS, mesh_paths, output_names, parameterize_batch, summary_table
 from hyperbary.param import parameterization_quality, parameterize
 
 GOOD = ["bump-domain.obj", "lilium.obj"]
@@ -109,13 +109,13 @@ def test_batch_refusals(folder, tmp_path, client):
     (folder / "lilium-hyperbolic.obj").write_text("v 0 0 0\n")
     with pytest.raises(ValueError, match="overwrite an input"):
         parameterize_batch(folder, folder, client=client)
-    assert _output_names([folder / "a.obj", folder / "a.off", folder / "b.ply"]) == ["a_obj", "a_off", "b"]
+    assert output_names([folder / "a.obj", folder / "a.off", folder / "b.ply"]) == ["a_obj", "a_off", "b"]
     assert [p.name for p in mesh_paths(folder)] == ["bump-domain.obj", "bunny.off", "lilium-hyperbolic.obj",
                                                     "lilium.obj"]
 
 
-def test_batch_starts_its_own_local_cluster(meshes_dir, tmp_path):
-    rows = parameterize_batch([meshes_dir / "lilium.obj"], tmp_path, n_workers=1)
+def test_batch_starts_its_own_local_cluster(data_dir, tmp_path):
+    rows = parameterize_batch([data_dir / "lilium.obj"], tmp_path, n_workers=1)
     assert rows[0]["status"] == "ok" and rows[0]["flipped"] == 0
     assert vt_lines(tmp_path / "lilium-hyperbolic.obj").shape == (rows[0]["vertices"], 2)
 

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 
-from hyperbary.meshio import read_mesh, validated_disk_mesh, write_obj
+from hyperbary.io.meshes import read_mesh, write_obj
+from hyperbary.mesh import validated_disk_mesh
 from hyperbary.models import convert, distance
 from hyperbary.param import (
     TutteSolver,
@@ -24,9 +25,9 @@ REAL = ["lilium.obj", "bump-domain.obj"]
 
 @pytest.fixture(scope="module")
 def real_meshes():
-    from tests.conftest import MESHES
+    from tests.conftest import TEST_DATA
 
-    return {name: read_mesh(MESHES / name) for name in REAL}
+    return {name: read_mesh(TEST_DATA / name) for name in REAL}
 
 
 def flat_disk(rng, n=600, jitter=0.25):
@@ -283,9 +284,9 @@ def test_solver_reproduces_the_known_klein_embedding(rng, weights):
     A = np.array([[0.7, 0.2], [-0.1, 0.5]])
     b = np.array([0.05, -0.1])
     K = V[:, :2] @ A.T + b
-    lu = solver._lu
+    lu = solver.linear_solver
     UV2 = solver.solve(convert(K[loop], "klein", "poincare"))
-    assert solver._lu is lu
+    assert solver.linear_solver is lu
     assert np.allclose(convert(UV2, "poincare", "klein"), K, atol=1e-13)
     assert np.array_equal(UV2[mesh.loop], convert(K[loop], "klein", "poincare"))
 
@@ -316,10 +317,10 @@ def test_parameterize_matches_solver_and_circle_and_square_reuse(real_meshes):
 # Quality
 
 def test_hyperbolic_areas_and_flips(rng):
-    from hyperbary.param import _signed_hyperbolic_areas
+    from hyperbary.param.quality import signed_hyperbolic_areas
 
     U = rng.uniform(-0.6, 0.6, size=(50, 3, 2))
-    A = _signed_hyperbolic_areas(U)
+    A = signed_hyperbolic_areas(U)
     ref = hyperbolic_triangle_area(U[:, 0], U[:, 1], U[:, 2])
     K = convert(U, "poincare", "klein")                   # geodesic triangles are straight there
     d = K[:, 1] - K[:, 0]
@@ -574,7 +575,7 @@ def test_optional_solvers_on_the_paper_system(real_meshes, solver):
 
 
 def test_auto_solver_and_the_scipy_path_without_optional_solvers(monkeypatch, rng):
-    import hyperbary.param as param
+    import hyperbary.param.solvers as param
 
     V, F = disk_surface(400)
     assert "superlu" in param.available_solvers()
@@ -583,7 +584,7 @@ def test_auto_solver_and_the_scipy_path_without_optional_solvers(monkeypatch, rn
     big = "pardiso" if "pardiso" in param.available_solvers() else "superlu"
     assert TutteSolver(V, F).solver == big
     # as if neither pypardiso nor pyamg were installed
-    monkeypatch.setattr(param, "_solver_works", lambda name: False)
+    monkeypatch.setattr(param, "solver_installed", lambda name: False)
     assert param.available_solvers() == ("superlu",)
     solver = TutteSolver(V, F)
     assert solver.solver == "superlu"
@@ -598,23 +599,23 @@ def test_auto_solver_and_the_scipy_path_without_optional_solvers(monkeypatch, rn
 def test_a_failed_solve_raises_instead_of_returning_garbage(monkeypatch):
     V, F = disk_surface(400)
     solver = TutteSolver(V, F, solver="superlu")
-    good = solver._lu.solve
-    monkeypatch.setattr(solver._lu, "solve", lambda b, x0=None: 1.01 * good(b))
+    good = solver.linear_solver.solve
+    monkeypatch.setattr(solver.linear_solver, "solve", lambda b, x0=None: 1.01 * good(b))
     with pytest.raises(RuntimeError, match="failed its check"):
         solver.solve("circle")
 
 
 def test_amg_non_convergence_is_an_error_and_warm_start(monkeypatch):
     _need("amg")
-    import hyperbary.param as param
+    import hyperbary.param.solvers as param
 
     V, F = disk_surface(2000)
     solver = TutteSolver(V, F, solver="amg")
     UV = solver.solve("circle")
-    first = list(solver._lu.iterations)
+    first = list(solver.linear_solver.iterations)
     assert all(0 < k < 40 for k in first)
     UV2 = solver.solve("circle")                              # warm start from the last solution
-    assert max(solver._lu.iterations) < min(first) and np.abs(UV2 - UV).max() < 1e-10
+    assert max(solver.linear_solver.iterations) < min(first) and np.abs(UV2 - UV).max() < 1e-10
     monkeypatch.setattr(param, "PARAM_ITER_MAXITER", 1)
     with pytest.raises(RuntimeError, match="not converged"):
         TutteSolver(V, F, solver="amg").solve("square")
@@ -631,14 +632,14 @@ def test_solver_from_checked_mesh_and_weights_attribute(rng):
         TutteSolver.from_mesh((V, F))
 
 
-def test_cli_param_solver_option_and_folder(meshes_dir, tmp_path):
+def test_cli_param_solver_option_and_folder(data_dir, tmp_path):
     from click.testing import CliRunner
 
     from hyperbary.cli import cli
 
     runner = CliRunner()
-    res = runner.invoke(cli, ["param", str(meshes_dir / "lilium.obj"), "--solver", "superlu",
+    res = runner.invoke(cli, ["param", str(data_dir / "lilium.obj"), "--solver", "superlu",
                               "-o", str(tmp_path / "l.obj")])
     assert res.exit_code == 0 and "flipped triangles    0" in res.output
-    res = runner.invoke(cli, ["param", str(meshes_dir), "-o", str(tmp_path / "x.obj")])
+    res = runner.invoke(cli, ["param", str(data_dir), "-o", str(tmp_path / "x.obj")])
     assert res.exit_code == 2 and "param-batch" in res.output

@@ -45,8 +45,9 @@ from .param import (
     parameterize,
     tutte_weights,
 )
-from .meshio import read_mesh, validated_disk_mesh, write_obj
-from .batch import parameterize_batch
+from .mesh import validated_disk_mesh
+from .io.meshes import read_mesh, write_obj
+from .param import parameterize_batch
 # [param-exports]
 # [deform-exports]
 from .deform import (

@@ -72,6 +72,18 @@ PARAM_ITER_MAXITER = 300
 #: residual above this raises instead of returning a wrong layout.
 PARAM_RESIDUAL_TOL = 1e-10
 
+#: ``method="poincare"`` accepts weight rows summing to at most 1 + this
+#: (condition (18) of the paper, up to the rounding of the row sums).
+PARAM_ROW_SUM_TOL = 1e-12
+
+#: A boundary polygon (in Klein coordinates) winds once counterclockwise when
+#: its total turning is within this of 2 pi.
+PARAM_WINDING_TOL = 1e-6
+
+#: ``solver="auto"`` takes PARDISO from this many interior vertices on; below,
+#: its fixed costs (threads, METIS) make SciPy's SuperLU as fast or faster.
+PARAM_AUTO_PARDISO_MIN_INTERIOR = 150_000
+
 # morphing / tiling
 #: The intrinsic morph closes each frame by Gauss-Newton steps on the edge
 #: lengths; it stops when the walk ends within this hyperbolic distance of

@@ -1,0 +1,394 @@
+"""Hyperbolic parameterization of a folder of meshes, as a batch on a Dask
+cluster.
+
+Every mesh is one task: read, check, lay out in the Poincare disk
+(:class:`hyperbary.param.TutteSolver`), measure
+(:func:`hyperbary.param.parameterization_quality`), write
+``OUTDIR/STEM-hyperbolic.obj`` (positions and ``vt``) and, if asked, the two
+pictures.  A mesh that fails (not a disk, unreadable, ...) gives a summary row
+with its error and does not stop the others.  The summary is written as
+``OUTDIR/summary.csv`` and ``OUTDIR/summary.json``.
+
+The tasks run on a ``dask.distributed`` cluster: the one of a given
+``Client`` or scheduler address (its workers must have hyperbary installed
+and see the same file system as the caller, since they read the meshes and
+write the results themselves), or else a ``LocalCluster`` started for the
+batch and closed after it.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from .._tolerances import PARAM_MAX_RADIUS, PARAM_T_RANGE
+from .._validate import check_choice, check_int, check_real
+from ..io.meshes import MESH_SUFFIXES, read_mesh, write_obj
+from ..mesh import DiskMesh, checked_vertices, mesh_topology
+from .boundary import BOUNDARY_KINDS, DEFAULT_RADIUS
+from .quality import quality_of
+from .solvers import SOLVERS
+from .tutte import METHODS, TutteSolver
+from .weights import WEIGHT_KINDS
+
+__all__ = ["MESH_JOBS", "SUMMARY_FIELDS", "check_batch_options", "disk_job", "mesh_kind", "mesh_paths",
+           "output_names", "parameterize_batch", "summary_table"]
+
+#: Columns of the summary rows, in order.
+SUMMARY_FIELDS = ("mesh", "vertices", "faces", "boundary_vertices", "flipped", "degenerate",
+                  "area_distortion_median", "conformal_distortion_median", "seconds", "solver",
+                  "status", "error", "output")
+
+
+def mesh_paths(folder):
+    """The mesh files (OBJ, OFF, PLY, STL) directly in ``folder``, sorted by name.
+
+    Parameters
+    ----------
+    folder : str or path-like
+
+    Returns
+    -------
+    list of pathlib.Path
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> d = tempfile.mkdtemp()
+    >>> for name in ("b.off", "a.obj", "notes.txt"):
+    ...     _ = open(os.path.join(d, name), "w").write("")
+    >>> [p.name for p in mesh_paths(d)]
+    ['a.obj', 'b.off']
+    """
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ValueError(f"folder {folder} is not a directory")
+    return sorted((p for p in folder.iterdir() if p.suffix.lower() in MESH_SUFFIXES and p.is_file()),
+                  key=lambda p: p.name)
+
+
+def output_names(paths):
+    """One output stem per input: STEM, or STEM_SUFFIX where two inputs share a stem.
+
+    Parameters
+    ----------
+    paths : sequence of pathlib.Path
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> output_names([Path("a.obj"), Path("a.off"), Path("b.ply")])
+    ['a_obj', 'a_off', 'b']
+    """
+    stems = [p.stem for p in paths]
+    dup = {s for s in stems if stems.count(s) > 1}
+    return [f"{p.stem}_{p.suffix[1:].lower()}" if p.stem in dup else p.stem for p in paths]
+
+
+def disk_job(V, topology, options, report=lambda **fields: None):
+    """Lay out one disk-like mesh: the job of :data:`MESH_JOBS` ``["disk"]``.
+
+    Parameters
+    ----------
+    V : ndarray, shape (n, 3), float64
+        Checked vertices.
+    topology : hyperbary.mesh.MeshTopology
+        Of the mesh's faces (refused unless a disk, with the reason).
+    options : dict
+        From :func:`check_batch_options`.
+    report : callable, optional
+        Called as ``report(vertices=..., faces=..., boundary_vertices=...)``
+        once the mesh is checked and ``report(solver=...)`` once the solver
+        is chosen, so that the summary row has them even if a later step
+        fails.
+
+    Returns
+    -------
+    mesh : hyperbary.mesh.DiskMesh
+    UV : ndarray, shape (n, 2)
+        Poincare coordinates (NaN rows for unreferenced vertices).
+    quality : hyperbary.param.ParameterizationQuality
+    solver : str
+        The linear solver used.
+
+    Examples
+    --------
+    >>> from hyperbary.mesh import mesh_topology
+    >>> from hyperbary.param import disk_surface
+    >>> V, F = disk_surface(100)
+    >>> mesh, UV, q, solver = disk_job(V, mesh_topology(F, len(V)), check_batch_options())
+    >>> q.flipped, solver
+    (0, 'superlu')
+    """
+    dm = DiskMesh.from_topology(V, topology)
+    report(vertices=int(dm.n), faces=int(len(dm.F)), boundary_vertices=int(len(dm.loop)))
+    solver = TutteSolver.from_mesh(dm, weights=options["weights"], method=options["method"],
+                                   t=options["t"], solver=options["solver"])
+    report(solver=solver.solver)
+    UV = solver.solve(options["boundary"], options["radius"], options["sides"])
+    q = quality_of(dm, UV, options["boundary"], options["radius"], options["sides"])
+    return dm, UV, q, solver.solver
+
+
+#: The job of each kind of mesh (:func:`mesh_kind`), called as
+#: ``job(V, topology, options, report)`` and returning ``(mesh, UV, quality, solver)``
+#: like :func:`disk_job`.  A kind without a job of its own goes to
+#: ``"disk"``, which refuses it with the reason.
+MESH_JOBS = {"disk": disk_job}
+
+
+def mesh_kind(topology):
+    """``"disk"`` for a topological disk, else ``"surface"`` for a connected,
+    oriented manifold (closed or with several boundary loops), else
+    ``"other"``.
+
+    Parameters
+    ----------
+    topology : hyperbary.mesh.MeshTopology
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from hyperbary.mesh import mesh_topology
+    >>> mesh_kind(mesh_topology([[0, 1, 2], [0, 2, 3]]))
+    'disk'
+    >>> mesh_kind(mesh_topology([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]))
+    'surface'
+    """
+    if topology.is_disk:
+        return "disk"
+    if topology.is_manifold and topology.is_oriented and topology.n_components == 1:
+        return "surface"
+    return "other"
+
+
+def _param_one(path, obj_path, png_base, options):
+    """Parameterize one mesh; never raises: failures become the row's error."""
+    t0 = time.perf_counter()
+    row = dict.fromkeys(SUMMARY_FIELDS)
+    row.update(mesh=Path(path).name, status="error", error="", output="")
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", UserWarning)
+            V, F = read_mesh(path)
+            V = checked_vertices(V)
+            topology = mesh_topology(F, len(V))
+            job = MESH_JOBS.get(mesh_kind(topology), MESH_JOBS["disk"])
+            dm, UV, q, _ = job(V, topology, options, row.update)
+            outputs = [write_obj(obj_path, V, dm.F, UV)]
+            if png_base is not None:
+                from ..render import parameterization_figures
+
+                base = Path(png_base)
+                title = f"{row['mesh']}: {options['boundary']}, {options['method']}, {options['weights']}"
+                outputs += parameterization_figures(dm.V, dm.F, UV, base.with_name(base.name + ".png"),
+                                                    base.with_name(base.name + "-surface.png"),
+                                                    boundary=dm.loop, title=title)
+        row.update(flipped=q.flipped, degenerate=q.degenerate,
+                   area_distortion_median=q.area_distortion[1],
+                   conformal_distortion_median=q.conformal_distortion[1],
+                   status="ok", output=";".join(str(p) for p in outputs),
+                   error="; ".join(sorted({f"warning: {w.message}" for w in caught})))
+    except Exception as exc:  # a failed mesh is reported in its row, whatever the cause
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        row["error"] = f"{type(exc).__name__}: {msg}" if msg else type(exc).__name__
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def check_batch_options(boundary="circle", radius=DEFAULT_RADIUS, sides=None, method="klein",
+                        weights="mean_value", t=1e-3, solver="auto"):
+    """The options of :func:`parameterize_batch`, checked before any task
+    starts, as the dict the jobs of :data:`MESH_JOBS` take.
+
+    Examples
+    --------
+    >>> check_batch_options("polygon", sides=5)["sides"]
+    5
+    """
+    if isinstance(boundary, str):
+        check_choice(boundary, "boundary", BOUNDARY_KINDS)
+    else:
+        raise TypeError("boundary must be a name ('circle', 'square', 'polygon') in a batch; "
+                        f"got {type(boundary).__name__}")
+    if boundary == "polygon":
+        if sides is None:
+            raise ValueError("boundary='polygon' needs sides=k (an integer >= 3)")
+        sides = check_int(sides, "sides", minimum=3)
+    elif sides is not None and not (boundary == "square" and sides == 4):
+        raise ValueError(f"sides is only used with boundary='polygon'; got sides={sides!r}")
+    check_choice(method, "method", METHODS)
+    check_choice(weights, "weights", WEIGHT_KINDS)
+    check_choice(solver, "solver", SOLVERS)
+    radius = check_real(radius, "radius", lo=0.0, hi=PARAM_MAX_RADIUS, lo_open=True)
+    t = check_real(t, "t", lo=PARAM_T_RANGE[0], hi=PARAM_T_RANGE[1])
+    return dict(boundary=boundary, radius=radius, sides=sides, method=method, weights=weights, t=t,
+                solver=solver)
+
+
+def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="circle", radius=DEFAULT_RADIUS,
+                       sides=None, method="klein", weights="mean_value", t=1e-3, solver="auto", png=False,
+                       n_workers=None):
+    """Parameterize many meshes on a Dask cluster, one task per mesh.
+
+    Parameters
+    ----------
+    paths : str, path-like, or sequence of them
+        Mesh files, or one folder (its meshes: :func:`mesh_paths`).
+    outdir : str or path-like
+        Where ``STEM-hyperbolic.obj`` (``STEM_SUFFIX-...`` where two inputs
+        share a stem), the optional ``STEM-hyperbolic.png`` and
+        ``STEM-hyperbolic-surface.png``, and ``summary.csv`` /
+        ``summary.json`` are written (created if missing).
+    client : distributed.Client, optional
+        Run on this client's cluster.
+    scheduler : str, optional
+        Or connect to this scheduler address (e.g. ``"tcp://host:8786"``).
+        With neither, a ``LocalCluster`` (``n_workers`` processes, one
+        thread each) is started and closed afterwards.
+    boundary, radius, sides, method, weights, t, solver
+        As in :func:`hyperbary.param.parameterize` (``boundary`` by name).
+    png : bool
+        Also draw the two pictures of each mesh.
+    n_workers : int, optional
+        Workers of the LocalCluster (default: ``min(cpus, meshes)``).
+
+    Returns
+    -------
+    list of dict
+        One row per mesh, in the order of ``paths``, with the keys
+        :data:`SUMMARY_FIELDS`; ``status`` is ``"ok"`` or ``"error"``
+        (then ``error`` says why and the quality fields are None; for an
+        ``"ok"`` row it lists the warnings, if any).  ``seconds`` is the
+        task's time on its worker (read to write).
+
+    Notes
+    -----
+    With the default ``LocalCluster`` the workers are processes: a script
+    that calls this needs the usual ``if __name__ == "__main__":`` guard.
+
+    Examples
+    --------
+    >>> import tempfile, os
+    >>> from hyperbary.io.meshes import write_obj
+    >>> from hyperbary.param import disk_surface
+    >>> d = tempfile.mkdtemp()
+    >>> _ = write_obj(os.path.join(d, "cup.obj"), *disk_surface(200))
+    >>> _ = open(os.path.join(d, "bad.off"), "w").write("OFF\\n3 1 0\\n0 0 0\\n1 0 0\\n0 1 0\\n3 0 1 1\\n")
+    >>> from distributed import Client, LocalCluster
+    >>> with LocalCluster(n_workers=1, processes=False, dashboard_address=":0") as cluster, \\
+    ...         Client(cluster) as client:
+    ...     rows = parameterize_batch(d, os.path.join(d, "out"), client=client)
+    >>> [(r["mesh"], r["status"], r["flipped"]) for r in rows]
+    [('bad.off', 'error', None), ('cup.obj', 'ok', 0)]
+    """
+    if isinstance(paths, (str, Path)):
+        p = Path(paths)
+        paths = mesh_paths(p) if p.is_dir() else [p]
+    paths = [Path(p) for p in paths]
+    if not paths:
+        raise ValueError("paths: no mesh files (OBJ, OFF, PLY, STL) to parameterize")
+    options = check_batch_options(boundary, radius, sides, method, weights, t, solver)
+    if client is not None and scheduler is not None:
+        raise ValueError("give client or scheduler, not both")
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    inputs = {p.resolve() for p in paths if p.exists()}
+    jobs = []
+    for p, stem in zip(paths, output_names(paths)):
+        obj = outdir / f"{stem}-hyperbolic.obj"
+        png_base = outdir / f"{stem}-hyperbolic" if png else None
+        targets = [obj] + ([png_base.with_name(png_base.name + s) for s in (".png", "-surface.png")] if png else [])
+        if any(q.resolve() in inputs for q in targets):
+            raise ValueError(f"outdir {outdir}: output {obj.name} would overwrite an input file")
+        jobs.append((str(p.absolute()), str(obj.absolute()), None if png_base is None else str(png_base.absolute())))
+
+    from distributed import Client, LocalCluster
+
+    cluster = own_client = None
+    try:
+        if client is None:
+            if scheduler is not None:
+                client = own_client = Client(scheduler)
+            else:
+                import os
+
+                workers = n_workers or max(1, min(os.cpu_count() or 1, len(jobs)))
+                cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                       dashboard_address=":0")
+                client = own_client = Client(cluster)
+        futures = [client.submit(_param_one, *job, options, pure=False) for job in jobs]
+        rows = []
+        for (path, _, _), fut in zip(jobs, futures):
+            try:
+                rows.append(fut.result())
+            except Exception as exc:  # the task itself died (worker lost, ...)
+                row = dict.fromkeys(SUMMARY_FIELDS)
+                row.update(mesh=Path(path).name, status="error", output="",
+                           error=f"{type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''}")
+                rows.append(row)
+    finally:
+        if own_client is not None:
+            own_client.close()
+        if cluster is not None:
+            cluster.close()
+    _write_summary(outdir, rows)
+    return rows
+
+
+def _write_summary(outdir, rows):
+    with open(outdir / "summary.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    clean = [{k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in r.items()} for r in rows]
+    (outdir / "summary.json").write_text(json.dumps(clean, indent=1) + "\n")
+
+
+def summary_table(rows):
+    """The summary rows of :func:`parameterize_batch` as a printable table.
+
+    Parameters
+    ----------
+    rows : list of dict
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> print(summary_table([dict(mesh="a.obj", vertices=10, faces=12, flipped=0,
+    ...       area_distortion_median=1.5, conformal_distortion_median=1.1, seconds=0.2,
+    ...       status="ok", error="")]))
+    mesh   vertices  faces  flipped  area med  conf med  time s  status
+    a.obj        10     12        0       1.5       1.1    0.20  ok
+    """
+    def fmt(v, spec):
+        return "-" if v is None else format(v, spec)
+
+    head = ["mesh", "vertices", "faces", "flipped", "area med", "conf med", "time s", "status"]
+    body = []
+    for r in rows:
+        status = r["status"] if r["status"] == "ok" else f"{r['status']}: {r.get('error') or ''}"
+        body.append([str(r["mesh"]), fmt(r.get("vertices"), "d"), fmt(r.get("faces"), "d"),
+                     fmt(r.get("flipped"), "d"), fmt(r.get("area_distortion_median"), ".4g"),
+                     fmt(r.get("conformal_distortion_median"), ".4g"), fmt(r.get("seconds"), ".2f"), status])
+    width = [max(len(x) for x in col) for col in zip(head, *body)]
+    lines = []
+    for cells in [head] + body:
+        parts = [cells[0].ljust(width[0])] + [c.rjust(w) for c, w in zip(cells[1:-1], width[1:-1])] + [cells[-1]]
+        lines.append("  ".join(parts).rstrip())
+    return "\n".join(lines)

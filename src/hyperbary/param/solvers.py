@@ -1,0 +1,273 @@
+"""Linear solvers of the Tutte system, behind one interface.
+
+Every backend is a :class:`LinearSolver`: ``factor(M)`` once, then
+``solve(b, x0=None)`` for any number of right-hand sides (``x0``: a warm
+start, used by the iterative ones).  :data:`LINEAR_SOLVERS` maps the names of
+:data:`SOLVERS` to the classes; :func:`resolve_solver` turns ``"auto"`` into
+one of them once the size of the system is known.
+"""
+
+from __future__ import annotations
+
+import functools
+import weakref
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .._tolerances import PARAM_AUTO_PARDISO_MIN_INTERIOR, PARAM_ITER_MAXITER, PARAM_ITER_RTOL
+from .._validate import check_choice
+
+__all__ = [
+    "AMGSolver",
+    "AUTO_PARDISO_MIN_INTERIOR",
+    "LINEAR_SOLVERS",
+    "LinearSolver",
+    "PardisoSolver",
+    "SOLVERS",
+    "SuperLUSolver",
+    "available_solvers",
+    "linear_solver",
+    "resolve_solver",
+    "solver_installed",
+]
+
+#: Linear solvers of :class:`hyperbary.param.TutteSolver` (see :func:`available_solvers`).
+SOLVERS = ("auto", "superlu", "pardiso", "amg")
+
+#: ``solver="auto"`` takes PARDISO from this many interior vertices on (read
+#: at each call, so that it can be changed).
+AUTO_PARDISO_MIN_INTERIOR = PARAM_AUTO_PARDISO_MIN_INTERIOR
+
+
+class LinearSolver:
+    """A sparse linear solver: ``factor(M)`` once, ``solve(b)`` many times.
+
+    Subclasses set :attr:`name` and implement :meth:`factor` and
+    :meth:`solve`; :meth:`available` says whether their library is there.
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp
+    >>> M = sp.csr_matrix([[2.0, -1.0], [-1.0, 2.0]])
+    >>> x = SuperLUSolver().factor(M).solve(np.array([[1.0], [1.0]]))
+    >>> x.ravel().tolist()
+    [1.0, 1.0]
+    """
+
+    #: The name in :data:`SOLVERS`.
+    name = ""
+
+    @classmethod
+    def available(cls):
+        """True if the backend's library is installed and works."""
+        return True
+
+    def factor(self, M):
+        """Factor (or precondition) the square sparse matrix ``M``; returns ``self``."""
+        raise NotImplementedError
+
+    def solve(self, b, x0=None):
+        """Solutions ``X`` (k, c) of ``M X = b`` for ``b`` (k, c); ``x0``: a guess of the same shape."""
+        raise NotImplementedError
+
+    def __call__(self, b, x0=None):
+        return self.solve(b, x0)
+
+
+class SuperLUSolver(LinearSolver):
+    """SciPy's SuperLU (always available).  The Tutte matrix is an M-matrix
+    for positive weights: no pivoting is needed."""
+
+    name = "superlu"
+
+    def factor(self, M):
+        self._lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                             options={"SymmetricMode": True})
+        return self
+
+    def solve(self, b, x0=None):
+        return self._lu.solve(b)
+
+
+class PardisoSolver(LinearSolver):
+    """Intel MKL PARDISO through ``pypardiso`` (optional: ``hyperbary[solvers]``):
+    nested-dissection ordering and a multithreaded factorization."""
+
+    name = "pardiso"
+
+    @classmethod
+    def available(cls):
+        return _works("pardiso")
+
+    def factor(self, M):
+        import pypardiso
+
+        _works("pardiso")                                    # locates MKL once
+        s = pypardiso.PyPardisoSolver(mtype=11)             # real, nonsymmetric
+        # our own parameters (iparm(1) = 1): METIS ordering, pivot perturbation
+        # 1e-13, scaling and matching on, and iterative refinement only where a
+        # pivot was perturbed (never, for an M-matrix)
+        for k, v in {1: 1, 2: 2, 8: 0, 10: 13, 11: 1, 13: 1}.items():
+            s.iparm[k - 1] = v
+        self._A = M.tocsr()
+        self._A.sort_indices()
+        s.factorize(self._A)
+        self._s = s
+        weakref.finalize(self, s.free_memory, True)          # MKL's memory is not Python's
+        return self
+
+    def solve(self, b, x0=None):
+        return np.ascontiguousarray(self._s.solve(self._A, np.asfortranarray(b)))
+
+
+class AMGSolver(LinearSolver):
+    """Classical (Ruge-Stuben) algebraic multigrid from ``pyamg`` (optional:
+    ``hyperbary[solvers]``) as the preconditioner of BiCGSTAB, one column at a
+    time, to the relative residual ``PARAM_ITER_RTOL``; warm-started from
+    ``x0`` when given.  Not converging raises RuntimeError.
+
+    Attributes
+    ----------
+    iterations : list of int
+        BiCGSTAB iterations of each column in the last solve.
+    """
+
+    name = "amg"
+
+    @classmethod
+    def available(cls):
+        return _works("amg")
+
+    def factor(self, M):
+        import pyamg
+
+        self._M = M.tocsr()
+        ml = pyamg.ruge_stuben_solver(self._M, coarse_solver="splu")
+        self._P = ml.aspreconditioner(cycle="V")
+        self.iterations = []
+        return self
+
+    def solve(self, b, x0=None):
+        X = np.empty_like(b)
+        its = []
+        for k in range(b.shape[1]):                          # the columns (x and y), not the points
+            count = [0]
+
+            def tick(_xk, count=count):
+                count[0] += 1
+
+            guess = None if x0 is None else x0[:, k]
+            x, info = spla.bicgstab(self._M, b[:, k], x0=guess, M=self._P, rtol=PARAM_ITER_RTOL,
+                                    atol=0.0, maxiter=PARAM_ITER_MAXITER, callback=tick)
+            if info != 0:
+                why = f"not converged after {PARAM_ITER_MAXITER} iterations" if info > 0 else "breakdown"
+                raise RuntimeError(f"the AMG-BiCGSTAB solve of the Tutte system failed ({why}) for column "
+                                   f"{k}; use solver='superlu' or 'pardiso' (negative weights?)")
+            X[:, k] = x
+            its.append(count[0])
+        self.iterations = its
+        return X
+
+
+#: The backends by name (every name of :data:`SOLVERS` but ``"auto"``).
+LINEAR_SOLVERS = {cls.name: cls for cls in (SuperLUSolver, PardisoSolver, AMGSolver)}
+
+
+@functools.lru_cache(maxsize=None)
+def _works(name):
+    try:
+        if name == "pardiso":
+            import os
+
+            import pypardiso
+
+            s = pypardiso.PyPardisoSolver()                 # finds MKL's runtime or raises
+            # pypardiso looks for libmkl_rt by a recursive glob of sys.prefix
+            # (over a second) on every PyPardisoSolver(); tell it where it is
+            # through its own variable, unless the user already did
+            os.environ.setdefault("PYPARDISO_MKL_RT", s.libmkl._name)
+        elif name == "amg":
+            import pyamg  # noqa: F401
+    except Exception:  # ImportError, OSError of a broken MKL, ...
+        return False
+    return True
+
+
+def solver_installed(name):
+    """True if the backend ``name`` (of :data:`LINEAR_SOLVERS`) works here.
+
+    Examples
+    --------
+    >>> solver_installed("superlu")
+    True
+    """
+    return LINEAR_SOLVERS[name].available()
+
+
+def available_solvers():
+    """The linear solvers of the Tutte system that work here, best first.
+
+    ``"pardiso"`` (MKL PARDISO, from the optional ``pypardiso``) and
+    ``"amg"`` (algebraic multigrid + BiCGSTAB, from the optional ``pyamg``)
+    are detected; ``"superlu"`` (SciPy) is always there.  ``solver="auto"``
+    takes PARDISO for systems of at least ``AUTO_PARDISO_MIN_INTERIOR``
+    interior vertices when it is installed, else SuperLU.
+
+    Returns
+    -------
+    tuple of str
+
+    Examples
+    --------
+    >>> "superlu" in available_solvers()
+    True
+    """
+    return tuple(name for name in ("pardiso", "superlu", "amg") if name == "superlu" or solver_installed(name))
+
+
+def resolve_solver(solver, size=None):
+    """The backend's name for ``solver``; ``"auto"`` is resolved once
+    ``size`` (the number of interior vertices) is known.
+
+    Parameters
+    ----------
+    solver : {"auto", "superlu", "pardiso", "amg"}
+    size : int, optional
+
+    Returns
+    -------
+    str
+        ``"auto"`` only while ``size`` is None.
+
+    Raises
+    ------
+    ValueError
+        For an unknown name or a backend that is not installed.
+
+    Examples
+    --------
+    >>> resolve_solver("auto", 100)
+    'superlu'
+    """
+    check_choice(solver, "solver", SOLVERS)
+    if solver == "auto":
+        if size is None:
+            return "auto"
+        return "pardiso" if size >= AUTO_PARDISO_MIN_INTERIOR and solver_installed("pardiso") else "superlu"
+    if not solver_installed(solver):
+        raise ValueError(f"solver={solver!r} is not installed here (pip install 'hyperbary[solvers]'); "
+                         f"available: {', '.join(available_solvers())}")
+    return solver
+
+
+def linear_solver(name, M):
+    """The backend ``name`` (resolved: not ``"auto"``) with ``M`` factored.
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp
+    >>> linear_solver("superlu", sp.identity(3, format="csr")).name
+    'superlu'
+    """
+    return LINEAR_SOLVERS[name]().factor(M)
