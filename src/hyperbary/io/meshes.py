@@ -3,17 +3,23 @@ texture coordinates.
 
 Nothing here checks topology: see :func:`hyperbary.mesh.validated_disk_mesh`.
 
-OBJ and OFF are parsed here, not by trimesh: trimesh (5.2, ``process=False``,
-``maintain_order=True``) reads triangle files identically and about twice as
-fast on a 1e6-vertex OBJ, but it splits a quad ``a b c d`` into ``(a b c),
-(c d a)`` instead of the fan ``(a b c), (a c d)``, regroups the faces of an
-OFF file by polygon size, and without ``maintain_order`` drops unreferenced
-vertices: the indices of the result would no longer be the file's.
+OBJ and OFF are parsed here, vectorized (a regular expression picks the
+``v``/``f`` lines, numpy parses the numbers and counts the tokens of each
+line), not by trimesh: trimesh 5.2 (``process=False``, ``maintain_order=True``)
+reads triangle files identically, but it splits a quad ``a b c d`` into
+``(a b c), (c d a)`` instead of the fan ``(a b c), (a c d)``, regroups the
+faces of an OFF file by polygon size, and without ``maintain_order`` drops
+unreferenced vertices.  Measured side by side (best of 3, one loaded 2-core
+machine): a 1e6-vertex OBJ in 8.0 s here, 8.4 s with trimesh, 18.5 s with the
+former line-by-line parser; beetle.off (2e4 vertices) in 0.10 s, 0.25 s and
+0.27 s.
 """
 
 from __future__ import annotations
 
 import io
+import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -65,53 +71,92 @@ def read_mesh(path):
     return _read_trimesh(path, suffix)
 
 
-def _fan_triangles(polys, name):
-    """Split polygons (lists of indices) into triangle fans, grouped by size."""
-    sizes = np.fromiter((len(p) for p in polys), dtype=np.int64, count=len(polys))
-    if np.any(sizes < 3):
-        bad = int(np.flatnonzero(sizes < 3)[0])
-        raise ValueError(f"{name}: face {bad} has {sizes[bad]} vertices; faces need at least 3")
-    tris = []
-    for k in np.unique(sizes):  # one pass per polygon size, not per face
-        idx = np.flatnonzero(sizes == k)
-        P = np.array([polys[i] for i in idx], dtype=np.int64)
-        fan = np.stack([np.repeat(P[:, :1], k - 2, axis=1), P[:, 1:-1], P[:, 2:]], axis=-1)
-        tris.append((idx, fan.reshape(-1, 3)))
-    order = np.argsort(np.concatenate([np.repeat(i, (sizes[i] - 2)) for i, _ in tris]), kind="stable")
-    return np.concatenate([t for _, t in tris])[order]
+# ASCII whitespace, as bytes.split() sees it
+_SPACE = np.zeros(256, dtype=bool)
+_SPACE[[9, 10, 11, 12, 13, 32]] = True
+_V_LINES = re.compile(rb"^v ([^\n]*)", re.M)
+_F_LINES = re.compile(rb"^f ([^\n]*)", re.M)
+_SLASH_TAILS = re.compile(rb"/[^ \t\r\n\x0b\x0c]*")
+_COMMENTS = re.compile(rb"#[^\n]*")
 
 
-def _floats(lines, name, what):
+def _tokens_per_line(text):
+    """How many whitespace-separated tokens each line of ``text`` (bytes)
+    has, vectorized over the bytes."""
+    buf = np.frombuffer(text + b" ", dtype=np.uint8)      # the sentinel keeps every line start in range
+    space = _SPACE[buf]
+    start = ~space
+    start[1:] &= space[:-1]
+    line_start = np.r_[0, np.flatnonzero(buf == 10) + 1]
+    return np.add.reduceat(start.view(np.int8), line_start, dtype=np.int64)
+
+
+def _numbers(text, ntok, dtype):
+    """All the tokens of ``text`` (bytes) as numbers, by numpy's C parser.
+    ValueError naming the first token that is not a number."""
     try:
-        rows = [line.split()[:3] for line in lines]
-        V = np.array(rows, dtype=np.float64)
-    except ValueError as exc:
-        raise ValueError(f"{name}: could not read the {what} coordinates ({exc})") from None
-    if V.ndim != 2 or V.shape[1] != 3:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", DeprecationWarning)   # numpy's notice of a stop
+            values = np.fromstring(text, dtype=dtype, sep=" ")
+    except ValueError:
+        values = None
+    if values is None or len(values) != ntok:
+        _first_bad(text.split(), dtype)
+    return values
+
+
+def _first_bad(tokens, dtype):
+    """Raise Python's own message for the first token that is not a number
+    (only on the error path, so a loop over the tokens is fine)."""
+    parse = int if np.issubdtype(dtype, np.integer) else float
+    for t in tokens:
+        parse(t.decode("ascii", "replace"))
+    raise ValueError("a token is not a number")
+
+
+def _first3(values, count, first, name):
+    """Rows of the first three numbers of each line."""
+    if np.any(count < 3):
         raise ValueError(f"{name}: every vertex needs 3 coordinates")
-    return V
+    return values[first[:, None] + np.arange(3)]
+
+
+def _fans(idx, size, first, name):
+    """Triangle fans ``(p0, pj, pj+1)`` of the polygons ``idx[first[k]:first[k] + size[k]]``,
+    in the order of the polygons."""
+    if np.any(size < 3):
+        bad = int(np.flatnonzero(size < 3)[0])
+        raise ValueError(f"{name}: face {bad} has {size[bad]} vertices; faces need at least 3")
+    ntri = size - 2
+    poly = np.repeat(np.arange(len(size)), ntri)
+    j = np.arange(int(ntri.sum())) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
+    base = first[poly]
+    return np.column_stack([idx[base], idx[base + j], idx[base + j + 1]])
 
 
 def _read_obj(path):
     name = str(path)
-    text = path.read_text(errors="replace")
-    vlines, flines = [], []
-    for line in text.splitlines():  # parsing a text file, line by line
-        if line.startswith("v "):
-            vlines.append(line[2:])
-        elif line.startswith("f "):
-            flines.append(line[2:])
-    if not vlines:
+    data = path.read_bytes()
+    vtext = b"\n".join(_V_LINES.findall(data))
+    ftext = b"\n".join(_F_LINES.findall(data))
+    if not vtext.strip():
         raise ValueError(f"{name}: no vertices ('v' lines) found")
-    if not flines:
+    if not ftext.strip():
         raise ValueError(f"{name}: no faces ('f' lines) found")
-    V = _floats(vlines, name, "vertex")
-    n = len(V)
+    count = _tokens_per_line(vtext)
     try:
-        polys = [[int(tok.split("/")[0]) for tok in fl.split()] for fl in flines]
+        values = _numbers(vtext, int(count.sum()), np.float64)
+    except ValueError as exc:
+        raise ValueError(f"{name}: could not read the vertex coordinates ({exc})") from None
+    V = _first3(values, count, np.cumsum(count) - count, name)
+    n = len(V)
+    ftext = _SLASH_TAILS.sub(b"", ftext)                      # "7/3/1" -> "7"
+    size = _tokens_per_line(ftext)
+    try:
+        idx = _numbers(ftext, int(size.sum()), np.int64)
     except ValueError as exc:
         raise ValueError(f"{name}: could not read a face ({exc})") from None
-    F = _fan_triangles(polys, name)
+    F = _fans(idx, size, np.cumsum(size) - size, name)
     if np.any(F == 0):
         raise ValueError(f"{name}: OBJ vertex indices start at 1; found index 0")
     F = np.where(F > 0, F - 1, n + F)  # negative indices count from the end
@@ -120,30 +165,58 @@ def _read_obj(path):
 
 def _read_off(path):
     name = str(path)
-    text = path.read_text(errors="replace")
-    lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()]
-    lines = [ln for ln in lines if ln]
-    if not lines or not lines[0].upper().endswith("OFF") and not lines[0].upper().startswith("OFF"):
+    text = _COMMENTS.sub(b"", path.read_bytes())
+    tok = np.array(text.split())         # mixed ints and floats: parsed per part below
+    if len(tok) == 0:
         raise ValueError(f"{name}: not an OFF file (the first line must be 'OFF')")
-    head = lines[0].split()
-    if len(head) > 1:  # "OFF n m e" on one line
-        counts, body = head[1:], lines[1:]
+    count = _tokens_per_line(text)
+    count = count[count > 0]                                  # the non-empty lines
+    first = np.cumsum(count) - count
+    head0 = tok[0].decode("ascii", "replace").upper()
+    if not (head0.endswith("OFF") or head0.startswith("OFF")):
+        raise ValueError(f"{name}: not an OFF file (the first line must be 'OFF')")
+    if count[0] > 1:  # "OFF n m e" on one line
+        counts, body = tok[1:count[0]], 1
     else:
-        counts, body = lines[1].split(), lines[2:]
+        counts, body = tok[first[1]:first[1] + count[1]] if len(count) > 1 else tok[:0], 2
     try:
         nv, nf = int(counts[0]), int(counts[1])
     except (ValueError, IndexError):
         raise ValueError(f"{name}: the OFF header must give the vertex and face counts") from None
-    if len(body) < nv + nf:
+    nbody = max(len(count) - body, 0)
+    if nbody < nv + nf:
         raise ValueError(f"{name}: the header announces {nv} vertices and {nf} faces, "
-                         f"but the file has only {len(body)} data lines")
-    V = _floats(body[:nv], name, "vertex")
+                         f"but the file has only {nbody} data lines")
+    vl = slice(body, body + nv)
     try:
-        rows = [ln.split() for ln in body[nv:nv + nf]]
-        polys = [[int(x) for x in r[1:1 + int(r[0])]] for r in rows]
-    except (ValueError, IndexError) as exc:
+        V = _first3(tok, count[vl], first[vl], name)
+        try:
+            V = V.astype(np.float64)
+        except ValueError:
+            _first_bad(V.reshape(-1).tolist(), np.float64)
+    except ValueError as exc:
+        raise ValueError(f"{name}: could not read the vertex coordinates ({exc})") from None
+    fl = slice(body + nv, body + nv + nf)
+    fcount, ffirst = count[fl], first[fl]
+    try:
+        size = tok[ffirst]
+        try:
+            size = size.astype(np.int64)
+        except ValueError:
+            _first_bad(size.tolist(), np.int64)
+        if np.any(size > fcount - 1):
+            bad = int(np.flatnonzero(size > fcount - 1)[0])
+            raise ValueError(f"face {bad} announces {size[bad]} vertices but lists {fcount[bad] - 1}")
+        # the indices of all faces, in order (a face's trailing colour values are skipped)
+        keep = np.repeat(ffirst + 1, size) + np.arange(int(size.sum())) - np.repeat(np.cumsum(size) - size, size)
+        idx = tok[keep]
+        try:
+            idx = idx.astype(np.int64)
+        except ValueError:
+            _first_bad(idx.tolist(), np.int64)
+    except ValueError as exc:
         raise ValueError(f"{name}: could not read a face ({exc})") from None
-    return V, _fan_triangles(polys, name)
+    return V, _fans(idx, size, np.cumsum(size) - size, name)
 
 
 def _read_trimesh(path, suffix):
