@@ -201,7 +201,7 @@ def _cycles_from_smallest(succ, nodes, labels):
     for _ in range(int(np.ceil(np.log2(max(len(nodes), 2))))):
         r = r + r[p]
         p = p[p]
-    ranked = nodes[np.lexsort((-r, lab))]                 # by cycle, then from the start on
+    ranked = nodes[np.lexsort((-r, lab))]                   # by cycle, then from the start on
     bounds = np.r_[0, np.cumsum(counts)]
     by_start = np.argsort(nodes[starts], kind="stable")
     return [ranked[bounds[k]:bounds[k + 1]] for k in by_start], counts[by_start]

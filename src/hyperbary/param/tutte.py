@@ -41,7 +41,7 @@ from ..models import from_disk, to_disk
 from .boundary import DEFAULT_RADIUS, loop_positions
 from .quality import quality_of
 from .solvers import linear_solver, resolve_solver
-from .weights import WEIGHT_KINDS, normalized_entries, weight_entries
+from .weights import WEIGHT_KINDS, matrix_entries, normalized_entries, weight_entries
 
 __all__ = ["METHODS", "TutteSolver", "parameterize"]
 
@@ -162,19 +162,7 @@ class TutteSolver:
             normalized = weights != "paper"
             self.kind = weights
         else:
-            if not sp.issparse(weights) and not isinstance(weights, np.ndarray):
-                raise TypeError("weights must be a kind name or an (n, n) sparse matrix; "
-                                f"got {type(weights).__name__}")
-            W = sp.coo_matrix(weights, dtype=np.float64)
-            if W.shape != (n, n):
-                raise ValueError(f"weights must have shape ({n}, {n}); got {W.shape}")
-            W.sum_duplicates()
-            if not np.all(np.isfinite(W.data)):
-                raise ValueError("weights contain NaN or infinite values")
-            interior = np.zeros(n, dtype=bool)
-            interior[mesh.interior] = True
-            keep = interior[W.row] & (W.row != W.col) & (W.data != 0.0)
-            i, j, w = W.row[keep].astype(np.int64), W.col[keep].astype(np.int64), W.data[keep]
+            i, j, w = matrix_entries(mesh, weights)
             normalized = False
             self.kind = "custom"
         if self.method == "klein":

@@ -10,7 +10,7 @@ from .._tolerances import PARAM_T_RANGE
 from .._validate import check_choice, check_real
 from ..mesh import next_half_edges, validated_disk_mesh
 
-__all__ = ["WEIGHT_KINDS", "normalized_entries", "tutte_weights", "weight_entries"]
+__all__ = ["WEIGHT_KINDS", "matrix_entries", "normalized_entries", "tutte_weights", "weight_entries"]
 
 #: Weight families of :func:`tutte_weights`.
 WEIGHT_KINDS = ("paper", "mean_value", "uniform", "cotan")
@@ -201,3 +201,42 @@ def normalized_entries(n, i, w):
 def _weights(mesh, kind, t):
     i, j, w = weight_entries(mesh, kind, t)
     return sp.csr_matrix((w, (i, j)), shape=(mesh.n, mesh.n))
+
+
+def matrix_entries(mesh, weights):
+    """A weight matrix of one's own as entries ``(i, j, w)``: the nonzero
+    off-diagonal entries of the interior vertices' rows (not normalized).
+
+    Parameters
+    ----------
+    mesh : hyperbary.mesh.DiskMesh
+    weights : scipy sparse matrix or ndarray, shape (n, n)
+
+    Returns
+    -------
+    i, j : ndarray, shape (k,), int64
+    w : ndarray, shape (k,), float64
+
+    Examples
+    --------
+    >>> from hyperbary.mesh import validated_disk_mesh
+    >>> from hyperbary.param import disk_surface
+    >>> mesh = validated_disk_mesh(*disk_surface(100))
+    >>> i, j, w = matrix_entries(mesh, tutte_weights(mesh.V, mesh.F, "uniform"))
+    >>> bool(np.all(np.isin(i, mesh.interior)))
+    True
+    """
+    n = mesh.n
+    if not sp.issparse(weights) and not isinstance(weights, np.ndarray):
+        raise TypeError("weights must be a kind name or an (n, n) sparse matrix; "
+                        f"got {type(weights).__name__}")
+    W = sp.coo_matrix(weights, dtype=np.float64)
+    if W.shape != (n, n):
+        raise ValueError(f"weights must have shape ({n}, {n}); got {W.shape}")
+    W.sum_duplicates()
+    if not np.all(np.isfinite(W.data)):
+        raise ValueError("weights contain NaN or infinite values")
+    interior = np.zeros(n, dtype=bool)
+    interior[mesh.interior] = True
+    keep = interior[W.row] & (W.row != W.col) & (W.data != 0.0)
+    return W.row[keep].astype(np.int64), W.col[keep].astype(np.int64), W.data[keep]
