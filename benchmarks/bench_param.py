@@ -27,7 +27,7 @@ import time
 
 import numpy as np
 
-from hyperbary.param import boundary_positions, disk_surface, parameterize, parameterization_quality
+from hyperbary import boundary_positions, disk_surface, parameterize, parameterization_quality
 
 
 def _reset_peak():

@@ -45,21 +45,19 @@ from .param import (
     available_solvers,
     boundary_loop,
     boundary_positions,
-    disk_surface,
     parameterization_quality,
     parameterize,
     tutte_weights,
 )
-from .meshio import read_mesh, validated_disk_mesh, write_obj
+from .mesh import validated_disk_mesh
+from .io.meshes import read_mesh, write_obj
 from .batch import parameterize_batch
 from .deform import (
     CageDeformation,
     InverseReport,
     InverseStatus,
     NotInvertibleWarning,
-    checkerboard_image,
     disk_from_pixels,
-    example_cages,
     interpolated_cages,
     pixels_from_disk,
     warp_image,
@@ -75,7 +73,7 @@ from .morph import (
     self_intersections,
 )
 from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
-from .data import blob_curve, glyph_curve, star_curve
+from .data import blob_curve, checkerboard_image, disk_surface, example_cages, glyph_curve, star_curve
 from .io import read_curve, read_image, read_points, write_curve, write_points
 
 __version__ = "0.1.0"

@@ -26,10 +26,15 @@ from pathlib import Path
 
 import numpy as np
 
-from .meshio import MESH_SUFFIXES, read_mesh, validated_disk_mesh, write_obj
-from .param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, _quality
+from ._optional import require
+from ._tolerances import PARAM_MAX_RADIUS, PARAM_T_RANGE
+from ._validate import check_choice, check_int, check_real
+from .io.meshes import MESH_SUFFIXES, read_mesh, write_obj
+from .mesh import DiskMesh, checked_vertices, mesh_topology
+from .param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
 
-__all__ = ["SUMMARY_FIELDS", "mesh_paths", "parameterize_batch", "summary_table"]
+__all__ = ["MESH_JOBS", "SUMMARY_FIELDS", "check_batch_options", "disk_job", "mesh_kind", "mesh_paths",
+           "output_names", "parameterize_batch", "summary_table"]
 
 #: Columns of the summary rows, in order.
 SUMMARY_FIELDS = ("mesh", "vertices", "faces", "boundary_vertices", "flipped", "degenerate",
@@ -64,11 +69,106 @@ def mesh_paths(folder):
                   key=lambda p: p.name)
 
 
-def _output_names(paths):
-    """One output stem per input: STEM, or STEM_SUFFIX where two inputs share a stem."""
+def output_names(paths):
+    """One output stem per input: STEM, or STEM_SUFFIX where two inputs share a stem.
+
+    Parameters
+    ----------
+    paths : sequence of pathlib.Path
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> output_names([Path("a.obj"), Path("a.off"), Path("b.ply")])
+    ['a_obj', 'a_off', 'b']
+    """
     stems = [p.stem for p in paths]
     dup = {s for s in stems if stems.count(s) > 1}
     return [f"{p.stem}_{p.suffix[1:].lower()}" if p.stem in dup else p.stem for p in paths]
+
+
+def disk_job(V, topology, options, report=lambda **fields: None):
+    """Lay out one disk-like mesh: the job of :data:`MESH_JOBS` ``["disk"]``.
+
+    Parameters
+    ----------
+    V : ndarray, shape (n, 3), float64
+        Checked vertices.
+    topology : hyperbary.mesh.MeshTopology
+        Of the mesh's faces (refused unless a disk, with the reason).
+    options : dict
+        From :func:`check_batch_options`.
+    report : callable, optional
+        Called as ``report(vertices=..., faces=..., boundary_vertices=...)``
+        once the mesh is checked and ``report(solver=...)`` once the solver
+        is chosen, so that the summary row has them even if a later step
+        fails.
+
+    Returns
+    -------
+    mesh : hyperbary.mesh.DiskMesh
+    UV : ndarray, shape (n, 2)
+        Poincare coordinates (NaN rows for unreferenced vertices).
+    quality : hyperbary.param.ParameterizationQuality
+    solver : str
+        The linear solver used.
+
+    Examples
+    --------
+    >>> from hyperbary.mesh import mesh_topology
+    >>> from hyperbary.data import disk_surface
+    >>> V, F = disk_surface(100)
+    >>> mesh, UV, q, solver = disk_job(V, mesh_topology(F, len(V)), check_batch_options())
+    >>> q.flipped, solver
+    (0, 'superlu')
+    """
+    dm = DiskMesh.from_topology(V, topology)
+    report(vertices=int(dm.n), faces=int(len(dm.F)), boundary_vertices=int(len(dm.loop)))
+    solver = TutteSolver.from_mesh(dm, weights=options["weights"], method=options["method"],
+                                   t=options["t"], solver=options["solver"])
+    report(solver=solver.solver)
+    UV = solver.solve(options["boundary"], options["radius"], options["sides"])
+    q = quality_of(dm, UV, options["boundary"], options["radius"], options["sides"])
+    return dm, UV, q, solver.solver
+
+
+#: The job of each kind of mesh (:func:`mesh_kind`), called as
+#: ``job(V, topology, options, report)`` and returning ``(mesh, UV, quality, solver)``
+#: like :func:`disk_job`.  A kind without a job of its own goes to
+#: ``"disk"``, which refuses it with the reason.
+MESH_JOBS = {"disk": disk_job}
+
+
+def mesh_kind(topology):
+    """``"disk"`` for a topological disk, else ``"surface"`` for a connected,
+    oriented manifold (closed or with several boundary loops), else
+    ``"other"``.
+
+    Parameters
+    ----------
+    topology : hyperbary.mesh.MeshTopology
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> from hyperbary.mesh import mesh_topology
+    >>> mesh_kind(mesh_topology([[0, 1, 2], [0, 2, 3]]))
+    'disk'
+    >>> mesh_kind(mesh_topology([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]))
+    'surface'
+    """
+    if topology.is_disk:
+        return "disk"
+    if topology.is_manifold and topology.is_oriented and topology.n_components == 1:
+        return "surface"
+    return "other"
 
 
 def _param_one(path, obj_path, png_base, options):
@@ -80,19 +180,17 @@ def _param_one(path, obj_path, png_base, options):
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", UserWarning)
             V, F = read_mesh(path)
-            dm = validated_disk_mesh(V, F)
-            row.update(vertices=int(dm.n), faces=int(len(dm.F)), boundary_vertices=int(len(dm.loop)))
-            solver = TutteSolver.from_mesh(dm, weights=options["weights"], method=options["method"],
-                                           t=options["t"], solver=options["solver"])
-            row["solver"] = solver.solver
-            UV = solver.solve(options["boundary"], options["radius"], options["sides"])
-            q = _quality(dm, UV, options["boundary"], options["radius"], options["sides"])
+            V = checked_vertices(V)
+            topology = mesh_topology(F, len(V))
+            job = MESH_JOBS.get(mesh_kind(topology), MESH_JOBS["disk"])
+            dm, UV, q, _ = job(V, topology, options, row.update)
             outputs = [write_obj(obj_path, V, dm.F, UV)]
             if png_base is not None:
-                from .plot import parameterization_figures
 
                 base = Path(png_base)
                 title = f"{row['mesh']}: {options['boundary']}, {options['method']}, {options['weights']}"
+                from .plot import parameterization_figures   # matplotlib only when drawing
+
                 outputs += parameterization_figures(dm.V, dm.F, UV, base.with_name(base.name + ".png"),
                                                     base.with_name(base.name + "-surface.png"),
                                                     boundary=dm.loop, title=title)
@@ -108,10 +206,16 @@ def _param_one(path, obj_path, png_base, options):
     return row
 
 
-def _check_options(boundary, radius, sides, method, weights, t, solver):
-    from ._tolerances import PARAM_MAX_RADIUS, PARAM_T_RANGE
-    from ._validate import check_choice, check_int, check_real
+def check_batch_options(boundary="circle", radius=DEFAULT_RADIUS, sides=None, method="klein",
+                        weights="mean_value", t=1e-3, solver="auto"):
+    """The options of :func:`parameterize_batch`, checked before any task
+    starts, as the dict the jobs of :data:`MESH_JOBS` take.
 
+    Examples
+    --------
+    >>> check_batch_options("polygon", sides=5)["sides"]
+    5
+    """
     if isinstance(boundary, str):
         check_choice(boundary, "boundary", BOUNDARY_KINDS)
     else:
@@ -176,7 +280,8 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
     Examples
     --------
     >>> import tempfile, os
-    >>> from hyperbary.param import disk_surface
+    >>> from hyperbary.io.meshes import write_obj
+    >>> from hyperbary.data import disk_surface
     >>> d = tempfile.mkdtemp()
     >>> _ = write_obj(os.path.join(d, "cup.obj"), *disk_surface(200))
     >>> _ = open(os.path.join(d, "bad.off"), "w").write("OFF\\n3 1 0\\n0 0 0\\n1 0 0\\n0 1 0\\n3 0 1 1\\n")
@@ -193,14 +298,14 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
     paths = [Path(p) for p in paths]
     if not paths:
         raise ValueError("paths: no mesh files (OBJ, OFF, PLY, STL) to parameterize")
-    options = _check_options(boundary, radius, sides, method, weights, t, solver)
+    options = check_batch_options(boundary, radius, sides, method, weights, t, solver)
     if client is not None and scheduler is not None:
         raise ValueError("give client or scheduler, not both")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     inputs = {p.resolve() for p in paths if p.exists()}
     jobs = []
-    for p, stem in zip(paths, _output_names(paths)):
+    for p, stem in zip(paths, output_names(paths)):
         obj = outdir / f"{stem}-hyperbolic.obj"
         png_base = outdir / f"{stem}-hyperbolic" if png else None
         targets = [obj] + ([png_base.with_name(png_base.name + s) for s in (".png", "-surface.png")] if png else [])
@@ -208,7 +313,8 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
             raise ValueError(f"outdir {outdir}: output {obj.name} would overwrite an input file")
         jobs.append((str(p.absolute()), str(obj.absolute()), None if png_base is None else str(png_base.absolute())))
 
-    from distributed import Client, LocalCluster
+    distributed = require("distributed", "dask", purpose="the batch on a Dask cluster")
+    Client, LocalCluster = distributed.Client, distributed.LocalCluster
 
     cluster = own_client = None
     try:

@@ -5,13 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_float_array, check_int, check_real
+from ._validate import as_float_array, check_int, check_real, one_minus_norm2
+from .deform.warp import pixel_centres
 from .isometries import mobius_translation
 from .models import convert
 from .morph import resample_curve, self_intersections  # noqa: F401 (self_intersections: doctests)
 from .planar import polygon_signed_area
 
-__all__ = ["DEMO_PENTAGON", "star_curve", "blob_curve", "glyph_curve"]
+__all__ = ["DEMO_PENTAGON", "star_curve", "blob_curve", "glyph_curve", "example_cages", "checkerboard_image",
+           "disk_surface"]
 
 #: The built-in geodesic pentagon of the demo (Poincare disk): irregular, strictly convex.
 DEMO_PENTAGON = (np.array([0.80, 0.62, 0.85, 0.58, 0.74])[:, None]
@@ -142,3 +144,149 @@ def glyph_curve(char, n, radius=0.6, center=(0.0, 0.0), weight="bold", model="po
     P = P - mid
     P = P * (radius / np.hypot(*P.T).max())
     return _finish_shape((_moved(P[:, 0] + 1j * P[:, 1], c)), n, model)
+
+
+# --------------------------------------------------------------------------
+# cages and pictures (cage deformation)
+
+def example_cages():
+    """The built-in source and target cages of ``hyperbary deform``: a Fig. 7-like octagon pair.
+
+    The source is a regular geodesic octagon; the target pulls two vertices
+    outwards, pushes two in and twists the rest, so the deformation is easy
+    to see on :func:`checkerboard_image`.
+
+    Returns
+    -------
+    source, target : ndarray, shape (8, 2)
+
+    Examples
+    --------
+    >>> P, Q = example_cages()
+    >>> P.shape, Q.shape
+    ((8, 2), (8, 2))
+    """
+    t = np.arange(8) * (np.pi / 4) + np.pi / 8
+    P = 0.72 * np.c_[np.cos(t), np.sin(t)]
+    r = np.array([0.90, 0.62, 0.80, 0.55, 0.88, 0.70, 0.60, 0.78])
+    tq = t + np.array([0.20, -0.05, 0.15, 0.0, -0.20, 0.10, 0.0, -0.15])
+    Q = r[:, None] * np.c_[np.cos(tq), np.sin(tq)]
+    return P, Q
+
+
+def checkerboard_image(size=512):
+    """The built-in picture: a hyperbolic checkerboard with a face drawn on it.
+
+    The squares are cells of Fermi coordinates about the horizontal diameter
+    (arc length along it, and signed distance from it, in steps of 0.5), so
+    they shrink towards the rim as hyperbolic squares do; the face is a
+    disk of Euclidean radius 0.42 around the centre.  Outside the unit disk
+    the picture is white.
+
+    Parameters
+    ----------
+    size : int
+        Width and height in pixels (>= 8).
+
+    Returns
+    -------
+    ndarray, shape (size, size, 3), dtype uint8
+
+    Examples
+    --------
+    >>> img = checkerboard_image(64)
+    >>> img.shape, img.dtype
+    ((64, 64, 3), dtype('uint8'))
+    """
+    size = check_int(size, "size", minimum=8)
+    ss = 2                                           # 2 x 2 supersampling
+    u = pixel_centres(size * ss, size * ss)
+    s = one_minus_norm2(u)
+    rgb = np.ones(u.shape[:2] + (3,))
+    inside = s > 0.0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        X, Y, Z = 2 * u[..., 0] / s, 2 * u[..., 1] / s, (2 - s) / s
+        a = np.arctanh(X / Z)                         # along the diameter
+        b = np.arcsinh(Y)                             # distance from it
+    step = 0.5
+    parity = ((np.floor(a / step) + np.floor(b / step)) % 2 == 0)[..., None]
+    light, dark = np.array([0.93, 0.90, 0.82]), np.array([0.35, 0.47, 0.62])
+    # near the rim the squares get smaller than a pixel: fade them to their mean
+    cell_px = step * 0.5 * np.where(inside, s, 0.0) * 0.5 * size    # ds_euclid = ds_hyp (1 - |u|^2) / 2
+    fade = np.clip((cell_px - 1.0) / 2.0, 0.0, 1.0)[..., None]
+    board = np.where(parity, light, dark) * fade + 0.5 * (light + dark) * (1.0 - fade)
+    rgb[inside] = board[inside]
+    # the face
+    c = u - np.array([0.0, 0.02])
+    rc = np.hypot(c[..., 0], c[..., 1])
+    ang = np.arctan2(c[..., 1], c[..., 0])
+    rgb[rc < 0.42] = (0.98, 0.80, 0.20)
+    rgb[(rc >= 0.40) & (rc < 0.44)] = (0.25, 0.12, 0.05)
+    for ex in (-0.15, 0.15):  # two eyes
+        rgb[np.hypot(u[..., 0] - ex, u[..., 1] - 0.17) < 0.065] = (0.10, 0.10, 0.12)
+        rgb[np.hypot(u[..., 0] - ex + 0.02, u[..., 1] - 0.19) < 0.02] = (1.0, 1.0, 1.0)
+    smile = (rc > 0.20) & (rc < 0.27) & (ang < -0.35) & (ang > -np.pi + 0.35)
+    rgb[smile] = (0.75, 0.10, 0.15)
+    rgb[np.hypot(u[..., 0], u[..., 1] + 0.01) < 0.04] = (0.90, 0.45, 0.15)   # nose
+    rgb[~inside] = 1.0
+    rgb = rgb.reshape(size, ss, size, ss, 3).mean(axis=(1, 3))
+    return np.rint(rgb * 255).astype(np.uint8)
+
+
+# --------------------------------------------------------------------------
+# surfaces
+
+def disk_surface(n_vertices=3000):
+    """A curved disk-like surface: a cup with a five-lobed wavy rim.
+
+    A hexagonal triangle lattice is mapped radially onto the unit disk (its
+    hexagonal rings become circles) and lifted to
+    ``z = 0.8 r^2 + 0.25 r^3 cos(5 phi) - 0.35 exp(-r^2 / 0.08)``: a
+    non-developable surface with a dimple, so the distortion of a map can be
+    seen.  Built vectorized; about ``n_vertices`` vertices (``3 N (N + 1) + 1``
+    exactly).
+
+    Parameters
+    ----------
+    n_vertices : int
+        Approximate number of vertices (>= 7).
+
+    Returns
+    -------
+    V : ndarray, shape (n, 3)
+    F : ndarray, shape (m, 3), int64, counterclockwise seen from above
+
+    Examples
+    --------
+    >>> V, F = disk_surface(100)
+    >>> V.shape, F.shape
+    ((91, 3), (150, 3))
+    """
+    n_vertices = check_int(n_vertices, "n_vertices", minimum=7)
+    N = max(1, int(round((-3.0 + np.sqrt(9.0 + 12.0 * (n_vertices - 1))) / 6.0)))
+    r = np.arange(-N, N + 1)
+    I, J = np.meshgrid(r, r, indexing="ij")
+    valid = np.abs(I + J) <= N
+    index = np.full(I.shape, -1, dtype=np.int64)
+    index[valid] = np.arange(int(valid.sum()))
+    i, j = I[valid], J[valid]
+    x = i + 0.5 * j
+    y = (np.sqrt(3.0) / 2.0) * j
+    hexnorm = np.maximum(np.maximum(np.abs(i), np.abs(j)), np.abs(i + j)) / N
+    rr = np.hypot(x, y)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(rr > 0, hexnorm / rr, 0.0)
+    x, y = x * f, y * f
+    rad = np.hypot(x, y)
+    phi = np.arctan2(y, x)
+    z = 0.8 * rad ** 2 + 0.25 * rad ** 3 * np.cos(5.0 * phi) - 0.35 * np.exp(-rad ** 2 / 0.08)
+    V = np.column_stack([x, y, z])
+    a = index[:-1, :-1]
+    b = index[1:, :-1]
+    c = index[:-1, 1:]
+    d = index[1:, 1:]
+    up = np.stack([a, b, c], axis=-1).reshape(-1, 3)
+    down = np.stack([b, d, c], axis=-1).reshape(-1, 3)
+    F = np.concatenate([up, down])
+    F = F[np.all(F >= 0, axis=1)]
+    return V, F

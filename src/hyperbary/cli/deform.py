@@ -8,8 +8,9 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..deform import (DEFORM_MODELS, OUTSIDE_CHOICES, NotInvertibleWarning, checkerboard_image, disk_from_pixels,
-                      example_cages, interpolated_cages, pixels_from_disk, warp_image, warp_image_to_file)
+from ..deform import (DEFORM_MODELS, OUTSIDE_CHOICES, NotInvertibleWarning, disk_from_pixels, interpolated_cages,
+                      pixels_from_disk, warp_image, warp_image_to_file)
+from ..data import checkerboard_image, example_cages
 from ..geodesics import geodesic_polyline
 from ..io.images import read_image, write_png
 from ..plot import geodesic_edges, write_animation

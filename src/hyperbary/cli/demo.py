@@ -8,10 +8,10 @@ import click
 import numpy as np
 
 from ..coordinates import KINDS
-from ..data import DEMO_PENTAGON
-from ..deform import checkerboard_image, example_cages, warp_image
+from ..data import DEMO_PENTAGON, checkerboard_image, disk_surface, example_cages
+from ..deform import warp_image
 from ..morph import morph_curves, self_intersecting_frames
-from ..param import boundary_loop, disk_surface, parameterize
+from ..param import boundary_loop, parameterize
 from ..plot import (coordinate_field_figure, deformation_figure, models_figure, morph_animation, morph_strip_figure,
                     parameterization_figures, save_figure, tiling_animation, tiling_figure)
 from ..tiling import animated_tiling, regular_tiling

@@ -7,7 +7,11 @@ from pathlib import Path
 
 import click
 
-from ..param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS
+from ..batch import mesh_paths, parameterize_batch, summary_table
+from ..data import disk_surface
+from ..io.meshes import read_mesh, write_obj
+from ..mesh import validated_disk_mesh
+from ..param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
 from ._common import CliError, check_output_path, progress, refuse_ignored
 
 
@@ -61,8 +65,6 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
     pictures, and prints the quality figures.  For a folder of meshes, see
     `hyperbary param-batch`.
     """
-    from ..meshio import read_mesh, validated_disk_mesh, write_obj
-    from ..param import TutteSolver, _quality, disk_surface
 
     if mesh and Path(mesh).is_dir():
         raise CliError(f"{mesh} is a folder; use: hyperbary param-batch {mesh} -o OUTDIR")
@@ -92,7 +94,7 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
         UV = solver.solve(boundary, radius, sides)
         bar.update()
         step("quality")
-        q = _quality(dm, UV, boundary=boundary, radius=radius, sides=sides)
+        q = quality_of(dm, UV, boundary=boundary, radius=radius, sides=sides)
         bar.update()
         step("write OBJ")
         write_obj(out, V, dm.F, UV)
@@ -143,8 +145,6 @@ def param_batch(folder, outdir, scheduler, workers, boundary, sides, radius, met
     Exit status: 0 if every mesh succeeded; 1 if some failed (the summary
     and the other results are still written); 2 for a usage error.
     """
-    from ..batch import mesh_paths, parameterize_batch, summary_table
-
     refuse_ignored(weights != "paper", "t", "without --weights paper")
     refuse_ignored(boundary != "polygon", "sides", "without --boundary polygon")
 

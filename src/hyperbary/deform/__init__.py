@@ -54,7 +54,6 @@ Klein image there), so ``f`` here is the ``f`` of
 """
 
 from .cage import DEFORM_MODELS, CageDeformation, interpolated_cages
-from ._examples import checkerboard_image, example_cages
 from .inverse import InverseReport, InverseStatus, NotInvertibleWarning
 from .warp import OUTSIDE_CHOICES, disk_from_pixels, pixels_from_disk, warp_image, warp_image_to_file
 
@@ -68,8 +67,6 @@ __all__ = [
     "disk_from_pixels",
     "pixels_from_disk",
     "interpolated_cages",
-    "example_cages",
-    "checkerboard_image",
     "DEFORM_MODELS",
     "OUTSIDE_CHOICES",
 ]
