@@ -315,17 +315,16 @@ def test_klein_refuses_points_it_cannot_represent():
 def test_memory_above_the_output_is_bounded(compiled):
     import tracemalloc
 
-    from hyperbary._backends import kernels as _kernels
-    from hyperbary.coordinates import _LIFTED
-    if compiled and not _kernels.available():
-        pytest.skip("numba is part of the [test] extra")
+    if compiled:
+        pytest.importorskip("numba", reason="numba is part of the [test] extra")
     P = regular(16, 0.7)
     X = np.random.default_rng(3).uniform(-0.4, 0.4, (400_000, 2)).astype(np.float32)
-    _LIFTED["mean_value"](X[:10], P, _numba=compiled)
-    tracemalloc.start()
-    out = _LIFTED["mean_value"](X, P, _numba=compiled)
-    peak = tracemalloc.get_traced_memory()[1]
-    tracemalloc.stop()
+    with hb.use_backend("numba" if compiled else "numpy"):
+        hb.mean_value_coordinates(X[:10], P)
+        tracemalloc.start()
+        out = hb.mean_value_coordinates(X, P)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
     # a full-size temporary would be >= 400k x 16 x 8 B = 51 MB; the blocks stay under 12 MB
     assert peak - out.nbytes < 12e6
 

@@ -10,6 +10,11 @@ from hyperbary.coordinates import _LIFTED
 pytestmark = pytest.mark.skipif(not _kernels.available(), reason="numba is part of the [test] extra")
 
 
+def _with(backend, fn, *args):
+    with hb.use_backend(backend):
+        return fn(*args)
+
+
 def cases(rng):
     t = np.linspace(0, 2 * np.pi, 7, endpoint=False) + 0.1
     P = 0.6 * np.c_[np.cos(t), np.sin(t)] * (1 + 0.1 * np.sin(3 * t))[:, None]
@@ -29,8 +34,8 @@ def test_kernel_matches_numpy(rng, kind, model):
         X = X[:-1]                         # the far point has no float64 Klein image
     if model not in ("poincare", "euclidean"):
         P, X = hb.convert(P, "poincare", model), hb.convert(X, "poincare", model)
-    a = _LIFTED[kind](X, P, model, _numba=True)
-    b = _LIFTED[kind](X, P, model, _numba=False)
+    a = _with("numba", _LIFTED[kind], X, P, model)
+    b = _with("numpy", _LIFTED[kind], X, P, model)
     np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-13, equal_nan=True)
     if kind != "mean_value":
@@ -44,7 +49,7 @@ def test_kernel_keeps_rim_accuracy():
     P = far(0.3 * np.c_[np.cos(t), np.sin(t)])
     u = far(np.array([[0.01, -0.02], [0.1, 0.05]]))
     for kind in hb.KINDS:
-        a = _LIFTED[kind](u, P, "poincare", _numba=True)
-        b = _LIFTED[kind](u, P, "poincare", _numba=False)
+        a = _with("numba", _LIFTED[kind], u, P, "poincare")
+        b = _with("numpy", _LIFTED[kind], u, P, "poincare")
         np.testing.assert_allclose(a, b, rtol=1e-13)
         np.testing.assert_allclose(hb.reconstruct(a, P), u, atol=1e-16)

@@ -1,4 +1,5 @@
-"""Every numerical tolerance of hyperbary, stated once.
+"""Every numerical tolerance of hyperbary, stated once (and the block sizes of
+the core's blockwise loops).
 
 All of them are dimensionless.  Hyperbolic geometry has an intrinsic length
 scale (curvature -1), so tolerances on hyperbolic distances are absolute;
@@ -41,6 +42,15 @@ CONVEXITY_TOL = 1e-12
 #: Lorentz / Moebius matrices are accepted when they preserve the form to this
 #: relative accuracy.
 GROUP_TOL = 1e-9
+
+#: Block sizes of the core.  Checks and compiled calls on many points go
+#: through blocks of BLOCK_ROWS rows (bounded temporaries whatever the number
+#: of points); the NumPy coordinates through blocks of BLOCK_ELEMS
+#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache; the
+#: compiled kernel hands KERNEL_BLOCK_ROWS rows to each parallel task.
+BLOCK_ROWS = 1 << 16
+BLOCK_ELEMS = 1 << 15
+KERNEL_BLOCK_ROWS = 512
 
 # parameterization
 #: A geodesic triangle of a parameterization is "degenerate" when its

@@ -7,7 +7,8 @@ import numbers
 
 import numpy as np
 
-from ._tolerances import HYPERBOLOID_TOL
+from ._backends.formulas import one_minus_norm2
+from ._tolerances import BLOCK_ROWS, HYPERBOLOID_TOL
 
 __all__ = [
     "as_float_array",
@@ -63,8 +64,14 @@ def as_float_array(x, name, last_dim=None, min_ndim=1, ndim=None, shape_desc=Non
     return a
 
 
-def check_finite(a, name):
-    """Raise if ``a`` has NaN or inf (blockwise: no full-size temporary)."""
+def check_finite(a, name, xp=np):
+    """Raise if ``a`` has NaN or inf (blockwise for NumPy: no full-size temporary).
+
+    ``xp``: the array namespace of ``a`` (NumPy by default)."""
+    if xp is not np:
+        if not bool(xp.all(xp.isfinite(a))):
+            raise ValueError(f"{name} contains NaN or infinite values")
+        return
     flat = a.reshape(-1, a.shape[-1]) if a.ndim else a.reshape(1, 1)
     for lo, hi in blocks(len(flat)):
         if not np.isfinite(flat[lo:hi]).all():
@@ -89,65 +96,45 @@ def check_real(value, name, lo=None, hi=None, lo_open=False, hi_open=False):
     return float(value)
 
 
-def one_minus_norm2(u):
-    """1 - |u|**2 over the last axis (length 2), accurate to a few ulps even
-    when |u| is within 1e-16 of 1.
-
-    Each square is split exactly (Dekker) so that the cancellation in
-    ``1 - x**2 - y**2`` happens between exact quantities.
-    """
-    u = np.asarray(u, dtype=np.float64)
-    x, y = u[..., 0], u[..., 1]
-    ax, ay = np.abs(x), np.abs(y)
-    big, small = np.maximum(ax, ay), np.minimum(ax, ay)
-    pb, eb = _two_square(big)
-    ps, es = _two_square(small)
-    # pb >= 0.5 whenever the result is small, so both subtractions are exact
-    # (Sterbenz) exactly where cancellation would otherwise hurt.
-    return ((1.0 - pb) - ps) - (eb + es)
-
-
-_SPLIT = 134217729.0  # 2**27 + 1
-
-
-def _two_square(a):
-    """a*a = p + e exactly (for |a| < 2**996)."""
-    p = a * a
-    c = _SPLIT * a
-    hi = c - (c - a)
-    lo = a - hi
-    e = ((hi * hi - p) + 2.0 * hi * lo) + lo * lo
-    return p, e
-
-
-#: Rows per block for the blockwise checks and computations on many points.
-BLOCK_ROWS = 1 << 16
-
-
 def blocks(m, rows=BLOCK_ROWS):
     """``(lo, hi)`` bounds of consecutive row blocks of an array of ``m`` rows."""
     return [(lo, min(m, lo + rows)) for lo in range(0, m, rows)] or [(0, 0)]
 
 
-def _domain_bad(a, model):
-    """Boolean mask (leading shape) of points outside ``model``'s domain, and the largest defect."""
+def _domain_bad(a, model, xp=np):
+    """Boolean mask (leading shape) of points outside ``model``'s domain, and the defects
+    ``|<X, X> + 1|`` on the hyperboloid (None for the other models)."""
     if model in ("poincare", "klein"):
-        return one_minus_norm2(a) <= 0.0, None
+        return one_minus_norm2(a, xp) <= 0.0, None
     if model == "hyperboloid":
         x, y, z = a[..., 0], a[..., 1], a[..., 2]
-        defect = np.abs(x * x + y * y - z * z + 1.0)
+        defect = xp.abs(x * x + y * y - z * z + 1.0)
         off = (defect > HYPERBOLOID_TOL * (1.0 + z * z)) | (z <= 0.0)
-        return off, float(defect.max(initial=0.0))
+        return off, defect
     if model == "halfplane":
         return a[..., 1] <= 0.0, None
-    return np.zeros(a.shape[:-1], dtype=bool), None
+    return xp.zeros(a.shape[:-1], dtype=xp.bool), None
 
 
-def check_in_model(a, name, model):
+def _count(mask, xp):
+    return int(xp.sum(xp.astype(mask, xp.int64)))
+
+
+def check_in_model(a, name, model, xp=np):
     """Check that the points ``a`` (..., d) lie in the domain of ``model``.
 
-    Works in row blocks, so the temporaries stay bounded for any number of points.
+    NumPy arrays are checked in row blocks, so the temporaries stay bounded for
+    any number of points; ``xp``, the namespace of ``a``, checks arrays of other
+    array-API libraries on their device.  Either way the error is
+    :func:`raise_outside_domain`'s.
     """
+    if xp is not np:
+        b, dft = _domain_bad(a, model, xp)
+        bad = _count(b, xp)
+        if bad:
+            lower = _count(a[..., 2] <= 0.0, xp) if model == "hyperboloid" else 0
+            raise_outside_domain(name, model, bad, lower, None if dft is None else float(xp.max(dft)))
+        return a
     flat = a.reshape(-1, a.shape[-1])
     bad, lower, defect = 0, 0, 0.0
     for lo, hi in blocks(len(flat)):
@@ -155,7 +142,7 @@ def check_in_model(a, name, model):
         bad += int(np.count_nonzero(b))
         if model == "hyperboloid":
             lower += int(np.count_nonzero(flat[lo:hi, 2] <= 0.0))
-            defect = max(defect, dft)
+            defect = max(defect, float(dft.max(initial=0.0)))
     if bad:
         raise_outside_domain(name, model, bad, lower, defect)
     return a

@@ -38,7 +38,9 @@ from functools import partial
 
 import numpy as np
 
-from ._tolerances import REPEATED_VERTEX_TOL
+from ._backends import kernels as _kernels, xp as _array_api
+from ._backends.formulas import gnomonic, scale_from_hat
+from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._validate import (
     DIM,
     as_float_array,
@@ -47,13 +49,10 @@ from ._validate import (
     check_choice,
     check_in_model,
     check_model,
-    raise_outside_domain,
 )
-from ._backends import kernels as _kernels, xp as _array_api
 from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
 from .planar import (
-    _BLOCK_ELEMS,
     KINDS,
     check_planar_polygon,
     check_polygon_shape,
@@ -143,43 +142,18 @@ def centred_klein(Z, S):
     return 2.0 * w2 / (2.0 - sw2)[:, None]
 
 
-def gnomonic_disk(Z, S, u, s):
-    """The gnomonic image of disk points ``Z`` seen from ``u``, in the frame where ``u`` is 0.
-
-    That image is the Klein image ``k = 2 w / (1 + |w|^2)`` of ``w``, the
-    Moebius translate of ``Z`` taking ``u`` to 0 (see
-    :func:`hyperbary.isometries.disk_translate`), written with one division as
-    ``k = 2 delta conj(1 - conj(u) Z) c``, ``c = 1 / (|1 - conj(u) Z|^2 + |delta|^2)``,
-    ``delta = Z - u``.  Also returns ``c``: ``1 / cosh(theta) = S s c`` (``S``,
-    ``s`` the ``1 - |.|^2`` of ``Z`` and ``u``).  Broadcasts; no checks.
-    """
-    dx = Z[..., 0] - u[..., 0]
-    dy = Z[..., 1] - u[..., 1]
-    ux, uy = u[..., 0], u[..., 1]
-    dd = dx * dx + dy * dy
-    c = 1.0 / ((dd + S * s) + dd)
-    re = s - (ux * dx + uy * dy)
-    im = uy * dx - ux * dy
-    g = 2.0 * c
-    k = np.stack([(dx * re + dy * im) * g, (dy * re - dx * im) * g], axis=-1)
-    return k, c
+#: The gnomonic image of a disk polygon seen from a query (kept under its older name).
+gnomonic_disk = gnomonic
 
 
-def _scale_from_hat(lam_hat, c, s, S, model):
-    """Model coordinates from the planar ones at the query frame (``c`` from gnomonic_disk)."""
-    if model == "hyperboloid":
-        return lam_hat * ((S * s[:, None]) * c)                    # lambda_hat / cosh(theta)
-    if model == "poincare":
-        return lam_hat * ((s * s)[:, None] * c)                    # eq. (15)
-    return lam_hat * ((s * s)[:, None] * c) * ((2.0 - S) / (2.0 - s)[:, None])   # klein
-
-
-def _raise_bad_points(bad, model):
-    """The errors of :func:`hyperbary._validate.check_in_model`, from the kernel's flag counts
-    (1 non-finite, 2 outside the domain, 3 below the upper sheet)."""
+def _raise_bad_points(bad, flat, model):
+    """The error of :func:`hyperbary._validate.check_in_model` for the points the kernel
+    flagged (``bad``: counts of flags 1 non-finite, 2 outside the domain, 3 below
+    the upper sheet), by running that check: one message on every path."""
     if bad[1]:
         raise ValueError("points contains NaN or infinite values")
-    raise_outside_domain("points", model, int(bad[2] + bad[3]), lower=int(bad[3]))
+    check_in_model(flat.astype(np.float64, copy=False), "points", model)
+    raise AssertionError("the kernel flagged points that check_in_model accepts")  # pragma: no cover
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):
@@ -226,18 +200,18 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     if not callable(planar_fn):
         raise TypeError(f"planar_fn must be callable; got {type(planar_fn).__name__}")
 
-    def coords(points, polygon, model="poincare", *, _numba=None):
+    def coords(points, polygon, model="poincare"):
         model = _check_coord_model(model)
         if _array_api.is_dask(points):
             # validate the polygon now, each chunk of points when it is computed
             n = len(coords(np.zeros((0, DIM[model])), polygon, model).T)
-            return _array_api.dask_map_points(lambda b: coords(b, polygon, model, _numba=_numba), points, n)
+            return _array_api.dask_map_points(lambda b: coords(b, polygon, model), points, n)
         if not _array_api.is_numpy(points, polygon):
             if _kind is None:
                 raise TypeError("lift_planar() of a user function takes NumPy arrays; the built-in families "
                                 "take arrays of any array-API library")
             return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
-        compiled = _kind is not None and (_kernels.available() if _numba is None else _numba)
+        compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
             S = Z[:, 0]                                     # unused by the planar path
@@ -255,20 +229,20 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
                 _, flags = _kernels.coordinates_kernel(flat[lo:hi], Z, S, _kind, model, out=out[lo:hi])
                 bad += np.bincount(flags, minlength=4)[:4]
             if bad[1:].any():
-                _raise_bad_points(bad, model)
+                _raise_bad_points(bad, flat, model)
             return out.reshape(lead + (n,))
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays
         # O(rows * n) however many points are asked for
-        for lo, hi in blocks(m, max(1, _BLOCK_ELEMS // n)):
+        for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
             xb = flat[lo:hi].astype(np.float64, copy=False)
             if model == "euclidean":
                 out[lo:hi] = planar_fn(xb, np.broadcast_to(Z, (hi - lo,) + Z.shape))
                 continue
             u, s = to_disk(xb, model)
-            k, c = gnomonic_disk(Z[None], S[None], u[:, None], s[:, None])
+            k, c = gnomonic(Z[None], S[None], u[:, None], s[:, None])
             lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
-            out[lo:hi] = _scale_from_hat(lam_hat, c, s, S, model)
+            out[lo:hi] = scale_from_hat(lam_hat, c, s, S, model)
         return out.reshape(lead + (n,))
 
     coords.__wrapped__ = planar_fn
@@ -276,7 +250,8 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
 
 
 # The named families are lifts of the planar ones; ``_kind`` lets them run the
-# fused compiled kernel (same arithmetic) when numba is installed.
+# fused compiled kernel (same arithmetic) when the backend is numba, and the
+# array-API path on arrays of other libraries.
 _LIFTED = {kind: lift_planar(partial(planar_coordinates, kind=kind), convex=kind != "mean_value", _kind=kind)
            for kind in KINDS}
 

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._backends import formulas
 from ._validate import (
     ALL_MODELS,
     HYPERBOLIC_MODELS,
@@ -65,14 +66,8 @@ def lorentz_inner(x, y):
 
 def to_disk(a, model):
     """Return ``(u, s)``: Poincare points and ``1 - |u|^2`` (accurate)."""
-    if model == "poincare":
-        return a, one_minus_norm2(a)
-    if model == "hyperboloid":
-        zp1 = 1.0 + a[..., 2]
-        return a[..., :2] / zp1[..., None], 2.0 / zp1
-    if model == "klein":
-        q = np.sqrt(one_minus_norm2(a))
-        return a / (1.0 + q)[..., None], 2.0 * q / (1.0 + q)
+    if model in ("poincare", "hyperboloid", "klein"):
+        return formulas.to_disk(a, model)
     if model == "halfplane":
         X, Y = a[..., 0], a[..., 1]
         den = X * X + (Y + 1.0) ** 2

@@ -15,111 +15,29 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tolerances import CONVEXITY_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, REPEATED_VERTEX_TOL, VERTEX_TOL
+from ._backends.formulas import KINDS, planar_weights
+from ._tolerances import BLOCK_ELEMS, CONVEXITY_TOL, REPEATED_VERTEX_TOL
 from ._validate import as_float_array
 
 __all__ = [
     "KINDS",
     "planar_coordinates",
+    "coordinates_from_offsets",
     "polygon_self_intersections",
     "polygon_signed_area",
     "is_convex_polygon",
 ]
 
-#: The coordinate families, in the order of the paper.
-KINDS = ("mean_value", "wachspress", "discrete_harmonic")
-
-#: Points per block: keeps the (block, n) temporaries in cache and the peak
-#: memory bounded whatever the number of points.
-_BLOCK_ELEMS = 1 << 15
-
-
-def _offsets_terms(d):
-    dx, dy = d[..., 0], d[..., 1]
-    r = np.sqrt(dx * dx + dy * dy)
-    dxn = np.roll(dx, -1, axis=-1)
-    dyn = np.roll(dy, -1, axis=-1)
-    X = dx * dyn - dy * dxn
-    D = dx * dxn + dy * dyn
-    return dx, dy, r, X, D
-
-
-def _mean_value_weights(d, r, X, D):
-    rn = np.roll(r, -1, axis=-1)
-    rr = r * rn
-    # tan(alpha/2) in the form without cancellation on each side of alpha = pi/2
-    pos = D >= 0.0
-    t = np.where(pos, X, rr - D) / np.where(pos, rr + D, X)
-    return (np.roll(t, 1, axis=-1) + t) / r
-
-
-def _wachspress_weights(d, r, X, D):
-    e = np.roll(d, -1, axis=-2) - d                    # p_{i+1} - p_i
-    ep = np.roll(e, 1, axis=-2)                        # p_i - p_{i-1}
-    C = ep[..., 0] * e[..., 1] - ep[..., 1] * e[..., 0]  # twice the area of (p_{i-1}, p_i, p_{i+1})
-    return C / (np.roll(X, 1, axis=-1) * X)
-
-
-def _discrete_harmonic_weights(d, r, X, D):
-    r2 = r * r
-    a = (np.roll(r2, 1, axis=-1) - np.roll(D, 1, axis=-1)) / np.roll(X, 1, axis=-1)  # cot at p_{i-1}
-    b = (np.roll(r2, -1, axis=-1) - D) / X                                            # cot at p_{i+1}
-    return a + b
-
-
-_WEIGHTS = {
-    "mean_value": _mean_value_weights,
-    "wachspress": _wachspress_weights,
-    "discrete_harmonic": _discrete_harmonic_weights,
-}
-
 
 def coordinates_from_offsets(d, kind):
     """Normalized coordinates of x from the offsets ``d = p_i - x``, shape (m, n, 2).
 
-    No validation: the polygon must already be known to be simple (and
-    strictly convex for Wachspress and discrete harmonic).  Queries outside a
-    convex polygon get NaN for Wachspress and discrete harmonic.
+    :func:`hyperbary._backends.formulas.planar_weights` on NumPy arrays.  No
+    validation: the polygon must already be known to be simple (and strictly
+    convex for Wachspress and discrete harmonic).  Queries outside a convex
+    polygon get NaN for Wachspress and discrete harmonic.
     """
-    dx, dy, r, X, D = _offsets_terms(d)
-    scale = r.max(axis=-1, keepdims=True)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        w = _WEIGHTS[kind](d, r, X, D)
-        tot = w.sum(axis=-1, keepdims=True)
-        lam = w / tot
-    at_vertex = r <= VERTEX_TOL * scale
-    rn = np.roll(r, -1, axis=-1)
-    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's size
-    on_edge = (np.abs(X) <= ON_EDGE_TOL * (r + rn) * scale) & (D < 0.0)
-    special = (at_vertex | on_edge).any(axis=-1)
-    if kind == "mean_value":
-        # far outside, the weights cancel beyond what float64 resolves: no digits left
-        with np.errstate(invalid="ignore"):
-            lost = ~(np.abs(tot[..., 0]) > MVC_CANCELLATION_TOL * np.abs(w).sum(axis=-1)) & ~special
-        lam[lost] = np.nan
-    else:
-        sigma = np.sign(X.sum(axis=-1, keepdims=True))  # orientation of the polygon
-        outside = ((X * sigma < 0.0) & ~on_edge).any(axis=-1) & ~special
-        lam[outside] = np.nan
-    if special.any():
-        lam[special] = _boundary_coordinates(at_vertex[special], on_edge[special], r[special], rn[special])
-    return lam
-
-
-def _boundary_coordinates(at_vertex, on_edge, r, rn):
-    """Lagrange vectors at vertices, 1-D coordinates on edges; shape (k, n)."""
-    k, n = r.shape
-    out = np.zeros((k, n))
-    rows = np.arange(k)
-    has_v = at_vertex.any(axis=1)
-    iv = np.argmin(np.where(at_vertex, r, np.inf), axis=1)
-    out[rows[has_v], iv[has_v]] = 1.0
-    e_rows = rows[~has_v]
-    ie = np.argmax(on_edge[e_rows], axis=1)
-    a, b = r[e_rows, ie], rn[e_rows, ie]
-    out[e_rows, ie] = b / (a + b)
-    out[e_rows, (ie + 1) % n] = a / (a + b)
-    return out
+    return planar_weights(d, kind)
 
 
 def planar_coordinates(points, polygon, kind="mean_value"):
@@ -151,11 +69,11 @@ def planar_coordinates(points, polygon, kind="mean_value"):
     P = P.reshape(-1, n, 2) if P.ndim > 2 else P
     m = x.shape[0]
     out = np.empty((m, n))
-    block = max(1, _BLOCK_ELEMS // n)
+    block = max(1, BLOCK_ELEMS // n)
     for lo in range(0, m, block):  # blocks of points, each fully vectorized
         hi = min(m, lo + block)
         Pb = P[lo:hi] if P.ndim == 3 else P
-        out[lo:hi] = coordinates_from_offsets(Pb - x[lo:hi, None, :], kind)
+        out[lo:hi] = planar_weights(Pb - x[lo:hi, None, :], kind)
     return out.reshape(shape + (n,))
 
 

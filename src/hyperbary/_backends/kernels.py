@@ -1,11 +1,14 @@
-"""Compiled CPU kernels (numba, the ``[fast]`` extra), used automatically when
-numba imports; every kernel has a NumPy reference that it must match to 1e-13
-(tests/test_kernels.py).  Choose NumPy with ``hyperbary.set_backend("numpy")`` or ``HYPERBARY_BACKEND=numpy``.
+"""Compiled CPU kernels (numba, the ``[fast]`` extra), used when the backend is
+``"numba"`` (or ``"auto"`` and numba imports): see :func:`hyperbary.set_backend`.
+
+numba is imported, and the kernels compiled (from numba's on-disk cache after
+the first run), on first use only: ``import hyperbary`` does not import it.
 
 The coordinate kernel fuses, per query, the Moebius translation to the origin,
 the Klein (= gnomonic) image, the planar weights with the boundary cases, the
-normalisation and the model's rescaling, in the same operation order as the
-NumPy path in :mod:`hyperbary.planar` and :mod:`hyperbary.coordinates`.
+normalisation and the model's rescaling: the scalar statement of the formulas
+of :mod:`hyperbary._backends.formulas`, in the same operation order, held to
+them by tests/test_backends.py.
 """
 
 from __future__ import annotations
@@ -13,39 +16,41 @@ from __future__ import annotations
 import numpy as np
 
 from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
-from .._tolerances import HYPERBOLOID_TOL, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from .._tolerances import HYPERBOLOID_TOL, KERNEL_BLOCK_ROWS, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from .formulas import SPLIT64
 
-__all__ = ["available", "coordinates_kernel", "point_weights", "point_weights_jac", "one_minus_norm2",
-           "KIND_ID", "MODEL_ID"]
+__all__ = ["available", "compiled", "coordinates_kernel", "point_weights", "point_weights_jac",
+           "one_minus_norm2", "KIND_ID", "MODEL_ID"]
 
 
-_numba = numba_module() if _choice_allows_numba() else None
+_built = False      # True once the numba versions are bound to the module's names
 
 
 def compiled():
-    """Whether the kernels of this module were compiled (numba importable and allowed)."""
-    return _numba is not None
+    """Whether the kernels of this module are compiled; compiles them on the first call
+    where the backend allows numba and numba imports (``point_weights``,
+    ``point_weights_jac``, ``one_minus_norm2`` are then the compiled functions)."""
+    if not _built and _choice_allows_numba() and numba_module() is not None:
+        _build(numba_module())
+    return _built
 
 
 def available():
     """Whether the compiled kernels are in use (numba installed and chosen)."""
-    return _numba is not None and get_backend() == "numba"
-
-
-_BLOCK = 512
+    return get_backend() == "numba" and compiled()
 
 
 def _one_minus_norm2_py(x, y):
-    """1 - x^2 - y^2 with exactly split squares (as _validate.one_minus_norm2)."""
+    """1 - x^2 - y^2 with exactly split squares (:func:`hyperbary._backends.formulas.one_minus_norm2`)."""
     ax, ay = abs(x), abs(y)
     big, small = max(ax, ay), min(ax, ay)
     pb = big * big
-    c = 134217729.0 * big
+    c = SPLIT64 * big
     hi = c - (c - big)
     lo = big - hi
     eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
     ps = small * small
-    c = 134217729.0 * small
+    c = SPLIT64 * small
     hi = c - (c - small)
     lo = small - hi
     es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
@@ -62,8 +67,8 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
     the factors with ``1 / cosh(theta_j) = S_j si cc_j``.  The other arrays
     are scratch space of length n.  Returns True where the coordinates are
     NaN (outside a convex polygon, or mean value weights that cancel beyond
-    float64).  The arithmetic of :func:`hyperbary.planar.coordinates_from_offsets`
-    and :func:`hyperbary.coordinates.gnomonic_disk`, one query at a time.
+    float64).  The arithmetic of :func:`hyperbary._backends.formulas.planar_weights`
+    and :func:`hyperbary._backends.formulas.gnomonic`, one query at a time.
     """
     n = Z.shape[0]
     rmax = 0.0
@@ -292,7 +297,7 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
     a non-finite point, 2 for one outside the model's domain, 3 below the
     hyperboloid's upper sheet (the caller raises)."""
     m, n = pts.shape[0], Z.shape[0]
-    nblocks = (m + _BLOCK - 1) // _BLOCK
+    nblocks = (m + KERNEL_BLOCK_ROWS - 1) // KERNEL_BLOCK_ROWS
     for b in _prange(nblocks):
         kx = np.empty(n)
         ky = np.empty(n)
@@ -302,7 +307,7 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
         D = np.empty(n)
         w = np.empty(n)
         T = np.empty(n)
-        for i in range(b * _BLOCK, min(m, (b + 1) * _BLOCK)):
+        for i in range(b * KERNEL_BLOCK_ROWS, min(m, (b + 1) * KERNEL_BLOCK_ROWS)):
             flag = 0
             si = 1.0
             if model == 1:
@@ -377,20 +382,26 @@ def _boundary_py(r, X, D, rmax, w, n):
             return
 
 
-if _numba is not None:
-    _prange = _numba.prange
-    _boundary = _numba.njit(cache=True, nogil=True)(_boundary_py)
-    point_weights = _numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
-    point_weights_jac = _numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
-    one_minus_norm2 = _numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
-    _compiled = _numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
-else:  # pragma: no cover - exercised when numba is absent
-    _prange = range
-    _boundary = _boundary_py
-    point_weights = _point_weights_py
-    point_weights_jac = _point_weights_jac_py
-    one_minus_norm2 = _one_minus_norm2_py
-    _compiled = None
+# Until compiled() builds them, the names are the Python versions (run by
+# tests, and by deform's pure-Python references).
+_prange = range
+_boundary = _boundary_py
+point_weights = _point_weights_py
+point_weights_jac = _point_weights_jac_py
+one_minus_norm2 = _one_minus_norm2_py
+_compiled = None
+
+
+def _build(numba):
+    """Bind the compiled versions (lazily compiled by numba on their first call)."""
+    global _prange, _boundary, point_weights, point_weights_jac, one_minus_norm2, _compiled, _built
+    _prange = numba.prange
+    _boundary = numba.njit(cache=True, nogil=True)(_boundary_py)
+    point_weights = numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
+    point_weights_jac = numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
+    one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
+    _compiled = numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
+    _built = True
 
 
 def coordinates_kernel(points, Z, S, kind, model, out=None):
@@ -401,6 +412,9 @@ def coordinates_kernel(points, Z, S, kind, model, out=None):
     Returns ``(out, flags)``; ``flags`` (uint8, m) is non-zero where a point was
     invalid (1 non-finite, 2 outside the domain, 3 lower sheet) and that row is NaN.
     """
+    if not compiled():
+        raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
+                          "(and a backend other than 'numpy')")
     pts = np.ascontiguousarray(points, dtype=np.float64)
     if out is None:
         out = np.empty((pts.shape[0], Z.shape[0]))

@@ -1,0 +1,275 @@
+"""The formulas of the coordinates, stated once for any array namespace ``xp``.
+
+NumPy (``xp=numpy``, the default) and every array-API library (PyTorch, CuPy,
+JAX, array-api-strict, through ``array-api-compat``) run the same statements:
+
+* :func:`one_minus_norm2`: ``1 - |u|^2`` from exactly split squares (Dekker);
+* :func:`to_disk`: model points to Poincare points with that quantity;
+* :func:`gnomonic`: the disk polygon seen from a query through the gnomonic
+  projection, in the frame where the query is 0 (the Moebius identity form);
+* :func:`scale_from_hat`: the model's coordinates from the planar ones there;
+* :func:`planar_weights`: the normalized planar coordinates of the three
+  families with their vertex, edge, outside and cancellation cases.
+
+Only the boundary and NaN fix-ups differ by namespace: NumPy writes them in
+place on the few rows concerned (fast), other libraries select with
+``where`` and keep the masked-out branches finite (so that gradients through
+``where`` stay clean).  The numba kernels in :mod:`hyperbary._backends.kernels`
+are the scalar statement of the same formulas; tests/test_backends.py holds
+every path to the same results.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._tolerances import MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+
+__all__ = ["one_minus_norm2", "to_disk", "gnomonic", "scale_from_hat", "planar_weights", "KINDS",
+           "SPLIT64", "SPLIT32"]
+
+#: The coordinate families, in the order of the paper.
+KINDS = ("mean_value", "wachspress", "discrete_harmonic")
+
+#: Dekker's splitting constants: 2^27 + 1 for float64, 2^12 + 1 for float32.
+SPLIT64 = 134217729.0
+SPLIT32 = 4097.0
+
+
+def _two_square(a, split):
+    """``a*a = p + e`` exactly (for ``|a| < 2**996`` in float64)."""
+    p = a * a
+    c = split * a
+    hi = c - (c - a)
+    lo = a - hi
+    return p, ((hi * hi - p) + 2.0 * hi * lo) + lo * lo
+
+
+def one_minus_norm2(u, xp=np):
+    """``1 - |u|^2`` over the last axis (length 2), to a few ulps even when
+    ``|u|`` is within 1e-16 of 1.
+
+    Each square is split exactly (Dekker), so that the cancellation in
+    ``1 - x^2 - y^2`` happens between exact quantities.  NumPy input is taken
+    as float64; other namespaces keep their floating dtype (float32 uses its
+    own splitting constant).
+
+    Parameters
+    ----------
+    u : array, shape (..., 2)
+    xp : array namespace, default numpy
+
+    Returns
+    -------
+    array, shape (...)
+
+    Examples
+    --------
+    >>> x = 1 - 2.0 ** -40
+    >>> bool(one_minus_norm2([x, 0.0]) == 2.0 ** -39 - 2.0 ** -80)     # exact
+    True
+    >>> bool(1 - x * x == 2.0 ** -39)                                  # the naive form drops 2^-80
+    True
+    """
+    if xp is np:
+        u = np.asarray(u, dtype=np.float64)
+        split = SPLIT64
+    else:
+        split = SPLIT32 if u.dtype == xp.float32 else SPLIT64
+    x, y = xp.abs(u[..., 0]), xp.abs(u[..., 1])
+    big, small = xp.maximum(x, y), xp.minimum(x, y)
+    pb, eb = _two_square(big, split)
+    ps, es = _two_square(small, split)
+    # pb >= 0.5 whenever the result is small, so both subtractions are exact
+    # (Sterbenz) exactly where cancellation would otherwise hurt.
+    return ((1.0 - pb) - ps) - (eb + es)
+
+
+def to_disk(a, model, xp=np):
+    """``(u, s)``: Poincare points of the model points ``a`` and ``s = 1 - |u|^2``,
+    without cancellation (from ``z`` on the hyperboloid, from
+    ``sqrt(1 - |k|^2)`` in Klein, by exact splitting in the disk).
+
+    ``model`` is one of ``"poincare"``, ``"hyperboloid"``, ``"klein"``.
+
+    Examples
+    --------
+    >>> u, s = to_disk(np.array([[0.0, 0.0, 1.0]]), "hyperboloid")
+    >>> u, s
+    (array([[0., 0.]]), array([1.]))
+    """
+    if model == "poincare":
+        return a, one_minus_norm2(a, xp)
+    if model == "hyperboloid":
+        zp1 = 1.0 + a[..., 2]
+        return a[..., :2] / zp1[..., None], 2.0 / zp1
+    q = xp.sqrt(one_minus_norm2(a, xp))                                  # klein
+    return a / (1.0 + q)[..., None], 2.0 * q / (1.0 + q)
+
+
+def gnomonic(Z, S, u, s, xp=np):
+    """The gnomonic image of disk points ``Z`` seen from ``u``, in the frame where ``u`` is 0.
+
+    That image is the Klein image ``k = 2 w / (1 + |w|^2)`` of ``w``, the
+    Moebius translate of ``Z`` taking ``u`` to 0, written with one division as
+    ``k = 2 delta conj(1 - conj(u) Z) c``, ``c = 1 / (|1 - conj(u) Z|^2 + |delta|^2)``,
+    ``delta = Z - u``, and ``|1 - conj(u) Z|^2 = |delta|^2 + S s`` (a sum of
+    positive terms: no cancellation near the rim).  ``S``, ``s`` are the
+    ``1 - |.|^2`` of ``Z`` and ``u``; ``1 / cosh(theta) = S s c``.
+
+    Parameters
+    ----------
+    Z : array, shape (..., 2)
+    S : array, shape (...)
+    u : array, shape (..., 2)
+    s : array, shape (...)
+        Broadcast against each other; no checks.
+
+    Returns
+    -------
+    k : array, shape (..., 2)
+    c : array, shape (...)
+
+    Examples
+    --------
+    >>> k, c = gnomonic(np.array([0.5, 0.0]), np.array(0.75), np.zeros(2), np.array(1.0))
+    >>> k, float(c)                   # from the centre: the Klein point 2u / (1 + |u|^2)
+    (array([0.8, 0. ]), 0.8)
+    """
+    dx = Z[..., 0] - u[..., 0]
+    dy = Z[..., 1] - u[..., 1]
+    ux, uy = u[..., 0], u[..., 1]
+    dd = dx * dx + dy * dy
+    c = 1.0 / ((dd + S * s) + dd)
+    re = s - (ux * dx + uy * dy)
+    im = uy * dx - ux * dy
+    g = 2.0 * c
+    return xp.stack([(dx * re + dy * im) * g, (dy * re - dx * im) * g], axis=-1), c
+
+
+def scale_from_hat(lam_hat, c, s, S, model):
+    """Model coordinates ``(m, n)`` from the planar ones at the query frame.
+
+    ``c (m, n)`` from :func:`gnomonic`, ``s (m,)`` and ``S (n,)`` the
+    ``1 - |.|^2`` of the queries and of the polygon (in the disk).
+    """
+    if model == "hyperboloid":
+        return lam_hat * ((S * s[:, None]) * c)                    # lambda_hat / cosh(theta)
+    if model == "poincare":
+        return lam_hat * ((s * s)[:, None] * c)                    # eq. (15)
+    return lam_hat * ((s * s)[:, None] * c) * ((2.0 - S) / (2.0 - s)[:, None])   # klein
+
+
+def _roll(a, shift, xp):
+    return xp.roll(a, shift, axis=-1)
+
+
+def _mean_value(d, r, X, D, xp):
+    rr = r * _roll(r, -1, xp)
+    # tan(alpha/2) in the form without cancellation on each side of alpha = pi/2
+    pos = D >= 0.0
+    t = xp.where(pos, X, rr - D) / xp.where(pos, rr + D, X)
+    return (_roll(t, 1, xp) + t) / r
+
+
+def _wachspress(d, r, X, D, xp):
+    e = xp.roll(d, -1, axis=-2) - d                    # p_{i+1} - p_i
+    ep = xp.roll(e, 1, axis=-2)                        # p_i - p_{i-1}
+    C = ep[..., 0] * e[..., 1] - ep[..., 1] * e[..., 0]  # twice the area of (p_{i-1}, p_i, p_{i+1})
+    return C / (_roll(X, 1, xp) * X)
+
+
+def _discrete_harmonic(d, r, X, D, xp):
+    r2 = r * r
+    a = (_roll(r2, 1, xp) - _roll(D, 1, xp)) / _roll(X, 1, xp)      # cot at p_{i-1}
+    b = (_roll(r2, -1, xp) - D) / X                                # cot at p_{i+1}
+    return a + b
+
+
+_WEIGHTS = {"mean_value": _mean_value, "wachspress": _wachspress, "discrete_harmonic": _discrete_harmonic}
+
+
+def _boundary(at_vertex, on_edge, r, rn, xp):
+    """Lagrange vector at the nearest vertex, else 1-D coordinates on the first edge found."""
+    n = r.shape[-1]
+    idx = xp.arange(n, device=_device(r, xp))
+    iv = xp.argmin(xp.where(at_vertex, r, xp.full_like(r, float("inf"))), axis=-1, keepdims=True)
+    lagrange = xp.astype(idx == iv, r.dtype)
+    ie = xp.argmax(xp.astype(on_edge, xp.int8), axis=-1, keepdims=True)
+    first = xp.astype(idx == ie, r.dtype)
+    ab = r + rn
+    ab = xp.where(ab > 0.0, ab, xp.ones_like(ab))        # rows with no edge case: keep finite
+    segment = first * (rn / ab) + _roll(first * (r / ab), 1, xp)
+    return xp.where(xp.any(at_vertex, axis=-1, keepdims=True), lagrange, segment)
+
+
+def _device(x, xp):
+    if xp is np:
+        return None
+    import array_api_compat
+    return array_api_compat.device(x)
+
+
+def planar_weights(d, kind, xp=np, eps_scale=1.0):
+    """Normalized planar coordinates of x from the offsets ``d = p_i - x``, shape (..., n, 2).
+
+    Conventions: ``r_i = |d_i|``, ``X_i = cross(d_i, d_{i+1})`` (twice the
+    signed area), ``D_i = d_i . d_{i+1}``.  At a vertex (``r_i <= VERTEX_TOL
+    max r``) the Lagrange vector; on an edge (``|X_i| <= ON_EDGE_TOL (r_i +
+    r_{i+1}) max r`` and ``D_i < 0``) the 1-D coordinates; outside a convex
+    polygon NaN for Wachspress and discrete harmonic; NaN for mean value
+    weights that cancel below ``MVC_CANCELLATION_TOL`` (far outside).
+
+    No validation: the polygon must already be known to be simple (and
+    strictly convex for Wachspress and discrete harmonic).  ``eps_scale``
+    scales the vertex and edge tolerances to the dtype (float32: eps32/eps64).
+
+    Returns
+    -------
+    array, shape (..., n)
+
+    Examples
+    --------
+    >>> sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    >>> planar_weights(sq[None] - np.array([[0.5, 0.25]])[:, None], "wachspress")
+    array([[0.375, 0.375, 0.125, 0.125]])
+    """
+    numpy = xp is np
+    dx, dy = d[..., 0], d[..., 1]
+    r = xp.sqrt(dx * dx + dy * dy)
+    dxn, dyn = _roll(dx, -1, xp), _roll(dy, -1, xp)
+    X = dx * dyn - dy * dxn
+    D = dx * dxn + dy * dyn
+    rn = _roll(r, -1, xp)
+    scale = xp.max(r, axis=-1, keepdims=True)
+    at_vertex = r <= (VERTEX_TOL * eps_scale) * scale
+    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's size
+    on_edge = (xp.abs(X) <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) & (D < 0.0)
+    special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
+    if numpy:
+        Xs, rs = X, r                       # boundary rows are overwritten below
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            w = _WEIGHTS[kind](d, rs, Xs, D, xp)
+            tot = xp.sum(w, axis=-1, keepdims=True)
+            lam = w / tot
+    else:
+        one = xp.ones_like(r)               # the masked-out branches stay finite
+        Xs, rs = xp.where(special, one, X), xp.where(special, one, r)
+        w = _WEIGHTS[kind](d, rs, Xs, D, xp)
+        tot = xp.sum(w, axis=-1, keepdims=True)
+    if kind == "mean_value":
+        # far outside, the weights cancel beyond what float64 resolves: no digits left
+        with np.errstate(invalid="ignore"):
+            bad = ~(xp.abs(tot) > MVC_CANCELLATION_TOL * xp.sum(xp.abs(w), axis=-1, keepdims=True)) & ~special
+    else:
+        sigma = xp.sign(xp.sum(X, axis=-1, keepdims=True))  # orientation of the polygon
+        bad = xp.any((X * sigma < 0.0) & ~on_edge, axis=-1, keepdims=True) & ~special
+    if numpy:
+        lam[bad[..., 0]] = np.nan
+        sp = special[..., 0]
+        if sp.any():
+            lam[sp] = _boundary(at_vertex[sp], on_edge[sp], r[sp], rn[sp], xp)
+        return lam
+    lam = w / xp.where(bad | special, xp.ones_like(tot), tot)
+    lam = xp.where(special, _boundary(at_vertex, on_edge, r, rn, xp), lam)
+    return xp.where(bad, xp.full_like(lam, float("nan")), lam)
