@@ -3,7 +3,8 @@ libigl's planar ``igl.mvc`` (C++) on the same points, run in the same process.
 
     python benchmarks/bench_coordinates.py [--points 1000000] [--vertices 16]
 
-libigl is the ``[bench]`` extra (``pip install -e .[bench]``).
+libigl is the ``[bench]`` extra (``pip install -e .[bench]``); without it the
+ratios are left out.  Every backend that imports is timed (``hyperbary.use_backend``).
 """
 
 import argparse
@@ -32,7 +33,8 @@ def main():
     try:
         import igl
     except ImportError:
-        raise SystemExit("libigl is needed for the baseline: pip install -e '.[bench]'")
+        igl = None
+        print("libigl is not installed (pip install -e '.[bench]'): no baseline, no ratios")
 
     m, n = args.points, args.vertices
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
@@ -43,20 +45,25 @@ def main():
     pts = np.c_[r * np.cos(a), r * np.sin(a)]            # inside the polygon (also its Klein image)
     pairs = m * n
 
-    base = best_of(lambda: igl.mvc(pts, poly), args.repeat)
+    base = best_of(lambda: igl.mvc(pts, poly), args.repeat) if igl is not None else np.nan
     print(f"{m:.0e} points x {n}-gon; baseline igl.mvc (planar, C++): {base / pairs * 1e9:.1f} ns/pair")
-    from hyperbary._backends import kernels as _kernels
-    from hyperbary.coordinates import _LIFTED
-    paths = [("numpy", False)] + ([("numba", True)] if _kernels.available() else [])
-    print(f"{'kind':<18} {'model':<12} " + " ".join(f"{p + ' ns/pair':>15} {'ratio':>6}" for p, _ in paths))
+    paths = []
+    for name in ("numpy", "numba"):
+        try:
+            with hb.use_backend(name):
+                paths.append(name)
+        except ImportError:
+            print(f"backend {name!r} is not installed")
+    print(f"{'kind':<18} {'model':<12} " + " ".join(f"{p + ' ns/pair':>15} {'ratio':>6}" for p in paths))
     for model in ("poincare", "hyperboloid", "klein", "euclidean"):
         P = poly if model in ("euclidean", "poincare") else hb.convert(poly, "poincare", model)
         X = pts if model in ("euclidean", "poincare") else hb.convert(pts, "poincare", model)
         for kind in hb.KINDS:
             cells = []
-            for _, compiled in paths:
-                _LIFTED[kind](X[:10], P, model, _numba=compiled)          # compile outside the timing
-                dt = best_of(lambda: _LIFTED[kind](X, P, model, _numba=compiled), args.repeat)
+            for name in paths:
+                with hb.use_backend(name):
+                    hb.barycentric_coordinates(X[:10], P, kind, model)      # compile outside the timing
+                    dt = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat)
                 cells.append(f"{dt / pairs * 1e9:15.1f} {dt / base:6.3f}")
             print(f"{kind:<18} {model:<12} " + " ".join(cells))
     print("ratio = time / time of igl.mvc on the same points (lower is faster)")

@@ -153,7 +153,7 @@ def _raise_bad_points(bad, flat, model):
     if bad[1]:
         raise ValueError("points contains NaN or infinite values")
     check_in_model(flat.astype(np.float64, copy=False), "points", model)
-    raise AssertionError("the kernel flagged points that check_in_model accepts")  # pragma: no cover
+    raise RuntimeError("the compiled kernel and check_in_model disagree on the domain")  # pragma: no cover
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):

@@ -1,10 +1,17 @@
 """Backends: where the arithmetic runs.
 
 One switch chooses the CPU backend of every compiled path (coordinates,
-deformation, warp): :func:`set_backend` or the ``HYPERBARY_BACKEND``
-environment variable (``auto``, ``numpy``, ``numba``; ``auto`` takes numba when
-it imports).  Arrays of other array-API libraries (PyTorch, CuPy, JAX, ...)
-and dask arrays are dispatched by their type, whatever the switch says.
+deformation, warp): :func:`set_backend` / :func:`use_backend`, or the
+``HYPERBARY_BACKEND`` environment variable read at import (``auto``, ``numpy``,
+``numba``; ``auto`` takes numba when it imports; the older
+``HYPERBARY_DISABLE_NUMBA=1`` means ``numpy``).  numba is imported on the
+first compiled call, never by ``import hyperbary``.  Arrays of other array-API
+libraries (PyTorch, CuPy, JAX, ...) and dask arrays are dispatched by their
+type, whatever the switch says.
+
+* :mod:`.formulas`: the formulas, once, for any array namespace (NumPy included);
+* :mod:`.kernels`: their scalar statement, compiled by numba;
+* :mod:`.xp`: dispatch of arrays of other libraries (and dask) onto the formulas.
 
 The integer codes of the coordinate families and models, shared by every
 compiled kernel, are defined here once.

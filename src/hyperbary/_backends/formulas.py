@@ -210,6 +210,14 @@ def _device(x, xp):
     return array_api_compat.device(x)
 
 
+def _terms(d, xp):
+    """r, X, D (see planar_weights); a function of its own, so that its temporaries die
+    before the weights' (NumPy: measurably faster)."""
+    dx, dy = d[..., 0], d[..., 1]
+    dxn, dyn = _roll(dx, -1, xp), _roll(dy, -1, xp)
+    return xp.sqrt(dx * dx + dy * dy), dx * dyn - dy * dxn, dx * dxn + dy * dyn
+
+
 def planar_weights(d, kind, xp=np, eps_scale=1.0):
     """Normalized planar coordinates of x from the offsets ``d = p_i - x``, shape (..., n, 2).
 
@@ -235,27 +243,23 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0):
     array([[0.375, 0.375, 0.125, 0.125]])
     """
     numpy = xp is np
-    dx, dy = d[..., 0], d[..., 1]
-    r = xp.sqrt(dx * dx + dy * dy)
-    dxn, dyn = _roll(dx, -1, xp), _roll(dy, -1, xp)
-    X = dx * dyn - dy * dxn
-    D = dx * dxn + dy * dyn
+    r, X, D = _terms(d, xp)
+    if numpy:
+        # the weights first, on every row (the boundary rows are overwritten below):
+        # fewer live temporaries, faster
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            w = _WEIGHTS[kind](d, r, X, D, xp)
+            tot = xp.sum(w, axis=-1, keepdims=True)
+            lam = w / tot
     rn = _roll(r, -1, xp)
     scale = xp.max(r, axis=-1, keepdims=True)
     at_vertex = r <= (VERTEX_TOL * eps_scale) * scale
     # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's size
     on_edge = (xp.abs(X) <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) & (D < 0.0)
     special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
-    if numpy:
-        Xs, rs = X, r                       # boundary rows are overwritten below
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            w = _WEIGHTS[kind](d, rs, Xs, D, xp)
-            tot = xp.sum(w, axis=-1, keepdims=True)
-            lam = w / tot
-    else:
+    if not numpy:
         one = xp.ones_like(r)               # the masked-out branches stay finite
-        Xs, rs = xp.where(special, one, X), xp.where(special, one, r)
-        w = _WEIGHTS[kind](d, rs, Xs, D, xp)
+        w = _WEIGHTS[kind](d, xp.where(special, one, r), xp.where(special, one, X), D, xp)
         tot = xp.sum(w, axis=-1, keepdims=True)
     if kind == "mean_value":
         # far outside, the weights cancel beyond what float64 resolves: no digits left
