@@ -218,7 +218,7 @@ def test_formulas_one_minus_norm2_is_exact_for_float32_too():
     x = np.float32(1 - 2.0 ** -20)
     got = formulas.one_minus_norm2(xps.asarray([[x, 0.0]], dtype=xps.float32), xps)
     assert got.dtype == xps.float32
-    assert float(got[0]) == 2.0 ** -19 - 2.0 ** -40 or abs(float(got[0]) - (2.0 ** -19 - 2.0 ** -40)) <= 2.0 ** -43
+    assert float(got[0]) == 2.0 ** -19 - 2.0 ** -40          # exact in float32 (the naive form gives 2^-19)
     assert float(formulas.one_minus_norm2(np.array([1 - 2.0 ** -40, 0.0]))) == 2.0 ** -39 - 2.0 ** -80
 
 
