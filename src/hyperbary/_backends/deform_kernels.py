@@ -523,7 +523,13 @@ _COMPILED = None
 
 def _build():
     global _nb_point, _nb_z2, _nb_point_jac, _nb_fd_jac, _nb_solve, _nb_in_poly, _nb_scratch, _prange
+    global _nb_om2, _nb_weights, _nb_weights_jac
     import numba
+
+    # the coordinate kernels are compiled lazily too (by compiled() below): bind their compiled versions
+    _nb_om2 = _kernels.one_minus_norm2
+    _nb_weights = _kernels.point_weights
+    _nb_weights_jac = _kernels.point_weights_jac
 
     opts = dict(cache=True, error_model="numpy", nogil=True)
     _prange = numba.prange

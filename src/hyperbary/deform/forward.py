@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._backends import KIND_CODE, MODEL_CODE
-from .._backends import deform_kernels
+from .._backends import KIND_CODE, MODEL_CODE, deform_kernels
+from .._backends.formulas import gnomonic, planar_weights
 from .._tolerances import DEFORM_BLOCK, DEFORM_EDGE_REL
 from .._validate import one_minus_norm2
-from ..coordinates import gnomonic_disk
-from ..planar import coordinates_from_offsets
 
 __all__ = ["evaluate", "evaluate_numpy", "combine", "in_polygon"]
 
@@ -52,8 +50,8 @@ def evaluate_numpy(x, cage):
     for lo in range(0, m, DEFORM_BLOCK):  # blocks of points, each vectorized
         xb = x[lo:lo + DEFORM_BLOCK]
         sb = one_minus_norm2(xb)
-        k, c = gnomonic_disk(cage.A[None], cage.SA[None], xb[:, None], sb[:, None])
-        lam = coordinates_from_offsets(k, kind) * ((cage.SA * sb[:, None]) * c)   # lambda_hat / cosh(theta)
+        k, c = gnomonic(cage.A[None], cage.SA[None], xb[:, None], sb[:, None])
+        lam = planar_weights(k, kind) * ((cage.SA * sb[:, None]) * c)   # lambda_hat / cosh(theta)
         out[lo:lo + DEFORM_BLOCK] = combine(lam, sb, cage)
     return out
 
