@@ -1,0 +1,1 @@
+"""Hyperbolic uniformization of triangle meshes (surfaces of Euler characteristic < 0)."""

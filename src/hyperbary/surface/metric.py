@@ -1,0 +1,779 @@
+"""The hyperbolic metric of a triangle mesh, by discrete conformal vertex scaling.
+
+For a connected orientable triangle mesh with Euler characteristic chi < 0,
+``hyperbolic_metric`` finds scale factors ``u`` such that the hyperbolic
+triangles with edge lengths
+
+    2 log sinh(l_ij / 2) = lambda_ij + u_i + u_j,   lambda_ij = 2 log |V_i - V_j|,
+
+have angle sum 2 pi at every interior vertex and pi at every boundary vertex
+(a hyperbolic surface with geodesic boundary).  This is the hyperbolic case of
+Springborn, Schroeder, Pinkall, *Conformal equivalence of triangle meshes*
+(SIGGRAPH 2008) and of Bobenko, Pinkall, Springborn, *Discrete conformal maps
+and ideal hyperbolic polyhedra* (Geom. Topol. 2015): ``u`` minimises a convex
+energy (below).  Newton's method alone stalls or breaks down when triangles
+degenerate on the way; as in Gillespie, Springborn, Crane, *Discrete conformal
+equivalence of polyhedral surfaces* (SIGGRAPH 2021), the triangulation is
+kept Delaunay for the current metric by intrinsic edge flips with the
+(hyperbolic) Ptolemy relation, which keeps the whole conformal class.
+
+Notation used below (one triangle, corners 0, 1, 2 with angles a_k opposite
+the edge with log-length lt_k = lambda_k + u_i + u_j; x_k = exp(lt_k / 2) =
+sinh(l_k / 2))::
+
+    b_k = (pi + a_k - a_{k+1} - a_{k+2}) / 2
+    F(lt) = sum_k [ b_k lt_k + L(a_k) + L(b_k) ] + L((pi - a_0 - a_1 - a_2) / 2)
+
+with Lobachevsky's function L(x) = -int_0^x log|2 sin t| dt.  dF/dlt_k = b_k,
+so dF/du_i = b_j + b_k = pi - a_i at the triangle's corner i.  The energy
+
+    E(u) = sum_v (Theta_v - pi deg(v)) u_v + sum_triangles F(lt)
+
+has gradient Theta_v - (angle sum at v) and a Hessian (positive definite)
+with, per corner k and its opposite edge ij, w = cot(b_k) / 2 and
+t = tanh^2(l_k / 2):  H_ii += w (1 + t), H_jj += w (1 + t), H_ij += w (t - 1),
+the hyperbolic cotangent Laplacian plus the positive diagonal 2 w t.  (Where
+the triangulation is Delaunay, cot b_k + cot b_l >= 0 on every edge, so H is
+a Laplacian with non-positive off-diagonal plus a positive diagonal.)  Where a
+triangle violates the triangle inequality its angles are (pi, 0, 0), the pi
+opposite the long side; F is then pi * lt_long, which continues F as a C^1
+convex function (the convex extension), and the triangle adds nothing to H.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.csgraph as csgraph
+import scipy.sparse.linalg as spla
+
+__all__ = ["HyperbolicMetric", "hyperbolic_metric", "hyperbolic_triangle_angles"]
+
+# ---------------------------------------------------------------------------
+# Tolerances (all dimensionless; hyperbolic lengths are absolute since the
+# curvature -1 fixes the length scale).  To move into hyperbary._tolerances.
+# ---------------------------------------------------------------------------
+
+#: Default stopping tolerance: max over vertices |angle sum - target| (radians).
+METRIC_ANGLE_TOL = 1e-12
+
+#: An edge between triangles ijk and jil is flipped when b_k + b_l > pi + this
+#: (b as in the module docstring).  Positive so that co-circular quads (b_k +
+#: b_l = pi up to rounding) do not flip back and forth.
+DELAUNAY_TOL = 1e-10
+
+#: Armijo constant of the backtracking line search on the energy.
+ARMIJO_C = 1e-4
+
+#: Backtracking stops (step refused, iteration ends unconverged) below this step.
+MIN_STEP = 1e-10
+
+#: An energy difference is "at rounding level" when it is below this times the
+#: sum of the absolute values of the energy's terms; the line search then uses
+#: the trapezoid estimate of the difference from directional derivatives.
+ENERGY_ROUNDING_TOL = 1e-13
+
+#: A mesh triangle is degenerate (refused) when twice its area is below this
+#: times the square of its longest edge.
+DEGENERATE_TRIANGLE_TOL = 1e-14
+
+#: A vertex whose Hessian diagonal is below this times the largest one (all
+#: its triangles degenerate) gets the mean diagonal added (see the driver).
+SINGULAR_ROW_TOL = 1e-14
+
+#: A Delaunay pass performs at most this many flips per face (a guard; real
+#: meshes need far fewer).
+MAX_FLIPS_PER_FACE = 50
+
+# ---------------------------------------------------------------------------
+
+_numba = None
+if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
+    try:
+        import numba as _numba
+    except ImportError:  # the [fast] extra is optional
+        _numba = None
+
+_PI = math.pi
+
+
+@dataclass(frozen=True)
+class HyperbolicMetric:
+    """A hyperbolic metric with geodesic boundary on a (flipped) triangulation.
+
+    Attributes
+    ----------
+    faces : (m', 3) int64
+        The triangulation the metric lives on; the input faces (same rows,
+        same order) when ``flips == 0``; same vertex set, oriented like them.
+    lengths : (m', 3) float64
+        Hyperbolic length of the edge opposite corner k, i.e. of edge
+        ``(faces[:, (k+1) % 3], faces[:, (k+2) % 3])``.
+    log_scale : (n,) float64
+        The scale factors u (NaN at vertices no face references).
+    angles : (m', 3) float64
+        Hyperbolic corner angles of the triangles with ``lengths``.
+    is_boundary : (n,) bool
+        Whether a vertex is on the mesh boundary.
+    iterations : int
+        Newton iterations performed.
+    angle_error : float
+        Max over vertices of |angle sum - target| (2 pi inside, pi on the boundary).
+    converged : bool
+        ``angle_error <= tol`` and no triangle is degenerate (every angle in
+        (0, pi)).  Without flips, a boundary vertex in a single triangle can
+        only reach angle pi in a degenerate triangle: not converged.
+    flips : int
+        Edge flips performed in all (0: ``faces`` is the input).
+    history : tuple of dict
+        Per Newton iteration: ``angle_error`` (before the step), ``step``
+        (line-search step length taken), ``flips`` (flips made before it),
+        ``energy``.
+    """
+
+    faces: np.ndarray
+    lengths: np.ndarray
+    log_scale: np.ndarray
+    angles: np.ndarray
+    is_boundary: np.ndarray
+    iterations: int
+    angle_error: float
+    converged: bool
+    flips: int
+    history: tuple = field(default=())
+
+
+# ---------------------------------------------------------------------------
+# Triangle geometry
+# ---------------------------------------------------------------------------
+
+def _angles_from_x(x):
+    """Corner angles of hyperbolic triangles given x_k = sinh(l_k / 2) (..., 3).
+
+    Half-angle form: with A, B, C the half side lengths (A opposite the corner),
+    tan^2(a/2) = (cosh l_a - cosh(l_b - l_c)) / (cosh(l_b + l_c) - cosh l_a)
+               = (x_a + s)(x_a - s) / ((S - x_a)(S + x_a)),
+    s = sinh(C - B) = (x_c - x_b)(x_c + x_b) / (x_c y_b + x_b y_c),
+    S = sinh(B + C) = x_b y_c + y_b x_c,  y = cosh = sqrt(1 + x^2):
+    products and sums of positive numbers except the factors that vanish when
+    the triangle degenerates, so no digits are lost elsewhere and nothing
+    overflows for lengths up to ~1400.  Returns (angles, degenerate mask).
+    """
+    y = np.hypot(1.0, x)
+    xa, xb, xc = x, np.roll(x, -1, axis=-1), np.roll(x, -2, axis=-1)
+    ya, yb, yc = y, np.roll(y, -1, axis=-1), np.roll(y, -2, axis=-1)
+    del ya
+    S = xb * yc + yb * xc
+    s = (xc - xb) * (xc + xb) / S
+    d1, d2, d3 = xa + s, xa - s, S - xa
+    bad = (d1 <= 0) | (d2 <= 0) | (d3 <= 0)
+    with np.errstate(invalid="ignore"):
+        num = np.sqrt(np.maximum(d1, 0.0)) * np.sqrt(np.maximum(d2, 0.0))
+        den = np.sqrt(np.maximum(d3, 0.0)) * np.sqrt(S + xa)
+        ang = 2.0 * np.arctan2(num, den)
+    degenerate = bad.any(axis=-1)
+    if degenerate.any():
+        # Convention: (pi, 0, 0) with pi opposite the longest side.
+        xd = x[degenerate]
+        fix = np.zeros_like(xd)
+        np.put_along_axis(fix, np.argmax(xd, axis=-1)[..., None], _PI, axis=-1)
+        ang[degenerate] = fix
+    return ang, degenerate
+
+
+def hyperbolic_triangle_angles(lengths):
+    """Corner angles of hyperbolic triangles (curvature -1) from side lengths.
+
+    Parameters
+    ----------
+    lengths : (..., 3) array_like
+        Positive side lengths; side k is opposite corner k.
+
+    Returns
+    -------
+    (..., 3) ndarray
+        The angle opposite each side.  Computed from half-angle tangents with
+        ``arctan2`` (never ``arccos``), accurate for tiny and for long sides.
+        Where the triangle inequality fails (or holds with equality) the
+        angles are the degenerate limit: pi opposite the longest side, 0 at
+        the two other corners (the convention of the convex extension of the
+        conformal energy).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> a = hyperbolic_triangle_angles([1.0, 1.0, 1.0])
+    >>> bool(np.allclose(a, a[0])) and bool(a.sum() < np.pi)
+    True
+    >>> hyperbolic_triangle_angles([3.0, 1.0, 1.0]).tolist()
+    [3.141592653589793, 0.0, 0.0]
+    """
+    a = np.asarray(lengths, dtype=np.float64)
+    if a.ndim < 1 or a.shape[-1] != 3:
+        raise ValueError(f"lengths must have shape (..., 3); got shape {a.shape}")
+    if not np.isfinite(a).all() or (a <= 0).any():
+        raise ValueError("lengths must be finite and positive")
+    return _angles_from_x(np.sinh(0.5 * a))[0]
+
+
+# Lobachevsky's function L(x) = Cl2(2x) / 2 via the Clausen series
+# Cl2(t) = t - t log|t| + sum_k |B_2k| t^(2k+1) / (2k (2k+1)!), |t| <= pi
+# (the terms shrink like (t / 2pi)^2, so 30 terms reach rounding at |t| = pi).
+def _clausen_coefficients(count=30):
+    from fractions import Fraction
+    # Bernoulli numbers B_2k by the Akiyama-Tanigawa algorithm, exactly.
+    nmax = 2 * count
+    a = [Fraction(0)] * (nmax + 1)
+    bern = []
+    for m in range(nmax + 1):
+        a[m] = Fraction(1, m + 1)
+        for j in range(m, 0, -1):
+            a[j - 1] = j * (a[j - 1] - a[j])
+        bern.append(a[0])
+    return np.array([float(abs(bern[2 * k]) / (2 * k * math.factorial(2 * k + 1))) for k in range(1, count + 1)])
+
+
+_CL2 = _clausen_coefficients()
+
+
+def _lobachevsky(x):
+    t = 2.0 * np.asarray(x, dtype=np.float64)
+    t = t - 2.0 * _PI * np.round(t / (2.0 * _PI))     # Cl2 is odd, 2 pi periodic
+    t2 = t * t
+    acc = np.zeros_like(t)
+    for c in _CL2[::-1]:
+        acc = acc * t2 + c
+    with np.errstate(divide="ignore", invalid="ignore"):
+        main = np.where(t == 0.0, 0.0, t - t * np.log(np.abs(np.where(t == 0.0, 1.0, t))))
+    return 0.5 * (main + acc * t2 * t)
+
+
+# ---------------------------------------------------------------------------
+# Combinatorics
+# ---------------------------------------------------------------------------
+
+def _twins(faces, n):
+    """Half-edge h = 3 f + k is the edge opposite corner k of face f, directed
+    faces[f, k+1] -> faces[f, k+2].  Returns twin (3m,) int64 (-1: boundary),
+    raising ValueError where an edge is not manifold or not consistently oriented."""
+    m = len(faces)
+    a = faces[:, [1, 2, 0]].ravel()
+    b = faces[:, [2, 0, 1]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo * np.int64(n) + hi
+    order = np.argsort(key, kind="stable")
+    ks = key[order]
+    start = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
+    count = np.diff(np.r_[start, len(ks)])
+    if (count > 2).any():
+        e = order[start[np.argmax(count > 2)]]
+        raise ValueError(f"F must be a manifold mesh: edge ({a[e]}, {b[e]}) is in more than two faces")
+    twin = np.full(3 * m, -1, dtype=np.int64)
+    two = start[count == 2]
+    h1, h2 = order[two], order[two + 1]
+    if (a[h1] != b[h2]).any():
+        e = h1[np.argmax(a[h1] != b[h2])]
+        raise ValueError(f"F must be consistently oriented: edge ({a[e]}, {b[e]}) has the same direction "
+                         "in both of its faces")
+    twin[h1] = h2
+    twin[h2] = h1
+    return twin
+
+
+# ---------------------------------------------------------------------------
+# Delaunay flips (scalar kernel; compiled with numba when present)
+# ---------------------------------------------------------------------------
+
+def _angle_scalar(xa, xb, xc):
+    """One corner angle from x = sinh(l/2) of its opposite and adjacent sides
+    (as ``_angles_from_x``); -1 when the triangle is degenerate."""
+    yb = math.sqrt(1.0 + xb * xb)
+    yc = math.sqrt(1.0 + xc * xc)
+    S = xb * yc + yb * xc
+    s = (xc - xb) * (xc + xb) / S
+    d1 = xa + s
+    d2 = xa - s
+    d3 = S - xa
+    if d1 <= 0.0 or d2 <= 0.0 or d3 <= 0.0:
+        return -1.0
+    return 2.0 * math.atan2(math.sqrt(d1) * math.sqrt(d2), math.sqrt(d3) * math.sqrt(S + xa))
+
+
+def _beta_scalar(lt0, lt1, lt2):
+    """b_0 = (pi + a_0 - a_1 - a_2) / 2 of the triangle with log-lengths lt
+    (lt0 opposite corner 0).  Degenerate triangles: b = pi for the longest
+    side's corner, 0 for the others."""
+    x0 = math.exp(0.5 * lt0)
+    x1 = math.exp(0.5 * lt1)
+    x2 = math.exp(0.5 * lt2)
+    a0 = _angle_scalar(x0, x1, x2)
+    a1 = _angle_scalar(x1, x2, x0)
+    a2 = _angle_scalar(x2, x0, x1)
+    if a0 < 0.0 or a1 < 0.0 or a2 < 0.0:
+        if x0 >= x1 and x0 >= x2:
+            return _PI
+        return 0.0
+    return 0.5 * (_PI + a0 - a1 - a2)
+
+
+def _has_edge(faces, twin, f0, c0, target):
+    """Whether vertex faces[f0, c0] has an edge to ``target`` (one-ring walk)."""
+    for direction in range(2):
+        f = f0
+        c = c0
+        for _ in range(100000):
+            if faces[f, (c + 1) % 3] == target or faces[f, (c + 2) % 3] == target:
+                return True
+            if direction == 0:
+                h = twin[3 * f + (c + 2) % 3]      # edge v -> faces[f, c+1]
+                if h < 0:
+                    break
+                f = h // 3
+                c = (h % 3 + 2) % 3
+            else:
+                h = twin[3 * f + (c + 1) % 3]      # edge faces[f, c+2] -> v
+                if h < 0:
+                    break
+                f = h // 3
+                c = (h % 3 + 1) % 3
+            if f == f0 and c == c0:
+                return False
+    return False
+
+
+def _delaunay_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen, tol, max_flips):
+    """Flip queued edges until every queued edge is Delaunay.
+
+    Hyperbolic Delaunay condition for the edge ij between triangles ijk and
+    jil: the quadrilateral's angles at k and l sum to at most the four angles
+    at i and j, a_k + a_l <= a_i + a_j + a'_i + a'_j (the circumscribed circle,
+    horocycle or hypercycle of ijk does not contain l), i.e.
+    b_k + b_l <= pi with b = (pi + a_opp - a_adj - a_adj') / 2; it is the
+    condition cot b_k + cot b_l >= 0 on the Hessian's edge weight.  The flip
+    replaces ij by kl with the Ptolemy relation in lambda (vertex scaling
+    multiplies both sides by the same factor, so it holds at any u):
+    x_kl x_ij = x_ki x_lj + x_il x_jk, x = exp(lambda / 2).
+
+    Refused (left as they are, counted): flips whose quad is glued to itself,
+    whose new edge k-l would be a loop (k == l) or would duplicate an existing
+    edge k-l, and flips that would leave a boundary vertex in a single
+    triangle (its angle could then reach the target pi only by degenerating)
+    or an interior vertex in two.  ``degree`` (faces per vertex) is kept up
+    to date.  Returns (flips, refused).
+    """
+    m3 = twin.shape[0]
+    flips = 0
+    refused = 0
+    head = 0
+    count = qlen
+    while count > 0:
+        h = queue[head]
+        head = (head + 1) % m3
+        count -= 1
+        inqueue[h] = False
+        t = twin[h]
+        if t < 0:
+            continue
+        f = h // 3
+        k = h % 3
+        g = t // 3
+        kk = t % 3
+        k1 = (k + 1) % 3
+        k2 = (k + 2) % 3
+        kk1 = (kk + 1) % 3
+        kk2 = (kk + 2) % 3
+        vi = faces[f, k1]
+        vj = faces[f, k2]
+        vk = faces[f, k]
+        vl = faces[g, kk]
+        ui = u[vi]
+        uj = u[vj]
+        uk = u[vk]
+        ul = u[vl]
+        l_ij = lam[f, k]
+        l_jk = lam[f, k1]
+        l_ki = lam[f, k2]
+        l_il = lam[g, kk1]
+        l_lj = lam[g, kk2]
+        bk = _beta_scalar(l_ij + ui + uj, l_jk + uj + uk, l_ki + uk + ui)
+        bl = _beta_scalar(l_ij + ui + uj, l_il + ui + ul, l_lj + ul + uj)
+        if bk + bl <= _PI + tol:
+            continue
+        t_ki = twin[3 * f + k2]
+        t_jk = twin[3 * f + k1]
+        t_il = twin[3 * g + kk1]
+        t_lj = twin[3 * g + kk2]
+        if ((boundary[vi] and degree[vi] <= 2) or (boundary[vj] and degree[vj] <= 2)
+                or degree[vi] <= 3 or degree[vj] <= 3
+                or f == g or vk == vl or (t_ki >= 0 and (t_ki // 3 == f or t_ki // 3 == g))
+                or (t_jk >= 0 and (t_jk // 3 == f or t_jk // 3 == g))
+                or (t_il >= 0 and (t_il // 3 == f or t_il // 3 == g))
+                or (t_lj >= 0 and (t_lj // 3 == f or t_lj // 3 == g))
+                or _has_edge(faces, twin, f, k, vl)):
+            refused += 1
+            continue
+        if flips >= max_flips:
+            refused += 1
+            break
+        # Ptolemy, in logs: lambda_kl = 2 logaddexp((l_ki + l_lj)/2, (l_il + l_jk)/2) - l_ij.
+        p = 0.5 * (l_ki + l_lj)
+        q = 0.5 * (l_il + l_jk)
+        mx = p if p > q else q
+        l_kl = 2.0 * (mx + math.log(math.exp(p - mx) + math.exp(q - mx))) - l_ij
+        # f <- (k, i, l), g <- (l, j, k); see the module docstring for the half-edge convention.
+        faces[f, 0] = vk
+        faces[f, 1] = vi
+        faces[f, 2] = vl
+        lam[f, 0] = l_il
+        lam[f, 1] = l_kl
+        lam[f, 2] = l_ki
+        faces[g, 0] = vl
+        faces[g, 1] = vj
+        faces[g, 2] = vk
+        lam[g, 0] = l_jk
+        lam[g, 1] = l_kl
+        lam[g, 2] = l_lj
+        twin[3 * f] = t_il
+        twin[3 * f + 1] = 3 * g + 1
+        twin[3 * f + 2] = t_ki
+        twin[3 * g] = t_jk
+        twin[3 * g + 1] = 3 * f + 1
+        twin[3 * g + 2] = t_lj
+        if t_il >= 0:
+            twin[t_il] = 3 * f
+        if t_ki >= 0:
+            twin[t_ki] = 3 * f + 2
+        if t_jk >= 0:
+            twin[t_jk] = 3 * g
+        if t_lj >= 0:
+            twin[t_lj] = 3 * g + 2
+        degree[vi] -= 1
+        degree[vj] -= 1
+        degree[vk] += 1
+        degree[vl] += 1
+        flips += 1
+        # The quad's four sides may now fail the condition.
+        for hh in (3 * f, 3 * f + 2, 3 * g, 3 * g + 2):
+            if twin[hh] >= 0 and not inqueue[hh] and not inqueue[twin[hh]]:
+                inqueue[hh] = True
+                queue[(head + count) % m3] = hh
+                count += 1
+    return flips, refused
+
+
+if _numba is not None:
+    _angle_scalar = _numba.njit(cache=True, nogil=True, inline="always")(_angle_scalar)
+    _beta_scalar = _numba.njit(cache=True, nogil=True)(_beta_scalar)
+    _has_edge = _numba.njit(cache=True, nogil=True)(_has_edge)
+    _delaunay_kernel = _numba.njit(cache=True, nogil=True)(_delaunay_kernel)
+
+
+class _Triangulation:
+    """Mutable flipped triangulation: faces (m, 3), reference log-lengths lam
+    (m, 3) (u = 0; lam[f, k] belongs to the edge opposite corner k), twins."""
+
+    def __init__(self, faces, lam, twin, n, boundary):
+        self.faces = faces
+        self.lam = lam
+        self.twin = twin
+        self.boundary = boundary
+        self.degree = np.bincount(faces.ravel(), minlength=n).astype(np.int64)
+        self.flips = 0
+        self.refused = 0
+
+    def log_lengths(self, u):
+        f = self.faces
+        return self.lam + u[np.roll(f, -1, axis=1)] + u[np.roll(f, -2, axis=1)]
+
+    def geometry(self, u):
+        lt = self.log_lengths(u)
+        x = np.exp(0.5 * lt)
+        ang, degenerate = _angles_from_x(x)
+        return lt, x, ang, degenerate
+
+    def make_delaunay(self, u, ang=None):
+        """Flip to the Delaunay triangulation of the metric at u; returns the
+        number of flips.  Candidates are found vectorized; the kernel flips
+        them and re-examines the neighbours of each flip."""
+        if ang is None:
+            ang = self.geometry(u)[2]
+        beta = 0.5 * (_PI + ang - np.roll(ang, -1, axis=1) - np.roll(ang, -2, axis=1)).ravel()
+        h = np.arange(len(self.twin))
+        t = self.twin
+        cand = np.flatnonzero((t > h) & (beta + beta[np.maximum(t, 0)] > _PI + DELAUNAY_TOL))
+        if len(cand) == 0:
+            return 0
+        queue = np.zeros(len(t), dtype=np.int64)
+        queue[:len(cand)] = cand
+        inqueue = np.zeros(len(t), dtype=np.bool_)
+        inqueue[cand] = True
+        max_flips = MAX_FLIPS_PER_FACE * len(self.faces)
+        flips, refused = _delaunay_kernel(self.faces, self.lam, self.twin, u, self.degree, self.boundary,
+                                          queue, inqueue,
+                                          len(cand), DELAUNAY_TOL, max_flips)
+        self.flips += int(flips)
+        self.refused += int(refused)
+        return int(flips)
+
+
+# ---------------------------------------------------------------------------
+# Energy, gradient, Hessian
+# ---------------------------------------------------------------------------
+
+def _energy_terms(tri, u, theta_minus, geometry=None):
+    """E(u) and the sum of |terms| (a scale for its rounding error)."""
+    lt, _, ang, _ = tri.geometry(u) if geometry is None else geometry
+    beta = 0.5 * (_PI + ang - np.roll(ang, -1, axis=1) - np.roll(ang, -2, axis=1))
+    lin = beta * lt
+    lob = _lobachevsky(ang) + _lobachevsky(beta)
+    lob_face = _lobachevsky(0.5 * (_PI - ang.sum(axis=1)))
+    vert = theta_minus * u
+    e = vert.sum() + lin.sum() + lob.sum() + lob_face.sum()
+    scale = np.abs(vert).sum() + np.abs(lin).sum() + np.abs(lob).sum() + np.abs(lob_face).sum()
+    return float(e), float(scale)
+
+
+def _gradient(tri, ang, theta, n):
+    return theta - np.bincount(tri.faces.ravel(), weights=ang.ravel(), minlength=n)
+
+
+def _hessian(tri, x, ang, degenerate, n):
+    """Sparse Hessian (module docstring) assembled from flat per-corner arrays."""
+    f = tri.faces
+    # w = cot(b_k) / 2, cot b_k = tan((a_{k+1} + a_{k+2} - a_k) / 2); degenerate triangles add nothing.
+    w = 0.5 * np.tan(0.5 * (np.roll(ang, -1, axis=1) + np.roll(ang, -2, axis=1) - ang))
+    w[degenerate] = 0.0
+    tt = x * x / (1.0 + x * x)                      # tanh^2(l/2) = x^2 / (1 + x^2)
+    d = (w * (1.0 + tt)).ravel()
+    o = (w * (tt - 1.0)).ravel()
+    i = np.roll(f, -1, axis=1).ravel()
+    j = np.roll(f, -2, axis=1).ravel()
+    rows = np.concatenate([i, j, i, j])
+    cols = np.concatenate([i, j, j, i])
+    vals = np.concatenate([d, d, o, o])
+    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsc()
+
+
+def _solver():
+    try:
+        import pypardiso  # noqa: F401
+        return "pardiso"
+    except Exception:
+        return "superlu"
+
+
+def _solve(H, rhs, which):
+    if which == "pardiso":
+        import pypardiso
+        return pypardiso.spsolve(H.tocsr(), rhs)
+    lu = spla.splu(H, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True))
+    return lu.solve(rhs)
+
+
+# ---------------------------------------------------------------------------
+# Driver
+# ---------------------------------------------------------------------------
+
+def _check_input(V, F):
+    if isinstance(V, (str, bytes)) or V is None:
+        raise TypeError(f"V must be an (n, 3) array of floats; got {type(V).__name__}")
+    Va = np.asarray(V)
+    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
+        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
+    Va = Va.astype(np.float64)
+    if Va.ndim != 2 or Va.shape[1] != 3:
+        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
+    if not np.isfinite(Va).all():
+        raise ValueError("V contains NaN or infinite values")
+    if isinstance(F, (str, bytes)) or F is None:
+        raise TypeError(f"F must be an (m, 3) array of integers; got {type(F).__name__}")
+    Fa = np.asarray(F)
+    if not np.issubdtype(Fa.dtype, np.integer):
+        raise TypeError(f"F must be an (m, 3) array of integers; got dtype {Fa.dtype}")
+    if Fa.ndim != 2 or Fa.shape[1] != 3 or len(Fa) == 0:
+        raise ValueError(f"F must have shape (m, 3) with m >= 1; got shape {Fa.shape}")
+    Fa = Fa.astype(np.int64)
+    n = len(Va)
+    if Fa.min() < 0 or Fa.max() >= n:
+        raise ValueError(f"F has vertex indices outside [0, {n}) (V has {n} rows): "
+                         f"min {Fa.min()}, max {Fa.max()}")
+    e = Va[np.roll(Fa, -2, axis=1)] - Va[np.roll(Fa, -1, axis=1)]   # edge opposite corner k
+    l2 = np.einsum("fkd,fkd->fk", e, e)
+    if (l2 == 0).any():
+        f = int(np.argmax((l2 == 0).any(axis=1)))
+        raise ValueError(f"F[{f}] = {Fa[f].tolist()} has a zero-length edge (repeated index or coincident "
+                         "vertices); the log-lengths need positive lengths")
+    area2 = np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
+    small = area2 <= DEGENERATE_TRIANGLE_TOL * l2.max(axis=1)
+    if small.any():
+        f = int(np.argmax(small))
+        raise ValueError(f"F[{f}] = {Fa[f].tolist()} is a degenerate triangle (zero area); "
+                         "every input triangle must satisfy the triangle inequality strictly")
+    return Va, Fa, np.log(l2)          # lambda = 2 log |e| = log |e|^2
+
+
+def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None, flips=True):
+    """The discretely conformal hyperbolic metric with geodesic boundary.
+
+    Newton's method with backtracking (Armijo) line search on the convex
+    energy of the module docstring; with ``flips=True`` the triangulation is
+    made Delaunay for the current metric (Ptolemy flips) before every step.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions (only the edge lengths are used).
+    F : (m, 3) array_like of int
+        Faces of a connected, oriented manifold mesh with Euler
+        characteristic < 0 (closed genus >= 2, or with boundary).
+    tol : float
+        Stop when max |angle sum - target| <= tol (radians).
+    max_iter : int
+        Maximal number of Newton iterations.
+    initial : (n,) array_like, optional
+        Starting scale factors u; default: the constant u for which the
+        mesh's triangles, taken as small hyperbolic triangles, have total
+        area -2 pi chi.
+    flips : bool
+        Keep the triangulation Delaunay by intrinsic flips (needed where
+        triangles degenerate on the way); ``False``: plain Newton on F.
+
+    Returns
+    -------
+    HyperbolicMetric
+        ``converged`` is False when ``max_iter`` was reached (or the line
+        search could not decrease the energy) first.
+
+    Examples
+    --------
+    >>> import numpy as np, trimesh
+    >>> from hyperbary.surface.metric import hyperbolic_metric
+    >>> m = trimesh.creation.annulus(r_min=0.3, r_max=1.0, height=0.2, sections=12)
+    >>> V, F = m.vertices, m.faces          # a closed torus-like tube? no: genus 1
+    >>> # a pair of pants is the smallest interesting case; see the tests
+    """
+    Va, Fa, l2log = _check_input(V, F)
+    n, m = len(Va), len(Fa)
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
+        raise ValueError(f"tol must be a positive number; got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
+        raise ValueError(f"max_iter must be a non-negative integer; got {max_iter!r}")
+    twin = _twins(Fa, n)
+    used = np.zeros(n, dtype=bool)
+    used[Fa.ravel()] = True
+    n_used = int(used.sum())
+    n_edges = (3 * m + int((twin < 0).sum())) // 2
+    chi = n_used - n_edges + m
+    if chi >= 0:
+        raise ValueError(f"the mesh must have Euler characteristic < 0 (genus >= 2, or with boundary and "
+                         f"not a disk or annulus) for a hyperbolic metric; got chi = {chi}")
+    a = np.roll(Fa, -1, axis=1).ravel()
+    b = np.roll(Fa, -2, axis=1).ravel()
+    adj = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    ncomp, labels = csgraph.connected_components(adj, directed=False)
+    if ncomp - (n - n_used) != 1:
+        raise ValueError(f"the mesh must be connected; F has {ncomp - (n - n_used)} components")
+    boundary = np.zeros(n, dtype=bool)
+    bh = np.flatnonzero(twin < 0)
+    boundary[a[bh]] = True
+    boundary[b[bh]] = True
+    theta = np.where(boundary, _PI, 2.0 * _PI)
+    theta[~used] = 0.0
+
+    if initial is None:
+        e = Va[np.roll(Fa, -2, axis=1)] - Va[np.roll(Fa, -1, axis=1)]
+        area = 0.5 * np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1).sum()
+        # sinh(l/2) = |e| exp(u): small triangles have hyperbolic area ~ 4 exp(2u) * Euclidean area.
+        u = np.full(n, 0.5 * math.log(-2.0 * _PI * chi / (4.0 * area)))
+    else:
+        u = np.asarray(initial, dtype=np.float64)
+        if u.shape != (n,):
+            raise ValueError(f"initial must have shape ({n},) (one scale factor per vertex); got shape {u.shape}")
+        if not np.isfinite(u[used]).all():
+            raise ValueError("initial contains NaN or infinite values at referenced vertices")
+        u = u.copy()
+    u[~used] = 0.0
+
+    tri = _Triangulation(Fa.copy(), l2log, twin, n, boundary)
+    which = _solver() if n_used > 50_000 else "superlu"
+    history = []
+    it = 0
+    converged = False
+    err = np.inf
+    free = np.flatnonzero(used)
+    while True:
+        geom = tri.geometry(u)
+        nflip = 0
+        if flips:
+            nflip = tri.make_delaunay(u, geom[2])
+            if nflip:
+                geom = tri.geometry(u)
+        lt, x, ang, degenerate = geom
+        g = _gradient(tri, ang, theta, n)
+        err = float(np.abs(g[used]).max())
+        if err <= tol and not degenerate.any():
+            converged = True
+            break
+        if it >= max_iter:
+            break
+        it += 1
+        H = _hessian(tri, x, ang, degenerate, n)
+        if n_used < n:
+            H = H[free][:, free]
+        diag = H.diagonal()
+        weak = diag <= SINGULAR_ROW_TOL * diag.max()
+        if weak.any():
+            # Every triangle at these vertices is degenerate, where the extended
+            # energy is flat: a positive proxy makes the system solvable (the
+            # line search keeps the step a descent step).
+            H = H + sp.diags(np.where(weak, diag.mean(), 0.0), format="csc")
+        d = np.zeros(n)
+        d[free] = -_solve(H, g[free], which)
+        if not np.isfinite(d).all():
+            history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan))
+            break
+        theta_minus = theta - _PI * np.bincount(tri.faces.ravel(), minlength=n)
+        e0, scale0 = _energy_terms(tri, u, theta_minus, geom)
+        slope = float(g @ d)
+        step = 1.0
+        ok = False
+        while step >= MIN_STEP:
+            u1 = u + step * d
+            g1 = None
+            e1, scale1 = _energy_terms(tri, u1, theta_minus)
+            de = e1 - e0
+            if abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1):
+                # Energy differences are lost in rounding: use the trapezoid rule
+                # on the directional derivative (exact for a quadratic).
+                ang1 = tri.geometry(u1)[2]
+                g1 = _gradient(tri, ang1, theta, n)
+                de = 0.5 * step * (slope + float(g1 @ d))
+            if np.isfinite(de) and de <= ARMIJO_C * step * slope:
+                ok = True
+                break
+            step *= 0.5
+        history.append(dict(angle_error=err, step=step if ok else 0.0, flips=nflip, energy=e0))
+        if not ok:
+            break
+        u = u1
+
+    lt, x, ang, degenerate = tri.geometry(u)
+    log_scale = u.copy()
+    log_scale[~used] = np.nan
+    return HyperbolicMetric(
+        faces=tri.faces,
+        lengths=2.0 * np.arcsinh(x),
+        log_scale=log_scale,
+        angles=ang,
+        is_boundary=boundary,
+        iterations=it,
+        angle_error=err,
+        converged=converged,
+        flips=tri.flips,
+        history=tuple(history),
+    )
