@@ -100,6 +100,8 @@ if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
         _numba = None
 
 _PI = math.pi
+_NEXT = np.array([1, 2, 0])     # ang[:, _NEXT][:, k] is the angle at corner k+1
+_PREV = np.array([2, 0, 1])
 
 
 @dataclass(frozen=True)
@@ -132,8 +134,8 @@ class HyperbolicMetric:
         Edge flips performed in all (0: ``faces`` is the input).
     history : tuple of dict
         Per Newton iteration: ``angle_error`` (before the step), ``step``
-        (line-search step length taken), ``flips`` (flips made before it),
-        ``energy``.
+        (line-search step length taken), ``flips`` (flips made before the step
+        and at the accepted point), ``energy`` (before the step).
     """
 
     faces: np.ndarray
@@ -165,8 +167,8 @@ def _angles_from_x(x):
     overflows for lengths up to ~1400.  Returns (angles, degenerate mask).
     """
     y = np.hypot(1.0, x)
-    xa, xb, xc = x, np.roll(x, -1, axis=-1), np.roll(x, -2, axis=-1)
-    ya, yb, yc = y, np.roll(y, -1, axis=-1), np.roll(y, -2, axis=-1)
+    xa, xb, xc = x, x[..., _NEXT], x[..., _PREV]
+    ya, yb, yc = y, y[..., _NEXT], y[..., _PREV]
     del ya
     S = xb * yc + yb * xc
     s = (xc - xb) * (xc + xb) / S
@@ -408,8 +410,7 @@ def _delaunay_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen
         t_jk = twin[3 * f + k1]
         t_il = twin[3 * g + kk1]
         t_lj = twin[3 * g + kk2]
-        if ((boundary[vi] and degree[vi] <= 2) or (boundary[vj] and degree[vj] <= 2)
-                or degree[vi] <= 3 or degree[vj] <= 3
+        if (degree[vi] <= (2 if boundary[vi] else 3) or degree[vj] <= (2 if boundary[vj] else 3)
                 or f == g or vk == vl or (t_ki >= 0 and (t_ki // 3 == f or t_ki // 3 == g))
                 or (t_jk >= 0 and (t_jk // 3 == f or t_jk // 3 == g))
                 or (t_il >= 0 and (t_il // 3 == f or t_il // 3 == g))
@@ -486,9 +487,16 @@ class _Triangulation:
         self.flips = 0
         self.refused = 0
 
+    def copy(self):
+        t = _Triangulation.__new__(_Triangulation)
+        t.faces, t.lam, t.twin = self.faces.copy(), self.lam.copy(), self.twin.copy()
+        t.boundary, t.degree = self.boundary, self.degree.copy()
+        t.flips, t.refused = self.flips, self.refused
+        return t
+
     def log_lengths(self, u):
         f = self.faces
-        return self.lam + u[np.roll(f, -1, axis=1)] + u[np.roll(f, -2, axis=1)]
+        return self.lam + u[f[..., _NEXT]] + u[f[..., _PREV]]
 
     def geometry(self, u):
         lt = self.log_lengths(u)
@@ -502,7 +510,7 @@ class _Triangulation:
         them and re-examines the neighbours of each flip."""
         if ang is None:
             ang = self.geometry(u)[2]
-        beta = 0.5 * (_PI + ang - np.roll(ang, -1, axis=1) - np.roll(ang, -2, axis=1)).ravel()
+        beta = 0.5 * (_PI + ang - ang[..., _NEXT] - ang[..., _PREV]).ravel()
         h = np.arange(len(self.twin))
         t = self.twin
         cand = np.flatnonzero((t > h) & (beta + beta[np.maximum(t, 0)] > _PI + DELAUNAY_TOL))
@@ -525,16 +533,27 @@ class _Triangulation:
 # Energy, gradient, Hessian
 # ---------------------------------------------------------------------------
 
-def _energy_terms(tri, u, theta_minus, geometry=None):
-    """E(u) and the sum of |terms| (a scale for its rounding error)."""
+def _energy_terms(tri, u, theta, geometry=None):
+    """E(u) and the sum of |terms| (a scale for its rounding error).
+
+    E = sum_v (Theta_v - pi deg(v)) u_v + sum_t F(lt_t) - pi sum_edges lambda_e.
+    The last (u-independent) term makes E the same function on every
+    triangulation linked by Ptolemy flips: at a co-circular quad, where the
+    flip does not change the metric, sum_t F - pi deg.u changes by exactly
+    pi (lambda_ij - lambda_kl) (checked in the tests).  So the energy is
+    continuous along a path on which the Delaunay triangulation changes, and
+    the line search can compare values across flips.
+    """
     lt, _, ang, _ = tri.geometry(u) if geometry is None else geometry
-    beta = 0.5 * (_PI + ang - np.roll(ang, -1, axis=1) - np.roll(ang, -2, axis=1))
+    beta = 0.5 * (_PI + ang - ang[:, _NEXT] - ang[:, _PREV])
     lin = beta * lt
     lob = _lobachevsky(ang) + _lobachevsky(beta)
     lob_face = _lobachevsky(0.5 * (_PI - ang.sum(axis=1)))
-    vert = theta_minus * u
-    e = vert.sum() + lin.sum() + lob.sum() + lob_face.sum()
-    scale = np.abs(vert).sum() + np.abs(lin).sum() + np.abs(lob).sum() + np.abs(lob_face).sum()
+    vert = (theta - _PI * tri.degree) * u
+    edge = -_PI * np.where(tri.twin.reshape(-1, 3) < 0, 1.0, 0.5) * tri.lam
+    e = vert.sum() + lin.sum() + lob.sum() + lob_face.sum() + edge.sum()
+    scale = (np.abs(vert).sum() + np.abs(lin).sum() + np.abs(lob).sum() + np.abs(lob_face).sum()
+             + np.abs(edge).sum())
     return float(e), float(scale)
 
 
@@ -546,13 +565,13 @@ def _hessian(tri, x, ang, degenerate, n):
     """Sparse Hessian (module docstring) assembled from flat per-corner arrays."""
     f = tri.faces
     # w = cot(b_k) / 2, cot b_k = tan((a_{k+1} + a_{k+2} - a_k) / 2); degenerate triangles add nothing.
-    w = 0.5 * np.tan(0.5 * (np.roll(ang, -1, axis=1) + np.roll(ang, -2, axis=1) - ang))
+    w = 0.5 * np.tan(0.5 * (ang[..., _NEXT] + ang[..., _PREV] - ang))
     w[degenerate] = 0.0
     tt = x * x / (1.0 + x * x)                      # tanh^2(l/2) = x^2 / (1 + x^2)
     d = (w * (1.0 + tt)).ravel()
     o = (w * (tt - 1.0)).ravel()
-    i = np.roll(f, -1, axis=1).ravel()
-    j = np.roll(f, -2, axis=1).ravel()
+    i = f[..., _NEXT].ravel()
+    j = f[..., _PREV].ravel()
     rows = np.concatenate([i, j, i, j])
     cols = np.concatenate([i, j, j, i])
     vals = np.concatenate([d, d, o, o])
@@ -602,7 +621,7 @@ def _check_input(V, F):
     if Fa.min() < 0 or Fa.max() >= n:
         raise ValueError(f"F has vertex indices outside [0, {n}) (V has {n} rows): "
                          f"min {Fa.min()}, max {Fa.max()}")
-    e = Va[np.roll(Fa, -2, axis=1)] - Va[np.roll(Fa, -1, axis=1)]   # edge opposite corner k
+    e = Va[Fa[..., _PREV]] - Va[Fa[..., _NEXT]]   # edge opposite corner k
     l2 = np.einsum("fkd,fkd->fk", e, e)
     if (l2 == 0).any():
         f = int(np.argmax((l2 == 0).any(axis=1)))
@@ -672,8 +691,8 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     if chi >= 0:
         raise ValueError(f"the mesh must have Euler characteristic < 0 (genus >= 2, or with boundary and "
                          f"not a disk or annulus) for a hyperbolic metric; got chi = {chi}")
-    a = np.roll(Fa, -1, axis=1).ravel()
-    b = np.roll(Fa, -2, axis=1).ravel()
+    a = Fa[..., _NEXT].ravel()
+    b = Fa[..., _PREV].ravel()
     adj = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
     ncomp, labels = csgraph.connected_components(adj, directed=False)
     if ncomp - (n - n_used) != 1:
@@ -686,7 +705,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     theta[~used] = 0.0
 
     if initial is None:
-        e = Va[np.roll(Fa, -2, axis=1)] - Va[np.roll(Fa, -1, axis=1)]
+        e = Va[Fa[..., _PREV]] - Va[Fa[..., _NEXT]]
         area = 0.5 * np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1).sum()
         # sinh(l/2) = |e| exp(u): small triangles have hyperbolic area ~ 4 exp(2u) * Euclidean area.
         u = np.full(n, 0.5 * math.log(-2.0 * _PI * chi / (4.0 * area)))
@@ -737,30 +756,34 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         if not np.isfinite(d).all():
             history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan))
             break
-        theta_minus = theta - _PI * np.bincount(tri.faces.ravel(), minlength=n)
-        e0, scale0 = _energy_terms(tri, u, theta_minus, geom)
+        e0, scale0 = _energy_terms(tri, u, theta, geom)
         slope = float(g @ d)
         step = 1.0
         ok = False
         while step >= MIN_STEP:
             u1 = u + step * d
-            g1 = None
-            e1, scale1 = _energy_terms(tri, u1, theta_minus)
+            # The energy at u1 is the one of the Delaunay triangulation there.
+            tri1 = tri.copy() if flips else tri
+            geom1 = tri1.geometry(u1)
+            if flips and tri1.make_delaunay(u1, geom1[2]):
+                geom1 = tri1.geometry(u1)
+            e1, scale1 = _energy_terms(tri1, u1, theta, geom1)
             de = e1 - e0
             if abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1):
                 # Energy differences are lost in rounding: use the trapezoid rule
                 # on the directional derivative (exact for a quadratic).
-                ang1 = tri.geometry(u1)[2]
-                g1 = _gradient(tri, ang1, theta, n)
+                g1 = _gradient(tri1, geom1[2], theta, n)
                 de = 0.5 * step * (slope + float(g1 @ d))
             if np.isfinite(de) and de <= ARMIJO_C * step * slope:
                 ok = True
                 break
             step *= 0.5
-        history.append(dict(angle_error=err, step=step if ok else 0.0, flips=nflip, energy=e0))
+        history.append(dict(angle_error=err, step=step if ok else 0.0,
+                            flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0))
         if not ok:
             break
         u = u1
+        tri = tri1
 
     lt, x, ang, degenerate = tri.geometry(u)
     log_scale = u.copy()
