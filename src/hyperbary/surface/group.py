@@ -1,0 +1,427 @@
+"""The deck group of a uniformized surface: side pairings, a canonical basis,
+boundary holonomies.
+
+The surface cut along its cut graph is laid out as a disk ``D`` in H^2; each
+seam of the cut graph (a chain of cut edges between branch points) appears
+twice on the boundary of ``D``, as sides ``A`` (met first walking around the
+boundary of D counter-clockwise) and ``B``.  Its *side pairing* is the
+Lorentz matrix ``g`` with ``g(B) = A``: the copy ``g D`` of the domain is
+the neighbour of ``D`` across ``A``.  An orientation-preserving isometry is
+fixed by the images of a point and a direction, so ``g`` is computed from the
+two copies of one seam edge (:func:`isometry_from_frames`) and checked on
+every other edge of the seam.
+
+Canonical basis (closed surfaces)
+---------------------------------
+Contracting a spanning tree of the cut graph leaves one vertex, the ``2g``
+remaining cut edges (``CutGraph.generator_edges``) as loops and ``D`` as
+the one face: the boundary word of ``D`` restricted to those edges is a
+one-vertex surface word of length ``4g`` whose product is the identity.  The
+classical cut-and-paste normalisation (Nielsen substitutions
+``x -> x A``, ``y -> y B A``, ...) brings it to ``a1 b1 a1^-1 b1^-1 ...
+ag bg ag^-1 bg^-1``; every new letter is tracked as a product of the old
+matrices, so the basis satisfies ``prod [a_i, b_i] = I`` (checked).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+from .layout import _dist, lorentz_frames
+from .topology import _cycles
+
+__all__ = ["isometry_from_frames", "lorentz_inverse", "translation_length", "SurfaceGroup",
+           "surface_group", "canonical_basis", "commutator_product"]
+
+_J = np.diag([1.0, 1.0, -1.0])
+
+# --- tolerances (to move into _tolerances.py) -------------------------------
+#: Hyperbolic distance by which a side pairing may miss a seam vertex.
+SEAM_TOL = 1e-9
+#: max |prod [a_i, b_i] - I| accepted for the canonical basis.
+COMMUTATOR_TOL = 1e-8
+
+
+def lorentz_inverse(L):
+    """Inverse of Lorentz matrices, ``J L^T J`` (exact).
+
+    Examples
+    --------
+    >>> from hyperbary.isometries import boost
+    >>> bool(np.allclose(lorentz_inverse(boost(1.0)) @ boost(1.0), np.eye(3)))
+    True
+    """
+    L = np.asarray(L, dtype=np.float64)
+    return _J @ np.swapaxes(L, -1, -2) @ _J
+
+
+def isometry_from_frames(a, b, a2, b2):
+    """The orientation-preserving isometry taking ``a`` to ``a2`` and the direction ``a -> b`` to ``a2 -> b2``.
+
+    When ``d(a, b) = d(a2, b2)`` it takes ``b`` to ``b2``.
+
+    Parameters
+    ----------
+    a, b, a2, b2 : ndarray (..., 3)
+        Hyperboloid points, ``a != b`` and ``a2 != b2``.
+
+    Returns
+    -------
+    ndarray (..., 3, 3)
+
+    Examples
+    --------
+    >>> from hyperbary.isometries import boost, rotation, apply_lorentz
+    >>> L = boost(0.7, 1.0) @ rotation(0.3)
+    >>> a, b = np.array([0.0, 0.0, 1.0]), np.array([np.sinh(0.5), 0.0, np.cosh(0.5)])
+    >>> bool(np.allclose(isometry_from_frames(a, b, L @ a, L @ b), L))
+    True
+    """
+    E1 = lorentz_frames(a, b)
+    E2 = lorentz_frames(a2, b2)
+    return E2 @ lorentz_inverse(E1)
+
+
+def translation_length(L):
+    """Translation length ``acosh((tr L - 1) / 2)`` of hyperbolic elements of SO+(2, 1).
+
+    Examples
+    --------
+    >>> from hyperbary.isometries import boost
+    >>> round(float(translation_length(boost(1.25))), 12)
+    1.25
+    """
+    tr = np.trace(np.asarray(L, float), axis1=-2, axis2=-1)
+    return np.arccosh(np.maximum((tr - 1.0) / 2.0, 1.0))
+
+
+def commutator_product(basis):
+    """``prod_i [a_i, b_i]`` with ``[a, b] = a b a^-1 b^-1``, for ``basis (2g, 3, 3)``.
+
+    Examples
+    --------
+    >>> commutator_product(np.stack([np.eye(3)] * 2)).tolist() == np.eye(3).tolist()
+    True
+    """
+    R = np.eye(3)
+    for i in range(0, len(basis), 2):
+        a, b = basis[i], basis[i + 1]
+        R = R @ a @ b @ lorentz_inverse(a) @ lorentz_inverse(b)
+    return R
+
+
+def _next(h):
+    return 3 * (h // 3) + (h % 3 + 1) % 3
+
+
+@dataclass(frozen=True)
+class SurfaceGroup:
+    """Side pairings of a laid-out cut surface (see :func:`surface_group`).
+
+    Attributes
+    ----------
+    generators : ndarray (s, 3, 3)
+        One side pairing per seam, ``g(B) = A``.
+    side_a, side_b : tuple of ndarray
+        Half-edges of each seam's sides A and B (faces on their left).
+    seam_of_edge : ndarray (E,)
+        Seam (generator) index of each edge; -1 off the seams.
+    boundary_cycle : ndarray
+        Half-edges around the boundary of the domain, counter-clockwise.
+    seam_mismatch : float
+        Largest hyperbolic distance between a seam vertex on side A and the
+        image of its copy on side B.
+    matrix_mismatch : float
+        Largest ``|M_e - g| / |g|`` (max norm) over the seam edges ``e``.
+    edge_pairing : ndarray (3m, 3, 3)
+        For every half-edge ``h`` the matrix carrying the copy of the face
+        across ``h`` to the copy adjacent to ``h``'s face (I off the seams).
+    """
+
+    generators: np.ndarray
+    side_a: tuple
+    side_b: tuple
+    seam_of_edge: np.ndarray
+    boundary_cycle: np.ndarray
+    seam_mismatch: float
+    matrix_mismatch: float
+    seam_half_edges: np.ndarray
+    seam_matrices: np.ndarray
+
+
+def _positions(lay, h):
+    """Laid-out positions of the origin and destination of half-edges ``h``."""
+    f, c = h // 3, h % 3
+    W = lay.wedge
+    return lay.X[W[f, c]], lay.X[W[f, (c + 1) % 3]]
+
+
+def surface_group(cut, lay):
+    """Side pairings of the layout ``lay`` of the cut surface ``cut``.
+
+    Returns
+    -------
+    SurfaceGroup
+
+    Raises
+    ------
+    RuntimeError
+        If the boundary of the domain is not one cycle (the cut graph does
+        not cut the surface into a disk) or a seam is not carried onto its
+        partner by one isometry (to :data:`SEAM_TOL`).
+    """
+    twin, eof = cut.twin, cut.edge_of
+    cutm = cut.is_cut
+    H = np.flatnonzero(cutm[eof])                       # the domain's boundary half-edges
+    # successor around the domain: rotate about the destination inside the domain
+    cur = _next(H)
+    todo = ~cutm[eof[cur]]
+    while todo.any():                                   # one round per step of the fans
+        cur[todo] = _next(twin[cur[todo]])
+        todo = ~cutm[eof[cur]]
+    loc = np.full(3 * len(cut.faces), -1)
+    loc[H] = np.arange(len(H))
+    cycles = _cycles(loc[cur])
+    if len(cycles) != 1:
+        raise RuntimeError(f"the cut surface's boundary has {len(cycles)} cycles; it is not a disk")
+    cyc = H[cycles[0]]
+    # chains of the cut graph: cut edges joined at vertices of degree 2
+    edges = cut.edges
+    ce = np.flatnonzero(cutm)
+    n = int(edges.max()) + 1
+    deg = np.bincount(edges[ce].ravel(), minlength=n)
+    ends = np.stack([edges[ce].ravel(), np.repeat(ce, 2)], 1)
+    ends = ends[np.argsort(ends[:, 0], kind="stable")]
+    two = deg[ends[:, 0]] == 2
+    e2 = ends[two, 1].reshape(-1, 2)
+    E = len(edges)
+    G = sp.csr_matrix((np.ones(len(e2)), (e2[:, 0], e2[:, 1])), shape=(E, E))
+    _, chain = csgraph.connected_components(G, directed=False)
+    lab = chain[eof[cyc]]
+    # start the cycle where the chain changes, so that no run wraps around
+    change = np.flatnonzero(lab != np.roll(lab, 1))
+    if len(change):
+        cyc = np.roll(cyc, -change[0])
+        lab = chain[eof[cyc]]
+    pos = np.full(3 * len(cut.faces), -1)
+    pos[cyc] = np.arange(len(cyc))
+    seam = ~cut.is_boundary[eof[cyc]]
+    sh = cyc[seam]
+    first = pos[sh] < pos[twin[sh]]
+    ha = sh[first]                                     # side-A half-edges, in boundary order
+    # generators numbered by first appearance
+    ch = chain[eof[ha]]
+    uch, firstpos = np.unique(ch, return_index=True)
+    uch = uch[np.argsort(firstpos)]
+    gid = np.full(chain.max() + 1, -1)
+    gid[uch] = np.arange(len(uch))
+    seam_of_edge = np.full(E, -1)
+    seam_of_edge[eof[ha]] = gid[ch]
+    # one matrix per side-A edge: B copy -> A copy
+    xa, ya = _positions(cut_lay := lay, ha)
+    xb, yb = _positions(cut_lay, twin[ha])             # twin goes y -> x
+    M = isometry_from_frames(yb, xb, xa, ya)
+    g = gid[ch]
+    # representative: the edge of each seam nearest the centre (best conditioned)
+    zmax = np.maximum(xa[:, 2], ya[:, 2])
+    order = np.lexsort((zmax, g))
+    rep = order[np.r_[0, np.flatnonzero(np.diff(g[order])) + 1]]
+    gens = M[rep]
+    Gx = gens[g]
+    mis = max(float(_dist(np.einsum("kij,kj->ki", Gx, yb), xa).max()),
+              float(_dist(np.einsum("kij,kj->ki", Gx, xb), ya).max())) if len(ha) else 0.0
+    mm = float((np.abs(M - Gx).max(axis=(1, 2)) / np.abs(Gx).max(axis=(1, 2))).max()) if len(ha) else 0.0
+    side_a = tuple(ha[g == k] for k in range(len(gens)))
+    side_b = tuple(twin[ha[g == k]] for k in range(len(gens)))
+    if mis > SEAM_TOL:
+        raise RuntimeError(f"a seam is not carried onto its partner by one isometry: mismatch {mis:.3g} "
+                           f"(hyperbolic distance) > {SEAM_TOL:g}")
+    return SurfaceGroup(generators=gens, side_a=side_a, side_b=side_b, seam_of_edge=seam_of_edge,
+                        boundary_cycle=cyc, seam_mismatch=mis, matrix_mismatch=mm,
+                        seam_half_edges=ha, seam_matrices=M)
+
+
+def _half_edge_pairing(cut, grp):
+    """Crossing matrix per half-edge (I off the seams), from the generators."""
+    m3 = 3 * len(cut.faces)
+    X = np.broadcast_to(np.eye(3), (m3, 3, 3)).copy()
+    for k, (a, b) in enumerate(zip(grp.side_a, grp.side_b)):
+        X[a] = grp.generators[k]
+        X[b] = lorentz_inverse(grp.generators[k])
+    return X
+
+
+def boundary_holonomies(cut, grp, loops_half_edges):
+    """Holonomy of each boundary loop: the deck transformation along it.
+
+    Parameters
+    ----------
+    loops_half_edges : list of ndarray
+        Each mesh boundary loop as its half-edges in order.
+
+    Returns
+    -------
+    ndarray (b, 3, 3)
+        ``H`` maps the copy of the loop's first face to the copy reached by
+        developing once around the loop; hyperbolic, its axis is the lift of
+        the (geodesic) boundary loop and its translation length the loop's
+        length.
+    """
+    X = _half_edge_pairing(cut, grp)
+    twin = cut.twin
+    out = []
+    for hs in loops_half_edges:                     # a loop over the b boundary loops
+        # fans at each loop vertex, from face(h_i) to face(h_{i+1}), vectorized over the loop
+        T = np.broadcast_to(np.eye(3), (len(hs), 3, 3)).copy()
+        g = _next(hs)
+        todo = twin[g] >= 0
+        while todo.any():
+            T[todo] = T[todo] @ X[g[todo]]
+            g[todo] = _next(twin[g[todo]])
+            todo = twin[g] >= 0
+        Hm = np.eye(3)
+        for t in T:                                 # one 3x3 product per boundary edge
+            Hm = Hm @ t
+        out.append(Hm)
+    return np.array(out).reshape(-1, 3, 3)
+
+
+def canonical_basis(cut, grp, genus):
+    """A canonical basis ``a1, b1, ..., ag, bg`` with ``prod [a_i, b_i] = I``.
+
+    The relator comes from the walk around the (thickened) spanning tree
+    ``cut.tree_edges`` of the cut graph: it crosses each generator edge twice,
+    in opposite directions, and the product of the crossing matrices along
+    this contractible loop is the identity.  The dual complex with the dual
+    tree contracted has one vertex, so the word is a one-vertex surface word
+    of length 4g, normalised by :func:`_normalise`.
+
+    Parameters
+    ----------
+    cut : CutGraph
+    grp : SurfaceGroup
+    genus : int
+
+    Returns
+    -------
+    basis : ndarray (2g, 3, 3)
+    error : float
+        ``max |prod [a_i, b_i] - I|``.
+    """
+    gen_e = cut.generator_edges
+    if len(gen_e) != 2 * genus:
+        raise RuntimeError(f"the cut graph has {len(gen_e)} generator edges, expected 2g = {2 * genus}")
+    eof, twin = cut.edge_of, cut.twin
+    m3 = 3 * len(cut.faces)
+    in_tree = np.zeros(len(cut.edges), dtype=bool)
+    in_tree[cut.tree_edges] = True
+    letter = np.full(len(cut.edges), -1)
+    letter[gen_e] = np.arange(len(gen_e))
+    is_a = np.zeros(m3, dtype=bool)
+    is_a[grp.seam_half_edges] = True
+    HT = np.flatnonzero(in_tree[eof])
+    cur = _next(HT)
+    rec_i, rec_step, rec_h = [], [], []
+    step = 0
+    todo = ~in_tree[eof[cur]]
+    while todo.any():                                   # rotate about each tree vertex, vectorized
+        k = np.flatnonzero(todo)
+        crossing = letter[eof[cur[k]]] >= 0
+        rec_i.append(k[crossing]); rec_step.append(np.full(crossing.sum(), step)); rec_h.append(cur[k[crossing]])
+        cur[k] = _next(twin[cur[k]])
+        todo = ~in_tree[eof[cur]]
+        step += 1
+    loc = np.full(m3, -1)
+    loc[HT] = np.arange(len(HT))
+    cycles = _cycles(loc[cur])
+    if len(cycles) != 1:
+        raise RuntimeError("the walk around the cut graph's spanning tree is not one cycle")
+    rank = np.empty(len(HT), np.int64)
+    rank[cycles[0]] = np.arange(len(HT))
+    ri, rs, rh = (np.concatenate(x) if x else np.zeros(0, np.int64) for x in (rec_i, rec_step, rec_h))
+    o = np.lexsort((rs, rank[ri]))
+    hs = rh[o]
+    ids = letter[eof[hs]]
+    sign = np.where(is_a[hs], 1, -1)
+    mats = {}
+    for h, i in zip(hs[sign > 0], ids[sign > 0]):      # 2g entries
+        mats[int(i)] = grp.generators[grp.seam_of_edge[eof[h]]]
+    word = [(int(i), int(s)) for i, s in zip(ids, sign)]
+    basis = _normalise(word, mats)
+    err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
+    return basis, err
+
+
+def _word_matrix(word, mats):
+    R = np.eye(3)
+    for i, s in word:
+        R = R @ (mats[i] if s > 0 else lorentz_inverse(mats[i]))
+    return R
+
+
+def _normalise(word, mats):
+    """Bring a one-vertex orientable surface word to canonical form (tracked matrices).
+
+    The relation is ``prod(word) = I`` read cyclically left to right, letter
+    ``(i, +1)`` standing for ``mats[i]``.  One step takes a linked pair
+    ``R = x A y B x^-1 C y^-1 D`` (cyclically) to ``[a, b] D C B A`` with
+    ``x' = x A``, ``y' = y B A``, ``z = x'^-1 C B A``, ``a = z^-1``,
+    ``b = y'`` (Nielsen substitutions: the new letters generate the same
+    group, and the relation is the same element up to conjugation); the
+    commutator becomes an opaque block and the relation stays cyclic, so no
+    block is ever conjugated.  Among the linked pairs, the one with the
+    smallest new matrices is taken (their entries grow like exp(word
+    length), and the commutator check loses digits with them).
+    """
+    mats = dict(mats)
+    nid = max(mats) + 1
+    blocks = {}
+    R = list(word)
+
+    def mat(tok):
+        i, s = tok
+        return mats[i] if s > 0 else lorentz_inverse(mats[i])
+
+    def prod(toks):
+        M = np.eye(3)
+        for t in toks:
+            M = M @ mat(t)
+        return M
+
+    while any(i not in blocks for i, _ in R):
+        n = len(R)
+        best = None
+        for p in range(n):                               # O(n^2) candidates, n <= 5 g
+            if R[p][0] in blocks:
+                continue
+            rot = R[p:] + R[:p]
+            x = rot[0][0]
+            j = next(k for k in range(1, n) if rot[k][0] == x)
+            inner = [t[0] for t in rot[1:j]]
+            for ky in range(1, j):
+                y = rot[ky][0]
+                if y in blocks or inner.count(y) != 1:
+                    continue
+                ly = next(k for k in range(j + 1, n) if rot[k][0] == y)
+                Aw, Bw, Cw, Dw = rot[1:ky], rot[ky + 1:j], rot[j + 1:ly], rot[ly + 1:]
+                Am, Bm, Cm = prod(Aw), prod(Bw), prod(Cw)
+                xp = mat(rot[0]) @ Am
+                yp = mat(rot[ky]) @ Bm @ Am
+                a = lorentz_inverse(Cm @ Bm @ Am) @ xp          # z^-1
+                cost = np.abs(a).max() + np.abs(yp).max()
+                if best is None or cost < best[0]:
+                    best = (cost, a, yp, Dw + Cw + Bw + Aw)
+        if best is None:
+            raise RuntimeError("the boundary word is not a one-vertex surface word (a letter is unlinked)")
+        _, a, b, rest = best
+        ia, ib, kb = nid, nid + 1, nid + 2
+        nid += 3
+        mats[ia], mats[ib] = a, b
+        mats[kb] = a @ b @ lorentz_inverse(a) @ lorentz_inverse(b)
+        blocks[kb] = (ia, ib)
+        R = [(kb, 1)] + rest
+    return np.array([mats[i] for k, _ in R for i in blocks[k]])

@@ -1,0 +1,235 @@
+"""Lay a hyperbolic metric out on the hyperboloid, face by face across the dual tree.
+
+Each new vertex is placed in closed form from the Lorentz frame of the edge it
+shares with its parent face (the point ``a``, the unit tangent ``t`` towards
+``b``, the normal ``n = J (a x t)``): ``c = cosh(l) a + sinh(l) (cos(A) t +
+sin(A) n)``, with ``l`` the length of ``ac`` and ``A`` the corner angle at
+``a``.  Nothing is accumulated but the positions themselves, and the faces
+of one breadth-first layer of the dual tree are placed together (one NumPy
+pass per layer).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+from ..isometries import apply_lorentz, boost_to_apex
+
+__all__ = ["Layout", "layout_metric", "corner_angles", "lorentz_frames", "disk_from_hyperboloid"]
+
+_JV = np.array([1.0, 1.0, -1.0])
+
+
+def corner_angles(lengths):
+    """Corner angles of hyperbolic triangles from their side lengths.
+
+    Half-angle formula ``tan(A/2)^2 = sinh(s-b) sinh(s-c) / (sinh(s) sinh(s-a))``,
+    accurate for small and thin triangles alike.
+
+    Parameters
+    ----------
+    lengths : ndarray (..., 3)
+        Length of the side opposite corner k.
+
+    Returns
+    -------
+    ndarray (..., 3)
+
+    Examples
+    --------
+    >>> l = np.arccosh(np.cosh(1.0) ** 2) * np.ones(3)    # not needed: equilateral
+    >>> A = corner_angles(np.array([[1.0, 1.0, 1.0]]))
+    >>> bool(np.allclose(A, A[0, 0])) and bool(A.sum() < np.pi)
+    True
+    """
+    L = np.asarray(lengths, dtype=np.float64)
+    s = 0.5 * L.sum(-1, keepdims=True)
+    sm = s - L
+    sm1, sm2 = np.roll(sm, -1, -1), np.roll(sm, -2, -1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t2 = np.sinh(sm1) * np.sinh(sm2) / (np.sinh(s) * np.sinh(sm))
+    return 2.0 * np.arctan(np.sqrt(np.maximum(t2, 0.0)))
+
+
+def _linner(x, y):
+    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] - x[..., 2] * y[..., 2]
+
+
+def _dist(a, b):
+    """Hyperbolic distance of hyperboloid points, through the disk (no cancellation)."""
+    ua = a[..., :2] / (1.0 + a[..., 2:3])
+    ub = b[..., :2] / (1.0 + b[..., 2:3])
+    sa, sb = 2.0 / (1.0 + a[..., 2]), 2.0 / (1.0 + b[..., 2])
+    d = ua - ub
+    return 2.0 * np.arcsinh(np.hypot(d[..., 0], d[..., 1]) / np.sqrt(sa * sb))
+
+
+def _frame_vectors(a, b):
+    """Unit tangent at ``a`` towards ``b`` and the left normal (Lorentz-orthonormal)."""
+    d = _dist(a, b)[..., None]
+    t = (b - np.cosh(d) * a) / np.sinh(d)
+    n = np.cross(a, t) * _JV
+    return t, n
+
+
+def lorentz_frames(a, b):
+    """Lorentz matrices ``E`` with ``E e3 = a`` and ``E e1`` the unit tangent towards ``b``.
+
+    Parameters
+    ----------
+    a, b : ndarray (..., 3)
+        Distinct hyperboloid points.
+
+    Returns
+    -------
+    ndarray (..., 3, 3)
+        Columns (tangent, normal, a); in SO+(2, 1).
+
+    Examples
+    --------
+    >>> E = lorentz_frames(np.array([0.0, 0.0, 1.0]), np.array([np.sinh(1.0), 0.0, np.cosh(1.0)]))
+    >>> bool(np.allclose(E, np.eye(3)))
+    True
+    """
+    t, n = _frame_vectors(np.asarray(a, float), np.asarray(b, float))
+    return np.stack([t, n, np.broadcast_to(a, t.shape)], axis=-1)
+
+
+def _third(a, b, l_ac, A):
+    t, n = _frame_vectors(a, b)
+    l, A = l_ac[:, None], A[:, None]
+    c = np.cosh(l) * a + np.sinh(l) * (np.cos(A) * t + np.sin(A) * n)
+    # back onto the hyperboloid: rescale z (the space part carries the information)
+    c[:, 2] = np.sqrt(1.0 + c[:, 0] ** 2 + c[:, 1] ** 2)
+    return c
+
+
+def disk_from_hyperboloid(X):
+    """Poincare disk points ``(x, y) / (1 + z)`` of hyperboloid points (no checks)."""
+    X = np.asarray(X, dtype=np.float64)
+    return X[..., :2] / (1.0 + X[..., 2:3])
+
+
+@dataclass(frozen=True)
+class Layout:
+    """A layout of a cut surface on the hyperboloid.
+
+    Attributes
+    ----------
+    corners : ndarray (m, 3, 3)
+        Each face's corner positions on the hyperboloid, as laid out.
+    wedge : ndarray (m, 3)
+        Index of each corner's copy of its vertex (the OBJ ``vt`` index):
+        corners joined across uncut edges share a copy.
+    X : ndarray (k, 3)
+        Hyperboloid position of each copy.
+    uv : ndarray (k, 2)
+        Poincare disk position of each copy.
+    wedge_vertex : ndarray (k,)
+        The mesh vertex of each copy.
+    layers : int
+        Breadth-first layers of the dual tree (NumPy passes).
+    centring : ndarray (3, 3)
+        The Lorentz boost applied at the end to centre the domain.
+    """
+
+    corners: np.ndarray
+    wedge: np.ndarray
+    X: np.ndarray
+    uv: np.ndarray
+    wedge_vertex: np.ndarray
+    layers: int
+    centring: np.ndarray
+
+
+def layout_metric(cut, lengths, angles=None, centre=True):
+    """Lay out the faces of ``cut.faces`` with hyperbolic ``lengths`` across the dual tree.
+
+    Parameters
+    ----------
+    cut : CutGraph
+        From :func:`hyperbary.surface.topology.cut_graph` (the dual tree and
+        the seams).
+    lengths : ndarray (m, 3)
+        Hyperbolic length of the edge opposite corner k of each face.
+    angles : ndarray (m, 3), optional
+        Corner angles (default: from the lengths).
+    centre : bool
+        Move the domain's centre of mass (normalised sum of the copies) to
+        the apex by a boost.
+
+    Returns
+    -------
+    Layout
+
+    Examples
+    --------
+    >>> from hyperbary.surface.examples import octagon_surface
+    >>> from hyperbary.surface.topology import cut_graph
+    >>> from hyperbary.surface.layout import _dist
+    >>> F, X, _ = octagon_surface(3)
+    >>> lengths = _dist(X[:, [1, 2, 0]], X[:, [2, 0, 1]])
+    >>> lay = layout_metric(cut_graph(F, F.max() + 1, lengths), lengths)
+    >>> lay.uv.shape[1], bool(np.abs(lay.uv).max() < 1)
+    (2, True)
+    """
+    F = cut.faces
+    m = len(F)
+    L = np.asarray(lengths, dtype=np.float64)
+    A = corner_angles(L) if angles is None else np.asarray(angles, dtype=np.float64)
+    P = np.empty((m, 3, 3))
+    r = cut.root
+    # root face: corner 0 at the apex, corner 1 along the x axis
+    l2 = L[r, 2]
+    P[r, 0] = [0.0, 0.0, 1.0]
+    P[r, 1] = [np.sinh(l2), 0.0, np.cosh(l2)]
+    P[r, 2] = _third(P[r, 0][None], P[r, 1][None], L[r, 1:2], A[r, 0:1])[0]
+    depth = cut.depth
+    order = np.argsort(depth, kind="stable")
+    bounds = np.searchsorted(depth[order], np.arange(depth.max() + 2))
+    ph = cut.parent_half_edge
+    for k in range(1, depth.max() + 1):          # a loop over layers, each vectorized
+        f = order[bounds[k]:bounds[k + 1]]
+        h = ph[f]
+        c = h % 3
+        tw = cut.twin[h]
+        p, cp = tw // 3, tw % 3
+        c1 = (c + 1) % 3
+        c2 = (c + 2) % 3
+        # the shared edge: F[f, c] -> F[f, c1] is F[p, cp + 1] -> F[p, cp]
+        a = P[p, (cp + 1) % 3]
+        b = P[p, cp]
+        P[f, c] = a
+        P[f, c1] = b
+        P[f, c2] = _third(a, b, L[f, c1], A[f, c])
+    # copies of vertices (wedges): corners joined across uncut interior edges
+    hin = np.flatnonzero((cut.twin >= 0) & ~cut.is_cut[cut.edge_of])
+    tw = cut.twin[hin]
+    nxt = lambda h: 3 * (h // 3) + (h % 3 + 1) % 3   # noqa: E731
+    # origin of hin is the destination of tw, and vice versa
+    rows = np.r_[hin, nxt(hin)]
+    cols = np.r_[nxt(tw), tw]
+    G = sp.csr_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * m, 3 * m))
+    _, wedge = csgraph.connected_components(G, directed=False)
+    k = wedge.max() + 1
+    # each copy takes the position of its corner in the shallowest face
+    pri = np.repeat(depth, 3) * 3 + np.tile(np.arange(3), m)
+    ordc = np.lexsort((pri, wedge))
+    firsts = ordc[np.r_[0, np.flatnonzero(np.diff(wedge[ordc])) + 1]]
+    X = P.reshape(-1, 3)[firsts]
+    wv = F.ravel()[firsts]
+    Bm = np.eye(3)
+    if centre:
+        cm = X.sum(0)
+        cm = cm / np.sqrt(cm[2] ** 2 - cm[0] ** 2 - cm[1] ** 2)
+        Bm = boost_to_apex(cm)
+        X = apply_lorentz(Bm, X)
+        P = apply_lorentz(Bm, P)
+        X[:, 2] = np.sqrt(1.0 + X[:, 0] ** 2 + X[:, 1] ** 2)
+        P[..., 2] = np.sqrt(1.0 + P[..., 0] ** 2 + P[..., 1] ** 2)
+    return Layout(corners=P, wedge=wedge.reshape(m, 3).astype(np.int64), X=X, uv=disk_from_hyperboloid(X),
+                  wedge_vertex=wv.astype(np.int64), layers=int(depth.max()) + 1, centring=Bm)

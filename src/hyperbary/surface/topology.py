@@ -1,0 +1,606 @@
+"""Combinatorial topology of triangle meshes, vectorized on half-edge arrays.
+
+Half-edge ``h = 3 f + c`` goes from ``F[f, c]`` to ``F[f, (c + 1) % 3]``; its
+face is ``h // 3`` and the next half-edge of the same face is
+``3 (h // 3) + (h % 3 + 1) % 3``.  ``twin[h]`` is the opposite half-edge of
+the neighbouring face (``-1`` on the boundary).
+
+The module answers what a hyperbolic uniformization needs to know before it
+starts (:func:`surface_topology`, :func:`check_hyperbolic`) and builds the cut
+graph along which the surface is opened into a disk (:func:`cut_graph`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse import csgraph
+
+__all__ = [
+    "SurfaceTopology",
+    "surface_topology",
+    "check_hyperbolic",
+    "half_edges",
+    "orient_faces",
+    "CutGraph",
+    "cut_graph",
+]
+
+# --- tolerances (to move into _tolerances.py) -------------------------------
+#: An input triangle is degenerate when twice its area is at most this times
+#: the square of its longest edge (the sine of its largest angle is ~0).
+DEGENERATE_TRIANGLE_TOL = 1e-14
+
+
+def _check_faces(F, n=None):
+    F = np.asarray(F)
+    if F.ndim != 2 or F.shape[1] != 3 or not np.issubdtype(F.dtype, np.integer):
+        raise ValueError(f"F must be an (m, 3) integer array; got shape {F.shape}, dtype {F.dtype}")
+    if len(F) == 0:
+        raise ValueError("F has no faces")
+    F = F.astype(np.int64)
+    if F.min() < 0 or (n is not None and F.max() >= n):
+        raise ValueError(f"F has vertex indices outside [0, {n})")
+    return F
+
+
+def half_edges(F, n=None):
+    """Origins, destinations and twins of the half-edges of ``F``.
+
+    Parameters
+    ----------
+    F : array_like, shape (m, 3), int
+    n : int, optional
+        Number of vertices (default ``F.max() + 1``).
+
+    Returns
+    -------
+    orig, dest, twin : ndarray, shape (3m,), int64
+        ``twin[h] = -1`` for a boundary half-edge, and also where the
+        neighbour traverses the edge in the same direction (inconsistent
+        orientation) or the edge is non-manifold.
+
+    Examples
+    --------
+    >>> o, d, t = half_edges([[0, 1, 2], [0, 2, 3]])
+    >>> t.tolist()
+    [-1, 5, -1, -1, -1, 1]
+    """
+    F = _check_faces(F, n)
+    n = int(F.max()) + 1 if n is None else int(n)
+    orig = F.ravel()
+    dest = F[:, [1, 2, 0]].ravel()
+    key = orig * n + dest
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    # a directed key used twice: inconsistent orientation or non-manifold; no twin for those
+    dup = np.zeros(len(key), dtype=bool)
+    same = skey[1:] == skey[:-1]
+    dup[order[1:][same]] = True
+    dup[order[:-1][same]] = True
+    want = dest * n + orig
+    pos = np.searchsorted(skey, want)
+    pos = np.minimum(pos, len(skey) - 1)
+    found = skey[pos] == want
+    twin = np.where(found, order[pos], -1)
+    twin[dup] = -1
+    twin[twin >= 0] = np.where(dup[twin[twin >= 0]], -1, twin[twin >= 0])
+    return orig, dest, twin
+
+
+def _next(h):
+    return 3 * (h // 3) + (h % 3 + 1) % 3
+
+
+def _prev(h):
+    return 3 * (h // 3) + (h % 3 + 2) % 3
+
+
+def _list_ranks(succ):
+    """Order the cycles of the permutation ``succ``: (labels, rank in cycle).
+
+    Pointer jumping (Wyllie's list ranking): O(N log N), no loop per element.
+    Each cycle starts at its smallest element (rank 0).
+    """
+    N = len(succ)
+    if N == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    g = sp.csr_matrix((np.ones(N), (np.arange(N), succ)), shape=(N, N))
+    _, lab = csgraph.connected_components(g, directed=True, connection="weak")
+    start = np.full(lab.max() + 1, N, dtype=np.int64)
+    np.minimum.at(start, lab, np.arange(N))
+    # break each cycle before its start: the element pointing to the start is terminal
+    nxt = succ.astype(np.int64).copy()
+    terminal = nxt == start[lab]
+    nxt[terminal] = np.arange(N)[terminal]
+    dist = (~terminal).astype(np.int64)          # steps to the terminal element
+    for _ in range(int(np.ceil(np.log2(N + 1))) + 1):
+        dist = dist + dist[nxt]
+        nxt = nxt[nxt]
+    size = np.bincount(lab)
+    return lab, size[lab] - 1 - dist
+
+
+def _cycles(succ, items=None):
+    """The cycles of ``succ`` as a list of ordered index arrays."""
+    lab, rank = _list_ranks(succ)
+    order = np.lexsort((rank, lab))
+    cuts = np.flatnonzero(np.diff(lab[order])) + 1
+    out = np.split(order, cuts) if len(order) else []
+    return [o if items is None else items[o] for o in out]
+
+
+def _tree_parity(pred, rel, root_mask):
+    """Parity of ``rel`` summed along tree paths to the roots (pointer doubling)."""
+    anc = np.where(root_mask, np.arange(len(pred)), pred)
+    par = np.where(root_mask, 0, rel).astype(np.int8)
+    for _ in range(int(np.ceil(np.log2(len(pred) + 1))) + 1):
+        par = par ^ par[anc]
+        anc = anc[anc]
+    return par
+
+
+@dataclass(frozen=True)
+class SurfaceTopology:
+    """What a triangle mesh is, topologically (see :func:`surface_topology`).
+
+    Attributes
+    ----------
+    n_vertices, n_edges, n_faces : int
+        Referenced vertices, undirected edges, faces.
+    euler_characteristic : int
+        ``n_vertices - n_edges + n_faces``.
+    genus : int or None
+        ``(2 - chi - b) / 2`` for an orientable manifold, else None.
+    boundary_loops : tuple of ndarray
+        Each loop's vertices in order (the surface on the left).
+    n_components : int
+    non_manifold_edges : ndarray, shape (k, 2)
+        Edges with more than two faces.
+    non_manifold_vertices : ndarray
+        Vertices whose faces form more than one fan.
+    orientable : bool or None
+        None when the mesh is not a manifold (the question is moot).
+    consistently_oriented : bool
+    degenerate_faces : ndarray
+        Indices of zero-area faces (or faces with a repeated index).
+    unreferenced_vertices : ndarray
+    """
+
+    n_vertices: int
+    n_edges: int
+    n_faces: int
+    euler_characteristic: int
+    genus: int | None
+    boundary_loops: tuple
+    n_components: int
+    non_manifold_edges: np.ndarray
+    non_manifold_vertices: np.ndarray
+    orientable: bool | None
+    consistently_oriented: bool
+    degenerate_faces: np.ndarray
+    unreferenced_vertices: np.ndarray
+
+    @property
+    def is_manifold(self):
+        return len(self.non_manifold_edges) == 0 and len(self.non_manifold_vertices) == 0
+
+    @property
+    def n_boundary_loops(self):
+        return len(self.boundary_loops)
+
+    def describe(self):
+        """A one-line description, e.g. ``'closed orientable surface of genus 2'``."""
+        if not self.is_manifold:
+            return (f"non-manifold mesh ({len(self.non_manifold_edges)} non-manifold edges, "
+                    f"{len(self.non_manifold_vertices)} non-manifold vertices)")
+        if self.n_components != 1:
+            return f"mesh with {self.n_components} connected components"
+        if not self.orientable:
+            return f"non-orientable surface (chi = {self.euler_characteristic}, {self.n_boundary_loops} boundary loops)"
+        b = self.n_boundary_loops
+        kind = "closed orientable surface" if b == 0 else f"orientable surface with {b} boundary loop{'s' * (b > 1)}"
+        return f"{kind} of genus {self.genus} (chi = {self.euler_characteristic})"
+
+
+def surface_topology(V, F):
+    """Euler characteristic, genus, boundary, manifoldness and orientability of a mesh.
+
+    Parameters
+    ----------
+    V : array_like, shape (n, 3)
+    F : array_like, shape (m, 3), int
+
+    Returns
+    -------
+    SurfaceTopology
+
+    Notes
+    -----
+    Orientability is decided by orienting the faces by a breadth-first
+    search over the face graph (two faces sharing an edge must traverse it in
+    opposite directions): a Moebius strip cannot be oriented and is reported
+    ``orientable=False``, while a mesh that merely has some faces flipped is
+    ``orientable=True, consistently_oriented=False`` (:func:`orient_faces`
+    repairs it).
+
+    Examples
+    --------
+    >>> from hyperbary.surface.examples import torus
+    >>> surface_topology(*torus()).describe()
+    'closed orientable surface of genus 1 (chi = 0)'
+    """
+    V = np.asarray(V, dtype=np.float64)
+    if V.ndim != 2 or V.shape[1] != 3:
+        raise ValueError(f"V must have shape (n, 3); got {V.shape}")
+    n = len(V)
+    F = _check_faces(F, n)
+    m = len(F)
+    used = np.zeros(n, dtype=bool)
+    used[F.ravel()] = True
+    # undirected edges
+    a = F.ravel()
+    b = F[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    ekey, einv, ecount = np.unique(lo * n + hi, return_inverse=True, return_counts=True)
+    E = len(ekey)
+    nm_edges = np.stack([ekey[ecount > 2] // n, ekey[ecount > 2] % n], axis=1)
+    chi = int(used.sum()) - E + m
+    # degenerate faces
+    e1 = V[F[:, 1]] - V[F[:, 0]]
+    e2 = V[F[:, 2]] - V[F[:, 0]]
+    e3 = V[F[:, 2]] - V[F[:, 1]]
+    l2 = np.max(np.stack([(e1 * e1).sum(1), (e2 * e2).sum(1), (e3 * e3).sum(1)]), axis=0)
+    area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
+    repeated = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
+    degenerate = np.flatnonzero(repeated | (area2 <= DEGENERATE_TRIANGLE_TOL * l2))
+    # face adjacency through manifold interior edges (orientation-agnostic)
+    h = np.arange(3 * m)
+    inner = ecount[einv] == 2
+    order = np.argsort(einv, kind="stable")
+    ee = einv[order]
+    pair_first = order[:-1][(ee[1:] == ee[:-1]) & inner[order[:-1]]]
+    pair_second = order[1:][(ee[1:] == ee[:-1]) & inner[order[:-1]]]
+    f1, f2 = pair_first // 3, pair_second // 3
+    same_dir = a[pair_first] == a[pair_second]          # both traverse the edge the same way
+    # components (over all edges, manifold or not: faces sharing any edge)
+    g = sp.csr_matrix((np.ones(len(f1)), (f1, f2)), shape=(m, m))
+    if len(nm_edges):
+        nm = ecount[einv] > 2
+        hh = h[nm]
+        # join all faces around a non-manifold edge to the first one
+        first = np.full(E, -1)
+        first[einv[hh][::-1]] = hh[::-1]
+        g = g + sp.csr_matrix((np.ones(len(hh)), (hh // 3, first[einv[hh]] // 3)), shape=(m, m))
+    ncomp, comp = csgraph.connected_components(g, directed=False)
+    # non-manifold vertices: corners joined across shared interior edges, fans per vertex
+    # corner (f, c) <-> (f', c') when they are the same vertex across a shared edge
+    ca1, ca2 = pair_first, np.where(same_dir, pair_second, _next(pair_second))
+    cb1, cb2 = _next(pair_first), np.where(same_dir, _next(pair_second), pair_second)
+    cg = sp.csr_matrix((np.ones(2 * len(ca1)), (np.r_[ca1, cb1], np.r_[ca2, cb2])), shape=(3 * m, 3 * m))
+    _, fan = csgraph.connected_components(cg, directed=False)
+    vf = np.unique(a * (3 * m) + fan)
+    fans_per_vertex = np.bincount(vf // (3 * m), minlength=n)
+    nm_vertices = np.flatnonzero(fans_per_vertex > 1)
+    manifold = len(nm_edges) == 0 and len(nm_vertices) == 0
+    consistent = not same_dir.any() and manifold
+    # orientability: BFS over faces, propagating flips along the tree
+    orientable = None
+    if manifold:
+        gd = sp.csr_matrix((np.r_[same_dir, same_dir].astype(float) + 1.0,
+                            (np.r_[f1, f2], np.r_[f2, f1])), shape=(m, m))
+        pred = np.full(m, -1)
+        roots = np.zeros(m, dtype=bool)
+        firsts = np.unique(comp, return_index=True)[1]
+        for r in firsts:                       # one BFS per component (refused if several)
+            _, p = csgraph.breadth_first_order(gd, int(r), directed=False, return_predecessors=True)
+            sel = p >= 0
+            pred[sel] = p[sel]
+            roots[r] = True
+        # relation between f and its BFS parent: 1 when they must have opposite flips
+        rel_w = np.zeros(m, dtype=np.int8)
+        nonroot = np.flatnonzero(~roots)
+        rel_w[nonroot] = np.asarray(gd[nonroot, pred[nonroot]]).ravel() == 2.0
+        flip = _tree_parity(pred, rel_w, roots)
+        orientable = bool(np.all((flip[f1] ^ flip[f2]) == same_dir))
+    # boundary loops (manifold, consistently oriented meshes only)
+    loops = ()
+    if manifold and consistent:
+        orig, dest, twin = half_edges(F, n)
+        bh = np.flatnonzero(twin < 0)
+        if len(bh):
+            out_of = np.full(n, -1)
+            out_of[orig[bh]] = np.arange(len(bh))
+            succ = out_of[dest[bh]]
+            loops = tuple(orig[bh][c] for c in _cycles(succ))
+    elif manifold:
+        # loops as vertex sets only (their order needs an orientation)
+        bedge = ecount == 1
+        loops_e = np.stack([ekey[bedge] // n, ekey[bedge] % n], axis=1)
+        if len(loops_e):
+            gb = sp.csr_matrix((np.ones(len(loops_e)), (loops_e[:, 0], loops_e[:, 1])), shape=(n, n))
+            _, lab = csgraph.connected_components(gb, directed=False)
+            vs = np.unique(loops_e)
+            loops = tuple(vs[lab[vs] == k] for k in np.unique(lab[vs]))
+    b_loops = len(loops)
+    genus = (2 - chi - b_loops) // 2 if (manifold and orientable) else None
+    return SurfaceTopology(
+        n_vertices=int(used.sum()), n_edges=int(E), n_faces=int(m), euler_characteristic=chi,
+        genus=genus, boundary_loops=loops, n_components=int(ncomp),
+        non_manifold_edges=nm_edges, non_manifold_vertices=nm_vertices,
+        orientable=orientable, consistently_oriented=bool(consistent),
+        degenerate_faces=degenerate, unreferenced_vertices=np.flatnonzero(~used))
+
+
+def orient_faces(F):
+    """Flip faces so that an orientable manifold mesh is consistently oriented.
+
+    Each component keeps the orientation of its first face.
+
+    Raises
+    ------
+    ValueError
+        If the mesh is non-manifold or non-orientable.
+
+    Examples
+    --------
+    >>> orient_faces([[0, 1, 2], [0, 2, 3], [0, 3, 4][::-1]]).tolist()
+    [[0, 1, 2], [0, 2, 3], [0, 3, 4]]
+    """
+    F = _check_faces(F)
+    m = len(F)
+    n = int(F.max()) + 1
+    a = F.ravel()
+    b = F[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    _, einv, ecount = np.unique(lo * n + hi, return_inverse=True, return_counts=True)
+    if (ecount > 2).any():
+        raise ValueError("cannot orient a non-manifold mesh (edges with more than two faces)")
+    order = np.argsort(einv, kind="stable")
+    ee = einv[order]
+    s = ee[1:] == ee[:-1]
+    p1, p2 = order[:-1][s], order[1:][s]
+    f1, f2 = p1 // 3, p2 // 3
+    same_dir = a[p1] == a[p2]
+    gd = sp.csr_matrix((np.r_[same_dir, same_dir].astype(float) + 1.0, (np.r_[f1, f2], np.r_[f2, f1])), shape=(m, m))
+    ncomp, comp = csgraph.connected_components(gd, directed=False)
+    pred = np.full(m, -1)
+    roots = np.zeros(m, dtype=bool)
+    for r in np.unique(comp, return_index=True)[1]:
+        _, p = csgraph.breadth_first_order(gd, int(r), directed=False, return_predecessors=True)
+        pred[p >= 0] = p[p >= 0]
+        roots[r] = True
+    rel_w = np.zeros(m, dtype=np.int8)
+    nr = np.flatnonzero(~roots)
+    rel_w[nr] = np.asarray(gd[nr, pred[nr]]).ravel() == 2.0
+    flip = _tree_parity(pred, rel_w, roots)
+    if not np.all((flip[f1] ^ flip[f2]) == same_dir):
+        raise ValueError("the mesh is non-orientable (e.g. a Moebius strip): no consistent orientation exists")
+    out = F.copy()
+    out[flip == 1] = out[flip == 1][:, ::-1]
+    return out
+
+
+def check_hyperbolic(topo):
+    """Raise ValueError unless ``topo`` is a surface that carries a hyperbolic metric.
+
+    Accepted: connected, orientable, consistently oriented manifolds without
+    degenerate triangles or unreferenced vertices, with ``chi < 0``.
+
+    Examples
+    --------
+    >>> from hyperbary.surface.examples import sphere
+    >>> check_hyperbolic(surface_topology(*sphere()))
+    Traceback (most recent call last):
+    ...
+    ValueError: the mesh is a sphere (closed, chi = 2): a sphere has no hyperbolic metric (its metrics of constant curvature are spherical)
+    """
+    if not topo.is_manifold:
+        raise ValueError(f"the mesh is non-manifold: {len(topo.non_manifold_edges)} edges with more than two "
+                         f"faces and {len(topo.non_manifold_vertices)} vertices whose faces form several fans "
+                         "(e.g. edge " + (str(topo.non_manifold_edges[0].tolist()) if len(topo.non_manifold_edges)
+                                          else f"vertex {topo.non_manifold_vertices[:1].tolist()}") + ")")
+    if topo.n_components != 1:
+        raise ValueError(f"the mesh has {topo.n_components} connected components; uniformize one at a time")
+    if not topo.orientable:
+        raise ValueError("the mesh is non-orientable (a Moebius strip or a surface containing one): "
+                         "the hyperbolic uniformization needs an orientable surface")
+    if not topo.consistently_oriented:
+        raise ValueError("the faces are not consistently oriented (the surface is orientable): "
+                         "fix them with hyperbary.surface.orient_faces(F)")
+    if len(topo.degenerate_faces):
+        raise ValueError(f"the mesh has {len(topo.degenerate_faces)} degenerate (zero-area) triangles, "
+                         f"e.g. face {int(topo.degenerate_faces[0])}")
+    if len(topo.unreferenced_vertices):
+        raise ValueError(f"the mesh has {len(topo.unreferenced_vertices)} unreferenced vertices, e.g. "
+                         f"{int(topo.unreferenced_vertices[0])}: remove them (scale factors are per vertex)")
+    chi, b = topo.euler_characteristic, topo.n_boundary_loops
+    if chi >= 0:
+        if b == 0 and chi == 2:
+            raise ValueError("the mesh is a sphere (closed, chi = 2): a sphere has no hyperbolic metric "
+                             "(its metrics of constant curvature are spherical)")
+        if b == 0 and chi == 0:
+            raise ValueError("the mesh is a torus (closed, genus 1, chi = 0): its constant-curvature metric is "
+                             "flat, not hyperbolic")
+        if b == 1 and chi == 1:
+            raise ValueError("the mesh is a disk (chi = 1): it has no hyperbolic metric with geodesic boundary; "
+                             "use hyperbary.parameterize to map it into the Poincare disk")
+        if b == 2 and chi == 0:
+            raise ValueError("the mesh is an annulus (chi = 0): its metric with geodesic boundary is flat; "
+                             "use parameterize (after cutting it open) for a map into the disk")
+        raise ValueError(f"chi = {chi} >= 0: no hyperbolic metric")
+    return topo
+
+
+# ---------------------------------------------------------------------------
+# cut graph
+
+
+@dataclass(frozen=True)
+class CutGraph:
+    """A cut graph: the surface cut along it is a topological disk.
+
+    Attributes
+    ----------
+    faces : ndarray (m, 3)
+    twin : ndarray (3m,)
+        Half-edge twins (-1 on the boundary).
+    edge_of : ndarray (3m,)
+        Undirected edge index of each half-edge.
+    edges : ndarray (E, 2)
+    is_cut : ndarray (E,) bool
+        Edges of the cut graph: the seams and the mesh boundary.
+    is_boundary : ndarray (E,) bool
+    root : int
+        Root face of the dual tree.
+    parent : ndarray (m,)
+        Parent face in the dual spanning tree (-1 at the root).
+    parent_half_edge : ndarray (m,)
+        Half-edge of each face shared with its parent (-1 at the root).
+    depth : ndarray (m,)
+        Depth of each face in the dual tree.
+    tree_edges : ndarray
+        A spanning tree of the cut graph (edge indices).
+    generator_edges : ndarray
+        The edges of the cut graph outside its spanning tree
+        (``2g + b`` of them; ``2g`` for a closed surface): their dual loops
+        generate the fundamental group.
+    """
+
+    faces: np.ndarray
+    twin: np.ndarray
+    edge_of: np.ndarray
+    edges: np.ndarray
+    is_cut: np.ndarray
+    is_boundary: np.ndarray
+    root: int
+    parent: np.ndarray
+    parent_half_edge: np.ndarray
+    depth: np.ndarray
+    tree_edges: np.ndarray
+    generator_edges: np.ndarray
+
+
+def _edges(F, n, twin):
+    a = F.ravel()
+    b = F[:, [1, 2, 0]].ravel()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    ekey, einv = np.unique(lo * n + hi, return_inverse=True)
+    return np.stack([ekey // n, ekey % n], axis=1), einv
+
+
+def _tree_depth(parent, root):
+    anc = parent.copy()
+    anc[root] = root
+    d = (np.arange(len(parent)) != root).astype(np.int64)
+    for _ in range(int(np.ceil(np.log2(len(parent) + 1))) + 1):
+        d = d + d[anc]
+        anc = anc[anc]
+    return d
+
+
+def cut_graph(F, n, weights=None):
+    """Tree-cotree cut graph of a mesh, with the boundary loops joined to it.
+
+    The dual spanning tree is a shortest-path tree (hyperbolic lengths of the
+    dual edges given by ``weights``) from a face near the middle of the mesh,
+    so that the domain laid out across it is compact; the cut graph is the set
+    of edges not crossed by it, with its dangling branches pruned (the
+    primal tree's branches that lead nowhere).  The surface cut along it is a
+    disk.
+
+    Parameters
+    ----------
+    F : ndarray (m, 3)
+        Consistently oriented faces of a connected manifold.
+    n : int
+        Number of vertices.
+    weights : ndarray (m, 3), optional
+        Length of each face's edges (edge opposite corner k); a dual edge
+        weighs the mean edge length of its two faces.  Default: 1.
+
+    Returns
+    -------
+    CutGraph
+
+    Examples
+    --------
+    >>> from hyperbary.surface.examples import genus_surface
+    >>> V, F = genus_surface(2, resolution=8)
+    >>> cg = cut_graph(F, len(V))
+    >>> len(cg.generator_edges)              # 2 g
+    4
+    """
+    F = _check_faces(F, n)
+    m = len(F)
+    orig, dest, twin = half_edges(F, n)
+    edges, eof = _edges(F, n, twin)
+    E = len(edges)
+    is_boundary = np.zeros(E, dtype=bool)
+    is_boundary[eof[twin < 0]] = True
+    hin = np.flatnonzero(twin >= 0)
+    fa, fb = hin // 3, twin[hin] // 3
+    w = np.ones(m) if weights is None else np.asarray(weights, dtype=float).mean(axis=1)
+    ww = 0.5 * (w[fa] + w[fb]) + 1e-300
+    # keep one half-edge per (face, face) pair: csgraph would add duplicate weights
+    key = fa * m + fb
+    ukey, first = np.unique(key, return_index=True)
+    hsel = hin[first]
+    G = sp.csr_matrix((ww[first], (fa[first], fb[first])), shape=(m, m))
+
+    def far(src):
+        d, p = csgraph.dijkstra(G, directed=True, indices=src, return_predecessors=True)
+        return d, p
+
+    d0, _ = far(0)
+    A = int(np.argmax(np.where(np.isfinite(d0), d0, -1)))
+    dA, pA = far(A)
+    B = int(np.argmax(np.where(np.isfinite(dA), dA, -1)))
+    # the face halfway along the path A -> B (a cheap approximate centre)
+    path = [B]
+    while path[-1] != A:                        # one path, O(diameter) steps
+        path.append(int(pA[path[-1]]))
+    path = np.array(path)
+    root = int(path[np.argmin(np.abs(dA[path] - 0.5 * dA[B]))])
+    dist, parent = csgraph.dijkstra(G, directed=True, indices=root, return_predecessors=True)
+    parent = parent.astype(np.int64)
+    parent[parent < 0] = -1
+    if np.any(parent[np.arange(m) != root] < 0):
+        raise ValueError("the face graph is disconnected")
+    nonroot = np.flatnonzero(np.arange(m) != root)
+    # half-edge of f shared with its parent
+    k = nonroot * m + parent[nonroot]
+    pos = np.searchsorted(ukey, k)
+    ph = np.full(m, -1)
+    ph[nonroot] = hsel[pos]
+    in_tree = np.zeros(E, dtype=bool)
+    in_tree[eof[ph[nonroot]]] = True
+    is_cut = ~in_tree
+    # prune dangling branches: repeatedly drop cut edges with an endpoint of degree 1
+    ce = np.flatnonzero(is_cut)
+    deg = np.bincount(edges[ce].ravel(), minlength=n).astype(np.int64)
+    ssum = np.bincount(edges[ce].ravel(), weights=np.repeat(ce, 2).astype(float), minlength=n).astype(np.int64)
+    leaves = np.flatnonzero(deg == 1)
+    while len(leaves):                         # one round per branch length, each round vectorized
+        e = np.unique(ssum[leaves])
+        is_cut[e] = False
+        ends = edges[e].ravel()
+        np.subtract.at(deg, ends, 1)
+        np.subtract.at(ssum, ends, np.repeat(e, 2))
+        leaves = np.unique(ends[deg[ends] == 1])
+    # spanning tree of the cut graph; the edges outside it generate homology
+    ce = np.flatnonzero(is_cut)
+    ids = sp.csr_matrix((ce + 1.0, (edges[ce, 0], edges[ce, 1])), shape=(n, n))
+    start = int(edges[ce[0], 0])
+    order, pr = csgraph.breadth_first_order(ids, start, directed=False, return_predecessors=True)
+    tv = order[1:]
+    tu = pr[tv]
+    lo, hi = np.minimum(tu, tv), np.maximum(tu, tv)
+    ekey = edges[:, 0] * n + edges[:, 1]
+    tree_e = np.searchsorted(ekey, lo * n + hi)
+    gen = np.setdiff1d(ce, tree_e)
+    return CutGraph(faces=F, twin=twin, edge_of=eof, edges=edges, is_cut=is_cut, is_boundary=is_boundary,
+                    root=root, parent=parent, parent_half_edge=ph, depth=_tree_depth(parent, root),
+                    tree_edges=tree_e, generator_edges=gen)
