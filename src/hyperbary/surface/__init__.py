@@ -1,1 +1,22 @@
-"""Hyperbolic uniformization of triangle meshes (surfaces of Euler characteristic < 0)."""
+"""Hyperbolic uniformization of triangle meshes (surfaces of Euler characteristic < 0).
+
+``uniformize(V, F)`` computes the discrete conformal hyperbolic metric of a
+closed surface of genus >= 2 (or of a surface with boundary and chi < 0, the
+boundary made geodesic), lays a fundamental domain out in the Poincare disk
+and returns its deck group (side pairings, a canonical basis or the boundary
+holonomies).  ``universal_cover`` tiles the disk with copies of the domain.
+"""
+
+from .topology import SurfaceTopology, check_hyperbolic, cut_graph, orient_faces, surface_topology
+from .layout import corner_angles, layout_metric
+from .group import commutator_product, isometry_from_frames, lorentz_inverse, translation_length
+from .uniformize import Uniformization, UniversalCover, layout_quality, uniformize, universal_cover
+from .examples import genus_surface
+
+__all__ = [
+    "uniformize", "Uniformization", "universal_cover", "UniversalCover", "layout_quality",
+    "surface_topology", "SurfaceTopology", "check_hyperbolic", "orient_faces", "cut_graph",
+    "layout_metric", "corner_angles",
+    "commutator_product", "isometry_from_frames", "lorentz_inverse", "translation_length",
+    "genus_surface",
+]

@@ -31,7 +31,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from .layout import _dist, lorentz_frames
+from ..isometries import Mobius, lorentz_to_mobius, mobius_to_lorentz
+from .layout import _dist, _translate_to_zero
 from .topology import _cycles
 
 __all__ = ["isometry_from_frames", "lorentz_inverse", "translation_length", "SurfaceGroup",
@@ -59,10 +60,42 @@ def lorentz_inverse(L):
     return _J @ np.swapaxes(L, -1, -2) @ _J
 
 
+def _su_from_frames(ua, sa, ub, ua2, sa2, ub2):
+    """SU(1, 1) coefficients ``(alpha, beta)`` of the isometry a -> a2, direction a->b -> a2->b2.
+
+    ``T_{a2}^-1 o R_theta o T_{a1}`` with ``T_a(z) = (z - a) / (1 - conj(a) z)``,
+    written out; everything from disk points with their accurate ``1 - |u|^2``.
+    """
+    w1 = _translate_to_zero(ua, sa, ub)
+    w2 = _translate_to_zero(ua2, sa2, ub2)
+    e = np.sqrt((w2 / np.abs(w2)) / (w1 / np.abs(w1)))         # e^{i theta / 2}
+    r = 1.0 / np.sqrt(sa * sa2)
+    alpha = (e - ua2 * np.conj(ua) / e) * r
+    beta = (ua2 / e - ua * e) * r
+    return alpha, beta
+
+
+def _lorentz_from_su(a, b):
+    """Vectorized ``mobius_to_lorentz`` (same closed form)."""
+    ap, am, ab, abc = a * a + b * b, a * a - b * b, a * b, a * np.conj(b)
+    rows = [np.stack([ap.real, -am.imag, 2.0 * ab.real], -1),
+            np.stack([ap.imag, am.real, 2.0 * ab.imag], -1),
+            np.stack([2.0 * abc.real, -2.0 * abc.imag, np.abs(a) ** 2 + np.abs(b) ** 2], -1)]
+    return np.stack(rows, -2)
+
+
+def _disk(X):
+    X = np.asarray(X, dtype=np.float64)
+    return (X[..., 0] + 1j * X[..., 1]) / (1.0 + X[..., 2]), 2.0 / (1.0 + X[..., 2])
+
+
 def isometry_from_frames(a, b, a2, b2):
     """The orientation-preserving isometry taking ``a`` to ``a2`` and the direction ``a -> b`` to ``a2 -> b2``.
 
-    When ``d(a, b) = d(a2, b2)`` it takes ``b`` to ``b2``.
+    When ``d(a, b) = d(a2, b2)`` it takes ``b`` to ``b2``.  Computed as a
+    Moebius map (translations to 0 and a rotation) from the disk images with
+    their ``1 - |u|^2``, which keeps the digits near the rim, then written as
+    a Lorentz matrix.
 
     Parameters
     ----------
@@ -81,9 +114,11 @@ def isometry_from_frames(a, b, a2, b2):
     >>> bool(np.allclose(isometry_from_frames(a, b, L @ a, L @ b), L))
     True
     """
-    E1 = lorentz_frames(a, b)
-    E2 = lorentz_frames(a2, b2)
-    return E2 @ lorentz_inverse(E1)
+    ua, sa = _disk(a)
+    ub, _ = _disk(b)
+    ua2, sa2 = _disk(a2)
+    ub2, _ = _disk(b2)
+    return _lorentz_from_su(*_su_from_frames(ua, sa, ub, ua2, sa2, ub2))
 
 
 def translation_length(L):
@@ -99,19 +134,39 @@ def translation_length(L):
     return np.arccosh(np.maximum((tr - 1.0) / 2.0, 1.0))
 
 
+def _su(L):
+    """SU(1, 1) matrix ``[[a, b], [conj b, conj a]]`` of a Lorentz matrix (sign arbitrary)."""
+    m = lorentz_to_mobius(L)
+    return np.array([[m.a, m.b], [np.conj(m.b), np.conj(m.a)]])
+
+
+def _su_inv(S):
+    return np.array([[np.conj(S[0, 0]), -S[0, 1]], [-S[1, 0], S[0, 0]]]) if S.shape == (2, 2) else None
+
+
+def _lorentz(S):
+    a, b = S[0, 0], S[0, 1]
+    nrm = np.sqrt(abs(a) ** 2 - abs(b) ** 2)         # rounding only: keep |a|^2 - |b|^2 = 1
+    return mobius_to_lorentz(Mobius(a / nrm, b / nrm))
+
+
 def commutator_product(basis):
     """``prod_i [a_i, b_i]`` with ``[a, b] = a b a^-1 b^-1``, for ``basis (2g, 3, 3)``.
 
+    The products are taken in SU(1, 1) (the exact double cover, whose
+    entries are about the square roots of the Lorentz ones, so that rounding
+    grows half as fast) and the result mapped back to a Lorentz matrix.
+
     Examples
     --------
-    >>> commutator_product(np.stack([np.eye(3)] * 2)).tolist() == np.eye(3).tolist()
+    >>> commutator_product(np.stack([np.eye(3)] * 2)).round(12).tolist() == np.eye(3).tolist()
     True
     """
-    R = np.eye(3)
+    R = np.eye(2, dtype=complex)
     for i in range(0, len(basis), 2):
-        a, b = basis[i], basis[i + 1]
-        R = R @ a @ b @ lorentz_inverse(a) @ lorentz_inverse(b)
-    return R
+        a, b = _su(basis[i]), _su(basis[i + 1])
+        R = R @ a @ b @ _su_inv(a) @ _su_inv(b)
+    return _lorentz(R)
 
 
 def _next(h):
@@ -153,7 +208,7 @@ class SurfaceGroup:
     seam_matrices: np.ndarray
 
 
-def _positions(lay, h):
+def _positions(lay, h):  # noqa: D401 (hyperboloid positions, for callers outside the hot path)
     """Laid-out positions of the origin and destination of half-edges ``h``."""
     f, c = h // 3, h % 3
     W = lay.wedge
@@ -221,19 +276,35 @@ def surface_group(cut, lay):
     gid[uch] = np.arange(len(uch))
     seam_of_edge = np.full(E, -1)
     seam_of_edge[eof[ha]] = gid[ch]
-    # one matrix per side-A edge: B copy -> A copy
-    xa, ya = _positions(cut_lay := lay, ha)
-    xb, yb = _positions(cut_lay, twin[ha])             # twin goes y -> x
-    M = isometry_from_frames(yb, xb, xa, ya)
+    # one matrix per side-A edge: B copy -> A copy, as a Moebius map from the disk positions
+    U = lay.uv[:, 0] + 1j * lay.uv[:, 1]
+    S = lay.s
+    W = lay.wedge
+
+    def ends(h):
+        f, c = h // 3, h % 3
+        return W[f, c], W[f, (c + 1) % 3]
+
+    xa, ya = ends(ha)
+    yb, xb = ends(twin[ha])                            # the twin goes y -> x
+    al, be = _su_from_frames(U[xb], S[xb], U[yb], U[xa], S[xa], U[ya])
+    M = _lorentz_from_su(al, be)
     g = gid[ch]
     # representative: the edge of each seam nearest the centre (best conditioned)
-    zmax = np.maximum(xa[:, 2], ya[:, 2])
-    order = np.lexsort((zmax, g))
+    smin = np.minimum(S[xa], S[ya])
+    order = np.lexsort((-smin, g))
     rep = order[np.r_[0, np.flatnonzero(np.diff(g[order])) + 1]]
     gens = M[rep]
+    ga, gb = al[rep][g], be[rep][g]
+
+    def miss(src, dst):
+        den = np.conj(gb) * U[src] + np.conj(ga)
+        w = (ga * U[src] + gb) / den
+        sw = S[src] / np.abs(den) ** 2
+        return 2.0 * np.arcsinh(np.abs(w - U[dst]) / np.sqrt(sw * S[dst]))
+
+    mis = max(float(miss(xb, xa).max()), float(miss(yb, ya).max())) if len(ha) else 0.0
     Gx = gens[g]
-    mis = max(float(_dist(np.einsum("kij,kj->ki", Gx, yb), xa).max()),
-              float(_dist(np.einsum("kij,kj->ki", Gx, xb), ya).max())) if len(ha) else 0.0
     mm = float((np.abs(M - Gx).max(axis=(1, 2)) / np.abs(Gx).max(axis=(1, 2))).max()) if len(ha) else 0.0
     side_a = tuple(ha[g == k] for k in range(len(gens)))
     side_b = tuple(twin[ha[g == k]] for k in range(len(gens)))
@@ -363,7 +434,11 @@ def _word_matrix(word, mats):
     return R
 
 
-def _normalise(word, mats):
+#: States kept per step of the beam search of :func:`_normalise`.
+NORMALISE_BEAM = 4
+
+
+def _normalise(word, mats, beam=NORMALISE_BEAM):
     """Bring a one-vertex orientable surface word to canonical form (tracked matrices).
 
     The relation is ``prod(word) = I`` read cyclically left to right, letter
@@ -373,55 +448,76 @@ def _normalise(word, mats):
     ``b = y'`` (Nielsen substitutions: the new letters generate the same
     group, and the relation is the same element up to conjugation); the
     commutator becomes an opaque block and the relation stays cyclic, so no
-    block is ever conjugated.  Among the linked pairs, the one with the
-    smallest new matrices is taken (their entries grow like exp(word
-    length), and the commutator check loses digits with them).
+    block is ever conjugated.
+
+    Every linked pair gives a valid step, but the new matrices' entries grow
+    like exp(word length), and the commutator check loses digits with them:
+    a beam search keeps the ``beam`` states with the smallest matrices at
+    each step, and the final basis is the one whose commutator product is
+    nearest to I.  Products are taken in SU(1, 1).
     """
-    mats = dict(mats)
-    nid = max(mats) + 1
-    blocks = {}
-    R = list(word)
+    base = {k: _su(v) for k, v in mats.items()}
+    start_id = max(base) + 1
 
-    def mat(tok):
+    def mat(M, tok):
         i, s = tok
-        return mats[i] if s > 0 else lorentz_inverse(mats[i])
+        return M[i] if s > 0 else _su_inv(M[i])
 
-    def prod(toks):
-        M = np.eye(3)
+    def prod(M, toks):
+        P = np.eye(2, dtype=complex)
         for t in toks:
-            M = M @ mat(t)
-        return M
+            P = P @ mat(M, t)
+        return P
 
-    while any(i not in blocks for i, _ in R):
-        n = len(R)
-        best = None
-        for p in range(n):                               # O(n^2) candidates, n <= 5 g
-            if R[p][0] in blocks:
+    # a state: (score, relation, new matrices, blocks, next id)
+    states = [(0.0, list(word), {}, {}, start_id)]
+    rev = [(i, -s) for i, s in word[::-1]]             # the inverse relation is a relation too
+    states.append((0.0, rev, {}, {}, start_id))
+    done = []
+    while states:
+        nxt = []
+        for score, R, new, blocks, nid in states:
+            M = {**base, **new}
+            if all(i in blocks for i, _ in R):
+                done.append((R, M, blocks))
                 continue
-            rot = R[p:] + R[:p]
-            x = rot[0][0]
-            j = next(k for k in range(1, n) if rot[k][0] == x)
-            inner = [t[0] for t in rot[1:j]]
-            for ky in range(1, j):
-                y = rot[ky][0]
-                if y in blocks or inner.count(y) != 1:
+            n = len(R)
+            for p in range(n):                           # O(n^2) candidates, n <= 5 g
+                if R[p][0] in blocks:
                     continue
-                ly = next(k for k in range(j + 1, n) if rot[k][0] == y)
-                Aw, Bw, Cw, Dw = rot[1:ky], rot[ky + 1:j], rot[j + 1:ly], rot[ly + 1:]
-                Am, Bm, Cm = prod(Aw), prod(Bw), prod(Cw)
-                xp = mat(rot[0]) @ Am
-                yp = mat(rot[ky]) @ Bm @ Am
-                a = lorentz_inverse(Cm @ Bm @ Am) @ xp          # z^-1
-                cost = np.abs(a).max() + np.abs(yp).max()
-                if best is None or cost < best[0]:
-                    best = (cost, a, yp, Dw + Cw + Bw + Aw)
-        if best is None:
-            raise RuntimeError("the boundary word is not a one-vertex surface word (a letter is unlinked)")
-        _, a, b, rest = best
-        ia, ib, kb = nid, nid + 1, nid + 2
-        nid += 3
-        mats[ia], mats[ib] = a, b
-        mats[kb] = a @ b @ lorentz_inverse(a) @ lorentz_inverse(b)
-        blocks[kb] = (ia, ib)
-        R = [(kb, 1)] + rest
-    return np.array([mats[i] for k, _ in R for i in blocks[k]])
+                rot = R[p:] + R[:p]
+                x = rot[0][0]
+                j = next(k for k in range(1, n) if rot[k][0] == x)
+                inner = [t[0] for t in rot[1:j]]
+                for ky in range(1, j):
+                    y = rot[ky][0]
+                    if y in blocks or inner.count(y) != 1:
+                        continue
+                    ly = next(k for k in range(j + 1, n) if rot[k][0] == y)
+                    Aw, Bw, Cw, Dw = rot[1:ky], rot[ky + 1:j], rot[j + 1:ly], rot[ly + 1:]
+                    Am, Bm, Cm = prod(M, Aw), prod(M, Bw), prod(M, Cw)
+                    a = _su_inv(Cm @ Bm @ Am) @ mat(M, rot[0]) @ Am          # z^-1
+                    b = mat(M, rot[ky]) @ Bm @ Am
+                    sc = max(score, float(np.abs(a).max()), float(np.abs(b).max()))
+                    nxt.append((sc, (a, b, Dw + Cw + Bw + Aw), new, blocks, nid))
+        nxt.sort(key=lambda t: t[0])
+        states = []
+        for sc, (a, b, rest), new, blocks, nid in nxt[:beam]:
+            new = dict(new)
+            blocks = dict(blocks)
+            new[nid], new[nid + 1] = a, b
+            new[nid + 2] = a @ b @ _su_inv(a) @ _su_inv(b)
+            blocks[nid + 2] = (nid, nid + 1)
+            states.append((sc, [(nid + 2, 1)] + rest, new, blocks, nid + 3))
+    if not done:
+        raise RuntimeError("the boundary word is not a one-vertex surface word (a letter is unlinked)")
+    best, best_err = None, np.inf
+    for R, M, blocks in done:
+        try:
+            basis = np.array([_lorentz(M[i]) for k, _ in R for i in blocks[k]])
+        except ValueError:                               # overflowed: |a|^2 - |b|^2 lost
+            continue
+        err = np.abs(commutator_product(basis) - np.eye(3)).max()
+        if err < best_err:
+            best, best_err = basis, err
+    return best

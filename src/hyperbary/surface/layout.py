@@ -99,13 +99,43 @@ def lorentz_frames(a, b):
     return np.stack([t, n, np.broadcast_to(a, t.shape)], axis=-1)
 
 
+def _translate_to_zero(ua, sa, ub):
+    """``(ub - ua) / (1 - conj(ua) ub)`` with the denominator written without cancellation.
+
+    ``1 - conj(ua) ub = sa + conj(ua) (ua - ub)``, ``sa = 1 - |ua|^2`` known
+    accurately: both terms are small near the rim, neither is a difference of
+    nearly equal numbers.
+    """
+    return (ub - ua) / (sa + np.conj(ua) * (ua - ub))
+
+
+def _place(ua, sa, w, l, A):
+    """The point at distance ``l`` from ``a`` at angle ``A`` (counter-clockwise) from the direction of ``w``.
+
+    ``w`` is the partner point translated so that ``a`` is at 0.  Returns the
+    disk point and its ``1 - |u|^2`` (Moebius identity, no cancellation).
+    """
+    c0 = np.tanh(0.5 * l) * (w / np.abs(w)) * np.exp(1j * A)
+    den = 1.0 + np.conj(ua) * c0
+    c = (c0 + ua) / den
+    sc = sa * (1.0 - np.abs(c0) ** 2) / np.abs(den) ** 2
+    return c, sc
+
+
+def _third_disk(ua, sa, ub, l_ac, A):
+    return _place(ua, sa, _translate_to_zero(ua, sa, ub), l_ac, A)
+
+
+def _hyperboloid(u, s):
+    return np.stack([2.0 * u.real / s, 2.0 * u.imag / s, (2.0 - s) / s], axis=-1)
+
+
 def _third(a, b, l_ac, A):
-    t, n = _frame_vectors(a, b)
-    l, A = l_ac[:, None], A[:, None]
-    c = np.cosh(l) * a + np.sinh(l) * (np.cos(A) * t + np.sin(A) * n)
-    # back onto the hyperboloid: rescale z (the space part carries the information)
-    c[:, 2] = np.sqrt(1.0 + c[:, 0] ** 2 + c[:, 1] ** 2)
-    return c
+    """Third vertex on the hyperboloid (see :func:`_third_disk`)."""
+    ua = (a[..., 0] + 1j * a[..., 1]) / (1.0 + a[..., 2])
+    ub = (b[..., 0] + 1j * b[..., 1]) / (1.0 + b[..., 2])
+    c, sc = _third_disk(ua, 2.0 / (1.0 + a[..., 2]), ub, l_ac, A)
+    return _hyperboloid(c, sc)
 
 
 def disk_from_hyperboloid(X):
@@ -134,7 +164,10 @@ class Layout:
     layers : int
         Breadth-first layers of the dual tree (NumPy passes).
     centring : ndarray (3, 3)
-        The Lorentz boost applied at the end to centre the domain.
+        The Lorentz boost applied at the end to centre the domain (a
+        rotation may differ: it is the pure boost of the same translation).
+    s : ndarray (k,)
+        ``1 - |uv|^2`` of each copy, computed without cancellation.
     """
 
     corners: np.ndarray
@@ -144,6 +177,7 @@ class Layout:
     wedge_vertex: np.ndarray
     layers: int
     centring: np.ndarray
+    s: np.ndarray = None
 
 
 def layout_metric(cut, lengths, angles=None, centre=True):
@@ -181,13 +215,16 @@ def layout_metric(cut, lengths, angles=None, centre=True):
     m = len(F)
     L = np.asarray(lengths, dtype=np.float64)
     A = corner_angles(L) if angles is None else np.asarray(angles, dtype=np.float64)
-    P = np.empty((m, 3, 3))
+    # positions in the disk, each with 1 - |u|^2 carried along accurately (the layout can reach
+    # 1 - |u| ~ 1e-10, where hyperboloid coordinates ~ 1e10 lose the angles to cancellation)
+    Pu = np.empty((m, 3), dtype=complex)
+    Ps = np.empty((m, 3))
     r = cut.root
-    # root face: corner 0 at the apex, corner 1 along the x axis
     l2 = L[r, 2]
-    P[r, 0] = [0.0, 0.0, 1.0]
-    P[r, 1] = [np.sinh(l2), 0.0, np.cosh(l2)]
-    P[r, 2] = _third(P[r, 0][None], P[r, 1][None], L[r, 1:2], A[r, 0:1])[0]
+    Pu[r, 0], Ps[r, 0] = 0.0, 1.0
+    Pu[r, 1], Ps[r, 1] = np.tanh(0.5 * l2), 1.0 - np.tanh(0.5 * l2) ** 2
+    c, sc = _third_disk(Pu[r, 0:1], Ps[r, 0:1], Pu[r, 1:2], L[r, 1:2], A[r, 0:1])
+    Pu[r, 2], Ps[r, 2] = c[0], sc[0]
     depth = cut.depth
     order = np.argsort(depth, kind="stable")
     bounds = np.searchsorted(depth[order], np.arange(depth.max() + 2))
@@ -201,11 +238,11 @@ def layout_metric(cut, lengths, angles=None, centre=True):
         c1 = (c + 1) % 3
         c2 = (c + 2) % 3
         # the shared edge: F[f, c] -> F[f, c1] is F[p, cp + 1] -> F[p, cp]
-        a = P[p, (cp + 1) % 3]
-        b = P[p, cp]
-        P[f, c] = a
-        P[f, c1] = b
-        P[f, c2] = _third(a, b, L[f, c1], A[f, c])
+        ia, ib = (cp + 1) % 3, cp
+        ua, sa, ub = Pu[p, ia], Ps[p, ia], Pu[p, ib]
+        Pu[f, c], Ps[f, c] = ua, sa
+        Pu[f, c1], Ps[f, c1] = ub, Ps[p, ib]
+        Pu[f, c2], Ps[f, c2] = _third_disk(ua, sa, ub, L[f, c1], A[f, c])
     # copies of vertices (wedges): corners joined across uncut interior edges
     hin = np.flatnonzero((cut.twin >= 0) & ~cut.is_cut[cut.edge_of])
     tw = cut.twin[hin]
@@ -220,16 +257,23 @@ def layout_metric(cut, lengths, angles=None, centre=True):
     pri = np.repeat(depth, 3) * 3 + np.tile(np.arange(3), m)
     ordc = np.lexsort((pri, wedge))
     firsts = ordc[np.r_[0, np.flatnonzero(np.diff(wedge[ordc])) + 1]]
-    X = P.reshape(-1, 3)[firsts]
+    Wu, Ws = Pu.ravel()[firsts], Ps.ravel()[firsts]
     wv = F.ravel()[firsts]
-    Bm = np.eye(3)
+    cen = 0.0
     if centre:
-        cm = X.sum(0)
+        X0 = _hyperboloid(Wu, Ws)
+        cm = X0.sum(0)
         cm = cm / np.sqrt(cm[2] ** 2 - cm[0] ** 2 - cm[1] ** 2)
-        Bm = boost_to_apex(cm)
-        X = apply_lorentz(Bm, X)
-        P = apply_lorentz(Bm, P)
-        X[:, 2] = np.sqrt(1.0 + X[:, 0] ** 2 + X[:, 1] ** 2)
-        P[..., 2] = np.sqrt(1.0 + P[..., 0] ** 2 + P[..., 1] ** 2)
-    return Layout(corners=P, wedge=wedge.reshape(m, 3).astype(np.int64), X=X, uv=disk_from_hyperboloid(X),
-                  wedge_vertex=wv.astype(np.int64), layers=int(depth.max()) + 1, centring=Bm)
+        cen = (cm[0] + 1j * cm[1]) / (1.0 + cm[2])
+        sc = 2.0 / (1.0 + cm[2])
+        # Moebius translation taking the centre of mass to 0 (|cen| is moderate: no cancellation)
+        def move(u, s):
+            den = 1.0 - np.conj(cen) * u
+            return (u - cen) / den, s * sc / np.abs(den) ** 2
+        Wu, Ws = move(Wu, Ws)
+        Pu, Ps = move(Pu, Ps)
+    X = _hyperboloid(Wu, Ws)
+    P = _hyperboloid(Pu, Ps)
+    Bm = boost_to_apex(_hyperboloid(np.asarray(cen), np.asarray(1.0 - abs(cen) ** 2)))
+    return Layout(corners=P, wedge=wedge.reshape(m, 3).astype(np.int64), X=X, uv=np.stack([Wu.real, Wu.imag], -1),
+                  wedge_vertex=wv.astype(np.int64), layers=int(depth.max()) + 1, centring=Bm, s=Ws)

@@ -590,16 +590,22 @@ def cut_graph(F, n, weights=None):
         np.subtract.at(deg, ends, 1)
         np.subtract.at(ssum, ends, np.repeat(e, 2))
         leaves = np.unique(ends[deg[ends] == 1])
-    # spanning tree of the cut graph; the edges outside it generate homology
+    # spanning tree of the cut graph; the edges outside it generate homology.  Greedy system of
+    # loops (Erickson & Whittlesey 2005): the tree keeps the edges whose dual loops through the
+    # root are longest, so the generator edges left out have the shortest loops, and the deck
+    # transformations built from them stay small (well-conditioned products).
     ce = np.flatnonzero(is_cut)
-    ids = sp.csr_matrix((ce + 1.0, (edges[ce, 0], edges[ce, 1])), shape=(n, n))
-    start = int(edges[ce[0], 0])
-    order, pr = csgraph.breadth_first_order(ids, start, directed=False, return_predecessors=True)
-    tv = order[1:]
-    tu = pr[tv]
-    lo, hi = np.minimum(tu, tv), np.maximum(tu, tv)
+    hf = np.arange(3 * m) // 3
+    sigma = np.zeros(E)
+    np.add.at(sigma, eof, dist[hf])
+    sigma[is_boundary] *= 2.0
+    wmax = sigma[ce].max() + 1.0
+    T = csgraph.minimum_spanning_tree(
+        sp.csr_matrix((wmax - sigma[ce] + 1.0, (edges[ce, 0], edges[ce, 1])), shape=(n, n)))
+    T = T.tocoo()
+    lo, hi = np.minimum(T.row, T.col), np.maximum(T.row, T.col)
     ekey = edges[:, 0] * n + edges[:, 1]
-    tree_e = np.searchsorted(ekey, lo * n + hi)
+    tree_e = np.searchsorted(ekey, lo.astype(np.int64) * n + hi)
     gen = np.setdiff1d(ce, tree_e)
     return CutGraph(faces=F, twin=twin, edge_of=eof, edges=edges, is_cut=is_cut, is_boundary=is_boundary,
                     root=root, parent=parent, parent_half_edge=ph, depth=_tree_depth(parent, root),
