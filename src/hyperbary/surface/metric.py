@@ -86,6 +86,16 @@ DEGENERATE_TRIANGLE_TOL = 1e-14
 #: its triangles degenerate) gets the mean diagonal added (see the driver).
 SINGULAR_ROW_TOL = 1e-14
 
+#: Inexact Newton: CG preconditioned by the last factorization must reach a
+#: relative residual min(PCG_RTOL, angle error) within PCG_MAXITER steps, or
+#: the Hessian is factored anew.
+PCG_RTOL = 1e-2
+PCG_MAXITER = {"superlu": 20, "pardiso": 12}
+
+#: Systems of at least this many vertices use PARDISO when pypardiso imports
+#: (below, SuperLU is as fast).
+PARDISO_MIN_SIZE = 30_000
+
 #: A Delaunay pass performs at most this many flips per face (a guard; real
 #: meshes need far fewer).
 MAX_FLIPS_PER_FACE = 50
@@ -243,16 +253,44 @@ def _clausen_coefficients(count=30):
 _CL2 = _clausen_coefficients()
 
 
-def _lobachevsky(x):
-    t = 2.0 * np.asarray(x, dtype=np.float64)
-    t = t - 2.0 * _PI * np.round(t / (2.0 * _PI))     # Cl2 is odd, 2 pi periodic
+def _lobachevsky_kernel(x, coef, out):
+    two_pi = 2.0 * math.pi
+    for idx in range(x.shape[0]):
+        t = 2.0 * x[idx]
+        t = t - two_pi * math.floor(t / two_pi + 0.5)     # Cl2 is odd and 2 pi periodic
+        if t == 0.0:
+            out[idx] = 0.0
+            continue
+        t2 = t * t
+        acc = 0.0
+        for c in range(coef.shape[0] - 1, -1, -1):
+            acc = acc * t2 + coef[c]
+        out[idx] = 0.5 * (t - t * math.log(abs(t)) + acc * t2 * t)
+
+
+def _lobachevsky_numpy(x, coef, out):
+    t = 2.0 * x
+    t = t - 2.0 * _PI * np.floor(t / (2.0 * _PI) + 0.5)
     t2 = t * t
     acc = np.zeros_like(t)
-    for c in _CL2[::-1]:
+    for c in coef[::-1]:
         acc = acc * t2 + c
-    with np.errstate(divide="ignore", invalid="ignore"):
-        main = np.where(t == 0.0, 0.0, t - t * np.log(np.abs(np.where(t == 0.0, 1.0, t))))
-    return 0.5 * (main + acc * t2 * t)
+    safe = np.where(t == 0.0, 1.0, t)
+    out[:] = np.where(t == 0.0, 0.0, 0.5 * (t - t * np.log(np.abs(safe)) + acc * t2 * t))
+
+
+def _lobachevsky(x):
+    """Lobachevsky's function L(x) = -int_0^x log|2 sin t| dt, elementwise."""
+    x = np.asarray(x, dtype=np.float64)
+    flat = np.ascontiguousarray(x).ravel()
+    out = np.empty_like(flat)
+    (_lobachevsky_compiled or _lobachevsky_numpy)(flat, _CL2, out)
+    return out.reshape(x.shape)
+
+
+_lobachevsky_compiled = None
+if _numba is not None:
+    _lobachevsky_compiled = _numba.njit(cache=True, nogil=True)(_lobachevsky_kernel)
 
 
 # ---------------------------------------------------------------------------
@@ -578,20 +616,80 @@ def _hessian(tri, x, ang, degenerate, n):
     return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsc()
 
 
-def _solver():
-    try:
-        import pypardiso  # noqa: F401
-        return "pardiso"
-    except Exception:
-        return "superlu"
+def _solver(size):
+    """PARDISO (optional pypardiso) for large systems where it imports, else SuperLU."""
+    if size >= PARDISO_MIN_SIZE:
+        try:
+            import pypardiso  # noqa: F401
+            return "pardiso"
+        except Exception:  # not installed, or no MKL on this machine
+            pass
+    return "superlu"
 
 
-def _solve(H, rhs, which):
-    if which == "pardiso":
-        import pypardiso
-        return pypardiso.spsolve(H.tocsr(), rhs)
-    lu = spla.splu(H, permc_spec="MMD_AT_PLUS_A", options=dict(SymmetricMode=True))
-    return lu.solve(rhs)
+_PARDISO = None
+
+
+class _Factor:
+    """A factorization of the (symmetric positive definite) Hessian."""
+
+    def __init__(self, H, which):
+        if which == "pardiso":
+            import pypardiso
+            # mtype 2: real symmetric positive definite, upper triangle given.
+            global _PARDISO
+            if _PARDISO is None:
+                # One solver for the process: making one searches the disk for
+                # MKL (~0.3 s).  Not thread-safe, like the rest of this driver.
+                _PARDISO = pypardiso.PyPardisoSolver(mtype=2)
+                # Own settings (iparm(1) = 1): METIS ordering, no iterative
+                # refinement (the CG below refines; refinement doubled the
+                # cost of a solve).
+                _PARDISO.set_iparm(1, 1)
+                _PARDISO.set_iparm(2, 2)
+                _PARDISO.set_iparm(8, 0)
+            self._A = sp.triu(H, format="csr")
+            self._s = _PARDISO
+            self._s.factorize(self._A)
+        else:
+            # COLAMD (SciPy's default): on a 72k-vertex mesh MMD_AT_PLUS_A with
+            # SymmetricMode took 40 s against 1.9 s.
+            self._s = None
+            self._lu = spla.splu(H.tocsc(), permc_spec="COLAMD")
+
+    def solve(self, b):
+        if self._s is not None:
+            return np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
+        return self._lu.solve(b)
+
+
+def _pcg(H, b, factor, rtol, maxiter):
+    """Conjugate gradients on H x = b preconditioned by ``factor``; (x, steps),
+    x None when the relative residual did not reach ``rtol`` in ``maxiter``."""
+    bnorm = np.linalg.norm(b)
+    if bnorm == 0:
+        return np.zeros_like(b), 0
+    x = factor.solve(b)
+    r = b - H @ x
+    z = factor.solve(r)
+    p = z.copy()
+    rz = r @ z
+    for k in range(maxiter + 1):
+        if np.linalg.norm(r) <= rtol * bnorm:
+            return x, k
+        if k == maxiter:
+            break
+        Hp = H @ p
+        pHp = p @ Hp
+        if not pHp > 0:
+            break
+        a = rz / pHp
+        x += a * p
+        r -= a * Hp
+        z = factor.solve(r)
+        rz, rz_old = r @ z, rz
+        p = z + (rz / rz_old) * p
+    return None, maxiter
 
 
 # ---------------------------------------------------------------------------
@@ -719,19 +817,22 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     u[~used] = 0.0
 
     tri = _Triangulation(Fa.copy(), l2log, twin, n, boundary)
-    which = _solver() if n_used > 50_000 else "superlu"
+    which = _solver(n_used)
     history = []
     it = 0
     converged = False
     err = np.inf
     free = np.flatnonzero(used)
+    factor = None
+    geom = tri.geometry(u)
+    energy = None            # (E, scale) at u on tri, once known
     while True:
-        geom = tri.geometry(u)
         nflip = 0
         if flips:
             nflip = tri.make_delaunay(u, geom[2])
             if nflip:
                 geom = tri.geometry(u)
+                energy = None
         lt, x, ang, degenerate = geom
         g = _gradient(tri, ang, theta, n)
         err = float(np.abs(g[used]).max())
@@ -751,12 +852,27 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             # energy is flat: a positive proxy makes the system solvable (the
             # line search keeps the step a descent step).
             H = H + sp.diags(np.where(weak, diag.mean(), 0.0), format="csc")
+        rhs = -g[free]
+        sol, cg_iters = None, 0
+        if factor is not None:
+            # Inexact Newton: the last factorization preconditions CG on the
+            # new Hessian (on a 72k-vertex mesh, factoring costs ~40 SuperLU
+            # or ~10 PARDISO triangular solves).
+            # Relative residual eta: ~err keeps the convergence quadratic, ~tol/err
+            # suffices for the last step (the next error is about eta * err).
+            eta = min(PCG_RTOL, 0.1 * max(err, tol / err))
+            sol, cg_iters = _pcg(H, rhs, factor, eta, PCG_MAXITER[which])
+        refactored = sol is None
+        if refactored:
+            factor = _Factor(H, which)
+            sol = factor.solve(rhs)
         d = np.zeros(n)
-        d[free] = -_solve(H, g[free], which)
+        d[free] = sol
         if not np.isfinite(d).all():
-            history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan))
+            history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
+                                factored=refactored, cg=cg_iters))
             break
-        e0, scale0 = _energy_terms(tri, u, theta, geom)
+        e0, scale0 = energy if energy is not None else _energy_terms(tri, u, theta, geom)
         slope = float(g @ d)
         step = 1.0
         ok = False
@@ -779,11 +895,13 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
                 break
             step *= 0.5
         history.append(dict(angle_error=err, step=step if ok else 0.0,
-                            flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0))
+                            flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0,
+                            factored=refactored, cg=cg_iters))
         if not ok:
             break
-        u = u1
-        tri = tri1
+        if step < 1.0:
+            factor = None        # far from the solution: the next Hessian differs much
+        u, tri, geom, energy = u1, tri1, geom1, (e1, scale1)
 
     lt, x, ang, degenerate = tri.geometry(u)
     log_scale = u.copy()
