@@ -146,7 +146,10 @@ def _su_inv(S):
 
 def _lorentz(S):
     a, b = S[0, 0], S[0, 1]
-    nrm = np.sqrt(abs(a) ** 2 - abs(b) ** 2)         # rounding only: keep |a|^2 - |b|^2 = 1
+    q = abs(a) ** 2 - abs(b) ** 2
+    if not q > 0:
+        raise ValueError("the SU(1, 1) product lost all its digits")
+    nrm = np.sqrt(q)                                  # rounding only: keep |a|^2 - |b|^2 = 1
     return mobius_to_lorentz(Mobius(a / nrm, b / nrm))
 
 
@@ -206,6 +209,7 @@ class SurfaceGroup:
     matrix_mismatch: float
     seam_half_edges: np.ndarray
     seam_matrices: np.ndarray
+    generators_su: np.ndarray = None
 
 
 def _positions(lay, h):  # noqa: D401 (hyperboloid positions, for callers outside the hot path)
@@ -313,17 +317,26 @@ def surface_group(cut, lay):
                            f"(hyperbolic distance) > {SEAM_TOL:g}")
     return SurfaceGroup(generators=gens, side_a=side_a, side_b=side_b, seam_of_edge=seam_of_edge,
                         boundary_cycle=cyc, seam_mismatch=mis, matrix_mismatch=mm,
-                        seam_half_edges=ha, seam_matrices=M)
+                        seam_half_edges=ha, seam_matrices=M,
+                        generators_su=np.stack([al[rep], be[rep]], -1) if len(ha) else np.zeros((0, 2), complex))
 
 
 def _half_edge_pairing(cut, grp):
-    """Crossing matrix per half-edge (I off the seams), from the generators."""
+    """Crossing matrix per half-edge in SU(1, 1), ``(alpha, beta)`` (identity off the seams)."""
     m3 = 3 * len(cut.faces)
-    X = np.broadcast_to(np.eye(3), (m3, 3, 3)).copy()
+    X = np.zeros((m3, 2), dtype=complex)
+    X[:, 0] = 1.0
     for k, (a, b) in enumerate(zip(grp.side_a, grp.side_b)):
-        X[a] = grp.generators[k]
-        X[b] = lorentz_inverse(grp.generators[k])
+        al, be = grp.generators_su[k]
+        X[a] = [al, be]
+        X[b] = [np.conj(al), -be]                   # the inverse
     return X
+
+
+def _su_mul(P, Q):
+    """Products of SU(1, 1) elements given as (..., 2) arrays (alpha, beta)."""
+    a1, b1, a2, b2 = P[..., 0], P[..., 1], Q[..., 0], Q[..., 1]
+    return np.stack([a1 * a2 + b1 * np.conj(b2), a1 * b2 + b1 * np.conj(a2)], -1)
 
 
 def boundary_holonomies(cut, grp, loops_half_edges):
@@ -340,24 +353,25 @@ def boundary_holonomies(cut, grp, loops_half_edges):
         ``H`` maps the copy of the loop's first face to the copy reached by
         developing once around the loop; hyperbolic, its axis is the lift of
         the (geodesic) boundary loop and its translation length the loop's
-        length.
+        length.  Products are taken in SU(1, 1).
     """
     X = _half_edge_pairing(cut, grp)
     twin = cut.twin
     out = []
     for hs in loops_half_edges:                     # a loop over the b boundary loops
         # fans at each loop vertex, from face(h_i) to face(h_{i+1}), vectorized over the loop
-        T = np.broadcast_to(np.eye(3), (len(hs), 3, 3)).copy()
+        T = np.zeros((len(hs), 2), dtype=complex)
+        T[:, 0] = 1.0
         g = _next(hs)
         todo = twin[g] >= 0
         while todo.any():
-            T[todo] = T[todo] @ X[g[todo]]
+            T[todo] = _su_mul(T[todo], X[g[todo]])
             g[todo] = _next(twin[g[todo]])
             todo = twin[g] >= 0
-        Hm = np.eye(3)
-        for t in T:                                 # one 3x3 product per boundary edge
-            Hm = Hm @ t
-        out.append(Hm)
+        Hm = np.array([1.0 + 0j, 0j])
+        for t in T[(T[:, 1] != 0) | (T[:, 0] != 1)]:     # only the fans that cross a seam
+            Hm = _su_mul(Hm, t)
+        out.append(_lorentz_from_su(Hm[0], Hm[1]))
     return np.array(out).reshape(-1, 3, 3)
 
 

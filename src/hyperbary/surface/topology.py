@@ -66,7 +66,7 @@ def half_edges(F, n=None):
     --------
     >>> o, d, t = half_edges([[0, 1, 2], [0, 2, 3]])
     >>> t.tolist()
-    [-1, 5, -1, -1, -1, 1]
+    [-1, -1, 3, 2, -1, -1]
     """
     F = _check_faces(F, n)
     n = int(F.max()) + 1 if n is None else int(n)

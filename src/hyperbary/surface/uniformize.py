@@ -173,7 +173,7 @@ def _signed_det(X):
     return np.linalg.det(X)
 
 
-def layout_quality(X, faces_uv, faces, lengths, V, is_boundary, chi):
+def layout_quality(X, faces_uv, faces, lengths, V, is_boundary, chi, F=None):
     """Quality of a layout, measured from the laid-out positions.
 
     Returns
@@ -184,8 +184,10 @@ def layout_quality(X, faces_uv, faces, lengths, V, is_boundary, chi):
         ``area`` and ``area_error`` (relative to ``-2 pi chi``),
         ``distortion_median``/``distortion_max`` (per triangle, sigma_max /
         sigma_min of the affine map from the 3-D triangle to the Euclidean
-        triangle with the hyperbolic edge lengths), ``flipped`` (faces with
-        non-positive orientation in D).
+        triangle with the hyperbolic edge lengths; only over the faces of
+        ``faces`` that are triangles of the input ``F``: a face created by an
+        intrinsic flip has no 3-D triangle), ``distortion_faces`` (how many),
+        ``flipped`` (faces with non-positive orientation in D).
     """
     T = X[faces_uv]                                            # (m, 3, 3)
     lw = _dist(T[:, [1, 2, 0]], T[:, [2, 0, 1]])
@@ -200,8 +202,13 @@ def layout_quality(X, faces_uv, faces, lengths, V, is_boundary, chi):
                area_error=abs(area - want) / want,
                flipped=int(np.count_nonzero(_signed_det(T) <= 0)))
     if V is not None:
-        P = V[faces]
-        out.update(_distortion(P, lengths))
+        keep = np.ones(len(faces), dtype=bool)
+        if F is not None and not np.array_equal(F, faces):
+            nv = int(max(F.max(), faces.max())) + 1
+            key = lambda T: np.sort(T, axis=1) @ np.array([nv * nv, nv, 1], dtype=np.int64)  # noqa: E731
+            keep = np.isin(key(faces), key(np.asarray(F, dtype=np.int64)))
+        out.update(_distortion(V[faces[keep]], np.asarray(lengths)[keep]))
+        out["distortion_faces"] = int(keep.sum())
     else:
         out.update(distortion_median=np.nan, distortion_max=np.nan)
     return out
@@ -262,7 +269,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
     else:
         hol = boundary_holonomies(cut, grp, loops_h)
     timings["group"] = time.perf_counter() - t
-    q = layout_quality(lay.X, lay.wedge, FF, L, V, np.asarray(metric.is_boundary, bool), chi)
+    q = layout_quality(lay.X, lay.wedge, FF, L, V, np.asarray(metric.is_boundary, bool), chi, F)
     q.update(seam_mismatch=grp.seam_mismatch, seam_matrix_mismatch=grp.matrix_mismatch, commutator_error=comm)
     return Uniformization(
         uv=lay.uv, X=lay.X, faces_uv=lay.wedge, faces=FF, uv_vertex=lay.wedge_vertex,
