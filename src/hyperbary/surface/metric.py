@@ -96,6 +96,10 @@ PCG_MAXITER = {"superlu": 20, "pardiso": 12}
 #: (below, SuperLU is as fast).
 PARDISO_MIN_SIZE = 30_000
 
+#: Newton steps are shortened to at most this change of any u (a factor
+#: e^8 ~ 3000 of a length) before the line search.
+MAX_NEWTON_STEP = 8.0
+
 #: A Delaunay pass performs at most this many flips per face (a guard; real
 #: meshes need far fewer).
 MAX_FLIPS_PER_FACE = 50
@@ -173,20 +177,25 @@ def _angles_from_x(x):
     s = sinh(C - B) = (x_c - x_b)(x_c + x_b) / (x_c y_b + x_b y_c),
     S = sinh(B + C) = x_b y_c + y_b x_c,  y = cosh = sqrt(1 + x^2):
     products and sums of positive numbers except the factors that vanish when
-    the triangle degenerates, so no digits are lost elsewhere and nothing
-    overflows for lengths up to ~1400.  Returns (angles, degenerate mask).
+    the triangle degenerates, so no digits are lost elsewhere; scaled by the
+    largest x, nothing overflows while x does not (lengths up to ~1400).
+    Returns (angles, degenerate mask).
     """
-    y = np.hypot(1.0, x)
-    xa, xb, xc = x, x[..., _NEXT], x[..., _PREV]
-    ya, yb, yc = y, y[..., _NEXT], y[..., _PREV]
-    del ya
-    S = xb * yc + yb * xc
-    s = (xc - xb) * (xc + xb) / S
-    d1, d2, d3 = xa + s, xa - s, S - xa
+    # Everything is scaled by the largest x of the triangle, M (xh = x / M,
+    # yh = y / M), so that nothing overflows (the products are ~ x^2).
+    big = x.max(axis=-1, keepdims=True)
+    xh = x / big
+    yh = np.hypot(1.0 / big, xh)
+    xa, xb, xc = xh, xh[..., _NEXT], xh[..., _PREV]
+    yb, yc = yh[..., _NEXT], yh[..., _PREV]
+    Sh = xb * yc + yb * xc                       # S / M^2
+    sh = (xc - xb) * (xc + xb) / (Sh * big)      # s / M
+    d1, d2 = xa + sh, xa - sh                    # d1 / M, d2 / M
+    d3, d4 = big * Sh - xa, big * Sh + xa        # d3 / M, d4 / M
     bad = (d1 <= 0) | (d2 <= 0) | (d3 <= 0)
     with np.errstate(invalid="ignore"):
         num = np.sqrt(np.maximum(d1, 0.0)) * np.sqrt(np.maximum(d2, 0.0))
-        den = np.sqrt(np.maximum(d3, 0.0)) * np.sqrt(S + xa)
+        den = np.sqrt(np.maximum(d3, 0.0)) * np.sqrt(d4)
         ang = 2.0 * np.arctan2(num, den)
     degenerate = bad.any(axis=-1)
     if degenerate.any():
@@ -331,17 +340,23 @@ def _twins(faces, n):
 
 def _angle_scalar(xa, xb, xc):
     """One corner angle from x = sinh(l/2) of its opposite and adjacent sides
-    (as ``_angles_from_x``); -1 when the triangle is degenerate."""
-    yb = math.sqrt(1.0 + xb * xb)
-    yc = math.sqrt(1.0 + xc * xc)
+    (as ``_angles_from_x``, scaled by the largest x); -1 when the triangle is
+    degenerate."""
+    big = max(xa, xb, xc)
+    xa = xa / big
+    xb = xb / big
+    xc = xc / big
+    inv = 1.0 / big
+    yb = math.hypot(inv, xb)
+    yc = math.hypot(inv, xc)
     S = xb * yc + yb * xc
-    s = (xc - xb) * (xc + xb) / S
+    s = (xc - xb) * (xc + xb) / (S * big)
     d1 = xa + s
     d2 = xa - s
-    d3 = S - xa
+    d3 = big * S - xa
     if d1 <= 0.0 or d2 <= 0.0 or d3 <= 0.0:
         return -1.0
-    return 2.0 * math.atan2(math.sqrt(d1) * math.sqrt(d2), math.sqrt(d3) * math.sqrt(S + xa))
+    return 2.0 * math.atan2(math.sqrt(d1) * math.sqrt(d2), math.sqrt(d3) * math.sqrt(big * S + xa))
 
 
 def _beta_scalar(lt0, lt1, lt2):
@@ -868,6 +883,11 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             sol = factor.solve(rhs)
         d = np.zeros(n)
         d[free] = sol
+        big_step = np.abs(d).max()
+        if big_step > MAX_NEWTON_STEP:
+            # Far from the solution (e.g. all lengths tiny: the Hessian is then
+            # nearly singular along constants) the Newton step can be huge.
+            d *= MAX_NEWTON_STEP / big_step
         if not np.isfinite(d).all():
             history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
                                 factored=refactored, cg=cg_iters))
@@ -880,10 +900,12 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             u1 = u + step * d
             # The energy at u1 is the one of the Delaunay triangulation there.
             tri1 = tri.copy() if flips else tri
-            geom1 = tri1.geometry(u1)
-            if flips and tri1.make_delaunay(u1, geom1[2]):
+            with np.errstate(over="ignore", invalid="ignore"):   # a too long step: rejected below
                 geom1 = tri1.geometry(u1)
-            e1, scale1 = _energy_terms(tri1, u1, theta, geom1)
+                finite = np.isfinite(geom1[1]).all()
+                if finite and flips and tri1.make_delaunay(u1, geom1[2]):
+                    geom1 = tri1.geometry(u1)
+                e1, scale1 = _energy_terms(tri1, u1, theta, geom1) if finite else (np.inf, np.inf)
             de = e1 - e0
             if abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1):
                 # Energy differences are lost in rounding: use the trapezoid rule
