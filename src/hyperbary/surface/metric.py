@@ -91,6 +91,8 @@ SINGULAR_ROW_TOL = 1e-14
 #: the Hessian is factored anew.
 PCG_RTOL = 1e-2
 PCG_MAXITER = {"superlu": 20, "pardiso": 12}
+#: ... and when CG took more than this many steps, the next Hessian is factored.
+PCG_REFACTOR_ITERS = {"superlu": 10, "pardiso": 5}
 
 #: Systems of at least this many vertices use PARDISO when pypardiso imports
 #: (below, SuperLU is as fast).
@@ -527,6 +529,89 @@ if _numba is not None:
     _delaunay_kernel = _numba.njit(cache=True, nogil=True)(_delaunay_kernel)
 
 
+def _lob_scalar(x, coef):
+    t = 2.0 * x
+    t = t - 2.0 * math.pi * math.floor(t / (2.0 * math.pi) + 0.5)
+    if t == 0.0:
+        return 0.0
+    t2 = t * t
+    acc = 0.0
+    for c in range(coef.shape[0] - 1, -1, -1):
+        acc = acc * t2 + coef[c]
+    return 0.5 * (t - t * math.log(abs(t)) + acc * t2 * t)
+
+
+def _geometry_kernel(faces, lam, u, lt, x, ang, deg):
+    """Per face: log-lengths, x = exp(lt / 2), angles, degeneracy (one pass;
+    the same formulas as ``_angles_from_x``)."""
+    for f in range(faces.shape[0]):
+        v0 = faces[f, 0]
+        v1 = faces[f, 1]
+        v2 = faces[f, 2]
+        l0 = lam[f, 0] + u[v1] + u[v2]
+        l1 = lam[f, 1] + u[v2] + u[v0]
+        l2 = lam[f, 2] + u[v0] + u[v1]
+        lt[f, 0] = l0
+        lt[f, 1] = l1
+        lt[f, 2] = l2
+        x0 = math.exp(0.5 * l0)
+        x1 = math.exp(0.5 * l1)
+        x2 = math.exp(0.5 * l2)
+        x[f, 0] = x0
+        x[f, 1] = x1
+        x[f, 2] = x2
+        a0 = _angle_scalar(x0, x1, x2)
+        a1 = _angle_scalar(x1, x2, x0)
+        a2 = _angle_scalar(x2, x0, x1)
+        if a0 < 0.0 or a1 < 0.0 or a2 < 0.0:
+            deg[f] = True
+            a0 = 0.0
+            a1 = 0.0
+            a2 = 0.0
+            if x0 >= x1 and x0 >= x2:
+                a0 = math.pi
+            elif x1 >= x2:
+                a1 = math.pi
+            else:
+                a2 = math.pi
+        else:
+            deg[f] = False
+        ang[f, 0] = a0
+        ang[f, 1] = a1
+        ang[f, 2] = a2
+
+
+def _face_energy_kernel(lt, ang, lam, twin, coef):
+    """Sum over faces of F(lt) - pi * (edge share) * lambda, and of |terms|."""
+    e = 0.0
+    scale = 0.0
+    for f in range(lt.shape[0]):
+        a0 = ang[f, 0]
+        a1 = ang[f, 1]
+        a2 = ang[f, 2]
+        t = _lob_scalar(0.5 * (math.pi - a0 - a1 - a2), coef)
+        e += t
+        scale += abs(t)
+        for k in range(3):
+            ak = ang[f, k]
+            bk = 0.5 * (math.pi + ak - ang[f, (k + 1) % 3] - ang[f, (k + 2) % 3])
+            t1 = bk * lt[f, k]
+            t2 = _lob_scalar(ak, coef) + _lob_scalar(bk, coef)
+            share = 1.0 if twin[3 * f + k] < 0 else 0.5
+            t3 = -math.pi * share * lam[f, k]
+            e += t1 + t2 + t3
+            scale += abs(t1) + abs(t2) + abs(t3)
+    return e, scale
+
+
+_geometry_compiled = None
+_face_energy_compiled = None
+if _numba is not None:
+    _lob_scalar = _numba.njit(cache=True, nogil=True, inline="always")(_lob_scalar)
+    _geometry_compiled = _numba.njit(cache=True, nogil=True)(_geometry_kernel)
+    _face_energy_compiled = _numba.njit(cache=True, nogil=True)(_face_energy_kernel)
+
+
 class _Triangulation:
     """Mutable flipped triangulation: faces (m, 3), reference log-lengths lam
     (m, 3) (u = 0; lam[f, k] belongs to the edge opposite corner k), twins."""
@@ -552,6 +637,13 @@ class _Triangulation:
         return self.lam + u[f[..., _NEXT]] + u[f[..., _PREV]]
 
     def geometry(self, u):
+        """(lt, x, angles, degenerate) of the metric at u."""
+        if _geometry_compiled is not None:
+            m = len(self.faces)
+            lt, x, ang = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
+            degenerate = np.empty(m, dtype=np.bool_)
+            _geometry_compiled(self.faces, self.lam, u, lt, x, ang, degenerate)
+            return lt, x, ang, degenerate
         lt = self.log_lengths(u)
         x = np.exp(0.5 * lt)
         ang, degenerate = _angles_from_x(x)
@@ -598,11 +690,14 @@ def _energy_terms(tri, u, theta, geometry=None):
     the line search can compare values across flips.
     """
     lt, _, ang, _ = tri.geometry(u) if geometry is None else geometry
+    vert = (theta - _PI * tri.degree) * u
+    if _face_energy_compiled is not None:
+        e, scale = _face_energy_compiled(lt, ang, tri.lam, tri.twin, _CL2)
+        return float(e + vert.sum()), float(scale + np.abs(vert).sum())
     beta = 0.5 * (_PI + ang - ang[:, _NEXT] - ang[:, _PREV])
     lin = beta * lt
     lob = _lobachevsky(ang) + _lobachevsky(beta)
     lob_face = _lobachevsky(0.5 * (_PI - ang.sum(axis=1)))
-    vert = (theta - _PI * tri.degree) * u
     edge = -_PI * np.where(tri.twin.reshape(-1, 3) < 0, 1.0, 0.5) * tri.lam
     e = vert.sum() + lin.sum() + lob.sum() + lob_face.sum() + edge.sum()
     scale = (np.abs(vert).sum() + np.abs(lin).sum() + np.abs(lob).sum() + np.abs(lob_face).sum()
@@ -839,6 +934,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     err = np.inf
     free = np.flatnonzero(used)
     factor = None
+    stale = False
     geom = tri.geometry(u)
     energy = None            # (E, scale) at u on tri, once known
     while True:
@@ -878,6 +974,8 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             eta = min(PCG_RTOL, 0.1 * max(err, tol / err))
             sol, cg_iters = _pcg(H, rhs, factor, eta, PCG_MAXITER[which])
         refactored = sol is None
+        if not refactored and cg_iters > PCG_REFACTOR_ITERS[which]:
+            stale = True         # good enough now, but factor the next Hessian anew
         if refactored:
             factor = _Factor(H, which)
             sol = factor.solve(rhs)
@@ -921,8 +1019,9 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
                             factored=refactored, cg=cg_iters))
         if not ok:
             break
-        if step < 1.0:
-            factor = None        # far from the solution: the next Hessian differs much
+        if step < 1.0 or stale:
+            factor = None        # the next Hessian differs too much from the factored one
+        stale = False
         u, tri, geom, energy = u1, tri1, geom1, (e1, scale1)
 
     lt, x, ang, degenerate = tri.geometry(u)
