@@ -155,11 +155,7 @@ def test_generators_are_orientation_preserving_lorentz(case):
         assert 2 * U.genus <= len(G) <= 6 * U.genus - 3
 
 
-@pytest.mark.parametrize("name", ["octagon", "genus2",
-                                  pytest.param("fertility", marks=pytest.mark.xfail(
-                                      reason="genus 4: the cut-and-paste words multiply matrices with entries "
-                                             "~1e3..1e6, and float64 keeps prod [a_i, b_i] = I only to ~1e-2 "
-                                             "(the one-vertex relator itself holds to ~1e-9)", strict=False))])
+@pytest.mark.parametrize("name", CLOSED)
 def test_canonical_basis_commutator_relation(name):
     V, F, U = _get(name)
     B = U.canonical_basis

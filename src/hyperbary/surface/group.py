@@ -13,14 +13,21 @@ every other edge of the seam.
 
 Canonical basis (closed surfaces)
 ---------------------------------
-Contracting a spanning tree of the cut graph leaves one vertex, the ``2g``
-remaining cut edges (``CutGraph.generator_edges``) as loops and ``D`` as
-the one face: the boundary word of ``D`` restricted to those edges is a
-one-vertex surface word of length ``4g`` whose product is the identity.  The
-classical cut-and-paste normalisation (Nielsen substitutions
-``x -> x A``, ``y -> y B A``, ...) brings it to ``a1 b1 a1^-1 b1^-1 ...
-ag bg ag^-1 bg^-1``; every new letter is tracked as a product of the old
-matrices, so the basis satisfies ``prod [a_i, b_i] = I`` (checked).
+The ``2g`` cut edges outside a spanning tree ``T`` of the cut graph
+(``CutGraph.generator_edges``, a greedy, shortest system of loops) have as
+side pairings the holonomies of their dual loops.  Walking once around the
+thickened tree ``T`` (a contractible loop) crosses each of them twice, in
+opposite directions: the crossings spell a one-vertex surface word of length
+``4g`` whose product is the identity (the dual complex with the dual tree
+contracted has one vertex and, with ``T``'s vertex cells merged, one face).
+Note that the boundary word of ``D`` itself is *not* such a relation: ``D``
+has ``4g - 2`` or so vertex classes, not one.  The classical cut-and-paste
+normalisation (Nielsen substitutions ``x -> x A``, ``y -> y B A``, ...)
+brings the word to ``a1 b1 a1^-1 b1^-1 ... ag bg ag^-1 bg^-1``, every new
+letter tracked as a product of the old matrices (in SU(1, 1)).  Which linked
+pair to take at each step is free; the matrices' entries grow like
+exp(word length) and float64 loses the relation with them, so a beam search
+looks for a well-conditioned sequence (genus 4, fertility: 5e-9).
 """
 
 from __future__ import annotations
@@ -436,9 +443,15 @@ def canonical_basis(cut, grp, genus):
     for h, i in zip(hs[sign > 0], ids[sign > 0]):      # 2g entries
         mats[int(i)] = grp.generators[grp.seam_of_edge[eof[h]]]
     word = [(int(i), int(s)) for i, s in zip(ids, sign)]
-    basis = _normalise(word, mats)
-    err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
-    return basis, err
+    best = None
+    for beam in NORMALISE_BEAMS:                        # widen the search only when needed
+        basis = _normalise(word, mats, beam)
+        err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
+        if best is None or err < best[1]:
+            best = (basis, err)
+        if err <= COMMUTATOR_TOL:
+            break
+    return best
 
 
 def _word_matrix(word, mats):
@@ -448,11 +461,12 @@ def _word_matrix(word, mats):
     return R
 
 
-#: States kept per step of the beam search of :func:`_normalise`.
-NORMALISE_BEAM = 4
+#: States kept per step of the beam search of :func:`_normalise`, tried in turn until the
+#: commutator relation holds to COMMUTATOR_TOL (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
+NORMALISE_BEAMS = (4, 24, 96)
 
 
-def _normalise(word, mats, beam=NORMALISE_BEAM):
+def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
     """Bring a one-vertex orientable surface word to canonical form (tracked matrices).
 
     The relation is ``prod(word) = I`` read cyclically left to right, letter
@@ -468,7 +482,11 @@ def _normalise(word, mats, beam=NORMALISE_BEAM):
     like exp(word length), and the commutator check loses digits with them:
     a beam search keeps the ``beam`` states with the smallest matrices at
     each step, and the final basis is the one whose commutator product is
-    nearest to I.  Products are taken in SU(1, 1).
+    nearest to I.  Every rotation of the cyclic relation conjugates it; the
+    conjugator ``W`` is tracked and the final basis conjugated back by it,
+    which is again a canonical basis, whose relation is then the boundary
+    word's own (errors ~1e-9 instead of |W|^2 times that).  Products are
+    taken in SU(1, 1).
     """
     base = {k: _su(v) for k, v in mats.items()}
     start_id = max(base) + 1
@@ -483,23 +501,25 @@ def _normalise(word, mats, beam=NORMALISE_BEAM):
             P = P @ mat(M, t)
         return P
 
-    # a state: (score, relation, new matrices, blocks, next id)
-    states = [(0.0, list(word), {}, {}, start_id)]
+    # a state: (score, relation, new matrices, blocks, next id, conjugator W)
+    I2 = np.eye(2, dtype=complex)
+    states = [(0.0, list(word), {}, {}, start_id, I2)]
     rev = [(i, -s) for i, s in word[::-1]]             # the inverse relation is a relation too
-    states.append((0.0, rev, {}, {}, start_id))
+    states.append((0.0, rev, {}, {}, start_id, I2))
     done = []
     while states:
         nxt = []
-        for score, R, new, blocks, nid in states:
+        for score, R, new, blocks, nid, W in states:
             M = {**base, **new}
             if all(i in blocks for i, _ in R):
-                done.append((R, M, blocks))
+                done.append((R, M, blocks, W))
                 continue
             n = len(R)
             for p in range(n):                           # O(n^2) candidates, n <= 5 g
                 if R[p][0] in blocks:
                     continue
                 rot = R[p:] + R[:p]
+                Up = prod(M, R[:p])                       # the rotation conjugates the relation by Up
                 x = rot[0][0]
                 j = next(k for k in range(1, n) if rot[k][0] == x)
                 inner = [t[0] for t in rot[1:j]]
@@ -510,28 +530,36 @@ def _normalise(word, mats, beam=NORMALISE_BEAM):
                     ly = next(k for k in range(j + 1, n) if rot[k][0] == y)
                     Aw, Bw, Cw, Dw = rot[1:ky], rot[ky + 1:j], rot[j + 1:ly], rot[ly + 1:]
                     Am, Bm, Cm = prod(M, Aw), prod(M, Bw), prod(M, Cw)
-                    a = _su_inv(Cm @ Bm @ Am) @ mat(M, rot[0]) @ Am          # z^-1
+                    Em = Cm @ Bm @ Am
+                    a = _su_inv(Em) @ mat(M, rot[0]) @ Am          # z^-1
                     b = mat(M, rot[ky]) @ Bm @ Am
-                    sc = max(score, float(np.abs(a).max()), float(np.abs(b).max()))
-                    nxt.append((sc, (a, b, Dw + Cw + Bw + Aw), new, blocks, nid))
+                    Wn = W @ Up @ Em
+                    sc = max(score, float(np.abs(a).max()), float(np.abs(b).max()), float(np.abs(Wn).max()))
+                    nxt.append((sc, (a, b, Dw + Cw + Bw + Aw), new, blocks, nid, Wn))
         nxt.sort(key=lambda t: t[0])
         states = []
-        for sc, (a, b, rest), new, blocks, nid in nxt[:beam]:
+        for sc, (a, b, rest), new, blocks, nid, W in nxt[:beam]:
             new = dict(new)
             blocks = dict(blocks)
             new[nid], new[nid + 1] = a, b
             new[nid + 2] = a @ b @ _su_inv(a) @ _su_inv(b)
             blocks[nid + 2] = (nid, nid + 1)
-            states.append((sc, [(nid + 2, 1)] + rest, new, blocks, nid + 3))
+            states.append((sc, [(nid + 2, 1)] + rest, new, blocks, nid + 3, W))
     if not done:
         raise RuntimeError("the boundary word is not a one-vertex surface word (a letter is unlinked)")
     best, best_err = None, np.inf
-    for R, M, blocks in done:
-        try:
-            basis = np.array([_lorentz(M[i]) for k, _ in R for i in blocks[k]])
-        except ValueError:                               # overflowed: |a|^2 - |b|^2 lost
-            continue
-        err = np.abs(commutator_product(basis) - np.eye(3)).max()
-        if err < best_err:
-            best, best_err = basis, err
+    for R, M, blocks, W in done:
+        # the final relation is W^-1 (first relation) W: conjugating the basis by W gives a canonical
+        # basis whose relation is the first one itself, without the conjugation's loss of digits
+        Wi = _su_inv(W)
+        for C, Ci in ((W, Wi), (I2, I2)):
+            try:
+                basis = np.array([_lorentz(C @ M[i] @ Ci) for k, _ in R for i in blocks[k]])
+                err = np.abs(commutator_product(basis) - np.eye(3)).max()
+            except ValueError:                           # overflowed: |a|^2 - |b|^2 lost
+                continue
+            if err < best_err:
+                best, best_err = basis, err
+    if best is None:
+        raise RuntimeError("every canonical basis found overflowed float64 (matrices too large)")
     return best
