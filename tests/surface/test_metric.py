@@ -340,6 +340,22 @@ def test_numpy_flip_kernel_matches_compiled():
     np.testing.assert_array_equal(a.lam, b.lam)
 
 
+def test_numpy_geometry_and_energy_match_compiled(monkeypatch):
+    tri, theta, u, n, rng = small_problem(seed=4, spread=2.0)
+    if M._geometry_compiled is None:
+        pytest.skip("numba absent: only the NumPy path exists")
+    fast = tri.geometry(u)
+    e_fast = M._energy_terms(tri, u, theta, fast)
+    assert fast[3].any()                       # some degenerate triangles too
+    monkeypatch.setattr(M, "_geometry_compiled", None)
+    monkeypatch.setattr(M, "_face_energy_compiled", None)
+    slow = tri.geometry(u)
+    for a, b in zip(fast, slow):
+        np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-15)
+    e_slow = M._energy_terms(tri, u, theta, slow)
+    assert abs(e_fast[0] - e_slow[0]) <= 1e-13 * e_fast[1]
+
+
 # --- the solver on meshes -----------------------------------------------------------
 
 @pytest.fixture(scope="module")

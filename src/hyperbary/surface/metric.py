@@ -878,11 +878,17 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
 
     Examples
     --------
-    >>> import numpy as np, trimesh
-    >>> from hyperbary.surface.metric import hyperbolic_metric
-    >>> m = trimesh.creation.annulus(r_min=0.3, r_max=1.0, height=0.2, sections=12)
-    >>> V, F = m.vertices, m.faces          # a closed torus-like tube? no: genus 1
-    >>> # a pair of pants is the smallest interesting case; see the tests
+    A disk with two holes (a pair of pants, chi = -1):
+
+    >>> import numpy as np
+    >>> from hyperbary.surface.metric_examples import disk_with_holes
+    >>> V, F = disk_with_holes(radius=0.05, h=0.15, ring_points=10)
+    >>> res = hyperbolic_metric(V, F)
+    >>> bool(res.converged), bool(res.angle_error < 1e-10)
+    (True, True)
+    >>> area = (np.pi - res.angles.sum(axis=1)).sum()     # Gauss-Bonnet: -2 pi chi
+    >>> bool(abs(area - 2 * np.pi) < 1e-8)
+    True
     """
     Va, Fa, l2log = _check_input(V, F)
     n, m = len(Va), len(Fa)
@@ -1016,7 +1022,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             step *= 0.5
         history.append(dict(angle_error=err, step=step if ok else 0.0,
                             flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0,
-                            factored=refactored, cg=cg_iters))
+                            factored=refactored, cg=cg_iters, refused=tri1.refused if ok else tri.refused))
         if not ok:
             break
         if step < 1.0 or stale:
