@@ -321,3 +321,11 @@ def test_plots_render(tmp_path):
     p1 = save_figure(plot_universal_cover(U, depth=1), tmp_path / "cover.png")
     p2 = save_figure(plot_textured_mesh(V, U, level=2), tmp_path / "texture.png")
     assert p1.stat().st_size > 10_000 and p2.stat().st_size > 10_000
+
+
+def test_copies_are_consistent_in_every_model(case):
+    name, V, F, U = case
+    s = 1 - (U.uv ** 2).sum(1)
+    assert np.allclose(U.uv_s, s, rtol=1e-9, atol=0)
+    assert np.allclose(U.uv, U.X[:, :2] / (1 + U.X[:, 2:]), rtol=0, atol=1e-14)
+    assert np.allclose(U.X[:, 2] ** 2 - (U.X[:, :2] ** 2).sum(1), 1.0, rtol=0, atol=1e-12 * U.X[:, 2].max() ** 2)

@@ -49,6 +49,9 @@ class Uniformization:
         several copies), OBJ-style.
     X : ndarray (k, 3)
         The same copies on the hyperboloid.
+    uv_s : ndarray (k,)
+        ``1 - |uv|^2`` of each copy, computed without cancellation (with
+        ``uv`` it locates a copy near the rim to full relative accuracy).
     faces_uv : ndarray (m, 3)
         Indices into ``uv`` of each face's corners, oriented like ``F``
         (positive signed area in D).
@@ -90,6 +93,7 @@ class Uniformization:
 
     uv: np.ndarray
     X: np.ndarray
+    uv_s: np.ndarray
     faces_uv: np.ndarray
     faces: np.ndarray
     uv_vertex: np.ndarray
@@ -272,7 +276,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
     q = layout_quality(lay.X, lay.wedge, FF, L, V, np.asarray(metric.is_boundary, bool), chi, F)
     q.update(seam_mismatch=grp.seam_mismatch, seam_matrix_mismatch=grp.matrix_mismatch, commutator_error=comm)
     return Uniformization(
-        uv=lay.uv, X=lay.X, faces_uv=lay.wedge, faces=FF, uv_vertex=lay.wedge_vertex,
+        uv=lay.uv, X=lay.X, uv_s=lay.s, faces_uv=lay.wedge, faces=FF, uv_vertex=lay.wedge_vertex,
         generators=grp.generators, side_a=grp.side_a, side_b=grp.side_b, canonical_basis=basis,
         boundary_holonomies=hol, scale_factors=np.asarray(metric.log_scale), edge_lengths=L,
         genus=int(genus), euler_characteristic=int(chi),
