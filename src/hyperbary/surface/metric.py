@@ -624,11 +624,12 @@ class _Triangulation:
         self.degree = np.bincount(faces.ravel(), minlength=n).astype(np.int64)
         self.flips = 0
         self.refused = 0
+        self.pattern = None          # Hessian structure (_hessian_pattern), until a flip
 
     def copy(self):
         t = _Triangulation.__new__(_Triangulation)
         t.faces, t.lam, t.twin = self.faces.copy(), self.lam.copy(), self.twin.copy()
-        t.boundary, t.degree = self.boundary, self.degree.copy()
+        t.boundary, t.degree, t.pattern = self.boundary, self.degree.copy(), self.pattern
         t.flips, t.refused = self.flips, self.refused
         return t
 
@@ -671,6 +672,8 @@ class _Triangulation:
                                           len(cand), DELAUNAY_TOL, max_flips)
         self.flips += int(flips)
         self.refused += int(refused)
+        if flips:
+            self.pattern = None
         return int(flips)
 
 
@@ -709,21 +712,35 @@ def _gradient(tri, ang, theta, n):
     return theta - np.bincount(tri.faces.ravel(), weights=ang.ravel(), minlength=n)
 
 
+def _hessian_pattern(faces, n):
+    """CSC structure of the Hessian of a triangulation and, for the flat
+    per-corner value array of ``_hessian``, the index of its entry."""
+    i = faces[..., _NEXT].ravel()
+    j = faces[..., _PREV].ravel()
+    rows = np.concatenate([i, j, i, j])
+    cols = np.concatenate([i, j, j, i])
+    uniq, inverse = np.unique(cols * np.int64(n) + rows, return_inverse=True)   # column-major order
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(uniq // n, minlength=n), out=indptr[1:])
+    return (uniq % n).astype(np.int32), indptr.astype(np.int32), inverse.ravel(), len(uniq)
+
+
 def _hessian(tri, x, ang, degenerate, n):
-    """Sparse Hessian (module docstring) assembled from flat per-corner arrays."""
-    f = tri.faces
+    """Sparse Hessian (module docstring) assembled from flat per-corner arrays
+    (the sparsity structure is kept until the next flip)."""
+    if tri.pattern is None:
+        tri.pattern = _hessian_pattern(tri.faces, n)
+    indices, indptr, inverse, nnz = tri.pattern
     # w = cot(b_k) / 2, cot b_k = tan((a_{k+1} + a_{k+2} - a_k) / 2); degenerate triangles add nothing.
     w = 0.5 * np.tan(0.5 * (ang[..., _NEXT] + ang[..., _PREV] - ang))
     w[degenerate] = 0.0
-    tt = x * x / (1.0 + x * x)                      # tanh^2(l/2) = x^2 / (1 + x^2)
+    r = x / np.hypot(1.0, x)
+    tt = r * r                                      # tanh^2(l/2) = x^2 / (1 + x^2)
     d = (w * (1.0 + tt)).ravel()
     o = (w * (tt - 1.0)).ravel()
-    i = f[..., _NEXT].ravel()
-    j = f[..., _PREV].ravel()
-    rows = np.concatenate([i, j, i, j])
-    cols = np.concatenate([i, j, j, i])
     vals = np.concatenate([d, d, o, o])
-    return sp.coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsc()
+    data = np.bincount(inverse, weights=vals, minlength=nnz)
+    return sp.csc_matrix((data, indices, indptr), shape=(n, n))
 
 
 def _solver(size):
