@@ -102,6 +102,11 @@ PARDISO_MIN_SIZE = 30_000
 #: e^8 ~ 3000 of a length) before the line search.
 MAX_NEWTON_STEP = 8.0
 
+#: Before Newton, the constant mode of u is fitted (total area -2 pi chi)
+#: to this relative accuracy, in at most this many 1D Newton steps.
+CONSTANT_MODE_TOL = 1e-3
+CONSTANT_MODE_MAX_ITER = 50
+
 #: A Delaunay pass performs at most this many flips per face (a guard; real
 #: meshes need far fewer).
 MAX_FLIPS_PER_FACE = 50
@@ -861,6 +866,31 @@ def _check_input(V, F):
     return Va, Fa, np.log(l2)          # lambda = 2 log |e| = log |e|^2
 
 
+def _fit_constant_mode(tri, u, theta, used, chi):
+    """u + c with c solving sum(gradient) = 0 (the total area is -2 pi chi),
+    by Newton on c; d^2E/dc^2 = sum_corners cot(b_k) tanh^2(l_k/2) is summed
+    directly, accurate even when the Hessian's constant mode drowns in
+    rounding (all triangles tiny).  Steps are capped at MAX_NEWTON_STEP."""
+    n = len(u)
+    target = CONSTANT_MODE_TOL * 2.0 * _PI * abs(chi)
+    for _ in range(CONSTANT_MODE_MAX_ITER):
+        with np.errstate(over="ignore", invalid="ignore"):
+            lt, x, ang, degenerate = tri.geometry(u)
+        if not np.isfinite(ang).all():
+            break
+        slope = float(_gradient(tri, ang, theta, n)[used].sum())
+        if abs(slope) <= target:
+            break
+        w = np.tan(0.5 * (ang[..., _NEXT] + ang[..., _PREV] - ang))
+        w[degenerate] = 0.0
+        r = x / np.hypot(1.0, x)
+        curv = float((w * r * r).sum())
+        step = -slope / curv if curv > 0 else np.inf
+        step = float(np.clip(step, -MAX_NEWTON_STEP, MAX_NEWTON_STEP))
+        u = u + np.where(used, step, 0.0)
+    return u
+
+
 def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None, flips=True):
     """The discretely conformal hyperbolic metric with geodesic boundary.
 
@@ -958,6 +988,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     free = np.flatnonzero(used)
     factor = None
     stale = False
+    u = _fit_constant_mode(tri, u, theta, used, chi)
     geom = tri.geometry(u)
     energy = None            # (E, scale) at u on tri, once known
     while True:
@@ -970,8 +1001,10 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         lt, x, ang, degenerate = geom
         g = _gradient(tri, ang, theta, n)
         err = float(np.abs(g[used]).max())
-        if err <= tol and not degenerate.any():
-            converged = True
+        if err <= tol:
+            # Degenerate triangles left at the target (a boundary vertex in a
+            # single triangle without flips): no step can repair them.
+            converged = not degenerate.any()
             break
         if it >= max_iter:
             break
@@ -1015,6 +1048,12 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             break
         e0, scale0 = energy if energy is not None else _energy_terms(tri, u, theta, geom)
         slope = float(g @ d)
+        if not slope < 0:
+            # Rounding made H indefinite (nearly singular along constants when
+            # all triangles are tiny): fall back to steepest descent.
+            d = -g * (MAX_NEWTON_STEP / max(np.abs(g).max(), 1e-300) if np.abs(g).max() > MAX_NEWTON_STEP else 1.0)
+            slope = float(g @ d)
+            factor = None
         step = 1.0
         ok = False
         while step >= MIN_STEP:
