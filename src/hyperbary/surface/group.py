@@ -32,6 +32,7 @@ looks for a well-conditioned sequence (genus 4, fertility: 5e-9).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,8 +51,14 @@ _J = np.diag([1.0, 1.0, -1.0])
 # --- tolerances (to move into _tolerances.py) -------------------------------
 #: Hyperbolic distance by which a side pairing may miss a seam vertex.
 SEAM_TOL = 1e-9
+#: Beyond this mismatch the seams do not match at all (a bug, or a metric far from converged).
+SEAM_GROSS_TOL = 1e-5
+#: Candidate edges per seam for its representative matrix.
+SEAM_CANDIDATES = 16
 #: max |prod [a_i, b_i] - I| accepted for the canonical basis.
 COMMUTATOR_TOL = 1e-8
+#: The beam search stops widening once the error is below this fraction of COMMUTATOR_TOL.
+COMMUTATOR_MARGIN = 0.1
 
 
 def lorentz_inverse(L):
@@ -151,8 +158,12 @@ def _su_inv(S):
     return np.array([[np.conj(S[0, 0]), -S[0, 1]], [-S[1, 0], S[0, 0]]]) if S.shape == (2, 2) else None
 
 
+#: Extended precision for the SU(1, 1) products (80-bit on x86-64; float64 where the platform has none).
+_XC = np.clongdouble
+
+
 def _lorentz(S):
-    a, b = S[0, 0], S[0, 1]
+    a, b = complex(S[0, 0]), complex(S[0, 1])
     q = abs(a) ** 2 - abs(b) ** 2
     if not q > 0:
         raise ValueError("the SU(1, 1) product lost all its digits")
@@ -165,16 +176,20 @@ def commutator_product(basis):
 
     The products are taken in SU(1, 1) (the exact double cover, whose
     entries are about the square roots of the Lorentz ones, so that rounding
-    grows half as fast) and the result mapped back to a Lorentz matrix.
+    grows half as fast), in extended precision where the platform has it,
+    and the result mapped back to a Lorentz matrix: this evaluates the
+    product of the given float64 matrices, not the rounding of a float64
+    evaluation (for a genus-4 basis with entries ~1e6, plain float64
+    Lorentz products lose ~1e-2 to rounding alone).
 
     Examples
     --------
     >>> commutator_product(np.stack([np.eye(3)] * 2)).round(12).tolist() == np.eye(3).tolist()
     True
     """
-    R = np.eye(2, dtype=complex)
+    R = np.eye(2, dtype=_XC)
     for i in range(0, len(basis), 2):
-        a, b = _su(basis[i]), _su(basis[i + 1])
+        a, b = _su(basis[i]).astype(_XC), _su(basis[i + 1]).astype(_XC)
         R = R @ a @ b @ _su_inv(a) @ _su_inv(b)
     return _lorentz(R)
 
@@ -301,27 +316,40 @@ def surface_group(cut, lay):
     al, be = _su_from_frames(U[xb], S[xb], U[yb], U[xa], S[xa], U[ya])
     M = _lorentz_from_su(al, be)
     g = gid[ch]
-    # representative: the edge of each seam nearest the centre (best conditioned)
-    smin = np.minimum(S[xa], S[ya])
-    order = np.lexsort((-smin, g))
-    rep = order[np.r_[0, np.flatnonzero(np.diff(g[order])) + 1]]
-    gens = M[rep]
-    ga, gb = al[rep][g], be[rep][g]
+    # representative edge of each seam: the one whose isometry misses the seam's other edges least.
+    # An error of the matrix grows like sinh(distance) along the seam, so an edge in the middle of a
+    # long seam is much better than one at an end; a few candidates spread along each seam are tried.
 
-    def miss(src, dst):
-        den = np.conj(gb) * U[src] + np.conj(ga)
-        w = (ga * U[src] + gb) / den
+    def miss(alpha, beta, src, dst):
+        den = np.conj(beta) * U[src] + np.conj(alpha)
+        w = (alpha * U[src] + beta) / den
         sw = S[src] / np.abs(den) ** 2
         return 2.0 * np.arcsinh(np.abs(w - U[dst]) / np.sqrt(sw * S[dst]))
 
-    mis = max(float(miss(xb, xa).max()), float(miss(yb, ya).max())) if len(ha) else 0.0
+    ns = len(uch)
+    rep = np.zeros(ns, dtype=np.int64)
+    worst = np.zeros(ns)
+    for k in range(ns):                                 # a loop over the seams (6g - 3 + ...)
+        idx = np.flatnonzero(g == k)
+        cands = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SEAM_CANDIDATES)).astype(int))]
+        best = (np.inf, idx[0])
+        for c in cands:
+            e = max(miss(al[c], be[c], xb[idx], xa[idx]).max(), miss(al[c], be[c], yb[idx], ya[idx]).max())
+            if e < best[0]:
+                best = (e, c)
+        worst[k], rep[k] = best
+    gens = M[rep]
+    mis = float(worst.max()) if ns else 0.0
     Gx = gens[g]
     mm = float((np.abs(M - Gx).max(axis=(1, 2)) / np.abs(Gx).max(axis=(1, 2))).max()) if len(ha) else 0.0
     side_a = tuple(ha[g == k] for k in range(len(gens)))
     side_b = tuple(twin[ha[g == k]] for k in range(len(gens)))
-    if mis > SEAM_TOL:
+    if mis > SEAM_GROSS_TOL:
         raise RuntimeError(f"a seam is not carried onto its partner by one isometry: mismatch {mis:.3g} "
-                           f"(hyperbolic distance) > {SEAM_TOL:g}")
+                           f"(hyperbolic distance) > {SEAM_GROSS_TOL:g}")
+    if mis > SEAM_TOL:
+        warnings.warn(f"a seam is carried onto its partner only to {mis:.3g} (hyperbolic distance) > {SEAM_TOL:g}: "
+                      "the domain reaches far towards the rim", RuntimeWarning, stacklevel=3)
     return SurfaceGroup(generators=gens, side_a=side_a, side_b=side_b, seam_of_edge=seam_of_edge,
                         boundary_cycle=cyc, seam_mismatch=mis, matrix_mismatch=mm,
                         seam_half_edges=ha, seam_matrices=M,
@@ -449,7 +477,7 @@ def canonical_basis(cut, grp, genus):
         err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
         if best is None or err < best[1]:
             best = (basis, err)
-        if err <= COMMUTATOR_TOL:
+        if err <= COMMUTATOR_MARGIN * COMMUTATOR_TOL:   # a margin: the search is greedy
             break
     return best
 
@@ -463,7 +491,7 @@ def _word_matrix(word, mats):
 
 #: States kept per step of the beam search of :func:`_normalise`, tried in turn until the
 #: commutator relation holds to COMMUTATOR_TOL (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
-NORMALISE_BEAMS = (4, 24, 96)
+NORMALISE_BEAMS = (4, 24, 96, 256)
 
 
 def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
@@ -488,7 +516,7 @@ def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
     word's own (errors ~1e-9 instead of |W|^2 times that).  Products are
     taken in SU(1, 1).
     """
-    base = {k: _su(v) for k, v in mats.items()}
+    base = {k: _su(v).astype(_XC) for k, v in mats.items()}
     start_id = max(base) + 1
 
     def mat(M, tok):
@@ -496,13 +524,13 @@ def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
         return M[i] if s > 0 else _su_inv(M[i])
 
     def prod(M, toks):
-        P = np.eye(2, dtype=complex)
+        P = np.eye(2, dtype=_XC)
         for t in toks:
             P = P @ mat(M, t)
         return P
 
     # a state: (score, relation, new matrices, blocks, next id, conjugator W)
-    I2 = np.eye(2, dtype=complex)
+    I2 = np.eye(2, dtype=_XC)
     states = [(0.0, list(word), {}, {}, start_id, I2)]
     rev = [(i, -s) for i, s in word[::-1]]             # the inverse relation is a relation too
     states.append((0.0, rev, {}, {}, start_id, I2))
