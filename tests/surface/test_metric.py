@@ -426,6 +426,16 @@ def test_conformal_invariance_under_scaling_and_rotation(halftunnel):
     np.testing.assert_allclose(b.log_scale, a.log_scale - np.log(10.0), rtol=0, atol=1e-8)
 
 
+def test_unreferenced_vertices_get_nan(halftunnel):
+    V, F = halftunnel
+    V2 = np.concatenate([V[:5], [[9.0, 9.0, 9.0]], V[5:]])
+    F2 = np.where(F >= 5, F + 1, F)
+    res = hyperbolic_metric(V2, F2)
+    assert res.converged and np.isnan(res.log_scale[5])
+    ref = hyperbolic_metric(V, F)
+    np.testing.assert_allclose(np.delete(res.log_scale, 5), ref.log_scale, rtol=0, atol=1e-10)
+
+
 def test_not_converged_is_reported(halftunnel):
     V, F = halftunnel
     res = hyperbolic_metric(V, F, max_iter=1)

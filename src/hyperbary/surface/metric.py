@@ -89,10 +89,13 @@ SINGULAR_ROW_TOL = 1e-14
 #: Inexact Newton: CG preconditioned by the last factorization must reach a
 #: relative residual min(PCG_RTOL, angle error) within PCG_MAXITER steps, or
 #: the Hessian is factored anew.
+#: The budget is PCG_COST_FRACTION times the measured cost of a
+#: factorization in triangular solves (at most PCG_MAXITER); when CG took more
+#: than PCG_REFACTOR_FRACTION of its budget, the next Hessian is factored.
 PCG_RTOL = 1e-2
-PCG_MAXITER = {"superlu": 20, "pardiso": 12}
-#: ... and when CG took more than this many steps, the next Hessian is factored.
-PCG_REFACTOR_ITERS = {"superlu": 10, "pardiso": 5}
+PCG_MAXITER = 30
+PCG_COST_FRACTION = 0.8
+PCG_REFACTOR_FRACTION = 0.5
 
 #: Systems of at least this many vertices use PARDISO when pypardiso imports
 #: (below, SuperLU is as fast).
@@ -766,6 +769,22 @@ class _Factor:
     """A factorization of the (symmetric positive definite) Hessian."""
 
     def __init__(self, H, which):
+        start = time.perf_counter()
+        self._init(H, which)
+        self.factor_seconds = time.perf_counter() - start
+        self._solves = 0
+        self._solve_total = 0.0
+
+    def cg_budget(self):
+        """How many preconditioned CG steps cost less than a new factorization
+        (measured: on a 72k-vertex mesh PARDISO factors in ~10 of its solves,
+        SuperLU on a 20k-vertex one in ~3)."""
+        if self._solves == 0:
+            return PCG_MAXITER
+        mean = self._solve_total / self._solves
+        return int(min(PCG_MAXITER, PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
+
+    def _init(self, H, which):
         if which == "pardiso":
             import pypardiso
             # mtype 2: real symmetric positive definite, upper triangle given.
@@ -790,9 +809,14 @@ class _Factor:
             self._lu = spla.splu(H.tocsc(), permc_spec="COLAMD")
 
     def solve(self, b):
+        start = time.perf_counter()
         if self._s is not None:
-            return np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
-        return self._lu.solve(b)
+            x = np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
+        else:
+            x = self._lu.solve(b)
+        self._solves += 1
+        self._solve_total += time.perf_counter() - start
+        return x
 
 
 def _pcg(H, b, factor, rtol, maxiter):
@@ -884,7 +908,7 @@ def _fit_constant_mode(tri, u, theta, used, chi):
         w = np.tan(0.5 * (ang[..., _NEXT] + ang[..., _PREV] - ang))
         w[degenerate] = 0.0
         r = x / np.hypot(1.0, x)
-        curv = float((w * r * r).sum())
+        curv = 2.0 * float((w * r * r).sum())         # = 1^T H 1
         step = -slope / curv if curv > 0 else np.inf
         step = float(np.clip(step, -MAX_NEWTON_STEP, MAX_NEWTON_STEP))
         u = u + np.where(used, step, 0.0)
@@ -1021,16 +1045,17 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             H = H + sp.diags(np.where(weak, diag.mean(), 0.0), format="csc")
         rhs = -g[free]
         sol, cg_iters = None, 0
-        if factor is not None:
+        if factor is not None and factor.cg_budget() >= 2:
             # Inexact Newton: the last factorization preconditions CG on the
             # new Hessian (on a 72k-vertex mesh, factoring costs ~40 SuperLU
             # or ~10 PARDISO triangular solves).
             # Relative residual eta: ~err keeps the convergence quadratic, ~tol/err
             # suffices for the last step (the next error is about eta * err).
             eta = min(PCG_RTOL, 0.1 * max(err, tol / err))
-            sol, cg_iters = _pcg(H, rhs, factor, eta, PCG_MAXITER[which])
+            budget = factor.cg_budget()
+            sol, cg_iters = _pcg(H, rhs, factor, eta, budget)
         refactored = sol is None
-        if not refactored and cg_iters > PCG_REFACTOR_ITERS[which]:
+        if not refactored and cg_iters > PCG_REFACTOR_FRACTION * budget:
             stale = True         # good enough now, but factor the next Hessian anew
         if refactored:
             factor = _Factor(H, which)
