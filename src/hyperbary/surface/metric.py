@@ -27,8 +27,10 @@ sinh(l_k / 2))::
 with Lobachevsky's function L(x) = -int_0^x log|2 sin t| dt.  dF/dlt_k = b_k,
 so dF/du_i = b_j + b_k = pi - a_i at the triangle's corner i.  The energy
 
-    E(u) = sum_v (Theta_v - pi deg(v)) u_v + sum_triangles F(lt)
+    E(u) = sum_v (Theta_v - pi deg(v)) u_v + sum_triangles F(lt) - pi sum_edges lambda_e
 
+(deg: number of triangles at v; the last term is constant in u but makes E
+one function across Ptolemy flips, see ``_energy_terms``)
 has gradient Theta_v - (angle sum at v) and a Hessian (positive definite)
 with, per corner k and its opposite edge ij, w = cot(b_k) / 2 and
 t = tanh^2(l_k / 2):  H_ii += w (1 + t), H_jj += w (1 + t), H_ij += w (t - 1),
@@ -38,6 +40,13 @@ a Laplacian with non-positive off-diagonal plus a positive diagonal.)  Where a
 triangle violates the triangle inequality its angles are (pi, 0, 0), the pi
 opposite the long side; F is then pi * lt_long, which continues F as a C^1
 convex function (the convex extension), and the triangle adds nothing to H.
+
+Hyperbolic Delaunay condition, flips: see ``_delaunay_kernel``.  The
+flipped triangulation is carried as a face array with per-face reference
+log-lengths lambda (u = 0) and half-edge twins; lambda transforms by Ptolemy,
+which commutes with vertex scaling, so it is valid at every u.  Newton steps
+use the Hessian of the Delaunay triangulation at the current u; each trial
+point of the line search is made Delaunay before its energy is compared.
 """
 
 from __future__ import annotations
@@ -87,9 +96,8 @@ DEGENERATE_TRIANGLE_TOL = 1e-14
 SINGULAR_ROW_TOL = 1e-14
 
 #: Inexact Newton: CG preconditioned by the last factorization must reach a
-#: relative residual min(PCG_RTOL, angle error) within PCG_MAXITER steps, or
-#: the Hessian is factored anew.
-#: The budget is PCG_COST_FRACTION times the measured cost of a
+#: relative residual min(PCG_RTOL, 0.1 max(err, tol / err)) within its step
+#: budget, or the Hessian is factored anew.  The budget is PCG_COST_FRACTION times the measured cost of a
 #: factorization in triangular solves (at most PCG_MAXITER); when CG took more
 #: than PCG_REFACTOR_FRACTION of its budget, the next Hessian is factored.
 PCG_RTOL = 1e-2
@@ -1100,7 +1108,11 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             if np.isfinite(de) and de <= ARMIJO_C * step * slope:
                 ok = True
                 break
-            step *= 0.5
+            # Minimiser of the quadratic through E(0), E'(0), E(step), kept in
+            # [0.1, 0.5] * step (plain halving where E(step) is not finite).
+            curvature = de - slope * step
+            shrink = -0.5 * slope * step / curvature if np.isfinite(de) and curvature > 0 else 0.5
+            step *= min(0.5, max(0.1, shrink))
         history.append(dict(angle_error=err, step=step if ok else 0.0,
                             flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0,
                             factored=refactored, cg=cg_iters, refused=tri1.refused if ok else tri.refused))
