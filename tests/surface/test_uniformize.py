@@ -2,8 +2,8 @@
 
 Real meshes are read from ../shared/data/meshes (beside the project's root) and
 the tests that need them are skipped, with the reason, when they are absent.
-``HYPERBARY_SLOW=1`` also runs fertility subdivided twice (72k vertices, ~30 s
-of metric solve on a shared 2-core machine).
+Fertility subdivided twice (72k vertices) takes ~15 s (on a shared 2-core
+machine); ``HYPERBARY_SKIP_SLOW=1`` skips it.
 """
 
 import os
@@ -212,7 +212,7 @@ def test_distortion_on_fertility_as_given():
     assert U.quality["distortion_faces"] == len(F)
 
 
-@pytest.mark.skipif(not os.environ.get("HYPERBARY_SLOW"), reason="72k vertices, ~30 s: set HYPERBARY_SLOW=1")
+@pytest.mark.skipif(bool(os.environ.get("HYPERBARY_SKIP_SLOW")), reason="HYPERBARY_SKIP_SLOW is set (72k vertices, ~15 s)")
 def test_distortion_on_fertility_subdivided_twice():
     trimesh = pytest.importorskip("trimesh")
     V, F = _load("fertility")

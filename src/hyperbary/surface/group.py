@@ -40,7 +40,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from ..isometries import Mobius, lorentz_to_mobius, mobius_to_lorentz
-from .layout import _dist, _translate_to_zero
+from .layout import _translate_to_zero
 from .topology import _cycles
 
 __all__ = ["isometry_from_frames", "lorentz_inverse", "translation_length", "SurfaceGroup",
@@ -150,7 +150,8 @@ def translation_length(L):
 
 def _su(L):
     """SU(1, 1) matrix ``[[a, b], [conj b, conj a]]`` of a Lorentz matrix (sign arbitrary)."""
-    m = lorentz_to_mobius(L)
+    with np.errstate(all="ignore"):                  # huge matrices: report, don't warn
+        m = lorentz_to_mobius(L)                      # raises ValueError when the digits are gone
     return np.array([[m.a, m.b], [np.conj(m.b), np.conj(m.a)]])
 
 
@@ -474,7 +475,10 @@ def canonical_basis(cut, grp, genus):
     best = None
     for beam in NORMALISE_BEAMS:                        # widen the search only when needed
         basis = _normalise(word, mats, beam)
-        err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
+        try:
+            err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
+        except ValueError:                              # a matrix too large to be written in SU(1, 1)
+            err = np.inf
         if best is None or err < best[1]:
             best = (basis, err)
         if err <= COMMUTATOR_MARGIN * COMMUTATOR_TOL:   # a margin: the search is greedy
@@ -581,9 +585,11 @@ def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
         # basis whose relation is the first one itself, without the conjugation's loss of digits
         Wi = _su_inv(W)
         for C, Ci in ((W, Wi), (I2, I2)):
+            # judged by the check of what is returned: the float64 Lorentz matrices
             try:
-                basis = np.array([_lorentz(C @ M[i] @ Ci) for k, _ in R for i in blocks[k]])
-                err = np.abs(commutator_product(basis) - np.eye(3)).max()
+                with np.errstate(all="ignore"):
+                    basis = np.array([_lorentz(C @ M[i] @ Ci) for k, _ in R for i in blocks[k]])
+                    err = np.abs(commutator_product(basis) - np.eye(3)).max()
             except ValueError:                           # overflowed: |a|^2 - |b|^2 lost
                 continue
             if err < best_err:

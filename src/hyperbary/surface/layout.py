@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
-from ..isometries import apply_lorentz, boost_to_apex
+from ..isometries import boost_to_apex
 
 __all__ = ["Layout", "layout_metric", "corner_angles", "lorentz_frames", "disk_from_hyperboloid"]
 

@@ -25,9 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..triangle import triangle_coordinates  # noqa: F401  (the map's defining property; see map_points)
-from .group import (COMMUTATOR_TOL, boundary_holonomies, canonical_basis, lorentz_inverse, surface_group,
-                    translation_length)
+from .group import COMMUTATOR_TOL, boundary_holonomies, canonical_basis, lorentz_inverse, surface_group
 from .layout import _dist, corner_angles, disk_from_hyperboloid, layout_metric
 from .topology import _cycles, check_hyperbolic, cut_graph, half_edges, surface_topology
 
