@@ -253,6 +253,12 @@ def _from_metric(V, F, metric, chi, genus, timings):
     n = len(metric.log_scale)
     FF = np.asarray(metric.faces, dtype=np.int64)
     L = np.asarray(metric.lengths, dtype=np.float64)
+    a, b, c = L[:, 0], L[:, 1], L[:, 2]
+    bad = ~((a < b + c) & (b < c + a) & (c < a + b))
+    if bad.any():
+        # plain Newton (flips=False) can end with lengths that are no triangle's: no layout exists
+        warnings.warn(f"{int(bad.sum())} triangles of the metric violate the triangle inequality (degenerate); "
+                      "the layout cannot be consistent there: use flips=True", RuntimeWarning, stacklevel=3)
     t = time.perf_counter()
     cut = cut_graph(FF, n, L)
     timings["cut"] = time.perf_counter() - t
