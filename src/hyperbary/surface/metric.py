@@ -113,6 +113,11 @@ PARDISO_MIN_SIZE = 30_000
 #: e^8 ~ 3000 of a length) before the line search.
 MAX_NEWTON_STEP = 8.0
 
+#: Below this angle error the line search takes the trapezoid rule on the
+#: directional derivative for the energy difference (E is quadratic there to
+#: rounding) instead of evaluating the energy.
+QUADRATIC_REGIME_ERR = 1e-3
+
 #: Before Newton, the constant mode of u is fitted (total area -2 pi chi)
 #: to this relative accuracy, in at most this many 1D Newton steps.
 CONSTANT_MODE_TOL = 1e-3
@@ -1079,7 +1084,13 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
                                 factored=refactored, cg=cg_iters))
             break
-        e0, scale0 = energy if energy is not None else _energy_terms(tri, u, theta, geom)
+        # Near the solution E is quadratic to rounding along the step: the
+        # trapezoid rule on E' decides the step and E itself is not evaluated.
+        quadratic = err <= QUADRATIC_REGIME_ERR
+        if quadratic:
+            e0, scale0 = energy if energy is not None else (np.nan, np.nan)
+        else:
+            e0, scale0 = energy if energy is not None else _energy_terms(tri, u, theta, geom)
         slope = float(g @ d)
         if not slope < 0:
             # Rounding made H indefinite (nearly singular along constants when
@@ -1098,9 +1109,12 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
                 finite = np.isfinite(geom1[1]).all()
                 if finite and flips and tri1.make_delaunay(u1, geom1[2]):
                     geom1 = tri1.geometry(u1)
-                e1, scale1 = _energy_terms(tri1, u1, theta, geom1) if finite else (np.inf, np.inf)
+                if quadratic:
+                    e1, scale1 = (np.nan, np.nan) if finite else (np.inf, np.inf)
+                else:
+                    e1, scale1 = _energy_terms(tri1, u1, theta, geom1) if finite else (np.inf, np.inf)
             de = e1 - e0
-            if abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1):
+            if finite and (quadratic or abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1)):
                 # Energy differences are lost in rounding: use the trapezoid rule
                 # on the directional derivative (exact for a quadratic).
                 g1 = _gradient(tri1, geom1[2], theta, n)
@@ -1121,7 +1135,8 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         if step < 1.0 or stale:
             factor = None        # the next Hessian differs too much from the factored one
         stale = False
-        u, tri, geom, energy = u1, tri1, geom1, (e1, scale1)
+        u, tri, geom = u1, tri1, geom1
+        energy = (e1, scale1) if np.isfinite(e1) else None
 
     lt, x, ang, degenerate = tri.geometry(u)
     log_scale = u.copy()
