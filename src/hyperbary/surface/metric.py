@@ -171,8 +171,12 @@ class HyperbolicMetric:
         Edge flips performed in all (0: ``faces`` is the input).
     history : tuple of dict
         Per Newton iteration: ``angle_error`` (before the step), ``step``
-        (line-search step length taken), ``flips`` (flips made before the step
-        and at the accepted point), ``energy`` (before the step).
+        (line-search step length taken; 0: the line search failed),
+        ``flips`` (flips made before the step and at the accepted point),
+        ``energy`` (before the step; NaN where the trapezoid rule replaced
+        it), ``factored`` (whether the Hessian was factored; else CG
+        preconditioned by the last factorization solved), ``cg`` (CG steps),
+        ``refused`` (flips refused so far, see ``_delaunay_kernel``).
     """
 
     faces: np.ndarray
