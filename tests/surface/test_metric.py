@@ -377,6 +377,13 @@ def test_fertility():
     assert res.iterations <= 10
 
 
+def test_genus_two_surface_from_examples():
+    from hyperbary.surface.examples import genus_surface
+    V, F = genus_surface(2)
+    assert euler_characteristic(F) == -2
+    check_solution(hyperbolic_metric(V, F), F)
+
+
 def test_genus_two_plate():
     V, F = plate_with_holes()
     assert euler_characteristic(F) == -2
