@@ -59,6 +59,9 @@ SEAM_CANDIDATES = 16
 COMMUTATOR_TOL = 1e-8
 #: The beam search stops widening once the error is below this fraction of COMMUTATOR_TOL.
 COMMUTATOR_MARGIN = 0.1
+#: States kept per step of the beam search of :func:`_normalise`, tried in turn until the
+#: commutator relation holds to COMMUTATOR_TOL (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
+NORMALISE_BEAMS = (4, 24, 96, 256)
 
 
 def lorentz_inverse(L):
@@ -493,9 +496,6 @@ def _word_matrix(word, mats):
     return R
 
 
-#: States kept per step of the beam search of :func:`_normalise`, tried in turn until the
-#: commutator relation holds to COMMUTATOR_TOL (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
-NORMALISE_BEAMS = (4, 24, 96, 256)
 
 
 def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):

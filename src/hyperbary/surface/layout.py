@@ -1,12 +1,23 @@
-"""Lay a hyperbolic metric out on the hyperboloid, face by face across the dual tree.
+"""Lay a hyperbolic metric out, face by face across the dual tree.
 
-Each new vertex is placed in closed form from the Lorentz frame of the edge it
-shares with its parent face (the point ``a``, the unit tangent ``t`` towards
-``b``, the normal ``n = J (a x t)``): ``c = cosh(l) a + sinh(l) (cos(A) t +
-sin(A) n)``, with ``l`` the length of ``ac`` and ``A`` the corner angle at
-``a``.  Nothing is accumulated but the positions themselves, and the faces
-of one breadth-first layer of the dual tree are placed together (one NumPy
-pass per layer).
+Each new vertex is placed in closed form from the frame of the edge it shares
+with its parent face: the point ``a``, the unit tangent ``t`` towards ``b``
+and the normal ``n``, ``c = cosh(l) a + sinh(l) (cos(A) t + sin(A) n)`` with
+``l`` the length of ``ac`` and ``A`` the corner angle at ``a``.  Nothing is
+accumulated but the positions themselves (no products of rotations), and the
+faces of one breadth-first layer of the dual tree are placed together (one
+NumPy pass per layer).
+
+The frame is evaluated in the Poincare disk, where it is the Moebius
+translation ``T_a`` taking ``a`` to 0 and the direction of ``T_a(b)``:
+``c = T_a^-1(tanh(l/2) e^{iA} T_a(b) / |T_a(b)|)``, every ``1 - |u|^2``
+carried along without cancellation (``1 - conj(a) b = (1 - |a|^2) + conj(a)
+(a - b)``).  It is the same closed form as on the hyperboloid
+(:func:`_third`), but there the normal ``J (a x t)`` is the cross product of
+two nearly parallel vectors of size ``z`` and loses ``z^2 eps``: on beetle
+(``z`` up to 2300) the hyperboloid version left seams mismatched by 2e-7 and
+vertex angle sums off by 4e-7, the disk version by 1e-10 and 1e-9.
+``Layout.X`` holds the hyperboloid positions computed from ``(u, 1 - |u|^2)``.
 """
 
 from __future__ import annotations

@@ -34,6 +34,9 @@ __all__ = ["Uniformization", "uniformize", "UniversalCover", "universal_cover", 
 # --- tolerances and limits (to move into _tolerances.py) ---------------------
 #: Largest number of candidate copies :func:`universal_cover` computes.
 COVER_MAX_COPIES = 20000
+#: map_points: barycentric coordinates may be this negative, and their sum this far from 1.
+BARY_NEGATIVE_TOL = 1e-12
+BARY_SUM_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -148,7 +151,7 @@ class Uniformization:
         b = np.atleast_2d(np.asarray(bary, dtype=np.float64))
         if b.shape[-1] != 3:
             raise ValueError(f"bary must have shape (k, 3); got {b.shape}")
-        if np.any(b < -1e-12) or np.any(np.abs(b.sum(-1) - 1) > 1e-9):
+        if np.any(b < -BARY_NEGATIVE_TOL) or np.any(np.abs(b.sum(-1) - 1) > BARY_SUM_TOL):
             raise ValueError("bary must be non-negative and sum to 1 (points of the triangle)")
         f = np.asarray(face)
         if not np.issubdtype(f.dtype, np.integer):
