@@ -1065,7 +1065,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         if factor is not None and factor.cg_budget() >= 2:
             # Inexact Newton: the last factorization preconditions CG on the
             # new Hessian (on a 72k-vertex mesh, factoring costs ~40 SuperLU
-            # or ~10 PARDISO triangular solves).
+            # or ~15 PARDISO triangular solves).
             # Relative residual eta: ~err keeps the convergence quadratic, ~tol/err
             # suffices for the last step (the next error is about eta * err).
             eta = min(PCG_RTOL, 0.1 * max(err, tol / err))
@@ -1086,7 +1086,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             d *= MAX_NEWTON_STEP / big_step
         if not np.isfinite(d).all():
             history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
-                                factored=refactored, cg=cg_iters))
+                                factored=refactored, cg=cg_iters, refused=tri.refused))
             break
         # Near the solution E is quadratic to rounding along the step: the
         # trapezoid rule on E' decides the step and E itself is not evaluated.
@@ -1142,7 +1142,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         u, tri, geom = u1, tri1, geom1
         energy = (e1, scale1) if np.isfinite(e1) else None
 
-    lt, x, ang, degenerate = tri.geometry(u)
+    lt, x, ang, degenerate = geom           # always the metric of (tri, u) here
     log_scale = u.copy()
     log_scale[~used] = np.nan
     return HyperbolicMetric(
