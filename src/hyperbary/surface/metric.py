@@ -737,25 +737,38 @@ def _gradient(tri, ang, theta, n):
     return theta - np.bincount(tri.faces.ravel(), weights=ang.ravel(), minlength=n)
 
 
-def _hessian_pattern(faces, n):
-    """CSC structure of the Hessian of a triangulation and, for the flat
-    per-corner value array of ``_hessian``, the index of its entry."""
-    i = faces[..., _NEXT].ravel()
-    j = faces[..., _PREV].ravel()
-    rows = np.concatenate([i, j, i, j])
-    cols = np.concatenate([i, j, j, i])
-    uniq, inverse = np.unique(cols * np.int64(n) + rows, return_inverse=True)   # column-major order
+def _hessian_pattern(faces, twin, n):
+    """CSC structure of the Hessian of a triangulation, from its edges (the
+    half-edge twins say which corners share one): (indices, indptr, edge of
+    each corner, edge end points, positions of the diagonal and of both
+    off-diagonal entries of every edge in the data array)."""
+    h = np.arange(len(twin))
+    rep = np.flatnonzero((twin < 0) | (twin > h))          # one half-edge per edge
+    pos = np.empty(len(twin), dtype=np.int64)
+    pos[rep] = np.arange(len(rep))
+    edge_of = pos[np.where(twin < 0, h, np.minimum(h, twin))]
+    fi, ki = rep // 3, rep % 3
+    ei = faces[fi, (ki + 1) % 3]
+    ej = faces[fi, (ki + 2) % 3]
+    v = np.arange(n)
+    rows = np.concatenate([v, ei, ej])
+    cols = np.concatenate([v, ej, ei])
+    order = np.argsort(cols * np.int64(n) + rows, kind="stable")   # column-major
+    where = np.empty(len(order), dtype=np.int64)
+    where[order] = np.arange(len(order))
+    E = len(rep)
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(uniq // n, minlength=n), out=indptr[1:])
-    return (uniq % n).astype(np.int32), indptr.astype(np.int32), inverse.ravel(), len(uniq)
+    np.cumsum(np.bincount(cols, minlength=n), out=indptr[1:])
+    return dict(indices=rows[order].astype(np.int32), indptr=indptr.astype(np.int32), edge_of=edge_of,
+                n_edges=E, diag=where[:n], upper=where[n:n + E], lower=where[n + E:])
 
 
 def _hessian(tri, x, ang, degenerate, n):
     """Sparse Hessian (module docstring) assembled from flat per-corner arrays
-    (the sparsity structure is kept until the next flip)."""
+    into the CSC structure of the triangulation (kept until the next flip)."""
     if tri.pattern is None:
-        tri.pattern = _hessian_pattern(tri.faces, n)
-    indices, indptr, inverse, nnz = tri.pattern
+        tri.pattern = _hessian_pattern(tri.faces, tri.twin, n)
+    p = tri.pattern
     # w = cot(b_k) / 2, cot b_k = tan((a_{k+1} + a_{k+2} - a_k) / 2); degenerate triangles add nothing.
     w = 0.5 * np.tan(0.5 * (ang[..., _NEXT] + ang[..., _PREV] - ang))
     w[degenerate] = 0.0
@@ -763,9 +776,14 @@ def _hessian(tri, x, ang, degenerate, n):
     tt = r * r                                      # tanh^2(l/2) = x^2 / (1 + x^2)
     d = (w * (1.0 + tt)).ravel()
     o = (w * (tt - 1.0)).ravel()
-    vals = np.concatenate([d, d, o, o])
-    data = np.bincount(inverse, weights=vals, minlength=nnz)
-    return sp.csc_matrix((data, indices, indptr), shape=(n, n))
+    f = tri.faces
+    data = np.empty(n + 2 * p["n_edges"])
+    data[p["diag"]] = (np.bincount(f[..., _NEXT].ravel(), weights=d, minlength=n)
+                       + np.bincount(f[..., _PREV].ravel(), weights=d, minlength=n))
+    off = np.bincount(p["edge_of"], weights=o, minlength=p["n_edges"])
+    data[p["upper"]] = off
+    data[p["lower"]] = off
+    return sp.csc_matrix((data, p["indices"], p["indptr"]), shape=(n, n))
 
 
 def _solver(size):
