@@ -535,9 +535,9 @@ def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
 
     # a state: (score, relation, new matrices, blocks, next id, conjugator W)
     I2 = np.eye(2, dtype=_XC)
-    states = [(0.0, list(word), {}, {}, start_id, I2)]
+    states = [(0.0, list(word), {}, {}, start_id, (I2,))]
     rev = [(i, -s) for i, s in word[::-1]]             # the inverse relation is a relation too
-    states.append((0.0, rev, {}, {}, start_id, I2))
+    states.append((0.0, rev, {}, {}, start_id, (I2,)))
     done = []
     while states:
         nxt = []
@@ -565,9 +565,9 @@ def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
                     Em = Cm @ Bm @ Am
                     a = _su_inv(Em) @ mat(M, rot[0]) @ Am          # z^-1
                     b = mat(M, rot[ky]) @ Bm @ Am
-                    Wn = W @ Up @ Em
+                    Wn = W[-1] @ Up @ Em
                     sc = max(score, float(np.abs(a).max()), float(np.abs(b).max()), float(np.abs(Wn).max()))
-                    nxt.append((sc, (a, b, Dw + Cw + Bw + Aw), new, blocks, nid, Wn))
+                    nxt.append((sc, (a, b, Dw + Cw + Bw + Aw), new, blocks, nid, W + (Wn,)))
         nxt.sort(key=lambda t: t[0])
         states = []
         for sc, (a, b, rest), new, blocks, nid, W in nxt[:beam]:
@@ -583,8 +583,10 @@ def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
     for R, M, blocks, W in done:
         # the final relation is W^-1 (first relation) W: conjugating the basis by W gives a canonical
         # basis whose relation is the first one itself, without the conjugation's loss of digits
-        Wi = _su_inv(W)
-        for C, Ci in ((W, Wi), (I2, I2)):
+        # conjugating by W (the whole conjugator) undoes the amplification but may make the matrices
+        # large; any partial conjugator W_k is valid too: try them all
+        for C in W:
+            Ci = _su_inv(C)
             # judged by the check of what is returned: the float64 Lorentz matrices
             try:
                 with np.errstate(all="ignore"):
