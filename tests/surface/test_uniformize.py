@@ -213,6 +213,7 @@ def test_distortion_on_fertility_as_given():
 
 
 @pytest.mark.skipif(bool(os.environ.get("HYPERBARY_SKIP_SLOW")), reason="HYPERBARY_SKIP_SLOW is set (72k vertices, ~15 s)")
+@pytest.mark.filterwarnings("ignore:the canonical basis satisfies")   # 5e-9 .. 1.5e-8 at 72k vertices
 def test_distortion_on_fertility_subdivided_twice():
     trimesh = pytest.importorskip("trimesh")
     V, F = _load("fertility")
