@@ -1160,6 +1160,8 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         u, tri, geom = u1, tri1, geom1
         energy = (e1, scale1) if np.isfinite(e1) else None
 
+    if which == "pardiso" and _PARDISO is not None:
+        _PARDISO.free_memory()                 # PARDISO keeps its last factors otherwise
     lt, x, ang, degenerate = geom           # always the metric of (tri, u) here
     log_scale = u.copy()
     log_scale[~used] = np.nan
