@@ -311,19 +311,6 @@ def test_universal_cover_refuses_too_many_copies():
         universal_cover(U, -1)
 
 
-# --- pictures ----------------------------------------------------------------
-
-def test_plots_render(tmp_path):
-    pytest.importorskip("matplotlib")
-    from hyperbary.surface.plotting import plot_textured_mesh, plot_universal_cover, save_figure
-
-    V, F = genus_surface(2, resolution=8)
-    U = uniformize(V, F, flips=False)
-    p1 = save_figure(plot_universal_cover(U, depth=1), tmp_path / "cover.png")
-    p2 = save_figure(plot_textured_mesh(V, U, level=2), tmp_path / "texture.png")
-    assert p1.stat().st_size > 10_000 and p2.stat().st_size > 10_000
-
-
 def test_copies_are_consistent_in_every_model(case):
     name, V, F, U = case
     s = 1 - (U.uv ** 2).sum(1)

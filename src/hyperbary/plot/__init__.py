@@ -19,6 +19,7 @@ from .coordinates import VERTEX_COLOURS, coordinate_field_figure, disk_grid, mod
 from .deform import deformation_figure, show_disk_image
 from .morph import morph_animation, morph_strip_figure
 from .param import draw_checkered_surface, draw_disk_mesh, hyperbolic_checkerboard, parameterization_figures
+from .surface import textured_surface_figure, universal_cover_figure
 from .tiling import tiling_animation, tiling_figure
 
 __all__ = [
@@ -30,4 +31,5 @@ __all__ = [
     "show_disk_image", "deformation_figure",
     "morph_strip_figure", "morph_animation",
     "tiling_figure", "tiling_animation",
+    "universal_cover_figure", "textured_surface_figure",
 ]

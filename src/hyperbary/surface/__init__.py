@@ -7,7 +7,7 @@ and returns its deck group (side pairings, a canonical basis or the boundary
 holonomies).  ``universal_cover`` tiles the disk with copies of the domain.
 """
 
-from .topology import SurfaceTopology, check_hyperbolic, cut_graph, orient_faces, surface_topology
+from .topology import SurfaceTopology, check_hyperbolic, cut_graph, half_edges, orient_faces, surface_topology
 from .layout import corner_angles, layout_metric
 from .group import commutator_product, isometry_from_frames, lorentz_inverse, translation_length
 from .uniformize import Uniformization, UniversalCover, layout_quality, uniformize, universal_cover
@@ -15,7 +15,7 @@ from .examples import genus_surface
 
 __all__ = [
     "uniformize", "Uniformization", "universal_cover", "UniversalCover", "layout_quality",
-    "surface_topology", "SurfaceTopology", "check_hyperbolic", "orient_faces", "cut_graph",
+    "surface_topology", "SurfaceTopology", "check_hyperbolic", "orient_faces", "cut_graph", "half_edges",
     "layout_metric", "corner_angles",
     "commutator_product", "isometry_from_frames", "lorentz_inverse", "translation_length",
     "genus_surface",

@@ -1,9 +1,9 @@
 """Pictures of a uniformization (matplotlib ``Figure`` objects; no pyplot state).
 
-* :func:`plot_universal_cover`: copies of the fundamental domain in the
+* :func:`universal_cover_figure`: copies of the fundamental domain in the
   Poincare disk, the domain itself highlighted with its side pairings in
   matching colours;
-* :func:`plot_textured_mesh`: the 3-D mesh painted with a hyperbolic
+* :func:`textured_surface_figure`: the 3-D mesh painted with a hyperbolic
   checkerboard pulled back through :meth:`Uniformization.map_points`, seams
   in red, boundary loops in black.
 """
@@ -11,66 +11,24 @@
 from __future__ import annotations
 
 import numpy as np
+from matplotlib import colormaps
+from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.colors import to_rgb
 
 from ..geodesics import geodesic
+from ..surface import half_edges, universal_cover
+from .base import new_figure
+from .param import hyperbolic_checkerboard
 
-__all__ = ["plot_universal_cover", "plot_textured_mesh", "hyperbolic_checkerboard", "save_figure"]
-
-
-def _figure(size):
-    from matplotlib.figure import Figure
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    fig = Figure(figsize=size)
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def save_figure(fig, path, dpi=130):
-    """Write ``fig`` to ``path`` (PNG through the Agg canvas)."""
-    fig.savefig(path, dpi=dpi)
-    return path
-
-
-def hyperbolic_checkerboard(u, cell=0.35):
-    """Parity (0/1) of a checkerboard of roughly square hyperbolic cells of side ``cell``.
-
-    Geodesic polar grid about 0: rings of hyperbolic width ``cell``, ring k cut
-    into ``round(2 pi sinh(r_k) / cell)`` sectors (r_k its middle radius), an
-    even number so that the colours alternate all the way round.
-
-    Parameters
-    ----------
-    u : ndarray (..., 2)
-        Poincare disk points.
-
-    Returns
-    -------
-    ndarray (...) of int
-
-    Examples
-    --------
-    >>> hyperbolic_checkerboard(np.array([[0.0, 0.0], [0.3, 0.0]])).tolist()
-    [0, 1]
-    """
-    u = np.asarray(u, dtype=np.float64)
-    rad = np.hypot(u[..., 0], u[..., 1])
-    r = 2.0 * np.arctanh(np.minimum(rad, 1 - 1e-16))
-    th = np.mod(np.arctan2(u[..., 1], u[..., 0]), 2 * np.pi)
-    k = np.floor(r / cell).astype(np.int64)
-    n = np.maximum(2, 2 * np.round(np.pi * np.sinh((k + 0.5) * cell) / cell)).astype(np.int64)
-    j = np.floor(th / (2 * np.pi) * n).astype(np.int64)
-    return (k + j) % 2
+__all__ = ["universal_cover_figure", "textured_surface_figure"]
 
 
 def _side_colours(s):
-    from matplotlib import colormaps
-
     cmap = colormaps["tab20"]
     return [cmap(i % 20) for i in range(s)]
 
 
-def plot_universal_cover(U, depth=2, cover=None, size=(8, 8), title=None, max_copies=3000):
+def universal_cover_figure(U, depth=2, cover=None, size=(8, 8), title=None, max_copies=3000):
     """The universal cover in the Poincare disk: copies of the fundamental domain.
 
     Parameters
@@ -88,21 +46,16 @@ def plot_universal_cover(U, depth=2, cover=None, size=(8, 8), title=None, max_co
     Examples
     --------
     >>> from hyperbary.surface import uniformize, genus_surface
-    >>> fig = plot_universal_cover(uniformize(*genus_surface(2, resolution=8)), depth=1)
+    >>> fig = universal_cover_figure(uniformize(*genus_surface(2, resolution=8)), depth=1)
     >>> len(fig.axes)
     1
     """
-    from matplotlib.collections import LineCollection, PolyCollection
-    from matplotlib import colormaps
-
-    from .uniformize import universal_cover
-
     C = universal_cover(U, depth, max_copies=max_copies) if cover is None else cover
     uv = C.uv(U)                                               # (N, k, 2)
     h = U.boundary_cycle
     f, c = h // 3, h % 3
     ring = U.faces_uv[f, c]                                    # the domain's boundary polygon
-    fig = _figure(size)
+    fig = new_figure(size)
     ax = fig.add_axes([0.02, 0.02, 0.96, 0.93])
     ax.set_aspect("equal")
     ax.set_axis_off()
@@ -130,7 +83,6 @@ def plot_universal_cover(U, depth=2, cover=None, size=(8, 8), title=None, max_co
     # mesh boundary (geodesic boundary loops) in black
     is_b = np.zeros(len(h), bool)
     if U.boundary_holonomies is not None:
-        from .topology import half_edges
         _, _, tw = half_edges(U.faces, len(U.scale_factors))
         is_b = tw[h] < 0
     if is_b.any():
@@ -170,7 +122,7 @@ def _view_matrix(elev, azim):
     return Rx @ Rz
 
 
-def plot_textured_mesh(V, U, elev=-60.0, azim=0.0, level=3, cell=0.3, size=(8, 7), title=None,
+def textured_surface_figure(V, U, elev=-60.0, azim=0.0, level=3, cell=0.3, size=(8, 7), title=None,
                        colours=("#f3c24f", "#2c4f85")):
     """The 3-D mesh painted with a hyperbolic checkerboard pulled back through the layout.
 
@@ -192,15 +144,10 @@ def plot_textured_mesh(V, U, elev=-60.0, azim=0.0, level=3, cell=0.3, size=(8, 7
     --------
     >>> from hyperbary.surface import uniformize, genus_surface
     >>> V, F = genus_surface(2, resolution=8)
-    >>> fig = plot_textured_mesh(V, uniformize(V, F, flips=False), level=2)
+    >>> fig = textured_surface_figure(V, uniformize(V, F, flips=False), level=2)
     >>> len(fig.axes)
     1
     """
-    from matplotlib.collections import PolyCollection
-    from matplotlib.colors import to_rgb
-
-    from .topology import half_edges
-
     V = np.asarray(V, dtype=np.float64)
     faces = U.faces
     m = len(faces)
@@ -238,7 +185,7 @@ def plot_textured_mesh(V, U, elev=-60.0, azim=0.0, level=3, cell=0.3, size=(8, 7
     polys = Q.reshape(-1, 3, 3)[sel]
     depth = polys[..., 2].mean(1)
     o = np.argsort(depth)                                       # far first
-    fig = _figure(size)
+    fig = new_figure(size)
     ax = fig.add_axes([0.01, 0.01, 0.98, 0.92])
     ax.set_aspect("equal")
     ax.set_axis_off()
