@@ -13,7 +13,7 @@ from hyperbary.batch import SUMMARY_FIELDS, mesh_paths, output_names, parameteri
 from hyperbary.param import parameterization_quality, parameterize
 
 GOOD = ["bump-domain.obj", "lilium.obj"]
-BAD = {"bunny.off": "closed", "beetle.off": "11 boundary loops"}
+BAD = {"bunny.off": "no hyperbolic metric"}
 
 
 @pytest.fixture(scope="module")
@@ -80,14 +80,14 @@ def test_batch_on_a_local_cluster(folder, tmp_path, client):
     assert [t["status"] for t in table] == ["ok", "error", "ok"]
     assert json.loads((out / "summary.json").read_text())[1]["error"] == bad["error"]
     text = summary_table(rows)
-    assert text.splitlines()[0].split()[:4] == ["mesh", "vertices", "faces", "flipped"]
-    assert "error: ValueError: the mesh is closed" in text
+    assert text.splitlines()[0].split()[:5] == ["mesh", "kind", "vertices", "faces", "flipped"]
+    assert "error: ValueError: the mesh is a sphere" in text
 
 
 def test_batch_pictures_and_explicit_paths(meshes_dir, tmp_path, client):
-    paths = [meshes_dir / "bump-domain.obj", meshes_dir / "beetle.off"]
+    paths = [meshes_dir / "bump-domain.obj", meshes_dir / "bunny.off"]
     rows = parameterize_batch(paths, tmp_path, client=client, png=True, solver="superlu")
-    assert [r["status"] for r in rows] == ["ok", "error"] and BAD["beetle.off"] in rows[1]["error"]
+    assert [r["status"] for r in rows] == ["ok", "error"] and BAD["bunny.off"] in rows[1]["error"]
     assert rows[0]["solver"] == "superlu"
     for name in ("bump-domain-hyperbolic.png", "bump-domain-hyperbolic-surface.png"):
         assert (tmp_path / name).stat().st_size > 10_000
@@ -141,3 +141,32 @@ def test_cli_param_batch(folder, tmp_path, cluster):
     assert res.exit_code == 2
     help_text = runner.invoke(cli, ["param-batch", "--help"]).output
     assert "--scheduler" in help_text and "Exit status" in help_text
+
+
+def test_mixed_folder_routed_by_topology(data_dir, tmp_path, client):
+    """A disk goes to parameterize, a pair of pants to uniformize, a torus is refused; one row each."""
+    from hyperbary.io.meshes import write_obj
+    from hyperbary.surface.examples import torus
+
+    d = tmp_path / "mixed"
+    d.mkdir()
+    (d / "pants.off").symlink_to(data_dir / "halftunnel.off")
+    (d / "cup.obj").symlink_to(data_dir / "lilium.obj")
+    write_obj(d / "donut.obj", *torus())
+    rows = parameterize_batch(d, tmp_path / "out", client=client)
+    by = {r["mesh"]: r for r in rows}
+    assert by["cup.obj"]["status"] == "ok" and by["cup.obj"]["kind"].startswith("disk")
+    pants = by["pants.off"]
+    assert pants["status"] == "ok", pants["error"]
+    assert pants["kind"].startswith("genus 0, 3 boundary loops")
+    assert pants["flipped"] == 0 and pants["conformal_distortion_median"] < 1.2
+    group = json.loads((tmp_path / "out" / "pants-hyperbolic.json").read_text())
+    assert group["euler_characteristic"] == -1 and abs(group["quality"]["area"] - 2 * np.pi) < 1e-8
+    # every generator is a Lorentz matrix, time coordinate last
+    J = np.diag([1.0, 1.0, -1.0])
+    for G in np.array(group["generators"]):
+        np.testing.assert_allclose(G.T @ J @ G, J, atol=1e-8 * np.abs(G).max() ** 2)
+    # the OBJ has one vt per corner of the fundamental domain (seams: more vt than v)
+    obj = (tmp_path / "out" / "pants-hyperbolic.obj").read_text()
+    assert obj.count("\nvt ") > obj.count("\nv ")
+    assert by["donut.obj"]["status"] == "error" and "torus" in by["donut.obj"]["error"]

@@ -4,11 +4,13 @@ Mean value, Wachspress and discrete harmonic coordinates on the hyperboloid,
 the Poincare disk and the Klein disk (Bensad & Ikemakhen, CAGD 2022), with the
 planar families under the same API, and the applications built on them.
 
-The layers, bottom to top: the core (``models``, ``isometries``,
-``geodesics``, ``planar``, ``triangle``, ``coordinates``) and its compiled and
-array-API ``_backends``; the applications (``param``, ``deform``, ``morph``,
-``tiling``); ``data`` (built-in examples); ``io``; ``plot``; ``cli``.
-Everything public is re-exported here.
+The layers, bottom to top (a module imports only from the layers below it):
+the core (``models``, ``isometries``, ``geodesics``, ``planar``, ``triangle``,
+``coordinates``) with its compiled and array-API ``_backends``; ``io`` (file
+formats); ``mesh`` (half-edges, topology); the applications (``param``,
+``deform``, ``morph``, ``tiling``, ``surface``); ``data`` (built-in examples);
+``plot``; ``batch`` (many meshes on Dask); ``cli``.  Everything public is
+re-exported here.
 """
 
 from ._backends import get_backend, set_backend, use_backend
@@ -73,6 +75,7 @@ from .morph import (
     self_intersections,
 )
 from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
+from .surface import Uniformization, UniversalCover, genus_surface, surface_topology, uniformize, universal_cover
 from .data import blob_curve, checkerboard_image, disk_surface, example_cages, glyph_curve, star_curve
 from .io import read_curve, read_image, read_points, write_curve, write_points
 
@@ -102,8 +105,11 @@ __all__ = [
     "align_curves", "enclosing_cage", "intrinsic_description", "morph_curves", "resample_curve",
     "self_intersecting_frames", "self_intersections",
     "RegularTiling", "animated_tiling", "regular_polygon", "regular_tiling", "tiled_motif",
+    # surfaces of negative Euler characteristic
+    "Uniformization", "UniversalCover", "surface_topology", "uniformize", "universal_cover",
     # built-in data
-    "blob_curve", "checkerboard_image", "disk_surface", "example_cages", "glyph_curve", "star_curve",
+    "blob_curve", "checkerboard_image", "disk_surface", "example_cages", "genus_surface", "glyph_curve",
+    "star_curve",
     # files
     "read_curve", "read_image", "read_mesh", "read_points", "write_curve", "write_obj", "write_points",
 ]

@@ -1,10 +1,11 @@
-"""Hyperbolic parameterization of a folder of meshes, as a batch on a Dask
-cluster.
+"""Hyperbolic layouts of a folder of meshes, as a batch on a Dask cluster.
 
-Every mesh is one task: read, check, lay out in the Poincare disk
-(:class:`hyperbary.param.TutteSolver`), measure
-(:func:`hyperbary.param.parameterization_quality`), write
-``OUTDIR/STEM-hyperbolic.obj`` (positions and ``vt``) and, if asked, the two
+Every mesh is one task, sent by its topology (:func:`mesh_kind`): a disk is
+laid out in the Poincare disk (:class:`hyperbary.param.TutteSolver`, measured
+by :func:`hyperbary.param.parameterization_quality`), a surface of negative
+Euler characteristic is uniformized (:func:`hyperbary.surface.uniformize`,
+its group written beside it as ``STEM-hyperbolic.json``).  Each writes
+``OUTDIR/STEM-hyperbolic.obj`` (positions and ``vt``) and, if asked, two
 pictures.  A mesh that fails (not a disk, unreadable, ...) gives a summary row
 with its error and does not stop the others.  The summary is written as
 ``OUTDIR/summary.csv`` and ``OUTDIR/summary.json``.
@@ -34,10 +35,10 @@ from .mesh import DiskMesh, checked_vertices, mesh_topology
 from .param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
 
 __all__ = ["MESH_JOBS", "SUMMARY_FIELDS", "check_batch_options", "disk_job", "mesh_kind", "mesh_paths",
-           "output_names", "parameterize_batch", "summary_table"]
+           "output_names", "parameterize_batch", "summary_table", "uniformization_summary"]
 
 #: Columns of the summary rows, in order.
-SUMMARY_FIELDS = ("mesh", "vertices", "faces", "boundary_vertices", "flipped", "degenerate",
+SUMMARY_FIELDS = ("mesh", "kind", "vertices", "faces", "boundary_vertices", "flipped", "degenerate",
                   "area_distortion_median", "conformal_distortion_median", "seconds", "solver",
                   "status", "error", "output")
 
@@ -136,11 +137,79 @@ def disk_job(V, topology, options, report=lambda **fields: None):
     return dm, UV, q, solver.solver
 
 
-#: The job of each kind of mesh (:func:`mesh_kind`), called as
-#: ``job(V, topology, options, report)`` and returning ``(mesh, UV, quality, solver)``
-#: like :func:`disk_job`.  A kind without a job of its own goes to
-#: ``"disk"``, which refuses it with the reason.
-MESH_JOBS = {"disk": disk_job}
+def _disk_task(V, F, topology, options, report, obj_path, png_base, name):
+    """A disk: :func:`disk_job`, then the OBJ (``vt`` per vertex) and the pictures."""
+    dm, UV, q, _ = disk_job(V, topology, options, report)
+    report(kind="disk (parameterize)", flipped=q.flipped, degenerate=q.degenerate,
+           area_distortion_median=q.area_distortion[1], conformal_distortion_median=q.conformal_distortion[1])
+    outputs = [write_obj(obj_path, V, dm.F, UV)]
+    if png_base is not None:
+        from .plot import parameterization_figures   # matplotlib only when drawing
+
+        base = Path(png_base)
+        title = f"{name}: {options['boundary']}, {options['method']}, {options['weights']}"
+        outputs += parameterization_figures(dm.V, dm.F, UV, base.with_name(base.name + ".png"),
+                                            base.with_name(base.name + "-surface.png"), boundary=dm.loop,
+                                            title=title)
+    return outputs
+
+
+def _surface_task(V, F, topology, options, report, obj_path, png_base, name):
+    """A surface of negative Euler characteristic: :func:`hyperbary.surface.uniformize`, then the
+    OBJ (``vt`` per corner, seams as separate indices), the group as JSON and the pictures."""
+    from .surface import uniformize
+
+    report(vertices=int(topology.referenced.sum()), faces=int(len(F)),
+           boundary_vertices=int(sum(len(b) for b in topology.boundary_loops)))
+    U = uniformize(V, F)
+    q = U.quality
+    report(kind=f"genus {U.genus}, {len(U.boundary_loops)} boundary loops (uniformize)",
+           flipped=int(q["flipped"]), conformal_distortion_median=float(q["distortion_median"]))
+    if not U.converged:
+        raise RuntimeError(f"the metric did not converge (angle error {U.angle_error:.2e})")
+    outputs = [write_obj(obj_path, V, U.faces, U.uv, faces_uv=U.faces_uv)]
+    group = Path(obj_path).with_suffix(".json")
+    group.write_text(json.dumps(uniformization_summary(U)))
+    outputs.append(group)
+    if png_base is not None:
+        from .plot import save_figure, textured_surface_figure, universal_cover_figure
+
+        base = Path(png_base)
+        outputs.append(save_figure(universal_cover_figure(U, depth=2, title=f"{name}: universal cover"),
+                                   base.with_name(base.name + ".png")))
+        outputs.append(save_figure(textured_surface_figure(V, U, title=name),
+                                   base.with_name(base.name + "-surface.png")))
+    return outputs
+
+
+def uniformization_summary(U):
+    """The deck group and figures of a :class:`hyperbary.surface.Uniformization` as JSON-ready data.
+
+    Lorentz matrices (3 x 3, preserving diag(1, 1, -1), hyperboloid time
+    coordinate last); generator ``k`` carries side ``side_b[k]`` of the cut
+    onto side ``side_a[k]``.
+    """
+    def mats(A):
+        return None if A is None else np.asarray(A).tolist()
+
+    return {
+        "convention": "3x3 Lorentz matrices preserving diag(1, 1, -1), hyperboloid time coordinate last; "
+                      "generator k carries side_b[k] of the cut onto side_a[k]",
+        "genus": int(U.genus), "euler_characteristic": int(U.euler_characteristic),
+        "boundary_loops": len(U.boundary_loops),
+        "generators": mats(U.generators), "canonical_basis": mats(U.canonical_basis),
+        "boundary_holonomies": mats(U.boundary_holonomies),
+        "iterations": int(U.iterations), "angle_error": float(U.angle_error), "flips": int(U.flips),
+        "quality": {k: float(v) for k, v in U.quality.items()},
+    }
+
+
+#: The task of each kind of mesh (:func:`mesh_kind`): it computes, writes its outputs and
+#: fills the summary row through ``report``; called as
+#: ``task(V, F, topology, options, report, obj_path, png_base, name)``, returning the paths
+#: written.  A kind without a task of its own goes to ``"disk"``, which refuses it with the
+#: reason (and, for a surface of negative Euler characteristic, points at uniformize).
+MESH_JOBS = {"disk": _disk_task, "surface": _surface_task}
 
 
 def mesh_kind(topology):
@@ -161,7 +230,7 @@ def mesh_kind(topology):
     >>> from hyperbary.mesh import mesh_topology
     >>> mesh_kind(mesh_topology([[0, 1, 2], [0, 2, 3]]))
     'disk'
-    >>> mesh_kind(mesh_topology([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]))
+    >>> mesh_kind(mesh_topology([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]))   # a sphere
     'surface'
     """
     if topology.is_disk:
@@ -182,22 +251,9 @@ def _param_one(path, obj_path, png_base, options):
             V, F = read_mesh(path)
             V = checked_vertices(V)
             topology = mesh_topology(F, len(V))
-            job = MESH_JOBS.get(mesh_kind(topology), MESH_JOBS["disk"])
-            dm, UV, q, _ = job(V, topology, options, row.update)
-            outputs = [write_obj(obj_path, V, dm.F, UV)]
-            if png_base is not None:
-
-                base = Path(png_base)
-                title = f"{row['mesh']}: {options['boundary']}, {options['method']}, {options['weights']}"
-                from .plot import parameterization_figures   # matplotlib only when drawing
-
-                outputs += parameterization_figures(dm.V, dm.F, UV, base.with_name(base.name + ".png"),
-                                                    base.with_name(base.name + "-surface.png"),
-                                                    boundary=dm.loop, title=title)
-        row.update(flipped=q.flipped, degenerate=q.degenerate,
-                   area_distortion_median=q.area_distortion[1],
-                   conformal_distortion_median=q.conformal_distortion[1],
-                   status="ok", output=";".join(str(p) for p in outputs),
+            task = MESH_JOBS.get(mesh_kind(topology), MESH_JOBS["disk"])
+            outputs = task(V, F, topology, options, row.update, obj_path, png_base, row["mesh"])
+        row.update(status="ok", output=";".join(str(p) for p in outputs),
                    error="; ".join(sorted({f"warning: {w.message}" for w in caught})))
     except Exception as exc:  # a failed mesh is reported in its row, whatever the cause
         msg = str(exc).splitlines()[0] if str(exc) else ""
@@ -369,20 +425,20 @@ def summary_table(rows):
 
     Examples
     --------
-    >>> print(summary_table([dict(mesh="a.obj", vertices=10, faces=12, flipped=0,
+    >>> print(summary_table([dict(mesh="a.obj", kind="disk", vertices=10, faces=12, flipped=0,
     ...       area_distortion_median=1.5, conformal_distortion_median=1.1, seconds=0.2,
     ...       status="ok", error="")]))
-    mesh   vertices  faces  flipped  area med  conf med  time s  status
-    a.obj        10     12        0       1.5       1.1    0.20  ok
+    mesh   kind  vertices  faces  flipped  area med  conf med  time s  status
+    a.obj  disk        10     12        0       1.5       1.1    0.20  ok
     """
     def fmt(v, spec):
         return "-" if v is None else format(v, spec)
 
-    head = ["mesh", "vertices", "faces", "flipped", "area med", "conf med", "time s", "status"]
+    head = ["mesh", "kind", "vertices", "faces", "flipped", "area med", "conf med", "time s", "status"]
     body = []
     for r in rows:
         status = r["status"] if r["status"] == "ok" else f"{r['status']}: {r.get('error') or ''}"
-        body.append([str(r["mesh"]), fmt(r.get("vertices"), "d"), fmt(r.get("faces"), "d"),
+        body.append([str(r["mesh"]), str(r.get("kind") or "-"), fmt(r.get("vertices"), "d"), fmt(r.get("faces"), "d"),
                      fmt(r.get("flipped"), "d"), fmt(r.get("area_distortion_median"), ".4g"),
                      fmt(r.get("conformal_distortion_median"), ".4g"), fmt(r.get("seconds"), ".2f"), status])
     width = [max(len(x) for x in col) for col in zip(head, *body)]

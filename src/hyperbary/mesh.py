@@ -355,18 +355,21 @@ class MeshTopology:
             raise ValueError(f"the mesh has {ncomp} connected components (vertex counts {big}"
                              f"{', ...' if ncomp > 5 else ''}); expected one disk")
         loops = self.boundary_loops
+        chi = self.euler_characteristic
+        # a surface of negative Euler characteristic has a home of its own: the hyperbolic plane
+        hyperbolic = (f" (Euler characteristic {chi} < 0: hyperbary.uniformize, or the command "
+                      "'hyperbary uniformize', lays it out in the hyperbolic plane)") if chi < 0 else ""
         if len(loops) == 0:
             raise ValueError("the mesh is closed (it has no boundary edges); a disk-like mesh with one "
-                             "boundary loop is needed: cut it open first")
+                             "boundary loop is needed: cut it open first" + hyperbolic)
         if len(loops) > 1:
             big = ", ".join(str(s) for s in np.sort(self.boundary_lengths)[::-1][:5])
             raise ValueError(f"the mesh has {len(loops)} boundary loops (of {big}"
                              f"{', ...' if len(loops) > 5 else ''} edges); expected exactly one (a disk): "
-                             "fill the holes or cut them together")
-        chi = self.euler_characteristic
+                             "fill the holes or cut them together" + hyperbolic)
         if chi != 1:
             raise ValueError(f"the mesh is not a topological disk: it has one boundary loop but Euler "
-                             f"characteristic {chi} (genus {(1 - chi) / 2:g}); expected 1")
+                             f"characteristic {chi} (genus {(1 - chi) / 2:g}); expected 1" + hyperbolic)
         return self
 
 

@@ -11,7 +11,7 @@ def test_demo_writes_every_figure(tmp_path):
     res = CliRunner().invoke(cli, ["demo", "-o", str(tmp_path / "demo")])
     assert res.exit_code == 0, res.output
     names = {name for name, _ in DEMO_PARTS}
-    assert {"coordinates", "parameterization", "deformation", "morphing", "tiling"} <= names
+    assert {"coordinates", "parameterization", "deformation", "morphing", "tiling", "surfaces"} <= names
     written = [line for line in res.output.splitlines() if line.endswith(".png")]
     assert len(written) >= 5
     for path in written:
@@ -21,6 +21,7 @@ def test_demo_writes_every_figure(tmp_path):
     for kind in ("mean-value", "wachspress", "discrete-harmonic"):
         assert (tmp_path / "demo" / f"coordinates-{kind}.png").is_file()
     assert (tmp_path / "demo" / "models.png").is_file()
+    assert (tmp_path / "demo" / "surface-cover.png").is_file() and (tmp_path / "demo" / "surface-texture.png").is_file()
     # the animations: Fig. 4's tiling and a morph, each with frames that differ
     gifs = [line for line in res.output.splitlines() if line.endswith(".gif")]
     assert sorted(p.rsplit("/", 1)[-1] for p in gifs) == ["morphing.gif", "tiling.gif"]

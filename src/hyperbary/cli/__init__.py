@@ -17,6 +17,7 @@ from .demo import DEMO_PARTS, demo
 from .morph import morph
 from .param import param, param_batch
 from .tiling import tiling
+from .uniformize import uniformize_command
 
 __all__ = ["main", "cli", "CliError", "DEMO_PARTS"]
 
@@ -27,7 +28,7 @@ def cli():
     """hyperbary: hyperbolic barycentric coordinates and their applications."""
 
 
-for _command in (coords, param, param_batch, deform, morph, tiling, demo):
+for _command in (coords, param, param_batch, uniformize_command, deform, morph, tiling, demo):
     cli.add_command(_command)
 
 

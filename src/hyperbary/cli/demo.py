@@ -13,7 +13,9 @@ from ..deform import warp_image
 from ..morph import morph_curves, self_intersecting_frames
 from ..param import boundary_loop, parameterize
 from ..plot import (coordinate_field_figure, deformation_figure, models_figure, morph_animation, morph_strip_figure,
-                    parameterization_figures, save_figure, tiling_animation, tiling_figure)
+                    parameterization_figures, save_figure, textured_surface_figure, tiling_animation, tiling_figure,
+                    universal_cover_figure)
+from ..surface import genus_surface, uniformize
 from ..tiling import animated_tiling, regular_tiling
 from ._common import progress
 from .morph import morph_setup
@@ -74,6 +76,17 @@ def demo_tiling(outdir):
     return [save_figure(fig, Path(outdir) / "tiling.png")]
 
 
+def demo_surfaces(outdir):
+    """A closed surface of genus 2 uniformized: its universal cover in the disk (the surface's own
+    Fig. 4) and the surface textured by a hyperbolic checkerboard pulled back through the map."""
+    V, F = genus_surface(2, resolution=12)
+    U = uniformize(V, F)
+    return [save_figure(universal_cover_figure(U, depth=2, title="genus 2: the universal cover in the Poincare "
+                                               "disk (side pairings coloured)"), Path(outdir) / "surface-cover.png"),
+            save_figure(textured_surface_figure(V, U, title="genus 2: hyperbolic checkerboard pulled back, "
+                                                "seams in red"), Path(outdir) / "surface-texture.png")]
+
+
 def demo_animations(outdir):
     """Fig. 4 as an animation (the {7,3} tiling, its motif morphing from a star to an S and
     back) and the intrinsic morph of the two glyphs, as GIFs."""
@@ -97,6 +110,7 @@ DEMO_PARTS = (
     ("deformation", demo_deformation),
     ("morphing", demo_morphing),
     ("tiling", demo_tiling),
+    ("surfaces", demo_surfaces),
     ("animations", demo_animations),
 )
 

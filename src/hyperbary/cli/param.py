@@ -134,13 +134,16 @@ def param(mesh, boundary, sides, radius, method, weights, t, vertices, output, p
 @click.option("--png", is_flag=True, help="Also write STEM-hyperbolic.png and STEM-hyperbolic-surface.png.")
 def param_batch(folder, outdir, scheduler, workers, boundary, sides, radius, method, weights, t, solver, png):
     """Lay out every mesh (OBJ, OFF, PLY, STL) in FOLDER in the Poincare disk, as
-    a batch on a Dask cluster, one task per mesh.
+    a batch on a Dask cluster, one task per mesh: disks by `hyperbary param`'s
+    method, surfaces of negative Euler characteristic by `hyperbary uniformize`
+    (the boundary options apply to the disks).
 
-    Writes OUTDIR/STEM-hyperbolic.obj (positions and `vt`) for each mesh that
-    is a disk, and OUTDIR/summary.csv and summary.json (mesh, vertices, faces,
-    flipped, distortion medians, time, status, error), and prints the table.
-    A mesh that fails (closed, several boundary loops, unreadable) is
-    reported in the summary and does not stop the batch.
+    Writes OUTDIR/STEM-hyperbolic.obj (positions and `vt`) for each mesh it
+    lays out (and STEM-hyperbolic.json with the group of a uniformized
+    surface), OUTDIR/summary.csv and summary.json (mesh, kind, vertices,
+    faces, flipped, distortion medians, time, status, error), and prints the
+    table.  A mesh that fails (a sphere, a torus, unreadable, ...) is reported
+    in the summary and does not stop the batch.
 
     Exit status: 0 if every mesh succeeded; 1 if some failed (the summary
     and the other results are still written); 2 for a usage error.

@@ -237,19 +237,23 @@ def _read_trimesh(path, suffix):
     return V, F
 
 
-def write_obj(path, V, F, UV=None):
+def write_obj(path, V, F, UV=None, faces_uv=None):
     """Write a mesh as OBJ: positions ``V``, faces ``F`` and, if given,
     texture coordinates ``UV`` as ``vt`` lines (faces as ``f v/vt``).
 
     Vertices no face uses keep their ``v`` line; rows of ``UV`` that are
-    NaN (unreferenced vertices) get no ``vt`` line.
+    NaN (unreferenced vertices) get no ``vt`` line.  With ``faces_uv``, the
+    texture coordinates are a table of their own (a layout with seams: one
+    ``vt`` per row of ``UV``) and corner ``(f, c)`` uses ``UV[faces_uv[f, c]]``.
 
     Parameters
     ----------
     path : str or path-like
     V : array_like, shape (n, 3)
     F : array_like, shape (m, 3), int
-    UV : array_like, shape (n, 2), optional
+    UV : array_like, shape (n, 2), or (k, 2) with ``faces_uv``, optional
+    faces_uv : array_like, shape (m, 3), int, optional
+        Indices into ``UV`` per face corner, in the order of ``F``.
 
     Returns
     -------
@@ -275,6 +279,18 @@ def write_obj(path, V, F, UV=None):
     parts = ["# written by hyperbary\n", _rows(V, "v %.17g %.17g %.17g")]
     if UV is None:
         parts.append(_rows(F + 1, "f %d %d %d"))
+    elif faces_uv is not None:
+        UV = np.asarray(UV, dtype=np.float64)
+        T = np.asarray(faces_uv)
+        if not np.issubdtype(T.dtype, np.integer) or T.shape != F.shape:
+            raise ValueError(f"faces_uv must be integer indices of shape {F.shape}; got {T.dtype} {T.shape}")
+        if UV.ndim != 2 or UV.shape[1] != 2 or not np.all(np.isfinite(UV)):
+            raise ValueError(f"UV must be finite, of shape (k, 2); got shape {UV.shape}")
+        if T.size and (T.min() < 0 or T.max() >= len(UV)):
+            raise ValueError(f"faces_uv has indices outside 0..{len(UV) - 1}")
+        parts.append(_rows(UV, "vt %.17g %.17g"))
+        cols = np.stack([F + 1, T.astype(np.int64) + 1], axis=-1).reshape(len(F), 6)
+        parts.append(_rows(cols, "f %d/%d %d/%d %d/%d"))
     else:
         UV = np.asarray(UV, dtype=np.float64)
         if UV.shape != (len(V), 2):
