@@ -61,3 +61,21 @@ def test_options_without_effect_are_refused(tmp_path, monkeypatch, args, match):
     r = run(*args)
     assert r.exit_code == 2 and match in r.output, r.output
     assert len(r.output.strip().splitlines()) == 1
+
+
+def test_every_option_of_every_command_has_help_text():
+    missing = [f"{name} {p.opts[0]}" for name, cmd in cli.commands.items() for p in cmd.params
+               if getattr(p, "param_type_name", "") == "option" and not p.help]
+    assert not missing, missing
+
+
+def test_the_readme_lists_every_option_of_every_command():
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    block = readme.split("## Command line", 1)[1].split("\n## ", 1)[0]
+    for name, cmd in cli.commands.items():
+        assert f"hyperbary {name}" in block, name
+        for p in cmd.params:
+            if getattr(p, "param_type_name", "") == "option":
+                assert any(o in block for o in p.opts), f"{name} {p.opts[0]} is not in the README"

@@ -57,7 +57,8 @@ def morph_setup(source, target, model, vertices, cage=None, sides=None):
 @click.option("--model", type=click.Choice(MORPH_MODELS), default=MORPH_MODELS[0], show_default=True,
               help="Model in which the morph is computed (poincare: linear, hyperboloid: sinh weights).")
 @kind_option(help="Coordinate family of the paper's method.")
-@click.option("--frames", type=click.IntRange(min=2, max=2000), default=48, show_default=True)
+@click.option("--frames", type=click.IntRange(min=2, max=2000), default=48, show_default=True,
+              help="Frames of the animation, from the source (t = 0) to the target (t = 1).")
 @click.option("--vertices", type=click.IntRange(min=8, max=5000), default=300, show_default=True,
               help="Both curves are resampled to this many points by hyperbolic arc length.")
 @click.option("--fps", type=click.IntRange(min=1, max=100), default=20, show_default=True,

@@ -47,8 +47,10 @@ def tiling_motifs(tiling, method="paper", times=(0.0, 0.5, 1.0), n=120):
 @click.option("--depth", type=int, default=3, show_default=True, help="Layers around the central tile.")
 @click.option("--method", type=click.Choice(MORPH_METHODS), default=MORPH_METHODS[0], show_default=True,
               help="How the motif morphs inside the central tile.")
-@click.option("--frames", type=click.IntRange(min=2, max=1000), default=32, show_default=True)
-@click.option("--fps", type=click.IntRange(min=1, max=100), default=16, show_default=True)
+@click.option("--frames", type=click.IntRange(min=2, max=1000), default=32, show_default=True,
+              help="Frames of the animation (star to glyph and back).")
+@click.option("--fps", type=click.IntRange(min=1, max=100), default=16, show_default=True,
+              help="Frames per second of the animation.")
 @click.option("-o", "--output", default=None, type=click.Path(dir_okay=False),
               help="Animation (.gif, .mp4 with imageio-ffmpeg) or a still frame (.png) "
                    "(default: tiling-P-Q.gif in the current folder).")
