@@ -13,8 +13,8 @@ import click
 from ..coordinates import KINDS
 from ..io import read_points
 
-__all__ = ["CliError", "HyperbaryGroup", "check_output_path", "load_points", "kind_option", "progress",
-           "refuse_ignored"]
+__all__ = ["CliError", "HyperbaryGroup", "check_output_path", "load_points", "kind_option", "picture_pair",
+           "progress", "refuse_ignored"]
 
 
 class CliError(click.ClickException):
@@ -52,6 +52,17 @@ def check_output_path(out, *inputs):
     if out.parent and not out.parent.exists():
         out.parent.mkdir(parents=True, exist_ok=True)
     return out
+
+
+def picture_pair(png, *inputs):
+    """``--png OUT``: the checked paths ``OUT.png`` (the picture in the disk) and
+    ``OUT-surface.png`` (the 3-D surface); None without ``--png``."""
+    if png is None:
+        return None
+    png = Path(png)
+    base = png.with_suffix("") if png.suffix.lower() == ".png" else png
+    return (check_output_path(base.with_name(base.name + ".png"), *inputs),
+            check_output_path(base.with_name(base.name + "-surface.png"), *inputs))
 
 
 def refuse_ignored(condition, option, reason):

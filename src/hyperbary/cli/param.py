@@ -12,7 +12,7 @@ from ..data import disk_surface
 from ..io.meshes import read_mesh, write_obj
 from ..mesh import validated_disk_mesh
 from ..param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
-from ._common import CliError, check_output_path, progress, refuse_ignored
+from ._common import CliError, check_output_path, picture_pair, progress, refuse_ignored
 
 
 def boundary_options(f):
@@ -38,14 +38,7 @@ def boundary_options(f):
 
 def _param_outputs(out, png, mesh, stem):
     """Resolve and check the OBJ and PNG paths of ``hyperbary param``."""
-    out = check_output_path(out if out is not None else f"{stem}-hyperbolic.obj", mesh)
-    pngs = None
-    if png is not None:
-        png = Path(png)
-        base = png.with_suffix("") if png.suffix.lower() == ".png" else png
-        pngs = (check_output_path(base.with_name(base.name + ".png"), mesh),
-                check_output_path(base.with_name(base.name + "-surface.png"), mesh))
-    return out, pngs
+    return check_output_path(out if out is not None else f"{stem}-hyperbolic.obj", mesh), picture_pair(png, mesh)
 
 
 @click.command()

@@ -12,7 +12,7 @@ import numpy as np
 from ..batch import uniformization_summary
 from ..io.meshes import read_mesh, write_obj
 from ..surface import genus_surface, uniformize, universal_cover
-from ._common import CliError, check_output_path, progress
+from ._common import CliError, check_output_path, picture_pair, progress
 
 #: Resolution of the built-in genus-2 surface (without MESH).
 BUILTIN_RESOLUTION = 12
@@ -21,14 +21,7 @@ BUILTIN_RESOLUTION = 12
 def _outputs(output, png, mesh, stem):
     """The OBJ, JSON and PNG paths, all checked before anything is written."""
     out = check_output_path(output if output is not None else f"{stem}-uniformized.obj", mesh)
-    js = check_output_path(out.with_suffix(".json"), mesh)
-    pngs = None
-    if png is not None:
-        png = Path(png)
-        base = png.with_suffix("") if png.suffix.lower() == ".png" else png
-        pngs = (check_output_path(base.with_name(base.name + ".png"), mesh),
-                check_output_path(base.with_name(base.name + "-surface.png"), mesh))
-    return out, js, pngs
+    return out, check_output_path(out.with_suffix(".json"), mesh), picture_pair(png, mesh)
 
 
 @click.command("uniformize")
