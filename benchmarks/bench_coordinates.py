@@ -8,20 +8,11 @@ ratios are left out.  Every backend that imports is timed (``hyperbary.use_backe
 """
 
 import argparse
-import time
 
 import numpy as np
 
 import hyperbary as hb
-
-
-def best_of(fn, repeat):
-    best = np.inf
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+from _timing import best_of
 
 
 def main():
@@ -45,7 +36,7 @@ def main():
     pts = np.c_[r * np.cos(a), r * np.sin(a)]            # inside the polygon (also its Klein image)
     pairs = m * n
 
-    base = best_of(lambda: igl.mvc(pts, poly), args.repeat) if igl is not None else np.nan
+    base = best_of(lambda: igl.mvc(pts, poly), args.repeat).wall if igl is not None else np.nan
     print(f"{m:.0e} points x {n}-gon; baseline igl.mvc (planar, C++): {base / pairs * 1e9:.1f} ns/pair")
     paths = []
     for name in ("numpy", "numba"):
@@ -63,7 +54,7 @@ def main():
             for name in paths:
                 with hb.use_backend(name):
                     hb.barycentric_coordinates(X[:10], P, kind, model)      # compile outside the timing
-                    dt = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat)
+                    dt = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat).wall
                 cells.append(f"{dt / pairs * 1e9:15.1f} {dt / base:6.3f}")
             print(f"{kind:<18} {model:<12} " + " ".join(cells))
     print("ratio = time / time of igl.mvc on the same points (lower is faster)")

@@ -16,23 +16,12 @@ done, which other programs on the machine disturb less than the wall clock.
 """
 
 import argparse
-import time
 
 import numpy as np
 from scipy.ndimage import map_coordinates
 
 import hyperbary as hb
-
-
-def best_of(fn, repeat):
-    """Best wall-clock and best CPU time of ``repeat`` runs."""
-    best, cpu = np.inf, np.inf
-    for _ in range(repeat):
-        t, c = time.perf_counter(), time.process_time()
-        fn()
-        best = min(best, time.perf_counter() - t)
-        cpu = min(cpu, time.process_time() - c)
-    return best, cpu
+from _timing import best_of
 
 
 def large_cages():
@@ -73,7 +62,8 @@ def main():
 
     backends = [hb.get_backend()] + (["numpy"] if args.numpy else [])
     floor()
-    base, base_cpu = best_of(floor, args.repeat)
+    b = best_of(floor, args.repeat)
+    base, base_cpu = b.wall, b.cpu
     print(f"{N} x {N} RGB, {len(P)}-vertex cage ({args.cage}); floor map_coordinates(order=1) "
           f"on {pixels} pixels x 3 channels: {base * 1e3:.1f} ms ({pixels / base / 1e6:.1f} MP/s)")
     print(f"{'model':<12} {'backend':<8} {'time':>9} {'ratio':>7} {'cpu':>6} {'MP/s':>7}  inverse")
@@ -86,7 +76,9 @@ def main():
                 def warp():
                     rep["r"] = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
 
-                dt, cpu = best_of(warp, args.repeat if name == "numba" else 1)
+                w = best_of(warp, args.repeat if name == "numba" else 1)
+
+                dt, cpu = w.wall, w.cpu
                 R = rep["r"]
                 inside = R.n_points - R.n_outside
                 its = np.bincount(R.iterations[R.converged])

@@ -23,9 +23,10 @@ import argparse
 import gc
 import json
 import os
-import time
 
 import numpy as np
+
+from _timing import best_of
 
 from hyperbary import boundary_positions, disk_surface, parameterize, parameterization_quality
 
@@ -59,15 +60,15 @@ def measure(fn, repeat):
         out = None
         gc.collect()
         _reset_peak()
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
+        timing = best_of(fn, 1)
+        out = timing.result
+        best = min(best, timing.wall)
         peak = max(peak, _peak_mib())
     return best, peak, out
 
 
 def main(argv=None):
-    from hyperbary.param import available_solvers, boundary_loop
+    from hyperbary import available_solvers, boundary_loop
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", nargs="+", type=float, default=[1e4, 1e5, 1e6])
