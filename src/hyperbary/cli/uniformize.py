@@ -53,6 +53,9 @@ def uniformize_command(mesh, output, png, cover_depth):
         bar.update()
         bar.set_postfix_str("uniformize")
         U = uniformize(V, F)
+        if not U.converged:      # refused before anything is written
+            raise CliError(f"the metric did not converge (angle error {U.angle_error:.2e} after "
+                           f"{U.iterations} iterations); nothing was written")
         bar.update()
         bar.set_postfix_str("write")
         if len(U.faces) != len(F) or not np.array_equal(U.faces, np.asarray(F)):
@@ -74,9 +77,6 @@ def uniformize_command(mesh, output, png, cover_depth):
             bar.update()
     for w in caught:
         click.echo(f"warning: {w.message}", err=True)
-    if not U.converged:
-        raise CliError(f"the metric did not converge (angle error {U.angle_error:.2e} after {U.iterations} "
-                       "iterations); the outputs were written for inspection")
     q = U.quality
     b = len(U.boundary_loops)
     kind = f"closed, genus {U.genus}" if b == 0 else f"genus {U.genus} with {b} boundary loop{'s' * (b > 1)}"
