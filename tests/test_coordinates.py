@@ -45,12 +45,40 @@ def test_reproduction_and_sums(rng, kind, model):
         assert c.shape == (300, n)
         np.testing.assert_allclose(hb.reconstruct(c, P, model=model), X, atol=1e-13 * (1 + np.abs(X).max()))
         tot = c.sum(-1)
+        nonneg = np.all(c > -1e-14, axis=-1)
+        if kind != "discrete_harmonic":
+            assert np.all(nonneg)              # MVC and Wachspress are positive inside convex polygons
         if model in ("klein", "euclidean"):
             np.testing.assert_allclose(tot, 1.0, atol=1e-13)
         else:
-            assert np.all(tot <= 1 + 1e-13) and np.all(tot > 0)
-        if kind != "discrete_harmonic":
-            assert np.all(c > -1e-14)          # MVC and Wachspress are positive inside convex polygons
+            # sum lambda_i = sum lambda_hat_i / cosh(theta_i) <= 1 needs lambda_hat >= 0: it holds
+            # wherever the coordinates are non-negative (every point, for MVC and Wachspress);
+            # discrete harmonic ones can be negative inside and then sum to more than 1 (below)
+            assert np.all(tot[nonneg] <= 1 + 1e-13) and np.all(tot > 0)
+
+
+# a strictly convex pentagon in the Poincare disk (the hull of seeded random points)
+DH_PENTAGON = np.array([[0.442, 0.499], [-0.496, 0.471], [-0.076, -0.12], [0.073, -0.312], [0.308, -0.272]])
+
+
+@pytest.mark.parametrize("model", ("poincare", "hyperboloid"))
+def test_discrete_harmonic_sum_exceeds_one_where_negative(model):
+    """The paper's "sum <= 1" needs non-negative planar coordinates: discrete harmonic ones
+    are negative at some interior points of a convex polygon, and there the sum exceeds 1."""
+    assert hb.is_convex_polygon(hb.convert(DH_PENTAGON, "poincare", "klein"))
+    P = to_model(DH_PENTAGON, model, "poincare")
+    u = to_model(np.array([0.066, -0.279]), model, "poincare")
+    c = hb.discrete_harmonic_coordinates(u, P, model=model)
+    np.testing.assert_allclose(hb.reconstruct(c, P, model=model), u, atol=1e-13)
+    assert c[1] < -0.02 and c.sum() > 1.01         # Poincare: 1.0127; hyperboloid: 1.0277
+    # seeded interior points: some sum to more than 1; those with every coordinate >= 0 do not
+    w = np.random.default_rng(5).dirichlet(np.ones(5), 20000)
+    X = to_model(w @ hb.convert(DH_PENTAGON, "poincare", "klein"), model, "klein")
+    c = hb.discrete_harmonic_coordinates(X, P, model=model)
+    tot, nonneg = c.sum(-1), np.all(c >= 0, axis=-1)
+    assert tot.max() > 1.01 and np.all(tot[nonneg] <= 1)
+    for kind in ("mean_value", "wachspress"):
+        assert hb.barycentric_coordinates(X, P, kind, model).sum(-1).max() <= 1
 
 
 @pytest.mark.parametrize("kind", hb.KINDS)

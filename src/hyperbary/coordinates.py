@@ -18,11 +18,19 @@ Coordinates in each model (all reproduce the point linearly):
 =============  ====================================================  ==============
 model          coordinates                                           sum
 =============  ====================================================  ==============
-hyperboloid    lambda_i (eq. 9), ``sum lambda_i v_i = v``            <= 1
-poincare       phi_i = (1-|u|^2)/(1-|u_i|^2) lambda_i (eq. 15)       <= 1
+hyperboloid    lambda_i (eq. 9), ``sum lambda_i v_i = v``            <= 1 (*)
+poincare       phi_i = (1-|u|^2)/(1-|u_i|^2) lambda_i (eq. 15)       <= 1 (*)
 klein          kappa_i = lambda_i z_i / z                            = 1
 euclidean      the planar coordinates (Section 5.1)                  = 1
 =============  ====================================================  ==============
+
+(*) Only where every coordinate is >= 0: ``sum lambda_i = sum lambda_hat_i /
+cosh(theta_i)`` is at most 1 when the planar coordinates ``lambda_hat_i`` are
+non-negative (and ``sum phi_i = (sum lambda_i + z) / (1 + z)``).  Mean value
+and Wachspress coordinates are positive inside a convex polygon, so their sum
+is <= 1 there (= 1 only at the vertices); discrete harmonic coordinates can be
+negative inside a convex polygon, and there the sum can exceed 1 (1.028 on
+the hyperboloid, 1.013 in the disk, for a convex pentagon in the tests).
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
@@ -294,7 +302,7 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     Examples
     --------
     >>> square = 0.5 * np.array([[1, 0], [0, 1], [-1, 0], [0, -1]])
-    >>> barycentric_coordinates([0.0, 0.0], square)          # by symmetry; sum <= 1
+    >>> barycentric_coordinates([0.0, 0.0], square)          # by symmetry; sum < 1 off the vertices
     array([0.2, 0.2, 0.2, 0.2])
     >>> phi = barycentric_coordinates([[0.1, 0.2]], square, kind="wachspress")
     >>> reconstruct(phi, square).round(12)
@@ -339,8 +347,11 @@ def wachspress_coordinates(points, polygon, model="poincare"):
 def discrete_harmonic_coordinates(points, polygon, model="poincare"):
     """Hyperbolic discrete harmonic coordinates (eq. 14); NaN outside the polygon.
 
-    Needs a strictly geodesically convex polygon; can be negative even
-    inside.  See :func:`barycentric_coordinates`.
+    Needs a strictly geodesically convex polygon.  They can be negative even
+    inside it, and where one is negative the hyperbolic and Poincare
+    coordinates can sum to more than 1 (the paper's "sum <= 1" holds where
+    all of them are >= 0; see the module docstring).  See
+    :func:`barycentric_coordinates`.
 
     Examples
     --------
