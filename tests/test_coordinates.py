@@ -369,3 +369,17 @@ def test_edge_points_near_vertices_are_on_the_edge(kind):
         assert not np.isnan(c).any()
         mv = hb.mean_value_coordinates(hb.geodesic(a, b, t), P)
         np.testing.assert_allclose(c, mv, atol=1e-9)      # all families agree on the boundary
+
+
+def test_closed_forms_lose_digits_near_the_boundary():
+    """closed_form_coordinates' documented inaccuracy: Wachspress at 1e-12 from a vertex is off
+    by ~1e-3 (the accurate route reproduces the point), and fine 0.3 units inside."""
+    P = hb.convert(regular(5, 0.5), "poincare", "hyperboloid")
+    c = hb.convert([0.0, 0.0], "poincare", "hyperboloid")
+    d = hb.distance(P[0], c, "hyperboloid")
+    for delta, low, high in ((1e-12, 1e-5, 1e-1), (0.3, 0.0, 1e-13)):
+        v = hb.geodesic(P[0], c, delta / d, model="hyperboloid")
+        good = hb.wachspress_coordinates(v, P, model="hyperboloid")
+        np.testing.assert_allclose(good @ P, v, atol=1e-13)
+        err = np.abs(hb.closed_form_coordinates(v, P, "wachspress") - good).max()
+        assert low <= err < high

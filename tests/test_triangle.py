@@ -69,3 +69,26 @@ def test_bad_triangles():
         hb.triangle_coordinates(line[1], line)
     with pytest.raises(ValueError, match="method must be one of"):
         hb.triangle_coordinates(T[0], T, method="heron")
+
+
+def _reference(v, T):
+    """Eq. (3) solved with 50 digits: the exact coordinates of the float64 point v."""
+    mp = pytest.importorskip("mpmath")
+    with mp.workdps(50):
+        M = mp.matrix([[mp.mpf(float(T[j][i])) for j in range(3)] for i in range(3)])
+        return np.array([float(x) for x in mp.lu_solve(M, mp.matrix([mp.mpf(float(t)) for t in v]))])
+
+
+def test_area_form_loses_half_its_digits_near_an_edge():
+    """The documented behaviour (module docstring): within 1e-8 of an edge, L'Huilier's
+    sliver area costs the area form about half its digits; Cramer and sinh keep them all."""
+    mid = hb.geodesic(T[1], T[2], 0.37, model="hyperboloid")
+    d = hb.distance(mid, T[0], "hyperboloid")
+    err = {}
+    for delta in (1e-4, 1e-8):
+        v = hb.geodesic(mid, T[0], delta / d, model="hyperboloid")      # delta from the edge [v2, v3]
+        ref = _reference(v, T)
+        err[delta] = {m: np.abs(hb.triangle_coordinates(v, T, m) - ref).max() for m in ("cramer", "sinh", "area")}
+        assert err[delta]["cramer"] <= 1e-13 and err[delta]["sinh"] <= 1e-13
+    assert 1e-12 < err[1e-8]["area"] < 1e-6
+    assert err[1e-4]["area"] < err[1e-8]["area"]

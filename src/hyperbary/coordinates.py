@@ -441,9 +441,27 @@ def closed_form_coordinates(points, polygon, kind="mean_value"):
 
     A direct transcription with hyperbolic distances ``theta_i`` and angles
     (``lambda_i = omega_i / sum_j cosh(theta_j) omega_j``), as an independent
-    reference for :func:`barycentric_coordinates` (which is accurate near the
-    rim, where these formulas lose digits).  Points strictly inside the
-    polygon (Wachspress and discrete harmonic: a convex polygon).
+    reference for :func:`barycentric_coordinates` away from the boundary.
+    Points strictly inside the polygon (Wachspress and discrete harmonic: a
+    convex polygon).
+
+    It is not accurate near the polygon's vertices and edges, nor near the
+    rim, where :func:`barycentric_coordinates` is: the angles and
+    ``1/sinh(theta)`` of a nearly degenerate triangle cancel.  Measured
+    against :func:`barycentric_coordinates` (a regular pentagon of Poincare
+    radius 0.5, a point at hyperbolic distance ``delta`` from a vertex or an
+    edge), the largest error is:
+
+    ==========================  =======  =======  =======  =======
+    kind, near                  1e-6     1e-8     1e-10    1e-12
+    ==========================  =======  =======  =======  =======
+    mean value, vertex          1e-9     3e-8     4e-8     4e-8
+    mean value, edge            1e-15    1e-15    1e-15    1e-15
+    Wachspress, vertex          2e-9     1e-7     1e-5     1e-3
+    Wachspress, edge            2e-11    3e-9     2e-7     4e-5
+    discrete harmonic, vertex   1e-15    1e-15    1e-15    1e-15
+    discrete harmonic, edge     2e-11    3e-9     2e-7     4e-5
+    ==========================  =======  =======  =======  =======
 
     Examples
     --------

@@ -4,14 +4,27 @@
   triple products.  Valid for every point of H^2 (negative outside).
 * ``"sinh"`` (Prop. 4.1): ``phi_i = sinh(eps_i) / sinh(eps_i + mu_i)``, with
   ``mu_i = d(v, v_i)`` and ``eps_i = d(v, q_i)``, ``q_i`` the foot of the
-  cevian from ``v_i`` through ``v`` on the opposite edge.
+  cevian from ``v_i`` through ``v`` on the opposite edge.  On an edge
+  ``[v_1, v_2]`` of length ``c`` this is Remark 4.1.3,
+  ``v = sinh(d(v, v_2))/sinh(c) v_1 + sinh(d(v_1, v))/sinh(c) v_2``, which
+  the paper prints wrongly: its weight of ``v_1``, ``sinh(c - d(v_2, v))``,
+  equals the weight of ``v_2`` and does not reproduce ``v``.  The code
+  implements the corrected form (``/work/shared/spec/formulas.md``, errata).
 * ``"area"`` (Prop. 4.2): ``phi_1 = sin(A_1/2) cosh(mu_2/2) cosh(mu_3/2) /
   (sin(A/2) cosh(b/2) cosh(c/2))`` and cyclically, the areas from the side
   lengths by the hyperbolic L'Huilier formula
   ``tan(A/4)^2 = tanh(s/2) tanh((s-a)/2) tanh((s-b)/2) tanh((s-c)/2)``.
 
 The last two are stated for points of the (closed) triangle; outside it they
-raise.  All three agree to rounding.
+raise.  Away from the edges all three agree to rounding (1e-15).  Near an
+edge the area form does not: the sub-triangle opposite the vertex is a
+sliver, ``s - a`` cancels in L'Huilier's product, and about half the digits
+go.  Measured against a 50-digit reference (the triangle of the example
+below, a point at hyperbolic distance ``delta`` from an edge), its error is
+6e-13 at ``delta = 1e-4``, 8e-11 at 1e-6 and 7e-9 at 1e-8 (below that the
+sliver's area rounds to 0 and the error is about ``delta`` itself), while
+``"cramer"`` and ``"sinh"`` stay within 3e-16.  Near a vertex all three stay
+within 1e-15.  Use ``"cramer"`` (the default) for accuracy.
 """
 
 from __future__ import annotations
@@ -84,7 +97,8 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid")
     points : array_like, shape (..., d)
     triangle : array_like, shape (3, d)
     method : {"cramer", "sinh", "area"}
-        Eq. (3), Prop. 4.1, Prop. 4.2 (see the module docstring).
+        Eq. (3), Prop. 4.1, Prop. 4.2 (see the module docstring: ``"area"``
+        loses about half its digits within ~1e-8 of an edge).
     model : {"hyperboloid", "poincare", "klein"}
         Model of the inputs; the coordinates are that model's (Poincare:
         eq. 15; Klein: ``lambda_i z_i / z``).
