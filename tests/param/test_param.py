@@ -86,6 +86,22 @@ def test_poincare_square_can_flip_where_klein_cannot(real_meshes):
     assert good.flipped == 0
 
 
+def test_poincare_flips_are_reported_with_their_count():
+    """The paper's system flips triangles without negative weights (square, radius 8): a
+    UserWarning gives the count parameterization_quality finds; the Klein system stays silent."""
+    V, F = disk_surface(300)
+    with pytest.warns(UserWarning, match=r"method='poincare' .* flipped (\d+) of the 486 triangles") as rec:
+        UV = parameterize(V, F, boundary="square", radius=8.0, method="poincare")
+    flipped = parameterization_quality(V, F, UV).flipped
+    assert flipped == 64
+    assert [w for w in rec if f"flipped {flipped} of the 486" in str(w.message)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        UV = parameterize(V, F, boundary="square", radius=8.0, method="klein")
+        assert parameterization_quality(V, F, UV).flipped == 0
+        parameterize(V, F, boundary="square", radius=1.0, method="poincare")   # no flips: no warning
+
+
 # --------------------------------------------------------------------------
 # Boundary placement
 

@@ -300,8 +300,12 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
     -----
     UserWarning
         For unreferenced vertices; for negative weights (``"cotan"``), with
-        the number of flipped triangles; for an ``boundary`` array that is
-        not geodesically convex (``method="klein"``: no guarantee).
+        the number of flipped triangles; for ``method="poincare"`` whose
+        result has flipped triangles, with their number (positive weights
+        guarantee nothing there: a square boundary of radius 8 flips 64 of
+        the 486 triangles of ``disk_surface(300)``); for a ``boundary``
+        array that is not geodesically convex (``method="klein"``: no
+        guarantee).
 
     Examples
     --------
@@ -329,4 +333,12 @@ def parameterize(V, F, boundary="circle", radius=DEFAULT_RADIUS, weights="mean_v
         warnings.warn(f"{solver.negative_weights} {solver.kind} weights are negative: no embedding "
                       f"guarantee; the result has {q.flipped} flipped and {q.degenerate} degenerate "
                       "triangle(s)", UserWarning, stacklevel=2)
+    elif method == "poincare":
+        # the paper's system makes Euclidean combinations in the disk, where geodesics bow:
+        # positive weights guarantee nothing there, so count what happened
+        q = quality_of(solver.mesh, UV)
+        if q.flipped:
+            warnings.warn(f"method='poincare' (the paper's system (20)) flipped {q.flipped} of the {q.faces} "
+                          "triangles (geodesic triangles overlap); method='klein' guarantees an embedding "
+                          "for a convex boundary", UserWarning, stacklevel=2)
     return UV
