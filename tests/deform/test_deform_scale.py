@@ -325,6 +325,24 @@ def test_tiled_warp_memory_is_bounded(tmp_path):
     np.testing.assert_array_equal(out, ref)
 
 
+def test_tiled_warp_memory_without_numba_is_as_documented(tmp_path):
+    """The NumPy backend's peak (warp_image_to_file's docstring): about 550 bytes per tile
+    pixel plus ~16 MiB of coordinate blocks, measured 21 MiB at tile 128; bounded by that
+    whatever the image's size."""
+    N, tile = 512, 128
+    img = ((np.arange(N, dtype=np.uint16)[None, :, None] * 7 + np.arange(N)[:, None, None] * 3
+            + np.arange(3)) % 251).astype(np.uint8)
+    np.save(tmp_path / "in.npy", img)
+    with hb.use_backend("numpy"):
+        tracemalloc.start()
+        _, rep = hb.warp_image_to_file(tmp_path / "in.npy", tmp_path / "out.npy", P8, Q8, tile=tile,
+                                       full_output=True)
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+    assert peak < 600 * tile ** 2 + 3 * np.prod(rep["max_window"]) + 16 * 2 ** 20, peak
+    np.testing.assert_array_equal(np.load(tmp_path / "out.npy"), hb.warp_image(img, P8, Q8))
+
+
 def test_cli_tile(tmp_path):
     img = hb.checkerboard_image(200)
     np.save(tmp_path / "in.npy", img)

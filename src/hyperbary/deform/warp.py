@@ -341,11 +341,23 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
     image; it is ``<= L * tile * sqrt(2) + 2`` pixels on a side where ``L``
     is the Euclidean Lipschitz constant of ``f^-1`` on the block (for the
     built-in cages ``L < 2``), so the memory used is bounded in ``tile``
-    whatever the image's size: about ``30 tile^2`` bytes of work arrays,
-    plus the window and the output block (for PNG output, the band of
-    ``tile`` rows); measured: 16.5 MiB for a 4096 x 4096 RGB image to PNG with tiles
-    of 512.  The output pixels are those of :func:`warp_image` on the same
-    input, exactly.
+    whatever the image's size.  The work arrays depend on the backend
+    (:func:`hyperbary.get_backend`):
+
+    * ``"numba"`` (the ``[fast]`` extra): about ``30 tile^2`` bytes, plus
+      the window and the output block (for PNG output, the band of ``tile``
+      rows).  Measured (tracemalloc, 2048 x 2048 RGB ``.npy`` input): 31
+      bytes per tile pixel at tile 512 (9 MiB to ``.npy``, 13 MiB to PNG);
+      16.5 MiB for a 4096 x 4096 RGB image to PNG with tiles of 512.
+    * ``"numpy"`` (no numba, or ``HYPERBARY_BACKEND=numpy``): the Newton
+      inversion of a block works on whole-block temporaries, about
+      ``550 tile^2`` bytes plus about 16 MiB of coordinate blocks; measured
+      on the same input: 21 MiB at tile 128, 48 MiB at 256, 144 MiB at 512
+      (575 bytes per tile pixel).  Without numba, pass a smaller ``tile``
+      (256 keeps the peak under 50 MiB).
+
+    The output pixels are those of :func:`warp_image` on the same input,
+    exactly.
 
     Parameters
     ----------
@@ -363,7 +375,8 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
     source, target, kind, model, outside
         As in :func:`warp_image` (a cage pair or a :class:`CageDeformation`).
     tile : int
-        Side of the blocks (>= 16).
+        Side of the blocks (>= 16); the peak memory grows as ``tile^2``
+        (see above: about 30 bytes per tile pixel with numba, 550 without).
     full_output : bool
         Also return a summary dict: pixels inverted, not invertible,
         outside, and the largest preimage window read ``(rows, cols)``.
