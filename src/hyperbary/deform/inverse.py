@@ -40,7 +40,9 @@ class NotInvertibleWarning(UserWarning):
 class InverseReport:
     """What :meth:`CageDeformation.inverse` (or :func:`warp_image`) could invert.
 
-    Attributes (arrays of the points' leading shape)
+    The arrays have the points' leading shape.
+
+    Attributes
     ----------
     converged : ndarray of bool
         Newton's method reached ``d(f(x), y) <= 1e-10`` (hyperbolic distance).

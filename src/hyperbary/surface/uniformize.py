@@ -81,7 +81,7 @@ class Uniformization:
     converged : bool
     iterations : int
     angle_error : float
-        The metric solver's max |angle sum - target|.
+        The metric solver's max ``|angle sum - target|``.
     flips : int
     quality : dict
         Measured from the returned layout: ``angle_error``, ``area``,
@@ -184,7 +184,7 @@ def layout_quality(X, faces_uv, faces, lengths, V, is_boundary, chi, F=None):
     Returns
     -------
     dict
-        ``angle_error`` (max |angle sum - 2 pi| at interior vertices, ``pi``
+        ``angle_error`` (max ``|angle sum - 2 pi|`` at interior vertices, ``pi``
         on the boundary, from the distances of the laid-out copies),
         ``area`` and ``area_error`` (relative to ``-2 pi chi``),
         ``distortion_median``/``distortion_max`` (per triangle, sigma_max /
