@@ -31,13 +31,13 @@ for method in ("poincare", "klein"):
         print("  warning:", w.message)
 
 # %%
-# Flipped triangles in red (negative hyperbolic orientation).
+# Flipped triangles in orange (negative hyperbolic orientation); the boundary in red.
 fig = hp.new_figure((8.0, 4.0))
 for ax, (method, UV) in zip(fig.subplots(1, 2), layouts.items()):
     hp.disk_axes(ax, title=f'method="{method}"')
     hp.draw_disk_mesh(ax, UV, F, boundary=loop)
     flipped = signed_hyperbolic_areas(UV[F]) < 0
     for tri in UV[F[flipped]]:
-        ax.fill(*tri.T, color="crimson", alpha=0.6, lw=0)
+        ax.fill(*tri.T, color="tab:orange", alpha=0.9, lw=0)
     ax.text(0.0, -1.08, f"{int(np.sum(flipped))} flipped", ha="center", fontsize=9)
 fig.tight_layout()

@@ -17,7 +17,8 @@ from hyperbary.data import DEMO_PENTAGON
 n = 400
 xs = (np.arange(n) + 0.5) / n * 2 - 1
 grid = np.stack(np.meshgrid(xs, xs[::-1]), axis=-1)                 # (n, n, 2), y up
-grid = np.where((np.hypot(grid[..., 0], grid[..., 1]) < 0.999)[..., None], grid, 0.0)
+inside = np.hypot(grid[..., 0], grid[..., 1]) < 0.999
+grid = np.where(inside[..., None], grid, 0.0)                       # pixels off the disk: any valid point
 points = da.from_array(grid, chunks=(100, 100, 2))                  # 16 chunks
 
 phi = hb.barycentric_coordinates(points, DEMO_PENTAGON, kind="mean_value")
@@ -28,7 +29,6 @@ print("equal to the NumPy result:", same)
 
 # %%
 # The largest coordinate at each point, which vertex it belongs to as the hue.
-inside = np.hypot(grid[..., 0], grid[..., 1]) < 0.999
 best = np.argmax(values, axis=-1)
 rgb = hp.VERTEX_COLOURS[best] * np.clip(values.max(axis=-1), 0, 1)[..., None] ** 0.5
 rgb[~inside] = 1.0
