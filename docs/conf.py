@@ -45,6 +45,8 @@ nitpicky = False
 
 html_theme = "pydata_sphinx_theme"
 html_title = "hyperbary"
+# the single pages have no section navigation: no empty left sidebar
+html_sidebars = {page: [] for page in ("getting_started", "conventions", "cli", "architecture")}
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
@@ -105,32 +107,24 @@ SECTION_TITLES = {
 }
 
 
-def _section_of(module_name, obj):
-    """The section (a module path) where ``obj`` of ``module_name.__all__`` is listed."""
+def _public(modname):
+    return not any(part.startswith("_") for part in modname.split("."))
+
+
+def _section_of(module_name, name, obj):
+    """The section (a module path) where ``name`` of ``module_name.__all__`` is listed: the
+    public module that defines it (for a constant, the one with its ``#:`` comment)."""
     mod = getattr(obj, "__module__", None) if (inspect.isclass(obj) or callable(obj)) else None
-    if mod is None or not mod.startswith("hyperbary"):
-        mod = _defining_module_of_data(module_name, obj)
+    if mod is None or not mod.startswith("hyperbary") or not _public(mod):
+        from sphinx.pycode import ModuleAnalyzer
+
+        holders = [m for m in _modules_holding(module_name, name, obj) if _public(m)]
+        documented = [m for m in holders if ("", name) in ModuleAnalyzer.for_module(m).find_attr_docs()]
+        mod = (documented or holders or [mod or module_name])[0]
     for key in sorted(SECTION_TITLES, key=len, reverse=True):
         if mod == key or mod.startswith(key + "."):
             return key
     return mod
-
-
-def _defining_module_of_data(module_name, obj):
-    """For constants (tuples, dicts): the first submodule whose namespace holds the same object."""
-    import pkgutil
-
-    pkg = importlib.import_module(module_name)
-    for info in pkgutil.walk_packages(pkg.__path__, module_name + "."):
-        if ".cli" in info.name or ".plot" in info.name:
-            continue
-        try:
-            m = importlib.import_module(info.name)
-        except Exception:  # pragma: no cover - an optional dependency missing
-            continue
-        if any(v is obj for v in vars(m).values()) and info.name != module_name:
-            return info.name
-    return module_name
 
 
 def _modules_holding(package, name, obj):
@@ -161,7 +155,7 @@ def _write_api_pages(app):
         if module_name == "hyperbary":
             groups = {}
             for name in mod.__all__:
-                groups.setdefault(_section_of(module_name, getattr(mod, name)), []).append(name)
+                groups.setdefault(_section_of(module_name, name, getattr(mod, name)), []).append(name)
             order = [k for k in SECTION_TITLES if k in groups] + sorted(set(groups) - set(SECTION_TITLES))
             for key in order:
                 sec = SECTION_TITLES.get(key, key)

@@ -30,7 +30,9 @@ def test_docs_build_without_warnings(tmp_path):
     env = dict(os.environ, MPLBACKEND="Agg", PYTHONPATH=os.pathsep.join(
         [str(ROOT / "src")] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     proc = subprocess.run(
+        # run_stale_examples: every example runs, even one unchanged since a local build
         [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html", "-q", "-d", str(tmp_path / "doctrees"),
+         "-D", "sphinx_gallery_conf.run_stale_examples=True",
          str(DOCS), str(out)],
         cwd=ROOT, env=env, capture_output=True, text=True, timeout=BUILD_TIMEOUT_S)
     assert proc.returncode == 0, proc.stderr[-4000:]
