@@ -80,7 +80,8 @@ def test_poincare_square_can_flip_where_klein_cannot(real_meshes):
     """The paper's Euclidean-linear system has no guarantee on a square (edges bow
     inward in D); at a large radius it does flip on lilium, the Klein system does not."""
     V, F = real_meshes["lilium.obj"]
-    bad = parameterization_quality(V, F, parameterize(V, F, "square", radius=3.0, method="poincare"))
+    with pytest.warns(UserWarning, match=r"method='poincare' .* flipped \d+ of the \d+ triangles"):
+        bad = parameterization_quality(V, F, parameterize(V, F, "square", radius=3.0, method="poincare"))
     good = parameterization_quality(V, F, parameterize(V, F, "square", radius=3.0, method="klein"))
     assert bad.flipped > 0
     assert good.flipped == 0
