@@ -80,10 +80,27 @@ def test_poincare_square_can_flip_where_klein_cannot(real_meshes):
     """The paper's Euclidean-linear system has no guarantee on a square (edges bow
     inward in D); at a large radius it does flip on lilium, the Klein system does not."""
     V, F = real_meshes["lilium.obj"]
-    bad = parameterization_quality(V, F, parameterize(V, F, "square", radius=3.0, method="poincare"))
+    with pytest.warns(UserWarning, match=r"method='poincare' .* flipped \d+ of the \d+ triangles"):
+        bad = parameterization_quality(V, F, parameterize(V, F, "square", radius=3.0, method="poincare"))
     good = parameterization_quality(V, F, parameterize(V, F, "square", radius=3.0, method="klein"))
     assert bad.flipped > 0
     assert good.flipped == 0
+
+
+def test_poincare_flips_are_reported_with_their_count():
+    """The paper's system flips triangles without negative weights (square, radius 8): a
+    UserWarning gives the count parameterization_quality finds; the Klein system stays silent."""
+    V, F = disk_surface(300)
+    with pytest.warns(UserWarning, match=r"method='poincare' .* flipped (\d+) of the 486 triangles") as rec:
+        UV = parameterize(V, F, boundary="square", radius=8.0, method="poincare")
+    flipped = parameterization_quality(V, F, UV).flipped
+    assert flipped == 64
+    assert [w for w in rec if f"flipped {flipped} of the 486" in str(w.message)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        UV = parameterize(V, F, boundary="square", radius=8.0, method="klein")
+        assert parameterization_quality(V, F, UV).flipped == 0
+        parameterize(V, F, boundary="square", radius=1.0, method="poincare")   # no flips: no warning
 
 
 # --------------------------------------------------------------------------
