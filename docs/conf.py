@@ -102,6 +102,7 @@ SECTION_TITLES = {
     "hyperbary.deform": "Cage deformation (Section 7.2)",
     "hyperbary.morph": "Curve morphing (Section 7.3)",
     "hyperbary.tiling": "Tilings (Fig. 4)",
+    "hyperbary.surface": "Surfaces of negative Euler characteristic (uniformization)",
     "hyperbary.data": "Built-in data",
     "hyperbary.io": "Files",
 }
@@ -162,10 +163,20 @@ def _write_api_pages(app):
                 lines += [sec, "-" * len(sec), "", ".. autosummary::", "   :toctree: generated", ""]
                 lines += [f"   {name}" for name in groups[key]] + [""]
         else:
+            import hyperbary
+
+            # classes re-exported by hyperbary have their page there (a second one would
+            # describe the same object twice); this page links to it
+            top = [n for n in mod.__all__ if inspect.isclass(getattr(mod, n))
+                   and getattr(hyperbary, n, None) is getattr(mod, n)]
+            own = [n for n in mod.__all__ if n not in top]
             lines += ["Module documentation", "-" * 20, "", f".. automodule:: {module_name}",
                       "   :no-members:", "   :no-index:", "",
                       "Public names", "-" * 12, "", ".. autosummary::", "   :toctree: generated", ""]
-            lines += [f"   {name}" for name in mod.__all__] + [""]
+            lines += [f"   {name}" for name in own] + [""]
+            if top:
+                lines += ["Also here, documented with ``hyperbary``: "
+                          + ", ".join(f":class:`hyperbary.{n}`" for n in top) + ".", ""]
         text = "\n".join(lines)
         path = out / f"{page}.rst"
         if not path.exists() or path.read_text() != text:      # unchanged pages keep their mtime
