@@ -61,8 +61,9 @@ def angle_sums(res):
     return np.bincount(res.faces.ravel(), weights=res.angles.ravel(), minlength=n)
 
 
-def check_solution(res, F, atol=1e-10):
-    """Angle sums, Gauss-Bonnet, finiteness, validity and the Delaunay condition."""
+def check_solution(res, F, atol=1e-10, delaunay=None):
+    """Angle sums, Gauss-Bonnet, finiteness, validity and (on a flipped
+    triangulation, or with ``delaunay=True``) the Delaunay condition."""
     assert res.converged
     assert res.angle_error <= atol
     used = np.zeros(len(res.is_boundary), dtype=bool)
@@ -77,7 +78,15 @@ def check_solution(res, F, atol=1e-10):
     # The lengths are those of the conformal factors on the final triangulation
     # (same unordered edges as F's vertex set) and reproduce the angles.
     np.testing.assert_allclose(hyperbolic_triangle_angles(res.lengths), res.angles, rtol=0, atol=1e-12)
-    check_delaunay(res)
+    if res.flips > 0 if delaunay is None else delaunay:
+        check_delaunay(res)
+
+
+def check_on_F(res, F):
+    """The default (flips="auto") needed no flip: the metric lives on F itself."""
+    assert res.flips == 0
+    np.testing.assert_array_equal(res.faces, F)
+    assert not any(h.get("plain") for h in res.history)     # no plain run was given up
 
 
 def check_delaunay(res, tol=1e-8):
@@ -367,6 +376,7 @@ def test_halftunnel(halftunnel):
     V, F = halftunnel
     res = hyperbolic_metric(V, F)
     check_solution(res, F)
+    check_on_F(res, F)
     assert res.iterations <= 10
 
 
@@ -374,6 +384,7 @@ def test_fertility():
     V, F = load("fertility.off")
     res = hyperbolic_metric(V, F)
     check_solution(res, F)
+    check_on_F(res, F)
     assert res.iterations <= 10
 
 
@@ -381,7 +392,18 @@ def test_genus_two_surface_from_examples():
     from hyperbary.surface.examples import genus_surface
     V, F = genus_surface(2)
     assert euler_characteristic(F) == -2
-    check_solution(hyperbolic_metric(V, F), F)
+    res = hyperbolic_metric(V, F)
+    check_solution(res, F)
+    check_on_F(res, F)
+
+
+@pytest.mark.parametrize("name", ["halftunnel", "fertility", "genus2"])
+def test_forced_flips_give_the_delaunay_triangulation_of_the_same_metric(name, halftunnel):
+    from hyperbary.surface.examples import genus_surface
+    V, F = halftunnel if name == "halftunnel" else (genus_surface(2) if name == "genus2" else load("fertility.off"))
+    res = hyperbolic_metric(V, F, flips=True)
+    check_solution(res, F, delaunay=True)
+    assert res.flips > 0 and res.iterations <= 10
 
 
 def test_genus_two_plate():
@@ -396,6 +418,7 @@ def test_disk_with_two_small_holes():
     assert euler_characteristic(F) == -1 and len(V) > 2000
     res = hyperbolic_metric(V, F)
     check_solution(res, F)
+    check_on_F(res, F)
     assert np.ptp(res.log_scale) > 3          # the scale really varies
 
 
@@ -409,8 +432,14 @@ def test_disk_with_tiny_holes_and_far_start():
 def test_beetle_eleven_boundary_loops():
     V, F = load("beetle.off")
     res = hyperbolic_metric(V, F)
-    check_solution(res, F)
+    check_solution(res, F, delaunay=True)
     assert res.flips > 0
+    # flips="auto" gave plain Newton up at its first degenerate triangle (the
+    # boundary "ears", alone at a boundary vertex) and flipped from then on
+    plain = [h for h in res.history if h.get("plain")]
+    assert 1 <= len(plain) < len(res.history)
+    without = hyperbolic_metric(V, F, flips=False)
+    assert not without.converged and (without.angles.max(axis=1) >= np.pi).sum() == 10
 
 
 def test_without_flips_is_plain_newton_on_F(halftunnel):
@@ -481,6 +510,8 @@ def test_refusals(halftunnel):
         hyperbolic_metric(V, F, initial=np.zeros(3))
     with pytest.raises(ValueError, match="tol must be"):
         hyperbolic_metric(V, F, tol=0)
+    with pytest.raises(ValueError, match="flips must be 'auto', True or False"):
+        hyperbolic_metric(V, F, flips="always")
 
 
 def test_refuses_nonnegative_euler_characteristic_and_bad_topology():

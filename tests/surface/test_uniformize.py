@@ -204,10 +204,24 @@ def test_conformal_invariance(name):
     assert np.abs(U1.edge_lengths - U2.edge_lengths).max() <= LENGTH_TOL
 
 
+@pytest.mark.parametrize("name", ["genus2", "pants", "halftunnel", "fertility"])
+def test_default_needs_no_flips_where_plain_newton_converges(name):
+    V, F, U = _get(name)
+    assert U.flips == 0 and U.converged
+    assert np.array_equal(U.faces, F)                          # faces_uv is in the order of F
+    assert U.quality["distortion_faces"] == len(F)
+
+
+def test_default_flips_where_plain_newton_degenerates():
+    V, F, U = _get("beetle")
+    assert U.flips > 0 and U.converged
+    assert not np.array_equal(U.faces, F)
+
+
 def test_distortion_on_fertility_as_given():
     V, F = _load("fertility")
-    U = uniformize(V, F, flips=False)              # plain Newton: the layout is on F itself
-    assert np.array_equal(U.faces, F)
+    U = uniformize(V, F)                           # flips="auto": plain Newton, the layout is on F itself
+    assert U.flips == 0 and np.array_equal(U.faces, F)
     assert U.quality["distortion_median"] <= 1.1
     assert U.quality["distortion_faces"] == len(F)
 
@@ -219,7 +233,8 @@ def test_distortion_on_fertility_subdivided_twice():
     V, F = _load("fertility")
     for _ in range(2):
         V, F = trimesh.remesh.subdivide(V, F)
-    U = uniformize(V, F, flips=False)
+    U = uniformize(V, F)
+    assert U.flips == 0 and np.array_equal(U.faces, F)
     assert U.quality["distortion_median"] <= 1.02
     assert U.quality["flipped"] == 0 and U.quality["angle_error"] <= ANGLE_TOL
 

@@ -41,6 +41,14 @@ triangle violates the triangle inequality its angles are (pi, 0, 0), the pi
 opposite the long side; F is then pi * lt_long, which continues F as a C^1
 convex function (the convex extension), and the triangle adds nothing to H.
 
+Flips only where needed (``flips="auto"``, the default): plain Newton on the
+input triangulation converges on most meshes (fertility, halftunnel, the
+genus-2 example, a disk with two small holes: 6 iterations, no flip), and the
+metric then lives on F itself.  It cannot where a triangle degenerates on the
+way (beetle.off: 10 boundary "ear" triangles, each the only triangle at a
+boundary vertex whose angle must reach pi): at the first such iterate, or if
+it does not converge, Newton starts again with flips.
+
 Hyperbolic Delaunay condition, flips: see ``_delaunay_kernel``.  The
 flipped triangulation is carried as a face array with per-face reference
 log-lengths lambda (u = 0) and half-edge twins; lambda transforms by Ptolemy,
@@ -176,7 +184,9 @@ class HyperbolicMetric:
         ``energy`` (before the step; NaN where the trapezoid rule replaced
         it), ``factored`` (whether the Hessian was factored; else CG
         preconditioned by the last factorization solved), ``cg`` (CG steps),
-        ``refused`` (flips refused so far, see ``_delaunay_kernel``).
+        ``refused`` (flips refused so far, see ``_delaunay_kernel``),
+        ``plain`` (present and True for the iterations of a first run without
+        flips under ``flips="auto"`` that was given up).
     """
 
     faces: np.ndarray
@@ -950,96 +960,13 @@ def _fit_constant_mode(tri, u, theta, used, chi):
     return u
 
 
-def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None, flips=True):
-    """The discretely conformal hyperbolic metric with geodesic boundary.
-
-    Newton's method with backtracking (Armijo) line search on the convex
-    energy of the module docstring; with ``flips=True`` the triangulation is
-    made Delaunay for the current metric (Ptolemy flips) before every step.
-
-    Parameters
-    ----------
-    V : (n, 3) array_like of float
-        Vertex positions (only the edge lengths are used).
-    F : (m, 3) array_like of int
-        Faces of a connected, oriented manifold mesh with Euler
-        characteristic < 0 (closed genus >= 2, or with boundary).
-    tol : float
-        Stop when max |angle sum - target| <= tol (radians).
-    max_iter : int
-        Maximal number of Newton iterations.
-    initial : (n,) array_like, optional
-        Starting scale factors u; default: the constant u for which the
-        mesh's triangles, taken as small hyperbolic triangles, have total
-        area -2 pi chi.
-    flips : bool
-        Keep the triangulation Delaunay by intrinsic flips (needed where
-        triangles degenerate on the way); ``False``: plain Newton on F.
-
-    Returns
-    -------
-    HyperbolicMetric
-        ``converged`` is False when ``max_iter`` was reached (or the line
-        search could not decrease the energy) first.
-
-    Examples
-    --------
-    A disk with two holes (a pair of pants, chi = -1):
-
-    >>> import numpy as np
-    >>> from hyperbary.surface.metric_examples import disk_with_holes
-    >>> V, F = disk_with_holes(radius=0.05, h=0.15, ring_points=10)
-    >>> res = hyperbolic_metric(V, F)
-    >>> bool(res.converged), bool(res.angle_error < 1e-10)
-    (True, True)
-    >>> area = (np.pi - res.angles.sum(axis=1)).sum()     # Gauss-Bonnet: -2 pi chi
-    >>> bool(abs(area - 2 * np.pi) < 1e-8)
-    True
-    """
-    Va, Fa, l2log = _check_input(V, F)
-    n, m = len(Va), len(Fa)
-    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
-        raise ValueError(f"tol must be a positive number; got {tol!r}")
-    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
-        raise ValueError(f"max_iter must be a non-negative integer; got {max_iter!r}")
-    twin = _twins(Fa, n)
-    used = np.zeros(n, dtype=bool)
-    used[Fa.ravel()] = True
+def _newton(tri, u, theta, used, tol, max_iter, flips, which, give_up_degenerate=False):
+    """Newton's method with line search from u on ``tri`` (flipped to stay
+    Delaunay when ``flips``); ``give_up_degenerate``: stop at the first
+    iterate with a degenerate triangle.  Returns (tri, u, geometry,
+    iterations, angle error, converged, history)."""
+    n = len(u)
     n_used = int(used.sum())
-    n_edges = (3 * m + int((twin < 0).sum())) // 2
-    chi = n_used - n_edges + m
-    if chi >= 0:
-        raise ValueError(f"the mesh must have Euler characteristic < 0 (genus >= 2, or with boundary and "
-                         f"not a disk or annulus) for a hyperbolic metric; got chi = {chi}")
-    a = Fa[..., _NEXT].ravel()
-    b = Fa[..., _PREV].ravel()
-    adj = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
-    ncomp, labels = csgraph.connected_components(adj, directed=False)
-    if ncomp - (n - n_used) != 1:
-        raise ValueError(f"the mesh must be connected; F has {ncomp - (n - n_used)} components")
-    boundary = np.zeros(n, dtype=bool)
-    bh = np.flatnonzero(twin < 0)
-    boundary[a[bh]] = True
-    boundary[b[bh]] = True
-    theta = np.where(boundary, _PI, 2.0 * _PI)
-    theta[~used] = 0.0
-
-    if initial is None:
-        e = Va[Fa[..., _PREV]] - Va[Fa[..., _NEXT]]
-        area = 0.5 * np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1).sum()
-        # sinh(l/2) = |e| exp(u): small triangles have hyperbolic area ~ 4 exp(2u) * Euclidean area.
-        u = np.full(n, 0.5 * math.log(-2.0 * _PI * chi / (4.0 * area)))
-    else:
-        u = np.asarray(initial, dtype=np.float64)
-        if u.shape != (n,):
-            raise ValueError(f"initial must have shape ({n},) (one scale factor per vertex); got shape {u.shape}")
-        if not np.isfinite(u[used]).all():
-            raise ValueError("initial contains NaN or infinite values at referenced vertices")
-        u = u.copy()
-    u[~used] = 0.0
-
-    tri = _Triangulation(Fa.copy(), l2log, twin, n, boundary)
-    which = _solver(n_used)
     history = []
     it = 0
     converged = False
@@ -1047,7 +974,6 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     free = np.flatnonzero(used)
     factor = None
     stale = False
-    u = _fit_constant_mode(tri, u, theta, used, chi)
     geom = tri.geometry(u)
     energy = None            # (E, scale) at u on tri, once known
     while True:
@@ -1060,6 +986,10 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         lt, x, ang, degenerate = geom
         g = _gradient(tri, ang, theta, n)
         err = float(np.abs(g[used]).max())
+        if give_up_degenerate and degenerate.any():
+            # flips="auto": a triangle degenerated without flips (the energy is
+            # on its flat extension there): the caller redoes it with flips.
+            break
         if err <= tol:
             # Degenerate triangles left at the target (a boundary vertex in a
             # single triangle without flips): no step can repair them.
@@ -1160,8 +1090,131 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         u, tri, geom = u1, tri1, geom1
         energy = (e1, scale1) if np.isfinite(e1) else None
 
-    if which == "pardiso" and _PARDISO is not None:
-        _PARDISO.free_memory()                 # PARDISO keeps its last factors otherwise
+    return tri, u, geom, it, err, converged, history
+
+
+def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None, flips="auto"):
+    """The discretely conformal hyperbolic metric with geodesic boundary.
+
+    Newton's method with backtracking (Armijo) line search on the convex
+    energy of the module docstring.  By default (``flips="auto"``) on the
+    triangulation F itself; where that fails -- a triangle degenerates (e.g. a
+    boundary vertex in a single triangle, which reaches the angle pi only by
+    degenerating), or Newton does not converge -- it starts again with the
+    triangulation kept Delaunay for the current metric (Ptolemy flips) before
+    every step.
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+        Vertex positions (only the edge lengths are used).
+    F : (m, 3) array_like of int
+        Faces of a connected, oriented manifold mesh with Euler
+        characteristic < 0 (closed genus >= 2, or with boundary).
+    tol : float
+        Stop when max |angle sum - target| <= tol (radians).
+    max_iter : int
+        Maximal number of Newton iterations.
+    initial : (n,) array_like, optional
+        Starting scale factors u; default: the constant u for which the
+        mesh's triangles, taken as small hyperbolic triangles, have total
+        area -2 pi chi.
+    flips : {"auto", True, False}
+        ``True``: keep the triangulation Delaunay by intrinsic flips from the
+        start (needed where triangles degenerate on the way); ``False``:
+        plain Newton on F; ``"auto"``: plain Newton on F, and flips only if
+        that does not converge to a metric without degenerate triangles
+        (the iterations of both runs are counted).
+
+    Returns
+    -------
+    HyperbolicMetric
+        ``converged`` is False when ``max_iter`` was reached (or the line
+        search could not decrease the energy) first.
+
+    Examples
+    --------
+    A disk with two holes (a pair of pants, chi = -1):
+
+    >>> import numpy as np
+    >>> from hyperbary.surface.metric_examples import disk_with_holes
+    >>> V, F = disk_with_holes(radius=0.05, h=0.15, ring_points=10)
+    >>> res = hyperbolic_metric(V, F)
+    >>> bool(res.converged), bool(res.angle_error < 1e-10)
+    (True, True)
+    >>> area = (np.pi - res.angles.sum(axis=1)).sum()     # Gauss-Bonnet: -2 pi chi
+    >>> bool(abs(area - 2 * np.pi) < 1e-8)
+    True
+    """
+    if not (flips == "auto" or isinstance(flips, (bool, np.bool_))):
+        raise ValueError(f"flips must be 'auto', True or False; got {flips!r}")
+    Va, Fa, l2log = _check_input(V, F)
+    n, m = len(Va), len(Fa)
+    if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
+        raise ValueError(f"tol must be a positive number; got {tol!r}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
+        raise ValueError(f"max_iter must be a non-negative integer; got {max_iter!r}")
+    twin = _twins(Fa, n)
+    used = np.zeros(n, dtype=bool)
+    used[Fa.ravel()] = True
+    n_used = int(used.sum())
+    n_edges = (3 * m + int((twin < 0).sum())) // 2
+    chi = n_used - n_edges + m
+    if chi >= 0:
+        raise ValueError(f"the mesh must have Euler characteristic < 0 (genus >= 2, or with boundary and "
+                         f"not a disk or annulus) for a hyperbolic metric; got chi = {chi}")
+    a = Fa[..., _NEXT].ravel()
+    b = Fa[..., _PREV].ravel()
+    adj = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    ncomp, labels = csgraph.connected_components(adj, directed=False)
+    if ncomp - (n - n_used) != 1:
+        raise ValueError(f"the mesh must be connected; F has {ncomp - (n - n_used)} components")
+    boundary = np.zeros(n, dtype=bool)
+    bh = np.flatnonzero(twin < 0)
+    boundary[a[bh]] = True
+    boundary[b[bh]] = True
+    theta = np.where(boundary, _PI, 2.0 * _PI)
+    theta[~used] = 0.0
+
+    if initial is None:
+        e = Va[Fa[..., _PREV]] - Va[Fa[..., _NEXT]]
+        area = 0.5 * np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1).sum()
+        # sinh(l/2) = |e| exp(u): small triangles have hyperbolic area ~ 4 exp(2u) * Euclidean area.
+        u = np.full(n, 0.5 * math.log(-2.0 * _PI * chi / (4.0 * area)))
+    else:
+        u = np.asarray(initial, dtype=np.float64)
+        if u.shape != (n,):
+            raise ValueError(f"initial must have shape ({n},) (one scale factor per vertex); got shape {u.shape}")
+        if not np.isfinite(u[used]).all():
+            raise ValueError("initial contains NaN or infinite values at referenced vertices")
+        u = u.copy()
+    u[~used] = 0.0
+
+    tri = _Triangulation(Fa.copy(), l2log, twin, n, boundary)
+    which = _solver(n_used)
+    u = _fit_constant_mode(tri, u, theta, used, chi)
+    try:
+        if flips == "auto":
+            # Plain Newton on F first (the layout then lives on F itself); flips
+            # only where a triangle degenerates or Newton does not converge.
+            plain = _newton(tri.copy(), u, theta, used, tol, max_iter, False, which, give_up_degenerate=True)
+            if plain[5]:
+                result, first = plain, ()
+            else:
+                # From the start again, not from the last u of the failed run: it
+                # is next to a degenerate configuration (beetle: 13 iterations
+                # from the start, 15 from the u after one plain step).
+                result = _newton(tri, u, theta, used, tol, max(0, max_iter - plain[3]), True, which)
+                first = plain
+        else:
+            result, first = _newton(tri, u, theta, used, tol, max_iter, bool(flips), which), ()
+    finally:
+        if which == "pardiso" and _PARDISO is not None:
+            _PARDISO.free_memory()                 # PARDISO keeps its last factors otherwise
+    tri, u, geom, it, err, converged, history = result
+    if first:
+        it += first[3]
+        history = [dict(h, flips=0, plain=True) for h in first[6]] + history
     lt, x, ang, degenerate = geom           # always the metric of (tri, u) here
     log_scale = u.copy()
     log_scale[~used] = np.nan

@@ -6,8 +6,10 @@ Pipeline (each stage timed in ``Uniformization.timings``):
 1. ``topology``: :func:`~hyperbary.surface.topology.surface_topology` and the
    refusals of :func:`~hyperbary.surface.topology.check_hyperbolic`;
 2. ``metric``: :func:`hyperbary.surface.metric.hyperbolic_metric` (discrete
-   conformal scale factors; the triangulation may change by intrinsic
-   flips, so the layout lives on ``metric.faces``);
+   conformal scale factors).  By default (``flips="auto"``) plain Newton on
+   F; only where a triangle degenerates on the way or Newton does not
+   converge is it redone with intrinsic Delaunay flips, and the layout then
+   lives on the flipped ``metric.faces`` (``Uniformization.faces``);
 3. ``cut``: tree-cotree cut graph (:func:`~hyperbary.surface.topology.cut_graph`);
 4. ``layout``: faces placed on the hyperboloid across the dual tree
    (:func:`~hyperbary.surface.layout.layout_metric`);
@@ -57,9 +59,12 @@ class Uniformization:
         Indices into ``uv`` of each face's corners, oriented like ``F``
         (positive signed area in D).
     faces : ndarray (m, 3)
-        The triangulation the layout is on: ``F`` (same order) when the
-        metric needed no flips (``flips == 0``), else the metric's
-        intrinsically flipped triangulation on the same vertices.
+        The triangulation the layout is on: ``F`` itself (same rows, same
+        order, so ``faces_uv`` is in the order of F) unless flips were
+        needed -- with the default ``flips="auto"``, only where plain Newton
+        on F degenerates a triangle or does not converge (``flips > 0``) --
+        else the metric's intrinsically flipped triangulation on the same
+        vertices.
     uv_vertex : ndarray (k,)
         The mesh vertex of each copy.
     generators : ndarray (s, 3, 3)
@@ -261,7 +266,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
     if bad.any():
         # plain Newton (flips=False) can end with lengths that are no triangle's: no layout exists
         warnings.warn(f"{int(bad.sum())} triangles of the metric violate the triangle inequality (degenerate); "
-                      "the layout cannot be consistent there: use flips=True", RuntimeWarning, stacklevel=3)
+                      "the layout cannot be consistent there: use flips='auto' or True", RuntimeWarning, stacklevel=3)
     t = time.perf_counter()
     cut = cut_graph(FF, n, L)
     timings["cut"] = time.perf_counter() - t
@@ -293,7 +298,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
         root_face=int(cut.root), boundary_cycle=grp.boundary_cycle)
 
 
-def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=None, flips=True):
+def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=None, flips="auto"):
     """Uniformize a mesh with chi < 0: a fundamental domain in the Poincare disk and its group.
 
     Parameters
@@ -305,8 +310,13 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
     boundary : {"geodesic"}
         Boundary condition of the metric: boundary loops become geodesics
         (angle sum pi at boundary vertices).
-    tol, max_iter, initial, flips
+    tol, max_iter, initial
         Passed to :func:`hyperbary.surface.metric.hyperbolic_metric`.
+    flips : {"auto", True, False}
+        Intrinsic Delaunay flips of the metric: ``"auto"`` (default) only if
+        plain Newton on F degenerates a triangle or does not converge, so
+        ``faces`` is F wherever flips were not needed; ``True`` always,
+        ``False`` never (see :func:`~hyperbary.surface.metric.hyperbolic_metric`).
 
     Returns
     -------
