@@ -575,7 +575,7 @@ def test_optional_solvers_on_the_paper_system(real_meshes, solver):
 
 
 def test_auto_solver_and_the_scipy_path_without_optional_solvers(monkeypatch, rng):
-    import hyperbary.param.solvers as param
+    import hyperbary.linalg as param
 
     V, F = disk_surface(400)
     assert "superlu" in param.available_solvers()
@@ -607,7 +607,7 @@ def test_a_failed_solve_raises_instead_of_returning_garbage(monkeypatch):
 
 def test_amg_non_convergence_is_an_error_and_warm_start(monkeypatch):
     _need("amg")
-    import hyperbary.param.solvers as param
+    import hyperbary.linalg as param
 
     V, F = disk_surface(2000)
     solver = TutteSolver(V, F, solver="amg")

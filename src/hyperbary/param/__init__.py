@@ -2,16 +2,17 @@
 
 Modules, from the bottom up: :mod:`~hyperbary.param.weights` (Tutte weights),
 :mod:`~hyperbary.param.boundary` (where the boundary loop goes),
-:mod:`~hyperbary.param.solvers` (the linear solvers behind one interface),
 :mod:`~hyperbary.param.quality` (flips and distortion),
 :mod:`~hyperbary.param.tutte` (:class:`TutteSolver`, :func:`parameterize`).  The mesh
-checks are in :mod:`hyperbary.mesh`; many meshes on a Dask cluster in :mod:`hyperbary.batch`.
+checks are in :mod:`hyperbary.mesh`, the linear solvers (behind one interface, shared with
+:mod:`hyperbary.surface`) in :mod:`hyperbary.linalg`; many meshes on a Dask cluster in
+:mod:`hyperbary.batch`.
 """
 
 from ..mesh import boundary_loop
 from .boundary import BOUNDARY_KINDS, DEFAULT_RADIUS, boundary_positions
 from .quality import ParameterizationQuality, parameterization_quality, quality_of
-from .solvers import SOLVERS, available_solvers
+from ..linalg import SOLVERS, available_solvers
 from .tutte import METHODS, TutteSolver, parameterize
 from .weights import WEIGHT_KINDS, tutte_weights
 

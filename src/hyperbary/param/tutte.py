@@ -40,7 +40,7 @@ from ..mesh import DiskMesh, validated_disk_mesh
 from ..models import from_disk, to_disk
 from .boundary import DEFAULT_RADIUS, loop_positions
 from .quality import quality_of
-from .solvers import linear_solver, resolve_solver
+from ..linalg import linear_solver, resolve_solver
 from .weights import WEIGHT_KINDS, matrix_entries, normalized_entries, weight_entries
 
 __all__ = ["METHODS", "TutteSolver", "parameterize"]
@@ -107,7 +107,7 @@ class TutteSolver:
         How many weights are negative (possible with ``"cotan"``).
     solver : str
         The linear solver in use (``"auto"`` resolved).
-    linear_solver : hyperbary.param.solvers.LinearSolver or None
+    linear_solver : hyperbary.linalg.LinearSolver or None
         Its factorization (None when there are no interior vertices).
 
     Examples

@@ -67,7 +67,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
-import scipy.sparse.linalg as spla
+
+from ..linalg import linear_solver, resolve_solver
 
 __all__ = ["HyperbolicMetric", "hyperbolic_metric", "hyperbolic_triangle_angles"]
 
@@ -797,25 +798,18 @@ def _hessian(tri, x, ang, degenerate, n):
 
 
 def _solver(size):
-    """PARDISO (optional pypardiso) for large systems where it imports, else SuperLU."""
-    if size >= PARDISO_MIN_SIZE:
-        try:
-            import pypardiso  # noqa: F401
-            return "pardiso"
-        except Exception:  # not installed, or no MKL on this machine
-            pass
-    return "superlu"
-
-
-_PARDISO = None
+    """PARDISO (optional pypardiso) for large systems where it works, else SuperLU."""
+    return resolve_solver("auto", size, pardiso_from=PARDISO_MIN_SIZE)
 
 
 class _Factor:
-    """A factorization of the (symmetric positive definite) Hessian."""
+    """A factorization of the (symmetric positive definite) Hessian by the
+    shared linear solvers (:mod:`hyperbary.linalg`, ``spd=True``), timed: the
+    measured cost of factoring against solving sets the CG budget."""
 
     def __init__(self, H, which):
         start = time.perf_counter()
-        self._init(H, which)
+        self._solver = linear_solver(which, H, spd=True)
         self.factor_seconds = time.perf_counter() - start
         self._solves = 0
         self._solve_total = 0.0
@@ -829,39 +823,15 @@ class _Factor:
         mean = self._solve_total / self._solves
         return int(min(PCG_MAXITER, PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
 
-    def _init(self, H, which):
-        if which == "pardiso":
-            import pypardiso
-            # mtype 2: real symmetric positive definite, upper triangle given.
-            global _PARDISO
-            if _PARDISO is None:
-                # One solver for the process: making one searches the disk for
-                # MKL (~0.3 s).  Not thread-safe, like the rest of this driver.
-                _PARDISO = pypardiso.PyPardisoSolver(mtype=2)
-                # Own settings (iparm(1) = 1): METIS ordering, no iterative
-                # refinement (the CG below refines; refinement doubled the
-                # cost of a solve).
-                _PARDISO.set_iparm(1, 1)
-                _PARDISO.set_iparm(2, 2)
-                _PARDISO.set_iparm(8, 0)
-            self._A = sp.triu(H, format="csr")
-            self._s = _PARDISO
-            self._s.factorize(self._A)
-        else:
-            # COLAMD (SciPy's default): on a 72k-vertex mesh MMD_AT_PLUS_A with
-            # SymmetricMode took 40 s against 1.9 s.
-            self._s = None
-            self._lu = spla.splu(H.tocsc(), permc_spec="COLAMD")
-
     def solve(self, b):
         start = time.perf_counter()
-        if self._s is not None:
-            x = np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
-        else:
-            x = self._lu.solve(b)
+        x = self._solver.solve(b)
         self._solves += 1
         self._solve_total += time.perf_counter() - start
         return x
+
+    def release(self):
+        self._solver.release()
 
 
 def _pcg(H, b, factor, rtol, maxiter):
@@ -960,10 +930,11 @@ def _fit_constant_mode(tri, u, theta, used, chi):
     return u
 
 
-def _newton(tri, u, theta, used, tol, max_iter, flips, which, give_up_degenerate=False):
+def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_degenerate=False):
     """Newton's method with line search from u on ``tri`` (flipped to stay
     Delaunay when ``flips``); ``give_up_degenerate``: stop at the first
-    iterate with a degenerate triangle.  Returns (tri, u, geometry,
+    iterate with a degenerate triangle; ``made``: a list that holds the last
+    factorization (the caller releases it).  Returns (tri, u, geometry,
     iterations, angle error, converged, history)."""
     n = len(u)
     n_used = int(used.sum())
@@ -1024,6 +995,7 @@ def _newton(tri, u, theta, used, tol, max_iter, flips, which, give_up_degenerate
             stale = True         # good enough now, but factor the next Hessian anew
         if refactored:
             factor = _Factor(H, which)
+            made[:] = [factor]           # only the last is kept (for its release)
             sol = factor.solve(rhs)
         d = np.zeros(n)
         d[free] = sol
@@ -1193,24 +1165,25 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     tri = _Triangulation(Fa.copy(), l2log, twin, n, boundary)
     which = _solver(n_used)
     u = _fit_constant_mode(tri, u, theta, used, chi)
+    made = []
     try:
         if flips == "auto":
             # Plain Newton on F first (the layout then lives on F itself); flips
             # only where a triangle degenerates or Newton does not converge.
-            plain = _newton(tri.copy(), u, theta, used, tol, max_iter, False, which, give_up_degenerate=True)
+            plain = _newton(tri.copy(), u, theta, used, tol, max_iter, False, which, made, give_up_degenerate=True)
             if plain[5]:
                 result, first = plain, ()
             else:
                 # From the start again, not from the last u of the failed run: it
                 # is next to a degenerate configuration (beetle: 13 iterations
                 # from the start, 15 from the u after one plain step).
-                result = _newton(tri, u, theta, used, tol, max(0, max_iter - plain[3]), True, which)
+                result = _newton(tri, u, theta, used, tol, max(0, max_iter - plain[3]), True, which, made)
                 first = plain
         else:
-            result, first = _newton(tri, u, theta, used, tol, max_iter, bool(flips), which), ()
+            result, first = _newton(tri, u, theta, used, tol, max_iter, bool(flips), which, made), ()
     finally:
-        if which == "pardiso" and _PARDISO is not None:
-            _PARDISO.free_memory()                 # PARDISO keeps its last factors otherwise
+        if made:
+            made[-1].release()       # PARDISO keeps the last factors otherwise (one instance per process)
     tri, u, geom, it, err, converged, history = result
     if first:
         it += first[3]

@@ -1,10 +1,15 @@
-"""Linear solvers of the Tutte system, behind one interface.
+"""Sparse linear solvers behind one interface, for every application.
 
 Every backend is a :class:`LinearSolver`: ``factor(M)`` once, then
 ``solve(b, x0=None)`` for any number of right-hand sides (``x0``: a warm
 start, used by the iterative ones).  :data:`LINEAR_SOLVERS` maps the names of
 :data:`SOLVERS` to the classes; :func:`resolve_solver` turns ``"auto"`` into
 one of them once the size of the system is known.
+
+Two kinds of systems use them: the Tutte system of :mod:`hyperbary.param`
+(an M-matrix, nonsymmetric in general: the default) and the Hessian of the
+conformal energy of :mod:`hyperbary.surface.metric` (symmetric positive
+definite: ``spd=True``, factored again at every Newton step).
 """
 
 from __future__ import annotations
@@ -13,10 +18,11 @@ import functools
 import weakref
 
 import numpy as np
+import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .._tolerances import PARAM_AUTO_PARDISO_MIN_INTERIOR, PARAM_ITER_MAXITER, PARAM_ITER_RTOL
-from .._validate import check_choice
+from ._tolerances import PARAM_AUTO_PARDISO_MIN_INTERIOR, PARAM_ITER_MAXITER, PARAM_ITER_RTOL
+from ._validate import check_choice
 
 __all__ = [
     "AMGSolver",
@@ -32,7 +38,8 @@ __all__ = [
     "solver_installed",
 ]
 
-#: Linear solvers of :class:`hyperbary.param.TutteSolver` (see :func:`available_solvers`).
+#: Linear solvers by name (see :func:`available_solvers`); the choices of
+#: :class:`hyperbary.param.TutteSolver`.
 SOLVERS = ("auto", "superlu", "pardiso", "amg")
 
 #: ``solver="auto"`` takes PARDISO from this many interior vertices on (read
@@ -46,6 +53,12 @@ class LinearSolver:
     Subclasses set :attr:`name` and implement :meth:`factor` and
     :meth:`solve`; :meth:`available` says whether their library is there.
 
+    Parameters
+    ----------
+    spd : bool
+        The matrices are symmetric positive definite (a backend may then
+        use a Cholesky-like factorization of one triangle).
+
     Examples
     --------
     >>> import scipy.sparse as sp
@@ -57,6 +70,9 @@ class LinearSolver:
 
     #: The name in :data:`SOLVERS`.
     name = ""
+
+    def __init__(self, spd=False):
+        self.spd = bool(spd)
 
     @classmethod
     def available(cls):
@@ -71,19 +87,29 @@ class LinearSolver:
         """Solutions ``X`` (k, c) of ``M X = b`` for ``b`` (k, c); ``x0``: a guess of the same shape."""
         raise NotImplementedError
 
+    def release(self):
+        """Free the memory of the factorization now (where a backend keeps
+        it outside Python's reach); the solver must be factored again."""
+
     def __call__(self, b, x0=None):
         return self.solve(b, x0)
 
 
 class SuperLUSolver(LinearSolver):
     """SciPy's SuperLU (always available).  The Tutte matrix is an M-matrix
-    for positive weights: no pivoting is needed."""
+    for positive weights: no pivoting is needed.  With ``spd=True`` the
+    column ordering is COLAMD (SciPy's default): on the 72k-vertex Hessian
+    of the conformal metric MMD_AT_PLUS_A with SymmetricMode took 40 s
+    against 1.9 s."""
 
     name = "superlu"
 
     def factor(self, M):
-        self._lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                             options={"SymmetricMode": True})
+        if self.spd:
+            self._lu = spla.splu(M.tocsc(), permc_spec="COLAMD")
+        else:
+            self._lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                 options={"SymmetricMode": True})
         return self
 
     def solve(self, b, x0=None):
@@ -92,7 +118,16 @@ class SuperLUSolver(LinearSolver):
 
 class PardisoSolver(LinearSolver):
     """Intel MKL PARDISO through ``pypardiso`` (optional: ``hyperbary[solvers]``):
-    nested-dissection ordering and a multithreaded factorization."""
+    nested-dissection ordering and a multithreaded factorization.
+
+    With ``spd=True``: mtype 2 (real symmetric positive definite) on the
+    upper triangle, METIS ordering and no iterative refinement (the metric's
+    CG refines; refinement doubled the cost of a solve), in one
+    ``PyPardisoSolver`` for the process (making one costs ~0.3 s, too much
+    once per Newton step): a later ``factor`` of any ``spd`` PardisoSolver
+    replaces the factors (a solve with a replaced matrix factors it again).
+    Not thread-safe.
+    """
 
     name = "pardiso"
 
@@ -104,6 +139,11 @@ class PardisoSolver(LinearSolver):
         import pypardiso
 
         _works("pardiso")                                    # locates MKL once
+        if self.spd:
+            self._s = _shared_spd_pardiso()
+            self._A = sp.triu(M, format="csr")
+            self._s.factorize(self._A)
+            return self
         s = pypardiso.PyPardisoSolver(mtype=11)             # real, nonsymmetric
         # our own parameters (iparm(1) = 1): METIS ordering, pivot perturbation
         # 1e-13, scaling and matching on, and iterative refinement only where a
@@ -118,7 +158,33 @@ class PardisoSolver(LinearSolver):
         return self
 
     def solve(self, b, x0=None):
+        if self.spd:
+            return np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
         return np.ascontiguousarray(self._s.solve(self._A, np.asfortranarray(b)))
+
+    def release(self):
+        if self.spd:
+            self._s.free_memory()             # PARDISO keeps its last factors otherwise
+        else:
+            self._s.free_memory(True)
+
+
+_SPD_PARDISO = None
+
+
+def _shared_spd_pardiso():
+    """The process's PyPardisoSolver for symmetric positive definite systems."""
+    global _SPD_PARDISO
+    if _SPD_PARDISO is None:
+        import pypardiso
+
+        s = pypardiso.PyPardisoSolver(mtype=2)
+        # own settings (iparm(1) = 1): METIS ordering, no iterative refinement
+        s.set_iparm(1, 1)
+        s.set_iparm(2, 2)
+        s.set_iparm(8, 0)
+        _SPD_PARDISO = s
+    return _SPD_PARDISO
 
 
 class AMGSolver(LinearSolver):
@@ -226,14 +292,17 @@ def available_solvers():
     return tuple(name for name in ("pardiso", "superlu", "amg") if name == "superlu" or solver_installed(name))
 
 
-def resolve_solver(solver, size=None):
+def resolve_solver(solver, size=None, pardiso_from=None):
     """The backend's name for ``solver``; ``"auto"`` is resolved once
-    ``size`` (the number of interior vertices) is known.
+    ``size`` (the number of unknowns) is known.
 
     Parameters
     ----------
     solver : {"auto", "superlu", "pardiso", "amg"}
     size : int, optional
+    pardiso_from : int, optional
+        ``"auto"`` takes PARDISO (when installed) from this size on; default
+        :data:`AUTO_PARDISO_MIN_INTERIOR` (the Tutte system's).
 
     Returns
     -------
@@ -254,20 +323,24 @@ def resolve_solver(solver, size=None):
     if solver == "auto":
         if size is None:
             return "auto"
-        return "pardiso" if size >= AUTO_PARDISO_MIN_INTERIOR and solver_installed("pardiso") else "superlu"
+        least = AUTO_PARDISO_MIN_INTERIOR if pardiso_from is None else pardiso_from
+        return "pardiso" if size >= least and solver_installed("pardiso") else "superlu"
     if not solver_installed(solver):
         raise ValueError(f"solver={solver!r} is not installed here (pip install 'hyperbary[solvers]'); "
                          f"available: {', '.join(available_solvers())}")
     return solver
 
 
-def linear_solver(name, M):
-    """The backend ``name`` (resolved: not ``"auto"``) with ``M`` factored.
+def linear_solver(name, M, spd=False):
+    """The backend ``name`` (resolved: not ``"auto"``) with ``M`` factored
+    (``spd``: ``M`` is symmetric positive definite, see :class:`LinearSolver`).
 
     Examples
     --------
     >>> import scipy.sparse as sp
     >>> linear_solver("superlu", sp.identity(3, format="csr")).name
     'superlu'
+    >>> float(linear_solver("superlu", 2 * sp.identity(2, format="csc"), spd=True).solve(np.ones(2))[0])
+    0.5
     """
-    return LINEAR_SOLVERS[name]().factor(M)
+    return LINEAR_SOLVERS[name](spd=spd).factor(M)
