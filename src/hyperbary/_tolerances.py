@@ -166,3 +166,113 @@ DEFORM_NEWTON_CHUNK = 64
 
 #: Rows packed per call when a PNG is streamed (bounds the packed copy).
 PNG_ROWS_PER_PACK = 64
+
+
+# surfaces
+# --------------------------------------------------------------------------
+# hyperbary.surface: uniformization of surfaces with chi < 0.  Hyperbolic
+# lengths are absolute (the curvature -1 fixes the length scale).
+
+#: An input triangle is degenerate (refused) when twice its area is at most
+#: this times the square of its longest edge (the sine of its largest angle
+#: is ~0): its log-lengths would not satisfy the triangle inequality strictly.
+SURFACE_DEGENERATE_TRIANGLE_TOL = 1e-14
+
+#: Default stopping tolerance of the metric: max over vertices |angle sum -
+#: target| (radians); ~100 roundings of 2 pi, so Newton reaches it in one
+#: step once quadratic.
+METRIC_ANGLE_TOL = 1e-12
+
+#: An edge between triangles ijk and jil is flipped when b_k + b_l > pi + this
+#: (b as in the metric's module docstring).  Positive so that co-circular quads
+#: (b_k + b_l = pi up to rounding) do not flip back and forth.
+METRIC_DELAUNAY_TOL = 1e-10
+
+#: Armijo constant of the backtracking line search on the conformal energy
+#: (the usual small value: any decrease proportional to the slope will do).
+METRIC_ARMIJO_C = 1e-4
+
+#: Backtracking stops (step refused, iteration ends unconverged) below this
+#: step: the direction is no descent direction to rounding.
+METRIC_MIN_STEP = 1e-10
+
+#: An energy difference is "at rounding level" when it is below this times the
+#: sum of the absolute values of the energy's terms; the line search then uses
+#: the trapezoid estimate of the difference from directional derivatives.
+METRIC_ENERGY_ROUNDING_TOL = 1e-13
+
+#: A vertex whose Hessian diagonal is below this times the largest one (all
+#: its triangles degenerate, where the extended energy is flat) gets the mean
+#: diagonal added, so that the Newton system stays solvable.
+METRIC_SINGULAR_ROW_TOL = 1e-14
+
+#: Inexact Newton: CG preconditioned by the last factorization must reach a
+#: relative residual min(METRIC_PCG_RTOL, 0.1 max(err, tol / err)) within its
+#: step budget, or the Hessian is factored anew.  The budget is
+#: METRIC_PCG_COST_FRACTION times the measured cost of a factorization in
+#: triangular solves (at most METRIC_PCG_MAXITER); when CG took more than
+#: METRIC_PCG_REFACTOR_FRACTION of its budget, the next Hessian is factored
+#: (factoring is ~40 SuperLU or ~15 PARDISO solves on a 72k-vertex mesh).
+METRIC_PCG_RTOL = 1e-2
+METRIC_PCG_MAXITER = 30
+METRIC_PCG_COST_FRACTION = 0.8
+METRIC_PCG_REFACTOR_FRACTION = 0.5
+
+#: Hessians of at least this many vertices are factored by PARDISO where
+#: pypardiso works (below, SuperLU is as fast).
+METRIC_AUTO_PARDISO_MIN_SIZE = 30_000
+
+#: Newton steps are shortened to at most this change of any u (a factor
+#: e^8 ~ 3000 of a length) before the line search: far from the solution
+#: (all lengths tiny) the Hessian is nearly singular along constants.
+METRIC_MAX_NEWTON_STEP = 8.0
+
+#: Below this angle error the line search takes the trapezoid rule on the
+#: directional derivative for the energy difference (E is quadratic there to
+#: rounding) instead of evaluating the energy.
+METRIC_QUADRATIC_REGIME_ERR = 1e-3
+
+#: Before Newton, the constant mode of u is fitted (total area -2 pi chi)
+#: to this relative accuracy, in at most this many 1D Newton steps: a start
+#: in the right scale, not a solution.
+METRIC_CONSTANT_MODE_TOL = 1e-3
+METRIC_CONSTANT_MODE_MAX_ITER = 50
+
+#: A Delaunay pass performs at most this many flips per face (a guard against
+#: cycling; real meshes need far fewer).
+METRIC_MAX_FLIPS_PER_FACE = 50
+
+#: Hyperbolic distance by which a side pairing may miss a seam vertex (the
+#: layout is exact to ~1e-12 on the shared meshes).
+SURFACE_SEAM_TOL = 1e-9
+
+#: Beyond this seam mismatch the seams do not match at all (a bug, or a
+#: metric far from converged): an error, not a warning.
+SURFACE_SEAM_GROSS_TOL = 1e-5
+
+#: Candidate edges per seam for its representative matrix (the best-conditioned
+#: of them is kept).
+SURFACE_SEAM_CANDIDATES = 16
+
+#: max |prod [a_i, b_i] - I| accepted for the canonical basis (a product of
+#: 4g Lorentz matrices with entries up to ~1e4).
+SURFACE_COMMUTATOR_TOL = 1e-8
+
+#: The beam search of the canonical basis stops widening once the error is
+#: below this fraction of SURFACE_COMMUTATOR_TOL.
+SURFACE_COMMUTATOR_MARGIN = 0.1
+
+#: States kept per step of the beam search of the canonical basis, tried in
+#: turn until the commutator relation holds to SURFACE_COMMUTATOR_TOL
+#: (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
+SURFACE_NORMALISE_BEAMS = (4, 24, 96, 256)
+
+#: Largest number of candidate copies ``universal_cover`` computes (the count
+#: grows exponentially with the depth).
+SURFACE_COVER_MAX_COPIES = 20000
+
+#: map_points: barycentric coordinates may be this negative, and their sum
+#: this far from 1 (rounding of coordinates computed elsewhere), before they
+#: are refused.
+SURFACE_BARY_NEGATIVE_TOL = 1e-12
+SURFACE_BARY_SUM_TOL = 1e-9

@@ -7,7 +7,7 @@ import pytest
 
 from hyperbary.surface import metric as M
 from hyperbary.surface.metric import hyperbolic_metric, hyperbolic_triangle_angles
-from hyperbary.surface.metric_examples import disk_with_holes
+from hyperbary.surface.examples import disk_with_holes
 
 trimesh = pytest.importorskip("trimesh")
 

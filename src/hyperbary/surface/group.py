@@ -39,6 +39,14 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
+from .._tolerances import (
+    SURFACE_COMMUTATOR_MARGIN,
+    SURFACE_COMMUTATOR_TOL,
+    SURFACE_NORMALISE_BEAMS,
+    SURFACE_SEAM_CANDIDATES,
+    SURFACE_SEAM_GROSS_TOL,
+    SURFACE_SEAM_TOL,
+)
 from ..isometries import Mobius, lorentz_to_mobius, mobius_to_lorentz
 from .layout import _translate_to_zero
 from .topology import _cycles
@@ -47,21 +55,6 @@ __all__ = ["isometry_from_frames", "lorentz_inverse", "translation_length", "Sur
            "surface_group", "canonical_basis", "commutator_product"]
 
 _J = np.diag([1.0, 1.0, -1.0])
-
-# --- tolerances (to move into _tolerances.py) -------------------------------
-#: Hyperbolic distance by which a side pairing may miss a seam vertex.
-SEAM_TOL = 1e-9
-#: Beyond this mismatch the seams do not match at all (a bug, or a metric far from converged).
-SEAM_GROSS_TOL = 1e-5
-#: Candidate edges per seam for its representative matrix.
-SEAM_CANDIDATES = 16
-#: max |prod [a_i, b_i] - I| accepted for the canonical basis.
-COMMUTATOR_TOL = 1e-8
-#: The beam search stops widening once the error is below this fraction of COMMUTATOR_TOL.
-COMMUTATOR_MARGIN = 0.1
-#: States kept per step of the beam search of :func:`_normalise`, tried in turn until the
-#: commutator relation holds to COMMUTATOR_TOL (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
-NORMALISE_BEAMS = (4, 24, 96, 256)
 
 
 def lorentz_inverse(L):
@@ -257,7 +250,7 @@ def surface_group(cut, lay):
     RuntimeError
         If the boundary of the domain is not one cycle (the cut graph does
         not cut the surface into a disk) or a seam is not carried onto its
-        partner by one isometry (to :data:`SEAM_TOL`).
+        partner by one isometry (to :data:`SURFACE_SEAM_TOL`).
     """
     twin, eof = cut.twin, cut.edge_of
     cutm = cut.is_cut
@@ -335,7 +328,7 @@ def surface_group(cut, lay):
     worst = np.zeros(ns)
     for k in range(ns):                                 # a loop over the seams (6g - 3 + ...)
         idx = np.flatnonzero(g == k)
-        cands = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SEAM_CANDIDATES)).astype(int))]
+        cands = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SURFACE_SEAM_CANDIDATES)).astype(int))]
         best = (np.inf, idx[0])
         for c in cands:
             e = max(miss(al[c], be[c], xb[idx], xa[idx]).max(), miss(al[c], be[c], yb[idx], ya[idx]).max())
@@ -348,11 +341,11 @@ def surface_group(cut, lay):
     mm = float((np.abs(M - Gx).max(axis=(1, 2)) / np.abs(Gx).max(axis=(1, 2))).max()) if len(ha) else 0.0
     side_a = tuple(ha[g == k] for k in range(len(gens)))
     side_b = tuple(twin[ha[g == k]] for k in range(len(gens)))
-    if mis > SEAM_GROSS_TOL:
+    if mis > SURFACE_SEAM_GROSS_TOL:
         raise RuntimeError(f"a seam is not carried onto its partner by one isometry: mismatch {mis:.3g} "
-                           f"(hyperbolic distance) > {SEAM_GROSS_TOL:g}")
-    if mis > SEAM_TOL:
-        warnings.warn(f"a seam is carried onto its partner only to {mis:.3g} (hyperbolic distance) > {SEAM_TOL:g}: "
+                           f"(hyperbolic distance) > {SURFACE_SEAM_GROSS_TOL:g}")
+    if mis > SURFACE_SEAM_TOL:
+        warnings.warn(f"a seam is carried onto its partner only to {mis:.3g} (hyperbolic distance) > {SURFACE_SEAM_TOL:g}: "
                       "the domain reaches far towards the rim", RuntimeWarning, stacklevel=3)
     return SurfaceGroup(generators=gens, side_a=side_a, side_b=side_b, seam_of_edge=seam_of_edge,
                         boundary_cycle=cyc, seam_mismatch=mis, matrix_mismatch=mm,
@@ -476,7 +469,7 @@ def canonical_basis(cut, grp, genus):
         mats[int(i)] = grp.generators[grp.seam_of_edge[eof[h]]]
     word = [(int(i), int(s)) for i, s in zip(ids, sign)]
     best = None
-    for beam in NORMALISE_BEAMS:                        # widen the search only when needed
+    for beam in SURFACE_NORMALISE_BEAMS:                        # widen the search only when needed
         basis = _normalise(word, mats, beam)
         try:
             err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
@@ -484,7 +477,7 @@ def canonical_basis(cut, grp, genus):
             err = np.inf
         if best is None or err < best[1]:
             best = (basis, err)
-        if err <= COMMUTATOR_MARGIN * COMMUTATOR_TOL:   # a margin: the search is greedy
+        if err <= SURFACE_COMMUTATOR_MARGIN * SURFACE_COMMUTATOR_TOL:   # a margin: the search is greedy
             break
     return best
 
@@ -498,7 +491,7 @@ def _word_matrix(word, mats):
 
 
 
-def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
+def _normalise(word, mats, beam=SURFACE_NORMALISE_BEAMS[0]):
     """Bring a one-vertex orientable surface word to canonical form (tracked matrices).
 
     The relation is ``prod(word) = I`` read cyclically left to right, letter

@@ -68,75 +68,28 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.csgraph as csgraph
 
+from .._tolerances import (
+    METRIC_ANGLE_TOL,
+    METRIC_ARMIJO_C,
+    METRIC_AUTO_PARDISO_MIN_SIZE,
+    METRIC_CONSTANT_MODE_MAX_ITER,
+    METRIC_CONSTANT_MODE_TOL,
+    METRIC_DELAUNAY_TOL,
+    METRIC_ENERGY_ROUNDING_TOL,
+    METRIC_MAX_FLIPS_PER_FACE,
+    METRIC_MAX_NEWTON_STEP,
+    METRIC_MIN_STEP,
+    METRIC_PCG_COST_FRACTION,
+    METRIC_PCG_MAXITER,
+    METRIC_PCG_REFACTOR_FRACTION,
+    METRIC_PCG_RTOL,
+    METRIC_QUADRATIC_REGIME_ERR,
+    METRIC_SINGULAR_ROW_TOL,
+    SURFACE_DEGENERATE_TRIANGLE_TOL,
+)
 from ..linalg import linear_solver, resolve_solver
 
 __all__ = ["HyperbolicMetric", "hyperbolic_metric", "hyperbolic_triangle_angles"]
-
-# ---------------------------------------------------------------------------
-# Tolerances (all dimensionless; hyperbolic lengths are absolute since the
-# curvature -1 fixes the length scale).  To move into hyperbary._tolerances.
-# ---------------------------------------------------------------------------
-
-#: Default stopping tolerance: max over vertices |angle sum - target| (radians).
-METRIC_ANGLE_TOL = 1e-12
-
-#: An edge between triangles ijk and jil is flipped when b_k + b_l > pi + this
-#: (b as in the module docstring).  Positive so that co-circular quads (b_k +
-#: b_l = pi up to rounding) do not flip back and forth.
-DELAUNAY_TOL = 1e-10
-
-#: Armijo constant of the backtracking line search on the energy.
-ARMIJO_C = 1e-4
-
-#: Backtracking stops (step refused, iteration ends unconverged) below this step.
-MIN_STEP = 1e-10
-
-#: An energy difference is "at rounding level" when it is below this times the
-#: sum of the absolute values of the energy's terms; the line search then uses
-#: the trapezoid estimate of the difference from directional derivatives.
-ENERGY_ROUNDING_TOL = 1e-13
-
-#: A mesh triangle is degenerate (refused) when twice its area is below this
-#: times the square of its longest edge.
-DEGENERATE_TRIANGLE_TOL = 1e-14
-
-#: A vertex whose Hessian diagonal is below this times the largest one (all
-#: its triangles degenerate) gets the mean diagonal added (see the driver).
-SINGULAR_ROW_TOL = 1e-14
-
-#: Inexact Newton: CG preconditioned by the last factorization must reach a
-#: relative residual min(PCG_RTOL, 0.1 max(err, tol / err)) within its step
-#: budget, or the Hessian is factored anew.  The budget is PCG_COST_FRACTION times the measured cost of a
-#: factorization in triangular solves (at most PCG_MAXITER); when CG took more
-#: than PCG_REFACTOR_FRACTION of its budget, the next Hessian is factored.
-PCG_RTOL = 1e-2
-PCG_MAXITER = 30
-PCG_COST_FRACTION = 0.8
-PCG_REFACTOR_FRACTION = 0.5
-
-#: Systems of at least this many vertices use PARDISO when pypardiso imports
-#: (below, SuperLU is as fast).
-PARDISO_MIN_SIZE = 30_000
-
-#: Newton steps are shortened to at most this change of any u (a factor
-#: e^8 ~ 3000 of a length) before the line search.
-MAX_NEWTON_STEP = 8.0
-
-#: Below this angle error the line search takes the trapezoid rule on the
-#: directional derivative for the energy difference (E is quadratic there to
-#: rounding) instead of evaluating the energy.
-QUADRATIC_REGIME_ERR = 1e-3
-
-#: Before Newton, the constant mode of u is fitted (total area -2 pi chi)
-#: to this relative accuracy, in at most this many 1D Newton steps.
-CONSTANT_MODE_TOL = 1e-3
-CONSTANT_MODE_MAX_ITER = 50
-
-#: A Delaunay pass performs at most this many flips per face (a guard; real
-#: meshes need far fewer).
-MAX_FLIPS_PER_FACE = 50
-
-# ---------------------------------------------------------------------------
 
 _numba = None
 if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
@@ -695,17 +648,17 @@ class _Triangulation:
         beta = 0.5 * (_PI + ang - ang[..., _NEXT] - ang[..., _PREV]).ravel()
         h = np.arange(len(self.twin))
         t = self.twin
-        cand = np.flatnonzero((t > h) & (beta + beta[np.maximum(t, 0)] > _PI + DELAUNAY_TOL))
+        cand = np.flatnonzero((t > h) & (beta + beta[np.maximum(t, 0)] > _PI + METRIC_DELAUNAY_TOL))
         if len(cand) == 0:
             return 0
         queue = np.zeros(len(t), dtype=np.int64)
         queue[:len(cand)] = cand
         inqueue = np.zeros(len(t), dtype=np.bool_)
         inqueue[cand] = True
-        max_flips = MAX_FLIPS_PER_FACE * len(self.faces)
+        max_flips = METRIC_MAX_FLIPS_PER_FACE * len(self.faces)
         flips, refused = _delaunay_kernel(self.faces, self.lam, self.twin, u, self.degree, self.boundary,
                                           queue, inqueue,
-                                          len(cand), DELAUNAY_TOL, max_flips)
+                                          len(cand), METRIC_DELAUNAY_TOL, max_flips)
         self.flips += int(flips)
         self.refused += int(refused)
         if flips:
@@ -799,7 +752,7 @@ def _hessian(tri, x, ang, degenerate, n):
 
 def _solver(size):
     """PARDISO (optional pypardiso) for large systems where it works, else SuperLU."""
-    return resolve_solver("auto", size, pardiso_from=PARDISO_MIN_SIZE)
+    return resolve_solver("auto", size, pardiso_from=METRIC_AUTO_PARDISO_MIN_SIZE)
 
 
 class _Factor:
@@ -819,9 +772,9 @@ class _Factor:
         (measured: on a 72k-vertex mesh PARDISO factors in ~10 of its solves,
         SuperLU on a 20k-vertex one in ~3)."""
         if self._solves == 0:
-            return PCG_MAXITER
+            return METRIC_PCG_MAXITER
         mean = self._solve_total / self._solves
-        return int(min(PCG_MAXITER, PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
+        return int(min(METRIC_PCG_MAXITER, METRIC_PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
 
     def solve(self, b):
         start = time.perf_counter()
@@ -897,7 +850,7 @@ def _check_input(V, F):
         raise ValueError(f"F[{f}] = {Fa[f].tolist()} has a zero-length edge (repeated index or coincident "
                          "vertices); the log-lengths need positive lengths")
     area2 = np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
-    small = area2 <= DEGENERATE_TRIANGLE_TOL * l2.max(axis=1)
+    small = area2 <= SURFACE_DEGENERATE_TRIANGLE_TOL * l2.max(axis=1)
     if small.any():
         f = int(np.argmax(small))
         raise ValueError(f"F[{f}] = {Fa[f].tolist()} is a degenerate triangle (zero area); "
@@ -909,10 +862,10 @@ def _fit_constant_mode(tri, u, theta, used, chi):
     """u + c with c solving sum(gradient) = 0 (the total area is -2 pi chi),
     by Newton on c; d^2E/dc^2 = sum_corners cot(b_k) tanh^2(l_k/2) is summed
     directly, accurate even when the Hessian's constant mode drowns in
-    rounding (all triangles tiny).  Steps are capped at MAX_NEWTON_STEP."""
+    rounding (all triangles tiny).  Steps are capped at METRIC_MAX_NEWTON_STEP."""
     n = len(u)
-    target = CONSTANT_MODE_TOL * 2.0 * _PI * abs(chi)
-    for _ in range(CONSTANT_MODE_MAX_ITER):
+    target = METRIC_CONSTANT_MODE_TOL * 2.0 * _PI * abs(chi)
+    for _ in range(METRIC_CONSTANT_MODE_MAX_ITER):
         with np.errstate(over="ignore", invalid="ignore"):
             lt, x, ang, degenerate = tri.geometry(u)
         if not np.isfinite(ang).all():
@@ -925,7 +878,7 @@ def _fit_constant_mode(tri, u, theta, used, chi):
         r = x / np.hypot(1.0, x)
         curv = 2.0 * float((w * r * r).sum())         # = 1^T H 1
         step = -slope / curv if curv > 0 else np.inf
-        step = float(np.clip(step, -MAX_NEWTON_STEP, MAX_NEWTON_STEP))
+        step = float(np.clip(step, -METRIC_MAX_NEWTON_STEP, METRIC_MAX_NEWTON_STEP))
         u = u + np.where(used, step, 0.0)
     return u
 
@@ -973,7 +926,7 @@ def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_dege
         if n_used < n:
             H = H[free][:, free]
         diag = H.diagonal()
-        weak = diag <= SINGULAR_ROW_TOL * diag.max()
+        weak = diag <= METRIC_SINGULAR_ROW_TOL * diag.max()
         if weak.any():
             # Every triangle at these vertices is degenerate, where the extended
             # energy is flat: a positive proxy makes the system solvable (the
@@ -987,11 +940,11 @@ def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_dege
             # or ~15 PARDISO triangular solves).
             # Relative residual eta: ~err keeps the convergence quadratic, ~tol/err
             # suffices for the last step (the next error is about eta * err).
-            eta = min(PCG_RTOL, 0.1 * max(err, tol / err))
+            eta = min(METRIC_PCG_RTOL, 0.1 * max(err, tol / err))
             budget = factor.cg_budget()
             sol, cg_iters = _pcg(H, rhs, factor, eta, budget)
         refactored = sol is None
-        if not refactored and cg_iters > PCG_REFACTOR_FRACTION * budget:
+        if not refactored and cg_iters > METRIC_PCG_REFACTOR_FRACTION * budget:
             stale = True         # good enough now, but factor the next Hessian anew
         if refactored:
             factor = _Factor(H, which)
@@ -1000,17 +953,17 @@ def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_dege
         d = np.zeros(n)
         d[free] = sol
         big_step = np.abs(d).max()
-        if big_step > MAX_NEWTON_STEP:
+        if big_step > METRIC_MAX_NEWTON_STEP:
             # Far from the solution (e.g. all lengths tiny: the Hessian is then
             # nearly singular along constants) the Newton step can be huge.
-            d *= MAX_NEWTON_STEP / big_step
+            d *= METRIC_MAX_NEWTON_STEP / big_step
         if not np.isfinite(d).all():
             history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
                                 factored=refactored, cg=cg_iters, refused=tri.refused))
             break
         # Near the solution E is quadratic to rounding along the step: the
         # trapezoid rule on E' decides the step and E itself is not evaluated.
-        quadratic = err <= QUADRATIC_REGIME_ERR
+        quadratic = err <= METRIC_QUADRATIC_REGIME_ERR
         if quadratic:
             e0, scale0 = energy if energy is not None else (np.nan, np.nan)
         else:
@@ -1019,12 +972,12 @@ def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_dege
         if not slope < 0:
             # Rounding made H indefinite (nearly singular along constants when
             # all triangles are tiny): fall back to steepest descent.
-            d = -g * (MAX_NEWTON_STEP / max(np.abs(g).max(), 1e-300) if np.abs(g).max() > MAX_NEWTON_STEP else 1.0)
+            d = -g * (METRIC_MAX_NEWTON_STEP / max(np.abs(g).max(), 1e-300) if np.abs(g).max() > METRIC_MAX_NEWTON_STEP else 1.0)
             slope = float(g @ d)
             factor = None
         step = 1.0
         ok = False
-        while step >= MIN_STEP:
+        while step >= METRIC_MIN_STEP:
             u1 = u + step * d
             # The energy at u1 is the one of the Delaunay triangulation there.
             tri1 = tri.copy() if flips else tri
@@ -1038,12 +991,12 @@ def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_dege
                 else:
                     e1, scale1 = _energy_terms(tri1, u1, theta, geom1) if finite else (np.inf, np.inf)
             de = e1 - e0
-            if finite and (quadratic or abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1)):
+            if finite and (quadratic or abs(de) <= METRIC_ENERGY_ROUNDING_TOL * max(scale0, scale1)):
                 # Energy differences are lost in rounding: use the trapezoid rule
                 # on the directional derivative (exact for a quadratic).
                 g1 = _gradient(tri1, geom1[2], theta, n)
                 de = 0.5 * step * (slope + float(g1 @ d))
-            if np.isfinite(de) and de <= ARMIJO_C * step * slope:
+            if np.isfinite(de) and de <= METRIC_ARMIJO_C * step * slope:
                 ok = True
                 break
             # Minimiser of the quadratic through E(0), E'(0), E(step), kept in
@@ -1109,7 +1062,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     A disk with two holes (a pair of pants, chi = -1):
 
     >>> import numpy as np
-    >>> from hyperbary.surface.metric_examples import disk_with_holes
+    >>> from hyperbary.surface.examples import disk_with_holes
     >>> V, F = disk_with_holes(radius=0.05, h=0.15, ring_points=10)
     >>> res = hyperbolic_metric(V, F)
     >>> bool(res.converged), bool(res.angle_error < 1e-10)

@@ -18,6 +18,8 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
+from .._tolerances import SURFACE_DEGENERATE_TRIANGLE_TOL
+
 __all__ = [
     "SurfaceTopology",
     "surface_topology",
@@ -27,12 +29,6 @@ __all__ = [
     "CutGraph",
     "cut_graph",
 ]
-
-# --- tolerances (to move into _tolerances.py) -------------------------------
-#: An input triangle is degenerate when twice its area is at most this times
-#: the square of its longest edge (the sine of its largest angle is ~0).
-DEGENERATE_TRIANGLE_TOL = 1e-14
-
 
 def _check_faces(F, n=None):
     F = np.asarray(F)
@@ -255,7 +251,7 @@ def surface_topology(V, F):
     l2 = np.max(np.stack([(e1 * e1).sum(1), (e2 * e2).sum(1), (e3 * e3).sum(1)]), axis=0)
     area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
     repeated = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
-    degenerate = np.flatnonzero(repeated | (area2 <= DEGENERATE_TRIANGLE_TOL * l2))
+    degenerate = np.flatnonzero(repeated | (area2 <= SURFACE_DEGENERATE_TRIANGLE_TOL * l2))
     # face adjacency through manifold interior edges (orientation-agnostic)
     h = np.arange(3 * m)
     inner = ecount[einv] == 2

@@ -27,18 +27,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .group import COMMUTATOR_TOL, boundary_holonomies, canonical_basis, lorentz_inverse, surface_group
+from .._tolerances import (
+    SURFACE_BARY_NEGATIVE_TOL,
+    SURFACE_BARY_SUM_TOL,
+    SURFACE_COMMUTATOR_TOL,
+    SURFACE_COVER_MAX_COPIES,
+)
+from .group import boundary_holonomies, canonical_basis, lorentz_inverse, surface_group
 from .layout import _dist, corner_angles, disk_from_hyperboloid, layout_metric
 from .topology import _cycles, check_hyperbolic, cut_graph, half_edges, surface_topology
 
 __all__ = ["Uniformization", "uniformize", "UniversalCover", "universal_cover", "layout_quality"]
-
-# --- tolerances and limits (to move into _tolerances.py) ---------------------
-#: Largest number of candidate copies :func:`universal_cover` computes.
-COVER_MAX_COPIES = 20000
-#: map_points: barycentric coordinates may be this negative, and their sum this far from 1.
-BARY_NEGATIVE_TOL = 1e-12
-BARY_SUM_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -156,7 +155,7 @@ class Uniformization:
         b = np.atleast_2d(np.asarray(bary, dtype=np.float64))
         if b.shape[-1] != 3:
             raise ValueError(f"bary must have shape (k, 3); got {b.shape}")
-        if np.any(b < -BARY_NEGATIVE_TOL) or np.any(np.abs(b.sum(-1) - 1) > BARY_SUM_TOL):
+        if np.any(b < -SURFACE_BARY_NEGATIVE_TOL) or np.any(np.abs(b.sum(-1) - 1) > SURFACE_BARY_SUM_TOL):
             raise ValueError("bary must be non-negative and sum to 1 (points of the triangle)")
         f = np.asarray(face)
         if not np.issubdtype(f.dtype, np.integer):
@@ -279,7 +278,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
     basis, hol, comm = None, None, np.nan
     if not loops_h:
         basis, comm = canonical_basis(cut, grp, genus)
-        if comm > COMMUTATOR_TOL:
+        if comm > SURFACE_COMMUTATOR_TOL:
             warnings.warn(f"the canonical basis satisfies prod [a_i, b_i] = I only to {comm:.2g}", RuntimeWarning,
                           stacklevel=3)
     else:
@@ -403,7 +402,7 @@ def _cover_size_bound(s, depth):
     return 1 + sum(letters * (letters - 1) ** (k - 1) for k in range(1, depth + 1))
 
 
-def universal_cover(U, depth, max_copies=COVER_MAX_COPIES):
+def universal_cover(U, depth, max_copies=SURFACE_COVER_MAX_COPIES):
     """Images of the fundamental domain under the group words of length <= ``depth``.
 
     Copies are deduplicated like :func:`hyperbary.regular_tiling`: a k-d
