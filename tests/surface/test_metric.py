@@ -157,7 +157,7 @@ def test_lobachevsky_function_against_quadrature():
 
 def small_problem(seed=0, spread=0.3):
     V, F = disk_with_holes(radius=0.05, h=0.15, ring_points=10)
-    Va, Fa, lam = M._check_input(V, F)
+    Va, Fa, lam, _ = M._check_input(V, F)
     n = len(Va)
     twin = M._twins(Fa, n)
     bd = np.zeros(n, dtype=bool)
@@ -485,17 +485,17 @@ def test_refusals(halftunnel):
     V, F = halftunnel
     with pytest.raises(ValueError, match=r"V must have shape \(n, 3\)"):
         hyperbolic_metric(V[:, :2], F)
-    with pytest.raises(TypeError, match="V must be an"):
+    with pytest.raises(TypeError, match="V must be a float array"):
         hyperbolic_metric("mesh", F)
     bad = V.copy()
     bad[3, 1] = np.nan
-    with pytest.raises(ValueError, match="V contains NaN"):
+    with pytest.raises(ValueError, match=r"V has 1 vertex\(es\) with NaN"):
         hyperbolic_metric(bad, F)
-    with pytest.raises(TypeError, match="F must be an .* integers"):
+    with pytest.raises(TypeError, match="F must be an integer array"):
         hyperbolic_metric(V, F.astype(float))
     with pytest.raises(ValueError, match=r"F must have shape \(m, 3\)"):
         hyperbolic_metric(V, F[:, :2])
-    with pytest.raises(ValueError, match="outside"):
+    with pytest.raises(ValueError, match="out of range"):
         hyperbolic_metric(V, np.where(F == 0, len(V), F))
     dup = V.copy()
     dup[F[0, 1]] = dup[F[0, 0]]

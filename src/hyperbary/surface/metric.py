@@ -66,7 +66,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
 
 from .._tolerances import (
     METRIC_ANGLE_TOL,
@@ -85,9 +84,10 @@ from .._tolerances import (
     METRIC_PCG_RTOL,
     METRIC_QUADRATIC_REGIME_ERR,
     METRIC_SINGULAR_ROW_TOL,
-    SURFACE_DEGENERATE_TRIANGLE_TOL,
 )
 from ..linalg import linear_solver, resolve_solver
+from ..mesh import checked_faces, checked_vertices, mesh_topology, next_half_edges
+from .topology import degenerate_triangles
 
 __all__ = ["HyperbolicMetric", "hyperbolic_metric", "hyperbolic_triangle_angles"]
 
@@ -297,32 +297,24 @@ if _numba is not None:
 # Combinatorics
 # ---------------------------------------------------------------------------
 
+def _opposite_twins(twin):
+    """The twin table of :func:`hyperbary.mesh.mesh_topology` (half-edge
+    ``3 f + c`` from corner c to c + 1) in this module's convention: half-edge
+    ``3 f + k`` is the edge opposite corner k, i.e. mesh half-edge
+    ``next(3 f + k)``, and mesh half-edge ``3 g + c`` is ``next(next(3 g + c))`` here."""
+    nxt = next_half_edges(len(twin) // 3)
+    t = twin[nxt]
+    return np.where(t >= 0, nxt[nxt[np.maximum(t, 0)]], -1)
+
+
 def _twins(faces, n):
-    """Half-edge h = 3 f + k is the edge opposite corner k of face f, directed
-    faces[f, k+1] -> faces[f, k+2].  Returns twin (3m,) int64 (-1: boundary),
-    raising ValueError where an edge is not manifold or not consistently oriented."""
-    m = len(faces)
-    a = faces[:, [1, 2, 0]].ravel()
-    b = faces[:, [2, 0, 1]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    key = lo * np.int64(n) + hi
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    start = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
-    count = np.diff(np.r_[start, len(ks)])
-    if (count > 2).any():
-        e = order[start[np.argmax(count > 2)]]
-        raise ValueError(f"F must be a manifold mesh: edge ({a[e]}, {b[e]}) is in more than two faces")
-    twin = np.full(3 * m, -1, dtype=np.int64)
-    two = start[count == 2]
-    h1, h2 = order[two], order[two + 1]
-    if (a[h1] != b[h2]).any():
-        e = h1[np.argmax(a[h1] != b[h2])]
-        raise ValueError(f"F must be consistently oriented: edge ({a[e]}, {b[e]}) has the same direction "
-                         "in both of its faces")
-    twin[h1] = h2
-    twin[h2] = h1
-    return twin
+    """Twins (3m,) int64 (-1: boundary) of half-edge h = 3 f + k, the edge
+    opposite corner k of face f, directed faces[f, k+1] -> faces[f, k+2];
+    ValueError where an edge or vertex is not manifold or the faces are not
+    consistently oriented."""
+    topo = mesh_topology(faces, n)
+    topo.raise_if_not_manifold("surface")
+    return _opposite_twins(topo.twin)
 
 
 # ---------------------------------------------------------------------------
@@ -821,41 +813,25 @@ def _pcg(H, b, factor, rtol, maxiter):
 # ---------------------------------------------------------------------------
 
 def _check_input(V, F):
-    if isinstance(V, (str, bytes)) or V is None:
-        raise TypeError(f"V must be an (n, 3) array of floats; got {type(V).__name__}")
-    Va = np.asarray(V)
-    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
-        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
-    Va = Va.astype(np.float64)
-    if Va.ndim != 2 or Va.shape[1] != 3:
-        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
-    if not np.isfinite(Va).all():
-        raise ValueError("V contains NaN or infinite values")
-    if isinstance(F, (str, bytes)) or F is None:
-        raise TypeError(f"F must be an (m, 3) array of integers; got {type(F).__name__}")
-    Fa = np.asarray(F)
-    if not np.issubdtype(Fa.dtype, np.integer):
-        raise TypeError(f"F must be an (m, 3) array of integers; got dtype {Fa.dtype}")
-    if Fa.ndim != 2 or Fa.shape[1] != 3 or len(Fa) == 0:
-        raise ValueError(f"F must have shape (m, 3) with m >= 1; got shape {Fa.shape}")
-    Fa = Fa.astype(np.int64)
+    """(V, F, lambda = log |e|^2 per edge opposite each corner, topology of F)."""
+    Va = checked_vertices(V)
+    if np.shape(V)[-1] != 3:
+        # a planar (n, 2) mesh is no surface in space: say so rather than lift it
+        raise ValueError(f"V must have shape (n, 3); got shape {np.shape(V)}")
     n = len(Va)
-    if Fa.min() < 0 or Fa.max() >= n:
-        raise ValueError(f"F has vertex indices outside [0, {n}) (V has {n} rows): "
-                         f"min {Fa.min()}, max {Fa.max()}")
-    e = Va[Fa[..., _PREV]] - Va[Fa[..., _NEXT]]   # edge opposite corner k
-    l2 = np.einsum("fkd,fkd->fk", e, e)
+    Fa = checked_faces(F, n)
+    l2, small = degenerate_triangles(Va, Fa)
     if (l2 == 0).any():
         f = int(np.argmax((l2 == 0).any(axis=1)))
-        raise ValueError(f"F[{f}] = {Fa[f].tolist()} has a zero-length edge (repeated index or coincident "
-                         "vertices); the log-lengths need positive lengths")
-    area2 = np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
-    small = area2 <= SURFACE_DEGENERATE_TRIANGLE_TOL * l2.max(axis=1)
+        raise ValueError(f"F[{f}] = {Fa[f].tolist()} has a zero-length edge (coincident vertices); "
+                         "the log-lengths need positive lengths")
     if small.any():
         f = int(np.argmax(small))
         raise ValueError(f"F[{f}] = {Fa[f].tolist()} is a degenerate triangle (zero area); "
                          "every input triangle must satisfy the triangle inequality strictly")
-    return Va, Fa, np.log(l2)          # lambda = 2 log |e| = log |e|^2
+    topo = mesh_topology(Fa, n)
+    topo.raise_if_not_manifold("surface")
+    return Va, Fa, np.log(l2), topo          # lambda = 2 log |e| = log |e|^2
 
 
 def _fit_constant_mode(tri, u, theta, used, chi):
@@ -1073,31 +1049,24 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     """
     if not (flips == "auto" or isinstance(flips, (bool, np.bool_))):
         raise ValueError(f"flips must be 'auto', True or False; got {flips!r}")
-    Va, Fa, l2log = _check_input(V, F)
+    Va, Fa, l2log, topo = _check_input(V, F)
     n, m = len(Va), len(Fa)
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
         raise ValueError(f"tol must be a positive number; got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
         raise ValueError(f"max_iter must be a non-negative integer; got {max_iter!r}")
-    twin = _twins(Fa, n)
-    used = np.zeros(n, dtype=bool)
-    used[Fa.ravel()] = True
+    twin = _opposite_twins(topo.twin)
+    used = topo.referenced
     n_used = int(used.sum())
-    n_edges = (3 * m + int((twin < 0).sum())) // 2
-    chi = n_used - n_edges + m
+    chi = topo.euler_characteristic
     if chi >= 0:
         raise ValueError(f"the mesh must have Euler characteristic < 0 (genus >= 2, or with boundary and "
                          f"not a disk or annulus) for a hyperbolic metric; got chi = {chi}")
-    a = Fa[..., _NEXT].ravel()
-    b = Fa[..., _PREV].ravel()
-    adj = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
-    ncomp, labels = csgraph.connected_components(adj, directed=False)
-    if ncomp - (n - n_used) != 1:
-        raise ValueError(f"the mesh must be connected; F has {ncomp - (n - n_used)} components")
+    if topo.n_components != 1:
+        raise ValueError(f"the mesh must be connected; F has {topo.n_components} components")
     boundary = np.zeros(n, dtype=bool)
-    bh = np.flatnonzero(twin < 0)
-    boundary[a[bh]] = True
-    boundary[b[bh]] = True
+    for loop in topo.boundary_loops:
+        boundary[loop] = True
     theta = np.where(boundary, _PI, 2.0 * _PI)
     theta[~used] = 0.0
 

@@ -1,13 +1,17 @@
-"""Combinatorial topology of triangle meshes, vectorized on half-edge arrays.
+"""Combinatorial topology of surfaces, on top of :func:`hyperbary.mesh.mesh_topology`.
 
-Half-edge ``h = 3 f + c`` goes from ``F[f, c]`` to ``F[f, (c + 1) % 3]``; its
-face is ``h // 3`` and the next half-edge of the same face is
-``3 (h // 3) + (h % 3 + 1) % 3``.  ``twin[h]`` is the opposite half-edge of
-the neighbouring face (``-1`` on the boundary).
+Half-edge ``h = 3 f + c`` goes from ``F[f, c]`` to ``F[f, (c + 1) % 3]`` (as in
+:mod:`hyperbary.mesh`); its face is ``h // 3`` and the next half-edge of the
+same face is ``next_half_edges(m)[h]``.  ``twin[h]`` is the opposite half-edge
+of the neighbouring face (``-1`` on the boundary).
 
-The module answers what a hyperbolic uniformization needs to know before it
-starts (:func:`surface_topology`, :func:`check_hyperbolic`) and builds the cut
-graph along which the surface is opened into a disk (:func:`cut_graph`).
+:func:`hyperbary.mesh.mesh_topology` finds edges, twins, fans, components and
+boundary loops of an oriented mesh.  What a hyperbolic uniformization needs
+besides is here: whether a mesh that is not consistently oriented can be
+oriented (:func:`orient_faces`, by a breadth-first search over the faces),
+degenerate triangles, a description (:func:`surface_topology`), the refusals
+(:func:`check_hyperbolic`), and the cut graph along which the surface is
+opened into a disk (:func:`cut_graph`).
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._tolerances import SURFACE_DEGENERATE_TRIANGLE_TOL
+from ..mesh import checked_faces, mesh_topology
 
 __all__ = [
     "SurfaceTopology",
@@ -26,20 +31,27 @@ __all__ = [
     "check_hyperbolic",
     "half_edges",
     "orient_faces",
+    "degenerate_triangles",
     "CutGraph",
     "cut_graph",
 ]
 
-def _check_faces(F, n=None):
-    F = np.asarray(F)
-    if F.ndim != 2 or F.shape[1] != 3 or not np.issubdtype(F.dtype, np.integer):
-        raise ValueError(f"F must be an (m, 3) integer array; got shape {F.shape}, dtype {F.dtype}")
-    if len(F) == 0:
-        raise ValueError("F has no faces")
-    F = F.astype(np.int64)
-    if F.min() < 0 or (n is not None and F.max() >= n):
-        raise ValueError(f"F has vertex indices outside [0, {n})")
-    return F
+
+def _edge_pairs(F, n):
+    """Pairs of half-edges on the same undirected edge, orientation-agnostic
+    (what :func:`~hyperbary.mesh.mesh_topology` stops at): consecutive
+    half-edges in the order of their edges, so every face around an edge with
+    more than two is paired with the next one.  Returns (h1, h2, same
+    direction, the number of faces of each pair's edge)."""
+    a = F.ravel()
+    b = F[:, [1, 2, 0]].ravel()
+    key = np.minimum(a, b) * np.int64(n) + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    sk = key[order]
+    same = sk[1:] == sk[:-1]
+    _, inv, count = np.unique(sk, return_inverse=True, return_counts=True)
+    h1, h2 = order[:-1][same], order[1:][same]
+    return h1, h2, a[h1] == a[h2], count[inv[:-1][same]]
 
 
 def half_edges(F, n=None):
@@ -64,34 +76,13 @@ def half_edges(F, n=None):
     >>> t.tolist()
     [-1, -1, 3, 2, -1, -1]
     """
-    F = _check_faces(F, n)
+    F = checked_faces(F, n)
     n = int(F.max()) + 1 if n is None else int(n)
-    orig = F.ravel()
-    dest = F[:, [1, 2, 0]].ravel()
-    key = orig * n + dest
-    order = np.argsort(key, kind="stable")
-    skey = key[order]
-    # a directed key used twice: inconsistent orientation or non-manifold; no twin for those
-    dup = np.zeros(len(key), dtype=bool)
-    same = skey[1:] == skey[:-1]
-    dup[order[1:][same]] = True
-    dup[order[:-1][same]] = True
-    want = dest * n + orig
-    pos = np.searchsorted(skey, want)
-    pos = np.minimum(pos, len(skey) - 1)
-    found = skey[pos] == want
-    twin = np.where(found, order[pos], -1)
-    twin[dup] = -1
-    twin[twin >= 0] = np.where(dup[twin[twin >= 0]], -1, twin[twin >= 0])
-    return orig, dest, twin
-
-
-def _next(h):
-    return 3 * (h // 3) + (h % 3 + 1) % 3
-
-
-def _prev(h):
-    return 3 * (h // 3) + (h % 3 + 2) % 3
+    h1, h2, same, count = _edge_pairs(F, n)
+    ok = ~same & (count == 2)
+    twin = np.full(F.size, -1, dtype=np.int64)
+    twin[h1[ok]], twin[h2[ok]] = h2[ok], h1[ok]
+    return F.ravel(), F[:, [1, 2, 0]].ravel(), twin
 
 
 def _list_ranks(succ):
@@ -138,6 +129,59 @@ def _tree_parity(pred, rel, root_mask):
     return par
 
 
+def _orientation(m, h1, h2, same, count):
+    """Which faces to flip so that the faces across every two-face edge
+    traverse it in opposite directions: a breadth-first tree per component of
+    the face graph (each keeps the orientation of its first face), the
+    parities propagated along it.  Returns (flip (m,) int8, orientable)."""
+    two = count == 2
+    f1, f2, sd = h1[two] // 3, h2[two] // 3, same[two]
+    gd = sp.csr_matrix((np.r_[sd, sd].astype(float) + 1.0, (np.r_[f1, f2], np.r_[f2, f1])), shape=(m, m))
+    _, comp = csgraph.connected_components(gd, directed=False)
+    pred = np.full(m, -1)
+    roots = np.zeros(m, dtype=bool)
+    for r in np.unique(comp, return_index=True)[1]:       # one BFS per component (refused if several)
+        _, p = csgraph.breadth_first_order(gd, int(r), directed=False, return_predecessors=True)
+        pred[p >= 0] = p[p >= 0]
+        roots[r] = True
+    # relation between f and its BFS parent: 1 when they must have opposite flips
+    rel = np.zeros(m, dtype=np.int8)
+    nr = np.flatnonzero(~roots)
+    rel[nr] = np.asarray(gd[nr, pred[nr]]).ravel() == 2.0
+    flip = _tree_parity(pred, rel, roots)
+    return flip, bool(np.all((flip[f1] ^ flip[f2]) == sd))
+
+
+def degenerate_triangles(V, F):
+    """Squared edge lengths and the degenerate triangles of a mesh.
+
+    A triangle is degenerate when twice its area is at most
+    ``SURFACE_DEGENERATE_TRIANGLE_TOL`` times the square of its longest edge
+    (the sine of its largest angle is ~0; this includes zero-length edges).
+
+    Parameters
+    ----------
+    V : ndarray, shape (n, 3), float
+    F : ndarray, shape (m, 3), int
+
+    Returns
+    -------
+    l2 : ndarray, shape (m, 3)
+        Squared length of the edge opposite each corner.
+    degenerate : ndarray, shape (m,), bool
+
+    Examples
+    --------
+    >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [0, 1, 0]])
+    >>> degenerate_triangles(V, np.array([[0, 1, 2], [0, 1, 3]]))[1].tolist()
+    [True, False]
+    """
+    e = V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]]
+    l2 = np.einsum("fkd,fkd->fk", e, e)
+    area2 = np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
+    return l2, area2 <= SURFACE_DEGENERATE_TRIANGLE_TOL * l2.max(axis=1)
+
+
 @dataclass(frozen=True)
 class SurfaceTopology:
     """What a triangle mesh is, topologically (see :func:`surface_topology`).
@@ -151,17 +195,21 @@ class SurfaceTopology:
     genus : int or None
         ``(2 - chi - b) / 2`` for an orientable manifold, else None.
     boundary_loops : tuple of ndarray
-        Each loop's vertices in order (the surface on the left).
+        Each loop's vertices in order (the surface on the left; of the
+        oriented faces, see :func:`orient_faces`, where F is not consistently
+        oriented), from its smallest vertex; as vertex sets on a
+        non-orientable surface.
     n_components : int
     non_manifold_edges : ndarray, shape (k, 2)
         Edges with more than two faces.
     non_manifold_vertices : ndarray
-        Vertices whose faces form more than one fan.
+        Vertices whose faces form more than one fan (not examined where an
+        edge is non-manifold or the surface is non-orientable: empty).
     orientable : bool or None
         None when the mesh is not a manifold (the question is moot).
     consistently_oriented : bool
     degenerate_faces : ndarray
-        Indices of zero-area faces (or faces with a repeated index).
+        Indices of zero-area faces.
     unreferenced_vertices : ndarray
     """
 
@@ -187,11 +235,17 @@ class SurfaceTopology:
     def n_boundary_loops(self):
         return len(self.boundary_loops)
 
+    def _non_manifold(self):
+        if len(self.non_manifold_edges):
+            return (f"{len(self.non_manifold_edges)} edges with more than two faces "
+                    f"(e.g. edge {self.non_manifold_edges[0].tolist()})")
+        return (f"{len(self.non_manifold_vertices)} vertices whose faces form several fans "
+                f"(e.g. vertex {int(self.non_manifold_vertices[0])})")
+
     def describe(self):
         """A one-line description, e.g. ``'closed orientable surface of genus 2'``."""
         if not self.is_manifold:
-            return (f"non-manifold mesh ({len(self.non_manifold_edges)} non-manifold edges, "
-                    f"{len(self.non_manifold_vertices)} non-manifold vertices)")
+            return f"non-manifold mesh ({self._non_manifold()})"
         if self.n_components != 1:
             return f"mesh with {self.n_components} connected components"
         if not self.orientable:
@@ -208,6 +262,8 @@ def surface_topology(V, F):
     ----------
     V : array_like, shape (n, 3)
     F : array_like, shape (m, 3), int
+        Checked with :func:`hyperbary.mesh.checked_faces` (a face repeating
+        an index is refused: it is no triangle).
 
     Returns
     -------
@@ -215,12 +271,13 @@ def surface_topology(V, F):
 
     Notes
     -----
-    Orientability is decided by orienting the faces by a breadth-first
-    search over the face graph (two faces sharing an edge must traverse it in
-    opposite directions): a Moebius strip cannot be oriented and is reported
-    ``orientable=False``, while a mesh that merely has some faces flipped is
-    ``orientable=True, consistently_oriented=False`` (:func:`orient_faces`
-    repairs it).
+    Edges, fans, components and boundary loops are those of
+    :func:`hyperbary.mesh.mesh_topology` -- of F, or, where F is not
+    consistently oriented, of F oriented by :func:`orient_faces`.
+    Orientability is decided by that breadth-first orientation: a Moebius
+    strip cannot be oriented and is reported ``orientable=False``, while a
+    mesh that merely has some faces flipped is ``orientable=True,
+    consistently_oriented=False`` (:func:`orient_faces` repairs it).
 
     Examples
     --------
@@ -232,102 +289,53 @@ def surface_topology(V, F):
     if V.ndim != 2 or V.shape[1] != 3:
         raise ValueError(f"V must have shape (n, 3); got {V.shape}")
     n = len(V)
-    F = _check_faces(F, n)
+    F = checked_faces(F, n)
     m = len(F)
-    used = np.zeros(n, dtype=bool)
-    used[F.ravel()] = True
-    # undirected edges
-    a = F.ravel()
-    b = F[:, [1, 2, 0]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    ekey, einv, ecount = np.unique(lo * n + hi, return_inverse=True, return_counts=True)
-    E = len(ekey)
-    nm_edges = np.stack([ekey[ecount > 2] // n, ekey[ecount > 2] % n], axis=1)
-    chi = int(used.sum()) - E + m
-    # degenerate faces
-    e1 = V[F[:, 1]] - V[F[:, 0]]
-    e2 = V[F[:, 2]] - V[F[:, 0]]
-    e3 = V[F[:, 2]] - V[F[:, 1]]
-    l2 = np.max(np.stack([(e1 * e1).sum(1), (e2 * e2).sum(1), (e3 * e3).sum(1)]), axis=0)
-    area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
-    repeated = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 0] == F[:, 2])
-    degenerate = np.flatnonzero(repeated | (area2 <= SURFACE_DEGENERATE_TRIANGLE_TOL * l2))
-    # face adjacency through manifold interior edges (orientation-agnostic)
-    h = np.arange(3 * m)
-    inner = ecount[einv] == 2
-    order = np.argsort(einv, kind="stable")
-    ee = einv[order]
-    pair_first = order[:-1][(ee[1:] == ee[:-1]) & inner[order[:-1]]]
-    pair_second = order[1:][(ee[1:] == ee[:-1]) & inner[order[:-1]]]
-    f1, f2 = pair_first // 3, pair_second // 3
-    same_dir = a[pair_first] == a[pair_second]          # both traverse the edge the same way
-    # components (over all edges, manifold or not: faces sharing any edge)
-    g = sp.csr_matrix((np.ones(len(f1)), (f1, f2)), shape=(m, m))
-    if len(nm_edges):
-        nm = ecount[einv] > 2
-        hh = h[nm]
-        # join all faces around a non-manifold edge to the first one
-        first = np.full(E, -1)
-        first[einv[hh][::-1]] = hh[::-1]
-        g = g + sp.csr_matrix((np.ones(len(hh)), (hh // 3, first[einv[hh]] // 3)), shape=(m, m))
-    ncomp, comp = csgraph.connected_components(g, directed=False)
-    # non-manifold vertices: corners joined across shared interior edges, fans per vertex
-    # corner (f, c) <-> (f', c') when they are the same vertex across a shared edge
-    ca1, ca2 = pair_first, np.where(same_dir, pair_second, _next(pair_second))
-    cb1, cb2 = _next(pair_first), np.where(same_dir, _next(pair_second), pair_second)
-    cg = sp.csr_matrix((np.ones(2 * len(ca1)), (np.r_[ca1, cb1], np.r_[ca2, cb2])), shape=(3 * m, 3 * m))
-    _, fan = csgraph.connected_components(cg, directed=False)
-    vf = np.unique(a * (3 * m) + fan)
-    fans_per_vertex = np.bincount(vf // (3 * m), minlength=n)
-    nm_vertices = np.flatnonzero(fans_per_vertex > 1)
-    manifold = len(nm_edges) == 0 and len(nm_vertices) == 0
-    consistent = not same_dir.any() and manifold
-    # orientability: BFS over faces, propagating flips along the tree
+    topo = mesh_topology(F, n)
+    used = np.bincount(F.ravel(), minlength=n) > 0
+    nm_edges = topo.edge_vertices(topo.nonmanifold_edges)
+    consistent = topo.twin is not None
     orientable = None
-    if manifold:
-        gd = sp.csr_matrix((np.r_[same_dir, same_dir].astype(float) + 1.0,
-                            (np.r_[f1, f2], np.r_[f2, f1])), shape=(m, m))
-        pred = np.full(m, -1)
-        roots = np.zeros(m, dtype=bool)
-        firsts = np.unique(comp, return_index=True)[1]
-        for r in firsts:                       # one BFS per component (refused if several)
-            _, p = csgraph.breadth_first_order(gd, int(r), directed=False, return_predecessors=True)
-            sel = p >= 0
-            pred[sel] = p[sel]
-            roots[r] = True
-        # relation between f and its BFS parent: 1 when they must have opposite flips
-        rel_w = np.zeros(m, dtype=np.int8)
-        nonroot = np.flatnonzero(~roots)
-        rel_w[nonroot] = np.asarray(gd[nonroot, pred[nonroot]]).ravel() == 2.0
-        flip = _tree_parity(pred, rel_w, roots)
-        orientable = bool(np.all((flip[f1] ^ flip[f2]) == same_dir))
-    # boundary loops (manifold, consistently oriented meshes only)
-    loops = ()
-    if manifold and consistent:
-        orig, dest, twin = half_edges(F, n)
-        bh = np.flatnonzero(twin < 0)
-        if len(bh):
-            out_of = np.full(n, -1)
-            out_of[orig[bh]] = np.arange(len(bh))
-            succ = out_of[dest[bh]]
-            loops = tuple(orig[bh][c] for c in _cycles(succ))
-    elif manifold:
-        # loops as vertex sets only (their order needs an orientation)
-        bedge = ecount == 1
-        loops_e = np.stack([ekey[bedge] // n, ekey[bedge] % n], axis=1)
-        if len(loops_e):
-            gb = sp.csr_matrix((np.ones(len(loops_e)), (loops_e[:, 0], loops_e[:, 1])), shape=(n, n))
-            _, lab = csgraph.connected_components(gb, directed=False)
-            vs = np.unique(loops_e)
-            loops = tuple(vs[lab[vs] == k] for k in np.unique(lab[vs]))
-    b_loops = len(loops)
-    genus = (2 - chi - b_loops) // 2 if (manifold and orientable) else None
+    nm_vertices = np.zeros(0, dtype=np.int64)
+    h1, h2, same, count = _edge_pairs(F, n)
+    if len(nm_edges) == 0:
+        if not consistent:
+            flip, orientable = _orientation(m, h1, h2, same, count)
+            if orientable:
+                G = F.copy()
+                G[flip == 1] = G[flip == 1][:, ::-1]
+                topo = mesh_topology(G, n)
+        else:
+            orientable = True
+    if topo.fans is not None:
+        nm_vertices = topo.nonmanifold_vertices
+    if topo.n_components is not None:
+        ncomp = int(topo.n_components)
+    else:                          # faces joined across any shared edge, whatever its faces or directions
+        g = sp.csr_matrix((np.ones(len(h1)), (h1 // 3, h2 // 3)), shape=(m, m))
+        ncomp = int(csgraph.connected_components(g, directed=False)[0])
+    manifold = len(nm_edges) == 0 and len(nm_vertices) == 0
+    if topo.boundary_loops is not None:
+        loops = tuple(topo.boundary_loops)
+    elif len(nm_edges) == 0:
+        # non-orientable: the loops as vertex sets only (their order needs an orientation)
+        be = topo.edge_vertices(topo.edge_keys[topo.edge_faces == 1])
+        gb = sp.csr_matrix((np.ones(len(be)), (be[:, 0], be[:, 1])), shape=(n, n))
+        _, lab = csgraph.connected_components(gb, directed=False)
+        vs = np.unique(be)
+        loops = tuple(vs[lab[vs] == k] for k in np.unique(lab[vs]))
+    else:
+        loops = ()
+    if not manifold:
+        orientable = None
+    chi = topo.euler_characteristic
+    genus = (2 - chi - len(loops)) // 2 if (manifold and orientable) else None
     return SurfaceTopology(
-        n_vertices=int(used.sum()), n_edges=int(E), n_faces=int(m), euler_characteristic=chi,
-        genus=genus, boundary_loops=loops, n_components=int(ncomp),
+        n_vertices=int(used.sum()), n_edges=len(topo.edge_keys), n_faces=int(m), euler_characteristic=chi,
+        genus=genus, boundary_loops=loops, n_components=ncomp,
         non_manifold_edges=nm_edges, non_manifold_vertices=nm_vertices,
-        orientable=orientable, consistently_oriented=bool(consistent),
-        degenerate_faces=degenerate, unreferenced_vertices=np.flatnonzero(~used))
+        orientable=orientable, consistently_oriented=bool(consistent and manifold),
+        degenerate_faces=np.flatnonzero(degenerate_triangles(V, F)[1]), unreferenced_vertices=np.flatnonzero(~used))
 
 
 def orient_faces(F):
@@ -345,34 +353,13 @@ def orient_faces(F):
     >>> orient_faces([[0, 1, 2], [0, 2, 3], [0, 3, 4][::-1]]).tolist()
     [[0, 1, 2], [0, 2, 3], [0, 3, 4]]
     """
-    F = _check_faces(F)
-    m = len(F)
+    F = checked_faces(F)
     n = int(F.max()) + 1
-    a = F.ravel()
-    b = F[:, [1, 2, 0]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    _, einv, ecount = np.unique(lo * n + hi, return_inverse=True, return_counts=True)
-    if (ecount > 2).any():
+    h1, h2, same, count = _edge_pairs(F, n)
+    if (count > 2).any():
         raise ValueError("cannot orient a non-manifold mesh (edges with more than two faces)")
-    order = np.argsort(einv, kind="stable")
-    ee = einv[order]
-    s = ee[1:] == ee[:-1]
-    p1, p2 = order[:-1][s], order[1:][s]
-    f1, f2 = p1 // 3, p2 // 3
-    same_dir = a[p1] == a[p2]
-    gd = sp.csr_matrix((np.r_[same_dir, same_dir].astype(float) + 1.0, (np.r_[f1, f2], np.r_[f2, f1])), shape=(m, m))
-    ncomp, comp = csgraph.connected_components(gd, directed=False)
-    pred = np.full(m, -1)
-    roots = np.zeros(m, dtype=bool)
-    for r in np.unique(comp, return_index=True)[1]:
-        _, p = csgraph.breadth_first_order(gd, int(r), directed=False, return_predecessors=True)
-        pred[p >= 0] = p[p >= 0]
-        roots[r] = True
-    rel_w = np.zeros(m, dtype=np.int8)
-    nr = np.flatnonzero(~roots)
-    rel_w[nr] = np.asarray(gd[nr, pred[nr]]).ravel() == 2.0
-    flip = _tree_parity(pred, rel_w, roots)
-    if not np.all((flip[f1] ^ flip[f2]) == same_dir):
+    flip, orientable = _orientation(len(F), h1, h2, same, count)
+    if not orientable:
         raise ValueError("the mesh is non-orientable (e.g. a Moebius strip): no consistent orientation exists")
     out = F.copy()
     out[flip == 1] = out[flip == 1][:, ::-1]
@@ -394,10 +381,7 @@ def check_hyperbolic(topo):
     ValueError: the mesh is a sphere (closed, chi = 2): a sphere has no hyperbolic metric (its metrics of constant curvature are spherical)
     """
     if not topo.is_manifold:
-        raise ValueError(f"the mesh is non-manifold: {len(topo.non_manifold_edges)} edges with more than two "
-                         f"faces and {len(topo.non_manifold_vertices)} vertices whose faces form several fans "
-                         "(e.g. edge " + (str(topo.non_manifold_edges[0].tolist()) if len(topo.non_manifold_edges)
-                                          else f"vertex {topo.non_manifold_vertices[:1].tolist()}") + ")")
+        raise ValueError(f"the mesh is non-manifold: {topo._non_manifold()}")
     if topo.n_components != 1:
         raise ValueError(f"the mesh has {topo.n_components} connected components; uniformize one at a time")
     if not topo.orientable:
@@ -529,7 +513,7 @@ def cut_graph(F, n, weights=None):
     >>> len(cg.generator_edges)              # 2 g
     4
     """
-    F = _check_faces(F, n)
+    F = checked_faces(F, n)
     m = len(F)
     orig, dest, twin = half_edges(F, n)
     edges, eof = _edges(F, n, twin)
