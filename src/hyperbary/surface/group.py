@@ -48,6 +48,7 @@ from .._tolerances import (
     SURFACE_SEAM_TOL,
 )
 from ..isometries import Mobius, lorentz_to_mobius, mobius_to_lorentz
+from ..mesh import next_half_edges
 from .layout import _translate_to_zero
 from .topology import _cycles
 
@@ -191,10 +192,6 @@ def commutator_product(basis):
     return _lorentz(R)
 
 
-def _next(h):
-    return 3 * (h // 3) + (h % 3 + 1) % 3
-
-
 @dataclass(frozen=True)
 class SurfaceGroup:
     """Side pairings of a laid-out cut surface (see :func:`surface_group`).
@@ -256,10 +253,11 @@ def surface_group(cut, lay):
     cutm = cut.is_cut
     H = np.flatnonzero(cutm[eof])                       # the domain's boundary half-edges
     # successor around the domain: rotate about the destination inside the domain
-    cur = _next(H)
+    nxt = next_half_edges(len(cut.faces))
+    cur = nxt[H]
     todo = ~cutm[eof[cur]]
     while todo.any():                                   # one round per step of the fans
-        cur[todo] = _next(twin[cur[todo]])
+        cur[todo] = nxt[twin[cur[todo]]]
         todo = ~cutm[eof[cur]]
     loc = np.full(3 * len(cut.faces), -1)
     loc[H] = np.arange(len(H))
@@ -389,16 +387,17 @@ def boundary_holonomies(cut, grp, loops_half_edges):
     """
     X = _half_edge_pairing(cut, grp)
     twin = cut.twin
+    nxt = next_half_edges(len(cut.faces))
     out = []
     for hs in loops_half_edges:                     # a loop over the b boundary loops
         # fans at each loop vertex, from face(h_i) to face(h_{i+1}), vectorized over the loop
         T = np.zeros((len(hs), 2), dtype=complex)
         T[:, 0] = 1.0
-        g = _next(hs)
+        g = nxt[hs]
         todo = twin[g] >= 0
         while todo.any():
             T[todo] = _su_mul(T[todo], X[g[todo]])
-            g[todo] = _next(twin[g[todo]])
+            g[todo] = nxt[twin[g[todo]]]
             todo = twin[g] >= 0
         Hm = np.array([1.0 + 0j, 0j])
         for t in T[(T[:, 1] != 0) | (T[:, 0] != 1)]:     # only the fans that cross a seam
@@ -441,7 +440,8 @@ def canonical_basis(cut, grp, genus):
     is_a = np.zeros(m3, dtype=bool)
     is_a[grp.seam_half_edges] = True
     HT = np.flatnonzero(in_tree[eof])
-    cur = _next(HT)
+    nxt = next_half_edges(m3 // 3)
+    cur = nxt[HT]
     rec_i, rec_step, rec_h = [], [], []
     step = 0
     todo = ~in_tree[eof[cur]]
@@ -449,7 +449,7 @@ def canonical_basis(cut, grp, genus):
         k = np.flatnonzero(todo)
         crossing = letter[eof[cur[k]]] >= 0
         rec_i.append(k[crossing]); rec_step.append(np.full(crossing.sum(), step)); rec_h.append(cur[k[crossing]])
-        cur[k] = _next(twin[cur[k]])
+        cur[k] = nxt[twin[cur[k]]]
         todo = ~in_tree[eof[cur]]
         step += 1
     loc = np.full(m3, -1)

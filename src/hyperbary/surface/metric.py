@@ -1093,8 +1093,8 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
             # Plain Newton on F first (the layout then lives on F itself); flips
             # only where a triangle degenerates or Newton does not converge.
             plain = _newton(tri.copy(), u, theta, used, tol, max_iter, False, which, made, give_up_degenerate=True)
-            if plain[5]:
-                result, first = plain, ()
+            if plain[5] or plain[3] >= max_iter:
+                result, first = plain, ()          # converged, or no iterations left to redo it
             else:
                 # From the start again, not from the last u of the failed run: it
                 # is next to a degenerate configuration (beetle: 13 iterations

@@ -463,14 +463,6 @@ class CutGraph:
     generator_edges: np.ndarray
 
 
-def _edges(F, n, twin):
-    a = F.ravel()
-    b = F[:, [1, 2, 0]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    ekey, einv = np.unique(lo * n + hi, return_inverse=True)
-    return np.stack([ekey // n, ekey % n], axis=1), einv
-
-
 def _tree_depth(parent, root):
     anc = parent.copy()
     anc[root] = root
@@ -515,8 +507,12 @@ def cut_graph(F, n, weights=None):
     """
     F = checked_faces(F, n)
     m = len(F)
-    orig, dest, twin = half_edges(F, n)
-    edges, eof = _edges(F, n, twin)
+    topo = mesh_topology(F, n)
+    topo.raise_if_not_manifold("surface")
+    twin = topo.twin
+    edges = topo.edge_vertices(topo.edge_keys)
+    a, b = F.ravel(), F[:, [1, 2, 0]].ravel()
+    eof = np.searchsorted(topo.edge_keys, np.minimum(a, b) * np.int64(n) + np.maximum(a, b))
     E = len(edges)
     is_boundary = np.zeros(E, dtype=bool)
     is_boundary[eof[twin < 0]] = True
