@@ -29,6 +29,8 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from ..isometries import boost_to_apex
+from ..models import disk_distance, to_disk
+from .metric import _angles_from_x
 
 __all__ = ["Layout", "layout_metric", "corner_angles", "lorentz_frames", "disk_from_hyperboloid"]
 
@@ -38,8 +40,9 @@ _JV = np.array([1.0, 1.0, -1.0])
 def corner_angles(lengths):
     """Corner angles of hyperbolic triangles from their side lengths.
 
-    Half-angle formula ``tan(A/2)^2 = sinh(s-b) sinh(s-c) / (sinh(s) sinh(s-a))``,
-    accurate for small and thin triangles alike.
+    The formula of :func:`hyperbary.surface.metric.hyperbolic_triangle_angles`
+    (half-angle tangents, accurate for small and thin triangles alike), for
+    arrays already checked.
 
     Parameters
     ----------
@@ -57,13 +60,10 @@ def corner_angles(lengths):
     >>> bool(np.allclose(A, A[0, 0])) and bool(A.sum() < np.pi)
     True
     """
+    # one formula for the whole package: the metric's (half-angle tangents from
+    # x = sinh(l / 2), no cancellation; degenerate triangles get (pi, 0, 0))
     L = np.asarray(lengths, dtype=np.float64)
-    s = 0.5 * L.sum(-1, keepdims=True)
-    sm = s - L
-    sm1, sm2 = np.roll(sm, -1, -1), np.roll(sm, -2, -1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t2 = np.sinh(sm1) * np.sinh(sm2) / (np.sinh(s) * np.sinh(sm))
-    return 2.0 * np.arctan(np.sqrt(np.maximum(t2, 0.0)))
+    return _angles_from_x(np.sinh(0.5 * L))[0]
 
 
 def _linner(x, y):
@@ -72,11 +72,7 @@ def _linner(x, y):
 
 def _dist(a, b):
     """Hyperbolic distance of hyperboloid points, through the disk (no cancellation)."""
-    ua = a[..., :2] / (1.0 + a[..., 2:3])
-    ub = b[..., :2] / (1.0 + b[..., 2:3])
-    sa, sb = 2.0 / (1.0 + a[..., 2]), 2.0 / (1.0 + b[..., 2])
-    d = ua - ub
-    return 2.0 * np.arcsinh(np.hypot(d[..., 0], d[..., 1]) / np.sqrt(sa * sb))
+    return disk_distance(*to_disk(a, "hyperboloid"), *to_disk(b, "hyperboloid"))
 
 
 def _frame_vectors(a, b):
@@ -151,8 +147,7 @@ def _third(a, b, l_ac, A):
 
 def disk_from_hyperboloid(X):
     """Poincare disk points ``(x, y) / (1 + z)`` of hyperboloid points (no checks)."""
-    X = np.asarray(X, dtype=np.float64)
-    return X[..., :2] / (1.0 + X[..., 2:3])
+    return to_disk(np.asarray(X, dtype=np.float64), "hyperboloid")[0]
 
 
 @dataclass(frozen=True)
