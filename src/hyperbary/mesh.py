@@ -27,6 +27,7 @@ __all__ = [
     "checked_vertices",
     "mesh_topology",
     "next_half_edges",
+    "permutation_cycles",
     "validated_disk_mesh",
     "weak_components",
 ]
@@ -205,6 +206,31 @@ def _cycles_from_smallest(succ, nodes, labels):
     bounds = np.r_[0, np.cumsum(counts)]
     by_start = np.argsort(nodes[starts], kind="stable")
     return [ranked[bounds[k]:bounds[k + 1]] for k in by_start], counts[by_start]
+
+
+def permutation_cycles(succ):
+    """The cycles of a permutation, each from its smallest element, in the
+    order of those (list ranking by pointer doubling, no loop per element).
+
+    Parameters
+    ----------
+    succ : ndarray, shape (k,), int
+        A permutation of ``range(k)``: the successor of each element.
+
+    Returns
+    -------
+    list of ndarray
+
+    Examples
+    --------
+    >>> [c.tolist() for c in permutation_cycles(np.array([2, 3, 0, 4, 1]))]
+    [[0, 2], [1, 3, 4]]
+    """
+    succ = np.asarray(succ, dtype=np.int64)
+    if len(succ) == 0:
+        return []
+    _, labels = weak_components(succ)
+    return _cycles_from_smallest(succ, np.arange(len(succ)), labels)[0]
 
 
 # --------------------------------------------------------------------------

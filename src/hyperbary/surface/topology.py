@@ -23,7 +23,7 @@ import scipy.sparse as sp
 from scipy.sparse import csgraph
 
 from .._tolerances import SURFACE_DEGENERATE_TRIANGLE_TOL
-from ..mesh import checked_faces, mesh_topology
+from ..mesh import checked_faces, mesh_topology, permutation_cycles
 
 __all__ = [
     "SurfaceTopology",
@@ -85,38 +85,10 @@ def half_edges(F, n=None):
     return F.ravel(), F[:, [1, 2, 0]].ravel(), twin
 
 
-def _list_ranks(succ):
-    """Order the cycles of the permutation ``succ``: (labels, rank in cycle).
-
-    Pointer jumping (Wyllie's list ranking): O(N log N), no loop per element.
-    Each cycle starts at its smallest element (rank 0).
-    """
-    N = len(succ)
-    if N == 0:
-        return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    g = sp.csr_matrix((np.ones(N), (np.arange(N), succ)), shape=(N, N))
-    _, lab = csgraph.connected_components(g, directed=True, connection="weak")
-    start = np.full(lab.max() + 1, N, dtype=np.int64)
-    np.minimum.at(start, lab, np.arange(N))
-    # break each cycle before its start: the element pointing to the start is terminal
-    nxt = succ.astype(np.int64).copy()
-    terminal = nxt == start[lab]
-    nxt[terminal] = np.arange(N)[terminal]
-    dist = (~terminal).astype(np.int64)          # steps to the terminal element
-    for _ in range(int(np.ceil(np.log2(N + 1))) + 1):
-        dist = dist + dist[nxt]
-        nxt = nxt[nxt]
-    size = np.bincount(lab)
-    return lab, size[lab] - 1 - dist
-
-
 def _cycles(succ, items=None):
-    """The cycles of ``succ`` as a list of ordered index arrays."""
-    lab, rank = _list_ranks(succ)
-    order = np.lexsort((rank, lab))
-    cuts = np.flatnonzero(np.diff(lab[order])) + 1
-    out = np.split(order, cuts) if len(order) else []
-    return [o if items is None else items[o] for o in out]
+    """The cycles of the permutation ``succ`` as a list of ordered index
+    arrays (of ``items`` where given), each from its smallest element."""
+    return [c if items is None else items[c] for c in permutation_cycles(succ)]
 
 
 def _tree_parity(pred, rel, root_mask):
