@@ -39,7 +39,16 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
 
+from .._tolerances import (
+    SURFACE_COMMUTATOR_MARGIN,
+    SURFACE_COMMUTATOR_TOL,
+    SURFACE_NORMALISE_BEAMS,
+    SURFACE_SEAM_CANDIDATES,
+    SURFACE_SEAM_GROSS_TOL,
+    SURFACE_SEAM_TOL,
+)
 from ..isometries import Mobius, lorentz_to_mobius, mobius_to_lorentz
+from ..mesh import next_half_edges
 from .layout import _translate_to_zero
 from .topology import _cycles
 
@@ -47,21 +56,6 @@ __all__ = ["isometry_from_frames", "lorentz_inverse", "translation_length", "Sur
            "surface_group", "canonical_basis", "commutator_product"]
 
 _J = np.diag([1.0, 1.0, -1.0])
-
-# --- tolerances (to move into _tolerances.py) -------------------------------
-#: Hyperbolic distance by which a side pairing may miss a seam vertex.
-SEAM_TOL = 1e-9
-#: Beyond this mismatch the seams do not match at all (a bug, or a metric far from converged).
-SEAM_GROSS_TOL = 1e-5
-#: Candidate edges per seam for its representative matrix.
-SEAM_CANDIDATES = 16
-#: max |prod [a_i, b_i] - I| accepted for the canonical basis.
-COMMUTATOR_TOL = 1e-8
-#: The beam search stops widening once the error is below this fraction of COMMUTATOR_TOL.
-COMMUTATOR_MARGIN = 0.1
-#: States kept per step of the beam search of :func:`_normalise`, tried in turn until the
-#: commutator relation holds to COMMUTATOR_TOL (fertility, genus 4: 4 -> 1e-6, 24 -> 5e-9).
-NORMALISE_BEAMS = (4, 24, 96, 256)
 
 
 def lorentz_inverse(L):
@@ -198,10 +192,6 @@ def commutator_product(basis):
     return _lorentz(R)
 
 
-def _next(h):
-    return 3 * (h // 3) + (h % 3 + 1) % 3
-
-
 @dataclass(frozen=True)
 class SurfaceGroup:
     """Side pairings of a laid-out cut surface (see :func:`surface_group`).
@@ -257,16 +247,17 @@ def surface_group(cut, lay):
     RuntimeError
         If the boundary of the domain is not one cycle (the cut graph does
         not cut the surface into a disk) or a seam is not carried onto its
-        partner by one isometry (to :data:`SEAM_TOL`).
+        partner by one isometry (to :data:`SURFACE_SEAM_TOL`).
     """
     twin, eof = cut.twin, cut.edge_of
     cutm = cut.is_cut
     H = np.flatnonzero(cutm[eof])                       # the domain's boundary half-edges
     # successor around the domain: rotate about the destination inside the domain
-    cur = _next(H)
+    nxt = next_half_edges(len(cut.faces))
+    cur = nxt[H]
     todo = ~cutm[eof[cur]]
     while todo.any():                                   # one round per step of the fans
-        cur[todo] = _next(twin[cur[todo]])
+        cur[todo] = nxt[twin[cur[todo]]]
         todo = ~cutm[eof[cur]]
     loc = np.full(3 * len(cut.faces), -1)
     loc[H] = np.arange(len(H))
@@ -335,7 +326,7 @@ def surface_group(cut, lay):
     worst = np.zeros(ns)
     for k in range(ns):                                 # a loop over the seams (6g - 3 + ...)
         idx = np.flatnonzero(g == k)
-        cands = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SEAM_CANDIDATES)).astype(int))]
+        cands = idx[np.unique(np.linspace(0, len(idx) - 1, min(len(idx), SURFACE_SEAM_CANDIDATES)).astype(int))]
         best = (np.inf, idx[0])
         for c in cands:
             e = max(miss(al[c], be[c], xb[idx], xa[idx]).max(), miss(al[c], be[c], yb[idx], ya[idx]).max())
@@ -348,11 +339,11 @@ def surface_group(cut, lay):
     mm = float((np.abs(M - Gx).max(axis=(1, 2)) / np.abs(Gx).max(axis=(1, 2))).max()) if len(ha) else 0.0
     side_a = tuple(ha[g == k] for k in range(len(gens)))
     side_b = tuple(twin[ha[g == k]] for k in range(len(gens)))
-    if mis > SEAM_GROSS_TOL:
+    if mis > SURFACE_SEAM_GROSS_TOL:
         raise RuntimeError(f"a seam is not carried onto its partner by one isometry: mismatch {mis:.3g} "
-                           f"(hyperbolic distance) > {SEAM_GROSS_TOL:g}")
-    if mis > SEAM_TOL:
-        warnings.warn(f"a seam is carried onto its partner only to {mis:.3g} (hyperbolic distance) > {SEAM_TOL:g}: "
+                           f"(hyperbolic distance) > {SURFACE_SEAM_GROSS_TOL:g}")
+    if mis > SURFACE_SEAM_TOL:
+        warnings.warn(f"a seam is carried onto its partner only to {mis:.3g} (hyperbolic distance) > {SURFACE_SEAM_TOL:g}: "
                       "the domain reaches far towards the rim", RuntimeWarning, stacklevel=3)
     return SurfaceGroup(generators=gens, side_a=side_a, side_b=side_b, seam_of_edge=seam_of_edge,
                         boundary_cycle=cyc, seam_mismatch=mis, matrix_mismatch=mm,
@@ -396,16 +387,17 @@ def boundary_holonomies(cut, grp, loops_half_edges):
     """
     X = _half_edge_pairing(cut, grp)
     twin = cut.twin
+    nxt = next_half_edges(len(cut.faces))
     out = []
     for hs in loops_half_edges:                     # a loop over the b boundary loops
         # fans at each loop vertex, from face(h_i) to face(h_{i+1}), vectorized over the loop
         T = np.zeros((len(hs), 2), dtype=complex)
         T[:, 0] = 1.0
-        g = _next(hs)
+        g = nxt[hs]
         todo = twin[g] >= 0
         while todo.any():
             T[todo] = _su_mul(T[todo], X[g[todo]])
-            g[todo] = _next(twin[g[todo]])
+            g[todo] = nxt[twin[g[todo]]]
             todo = twin[g] >= 0
         Hm = np.array([1.0 + 0j, 0j])
         for t in T[(T[:, 1] != 0) | (T[:, 0] != 1)]:     # only the fans that cross a seam
@@ -448,7 +440,8 @@ def canonical_basis(cut, grp, genus):
     is_a = np.zeros(m3, dtype=bool)
     is_a[grp.seam_half_edges] = True
     HT = np.flatnonzero(in_tree[eof])
-    cur = _next(HT)
+    nxt = next_half_edges(m3 // 3)
+    cur = nxt[HT]
     rec_i, rec_step, rec_h = [], [], []
     step = 0
     todo = ~in_tree[eof[cur]]
@@ -456,7 +449,7 @@ def canonical_basis(cut, grp, genus):
         k = np.flatnonzero(todo)
         crossing = letter[eof[cur[k]]] >= 0
         rec_i.append(k[crossing]); rec_step.append(np.full(crossing.sum(), step)); rec_h.append(cur[k[crossing]])
-        cur[k] = _next(twin[cur[k]])
+        cur[k] = nxt[twin[cur[k]]]
         todo = ~in_tree[eof[cur]]
         step += 1
     loc = np.full(m3, -1)
@@ -476,7 +469,7 @@ def canonical_basis(cut, grp, genus):
         mats[int(i)] = grp.generators[grp.seam_of_edge[eof[h]]]
     word = [(int(i), int(s)) for i, s in zip(ids, sign)]
     best = None
-    for beam in NORMALISE_BEAMS:                        # widen the search only when needed
+    for beam in SURFACE_NORMALISE_BEAMS:                        # widen the search only when needed
         basis = _normalise(word, mats, beam)
         try:
             err = float(np.abs(commutator_product(basis) - np.eye(3)).max())
@@ -484,7 +477,7 @@ def canonical_basis(cut, grp, genus):
             err = np.inf
         if best is None or err < best[1]:
             best = (basis, err)
-        if err <= COMMUTATOR_MARGIN * COMMUTATOR_TOL:   # a margin: the search is greedy
+        if err <= SURFACE_COMMUTATOR_MARGIN * SURFACE_COMMUTATOR_TOL:   # a margin: the search is greedy
             break
     return best
 
@@ -498,7 +491,7 @@ def _word_matrix(word, mats):
 
 
 
-def _normalise(word, mats, beam=NORMALISE_BEAMS[0]):
+def _normalise(word, mats, beam=SURFACE_NORMALISE_BEAMS[0]):
     """Bring a one-vertex orientable surface word to canonical form (tracked matrices).
 
     The relation is ``prod(word) = I`` read cyclically left to right, letter

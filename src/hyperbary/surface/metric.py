@@ -41,6 +41,14 @@ triangle violates the triangle inequality its angles are (pi, 0, 0), the pi
 opposite the long side; F is then pi * lt_long, which continues F as a C^1
 convex function (the convex extension), and the triangle adds nothing to H.
 
+Flips only where needed (``flips="auto"``, the default): plain Newton on the
+input triangulation converges on most meshes (fertility, halftunnel, the
+genus-2 example, a disk with two small holes: 6 iterations, no flip), and the
+metric then lives on F itself.  It cannot where a triangle degenerates on the
+way (beetle.off: 10 boundary "ear" triangles, each the only triangle at a
+boundary vertex whose angle must reach pi): at the first such iterate, or if
+it does not converge, Newton starts again with flips.
+
 Hyperbolic Delaunay condition, flips: see ``_delaunay_kernel``.  The
 flipped triangulation is carried as a face array with per-face reference
 log-lengths lambda (u = 0) and half-edge twins; lambda transforms by Ptolemy,
@@ -58,76 +66,30 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.csgraph as csgraph
-import scipy.sparse.linalg as spla
+
+from .._tolerances import (
+    METRIC_ANGLE_TOL,
+    METRIC_ARMIJO_C,
+    METRIC_AUTO_PARDISO_MIN_SIZE,
+    METRIC_CONSTANT_MODE_MAX_ITER,
+    METRIC_CONSTANT_MODE_TOL,
+    METRIC_DELAUNAY_TOL,
+    METRIC_ENERGY_ROUNDING_TOL,
+    METRIC_MAX_FLIPS_PER_FACE,
+    METRIC_MAX_NEWTON_STEP,
+    METRIC_MIN_STEP,
+    METRIC_PCG_COST_FRACTION,
+    METRIC_PCG_MAXITER,
+    METRIC_PCG_REFACTOR_FRACTION,
+    METRIC_PCG_RTOL,
+    METRIC_QUADRATIC_REGIME_ERR,
+    METRIC_SINGULAR_ROW_TOL,
+)
+from ..linalg import linear_solver, resolve_solver
+from ..mesh import checked_faces, checked_vertices, mesh_topology, next_half_edges
+from .topology import degenerate_triangles
 
 __all__ = ["HyperbolicMetric", "hyperbolic_metric", "hyperbolic_triangle_angles"]
-
-# ---------------------------------------------------------------------------
-# Tolerances (all dimensionless; hyperbolic lengths are absolute since the
-# curvature -1 fixes the length scale).  To move into hyperbary._tolerances.
-# ---------------------------------------------------------------------------
-
-#: Default stopping tolerance: max over vertices |angle sum - target| (radians).
-METRIC_ANGLE_TOL = 1e-12
-
-#: An edge between triangles ijk and jil is flipped when b_k + b_l > pi + this
-#: (b as in the module docstring).  Positive so that co-circular quads (b_k +
-#: b_l = pi up to rounding) do not flip back and forth.
-DELAUNAY_TOL = 1e-10
-
-#: Armijo constant of the backtracking line search on the energy.
-ARMIJO_C = 1e-4
-
-#: Backtracking stops (step refused, iteration ends unconverged) below this step.
-MIN_STEP = 1e-10
-
-#: An energy difference is "at rounding level" when it is below this times the
-#: sum of the absolute values of the energy's terms; the line search then uses
-#: the trapezoid estimate of the difference from directional derivatives.
-ENERGY_ROUNDING_TOL = 1e-13
-
-#: A mesh triangle is degenerate (refused) when twice its area is below this
-#: times the square of its longest edge.
-DEGENERATE_TRIANGLE_TOL = 1e-14
-
-#: A vertex whose Hessian diagonal is below this times the largest one (all
-#: its triangles degenerate) gets the mean diagonal added (see the driver).
-SINGULAR_ROW_TOL = 1e-14
-
-#: Inexact Newton: CG preconditioned by the last factorization must reach a
-#: relative residual min(PCG_RTOL, 0.1 max(err, tol / err)) within its step
-#: budget, or the Hessian is factored anew.  The budget is PCG_COST_FRACTION times the measured cost of a
-#: factorization in triangular solves (at most PCG_MAXITER); when CG took more
-#: than PCG_REFACTOR_FRACTION of its budget, the next Hessian is factored.
-PCG_RTOL = 1e-2
-PCG_MAXITER = 30
-PCG_COST_FRACTION = 0.8
-PCG_REFACTOR_FRACTION = 0.5
-
-#: Systems of at least this many vertices use PARDISO when pypardiso imports
-#: (below, SuperLU is as fast).
-PARDISO_MIN_SIZE = 30_000
-
-#: Newton steps are shortened to at most this change of any u (a factor
-#: e^8 ~ 3000 of a length) before the line search.
-MAX_NEWTON_STEP = 8.0
-
-#: Below this angle error the line search takes the trapezoid rule on the
-#: directional derivative for the energy difference (E is quadratic there to
-#: rounding) instead of evaluating the energy.
-QUADRATIC_REGIME_ERR = 1e-3
-
-#: Before Newton, the constant mode of u is fitted (total area -2 pi chi)
-#: to this relative accuracy, in at most this many 1D Newton steps.
-CONSTANT_MODE_TOL = 1e-3
-CONSTANT_MODE_MAX_ITER = 50
-
-#: A Delaunay pass performs at most this many flips per face (a guard; real
-#: meshes need far fewer).
-MAX_FLIPS_PER_FACE = 50
-
-# ---------------------------------------------------------------------------
 
 _numba = None
 if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
@@ -176,7 +138,9 @@ class HyperbolicMetric:
         ``energy`` (before the step; NaN where the trapezoid rule replaced
         it), ``factored`` (whether the Hessian was factored; else CG
         preconditioned by the last factorization solved), ``cg`` (CG steps),
-        ``refused`` (flips refused so far, see ``_delaunay_kernel``).
+        ``refused`` (flips refused so far, see ``_delaunay_kernel``),
+        ``plain`` (present and True for the iterations of a first run without
+        flips under ``flips="auto"`` that was given up).
     """
 
     faces: np.ndarray
@@ -333,32 +297,24 @@ if _numba is not None:
 # Combinatorics
 # ---------------------------------------------------------------------------
 
+def _opposite_twins(twin):
+    """The twin table of :func:`hyperbary.mesh.mesh_topology` (half-edge
+    ``3 f + c`` from corner c to c + 1) in this module's convention: half-edge
+    ``3 f + k`` is the edge opposite corner k, i.e. mesh half-edge
+    ``next(3 f + k)``, and mesh half-edge ``3 g + c`` is ``next(next(3 g + c))`` here."""
+    nxt = next_half_edges(len(twin) // 3)
+    t = twin[nxt]
+    return np.where(t >= 0, nxt[nxt[np.maximum(t, 0)]], -1)
+
+
 def _twins(faces, n):
-    """Half-edge h = 3 f + k is the edge opposite corner k of face f, directed
-    faces[f, k+1] -> faces[f, k+2].  Returns twin (3m,) int64 (-1: boundary),
-    raising ValueError where an edge is not manifold or not consistently oriented."""
-    m = len(faces)
-    a = faces[:, [1, 2, 0]].ravel()
-    b = faces[:, [2, 0, 1]].ravel()
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    key = lo * np.int64(n) + hi
-    order = np.argsort(key, kind="stable")
-    ks = key[order]
-    start = np.flatnonzero(np.r_[True, ks[1:] != ks[:-1]])
-    count = np.diff(np.r_[start, len(ks)])
-    if (count > 2).any():
-        e = order[start[np.argmax(count > 2)]]
-        raise ValueError(f"F must be a manifold mesh: edge ({a[e]}, {b[e]}) is in more than two faces")
-    twin = np.full(3 * m, -1, dtype=np.int64)
-    two = start[count == 2]
-    h1, h2 = order[two], order[two + 1]
-    if (a[h1] != b[h2]).any():
-        e = h1[np.argmax(a[h1] != b[h2])]
-        raise ValueError(f"F must be consistently oriented: edge ({a[e]}, {b[e]}) has the same direction "
-                         "in both of its faces")
-    twin[h1] = h2
-    twin[h2] = h1
-    return twin
+    """Twins (3m,) int64 (-1: boundary) of half-edge h = 3 f + k, the edge
+    opposite corner k of face f, directed faces[f, k+1] -> faces[f, k+2];
+    ValueError where an edge or vertex is not manifold or the faces are not
+    consistently oriented."""
+    topo = mesh_topology(faces, n)
+    topo.raise_if_not_manifold("surface")
+    return _opposite_twins(topo.twin)
 
 
 # ---------------------------------------------------------------------------
@@ -684,17 +640,17 @@ class _Triangulation:
         beta = 0.5 * (_PI + ang - ang[..., _NEXT] - ang[..., _PREV]).ravel()
         h = np.arange(len(self.twin))
         t = self.twin
-        cand = np.flatnonzero((t > h) & (beta + beta[np.maximum(t, 0)] > _PI + DELAUNAY_TOL))
+        cand = np.flatnonzero((t > h) & (beta + beta[np.maximum(t, 0)] > _PI + METRIC_DELAUNAY_TOL))
         if len(cand) == 0:
             return 0
         queue = np.zeros(len(t), dtype=np.int64)
         queue[:len(cand)] = cand
         inqueue = np.zeros(len(t), dtype=np.bool_)
         inqueue[cand] = True
-        max_flips = MAX_FLIPS_PER_FACE * len(self.faces)
+        max_flips = METRIC_MAX_FLIPS_PER_FACE * len(self.faces)
         flips, refused = _delaunay_kernel(self.faces, self.lam, self.twin, u, self.degree, self.boundary,
                                           queue, inqueue,
-                                          len(cand), DELAUNAY_TOL, max_flips)
+                                          len(cand), METRIC_DELAUNAY_TOL, max_flips)
         self.flips += int(flips)
         self.refused += int(refused)
         if flips:
@@ -787,25 +743,18 @@ def _hessian(tri, x, ang, degenerate, n):
 
 
 def _solver(size):
-    """PARDISO (optional pypardiso) for large systems where it imports, else SuperLU."""
-    if size >= PARDISO_MIN_SIZE:
-        try:
-            import pypardiso  # noqa: F401
-            return "pardiso"
-        except Exception:  # not installed, or no MKL on this machine
-            pass
-    return "superlu"
-
-
-_PARDISO = None
+    """PARDISO (optional pypardiso) for large systems where it works, else SuperLU."""
+    return resolve_solver("auto", size, pardiso_from=METRIC_AUTO_PARDISO_MIN_SIZE)
 
 
 class _Factor:
-    """A factorization of the (symmetric positive definite) Hessian."""
+    """A factorization of the (symmetric positive definite) Hessian by the
+    shared linear solvers (:mod:`hyperbary.linalg`, ``spd=True``), timed: the
+    measured cost of factoring against solving sets the CG budget."""
 
     def __init__(self, H, which):
         start = time.perf_counter()
-        self._init(H, which)
+        self._solver = linear_solver(which, H, spd=True)
         self.factor_seconds = time.perf_counter() - start
         self._solves = 0
         self._solve_total = 0.0
@@ -815,43 +764,19 @@ class _Factor:
         (measured: on a 72k-vertex mesh PARDISO factors in ~10 of its solves,
         SuperLU on a 20k-vertex one in ~3)."""
         if self._solves == 0:
-            return PCG_MAXITER
+            return METRIC_PCG_MAXITER
         mean = self._solve_total / self._solves
-        return int(min(PCG_MAXITER, PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
-
-    def _init(self, H, which):
-        if which == "pardiso":
-            import pypardiso
-            # mtype 2: real symmetric positive definite, upper triangle given.
-            global _PARDISO
-            if _PARDISO is None:
-                # One solver for the process: making one searches the disk for
-                # MKL (~0.3 s).  Not thread-safe, like the rest of this driver.
-                _PARDISO = pypardiso.PyPardisoSolver(mtype=2)
-                # Own settings (iparm(1) = 1): METIS ordering, no iterative
-                # refinement (the CG below refines; refinement doubled the
-                # cost of a solve).
-                _PARDISO.set_iparm(1, 1)
-                _PARDISO.set_iparm(2, 2)
-                _PARDISO.set_iparm(8, 0)
-            self._A = sp.triu(H, format="csr")
-            self._s = _PARDISO
-            self._s.factorize(self._A)
-        else:
-            # COLAMD (SciPy's default): on a 72k-vertex mesh MMD_AT_PLUS_A with
-            # SymmetricMode took 40 s against 1.9 s.
-            self._s = None
-            self._lu = spla.splu(H.tocsc(), permc_spec="COLAMD")
+        return int(min(METRIC_PCG_MAXITER, METRIC_PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
 
     def solve(self, b):
         start = time.perf_counter()
-        if self._s is not None:
-            x = np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
-        else:
-            x = self._lu.solve(b)
+        x = self._solver.solve(b)
         self._solves += 1
         self._solve_total += time.perf_counter() - start
         return x
+
+    def release(self):
+        self._solver.release()
 
 
 def _pcg(H, b, factor, rtol, maxiter):
@@ -888,51 +813,35 @@ def _pcg(H, b, factor, rtol, maxiter):
 # ---------------------------------------------------------------------------
 
 def _check_input(V, F):
-    if isinstance(V, (str, bytes)) or V is None:
-        raise TypeError(f"V must be an (n, 3) array of floats; got {type(V).__name__}")
-    Va = np.asarray(V)
-    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
-        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
-    Va = Va.astype(np.float64)
-    if Va.ndim != 2 or Va.shape[1] != 3:
-        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
-    if not np.isfinite(Va).all():
-        raise ValueError("V contains NaN or infinite values")
-    if isinstance(F, (str, bytes)) or F is None:
-        raise TypeError(f"F must be an (m, 3) array of integers; got {type(F).__name__}")
-    Fa = np.asarray(F)
-    if not np.issubdtype(Fa.dtype, np.integer):
-        raise TypeError(f"F must be an (m, 3) array of integers; got dtype {Fa.dtype}")
-    if Fa.ndim != 2 or Fa.shape[1] != 3 or len(Fa) == 0:
-        raise ValueError(f"F must have shape (m, 3) with m >= 1; got shape {Fa.shape}")
-    Fa = Fa.astype(np.int64)
+    """(V, F, lambda = log |e|^2 per edge opposite each corner, topology of F)."""
+    Va = checked_vertices(V)
+    if np.shape(V)[-1] != 3:
+        # a planar (n, 2) mesh is no surface in space: say so rather than lift it
+        raise ValueError(f"V must have shape (n, 3); got shape {np.shape(V)}")
     n = len(Va)
-    if Fa.min() < 0 or Fa.max() >= n:
-        raise ValueError(f"F has vertex indices outside [0, {n}) (V has {n} rows): "
-                         f"min {Fa.min()}, max {Fa.max()}")
-    e = Va[Fa[..., _PREV]] - Va[Fa[..., _NEXT]]   # edge opposite corner k
-    l2 = np.einsum("fkd,fkd->fk", e, e)
+    Fa = checked_faces(F, n)
+    l2, small = degenerate_triangles(Va, Fa)
     if (l2 == 0).any():
         f = int(np.argmax((l2 == 0).any(axis=1)))
-        raise ValueError(f"F[{f}] = {Fa[f].tolist()} has a zero-length edge (repeated index or coincident "
-                         "vertices); the log-lengths need positive lengths")
-    area2 = np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
-    small = area2 <= DEGENERATE_TRIANGLE_TOL * l2.max(axis=1)
+        raise ValueError(f"F[{f}] = {Fa[f].tolist()} has a zero-length edge (coincident vertices); "
+                         "the log-lengths need positive lengths")
     if small.any():
         f = int(np.argmax(small))
         raise ValueError(f"F[{f}] = {Fa[f].tolist()} is a degenerate triangle (zero area); "
                          "every input triangle must satisfy the triangle inequality strictly")
-    return Va, Fa, np.log(l2)          # lambda = 2 log |e| = log |e|^2
+    topo = mesh_topology(Fa, n)
+    topo.raise_if_not_manifold("surface")
+    return Va, Fa, np.log(l2), topo          # lambda = 2 log |e| = log |e|^2
 
 
 def _fit_constant_mode(tri, u, theta, used, chi):
     """u + c with c solving sum(gradient) = 0 (the total area is -2 pi chi),
     by Newton on c; d^2E/dc^2 = sum_corners cot(b_k) tanh^2(l_k/2) is summed
     directly, accurate even when the Hessian's constant mode drowns in
-    rounding (all triangles tiny).  Steps are capped at MAX_NEWTON_STEP."""
+    rounding (all triangles tiny).  Steps are capped at METRIC_MAX_NEWTON_STEP."""
     n = len(u)
-    target = CONSTANT_MODE_TOL * 2.0 * _PI * abs(chi)
-    for _ in range(CONSTANT_MODE_MAX_ITER):
+    target = METRIC_CONSTANT_MODE_TOL * 2.0 * _PI * abs(chi)
+    for _ in range(METRIC_CONSTANT_MODE_MAX_ITER):
         with np.errstate(over="ignore", invalid="ignore"):
             lt, x, ang, degenerate = tri.geometry(u)
         if not np.isfinite(ang).all():
@@ -945,17 +854,156 @@ def _fit_constant_mode(tri, u, theta, used, chi):
         r = x / np.hypot(1.0, x)
         curv = 2.0 * float((w * r * r).sum())         # = 1^T H 1
         step = -slope / curv if curv > 0 else np.inf
-        step = float(np.clip(step, -MAX_NEWTON_STEP, MAX_NEWTON_STEP))
+        step = float(np.clip(step, -METRIC_MAX_NEWTON_STEP, METRIC_MAX_NEWTON_STEP))
         u = u + np.where(used, step, 0.0)
     return u
 
 
-def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None, flips=True):
+def _newton(tri, u, theta, used, tol, max_iter, flips, which, made, give_up_degenerate=False):
+    """Newton's method with line search from u on ``tri`` (flipped to stay
+    Delaunay when ``flips``); ``give_up_degenerate``: stop at the first
+    iterate with a degenerate triangle; ``made``: a list that holds the last
+    factorization (the caller releases it).  Returns (tri, u, geometry,
+    iterations, angle error, converged, history)."""
+    n = len(u)
+    n_used = int(used.sum())
+    history = []
+    it = 0
+    converged = False
+    err = np.inf
+    free = np.flatnonzero(used)
+    factor = None
+    stale = False
+    geom = tri.geometry(u)
+    energy = None            # (E, scale) at u on tri, once known
+    while True:
+        nflip = 0
+        if flips:
+            nflip = tri.make_delaunay(u, geom[2])
+            if nflip:
+                geom = tri.geometry(u)
+                energy = None
+        lt, x, ang, degenerate = geom
+        g = _gradient(tri, ang, theta, n)
+        err = float(np.abs(g[used]).max())
+        if give_up_degenerate and degenerate.any():
+            # flips="auto": a triangle degenerated without flips (the energy is
+            # on its flat extension there): the caller redoes it with flips.
+            break
+        if err <= tol:
+            # Degenerate triangles left at the target (a boundary vertex in a
+            # single triangle without flips): no step can repair them.
+            converged = not degenerate.any()
+            break
+        if it >= max_iter:
+            break
+        it += 1
+        H = _hessian(tri, x, ang, degenerate, n)
+        if n_used < n:
+            H = H[free][:, free]
+        diag = H.diagonal()
+        weak = diag <= METRIC_SINGULAR_ROW_TOL * diag.max()
+        if weak.any():
+            # Every triangle at these vertices is degenerate, where the extended
+            # energy is flat: a positive proxy makes the system solvable (the
+            # line search keeps the step a descent step).
+            H = H + sp.diags(np.where(weak, diag.mean(), 0.0), format="csc")
+        rhs = -g[free]
+        sol, cg_iters = None, 0
+        if factor is not None and factor.cg_budget() >= 2:
+            # Inexact Newton: the last factorization preconditions CG on the
+            # new Hessian (on a 72k-vertex mesh, factoring costs ~40 SuperLU
+            # or ~15 PARDISO triangular solves).
+            # Relative residual eta: ~err keeps the convergence quadratic, ~tol/err
+            # suffices for the last step (the next error is about eta * err).
+            eta = min(METRIC_PCG_RTOL, 0.1 * max(err, tol / err))
+            budget = factor.cg_budget()
+            sol, cg_iters = _pcg(H, rhs, factor, eta, budget)
+        refactored = sol is None
+        if not refactored and cg_iters > METRIC_PCG_REFACTOR_FRACTION * budget:
+            stale = True         # good enough now, but factor the next Hessian anew
+        if refactored:
+            factor = _Factor(H, which)
+            made[:] = [factor]           # only the last is kept (for its release)
+            sol = factor.solve(rhs)
+        d = np.zeros(n)
+        d[free] = sol
+        big_step = np.abs(d).max()
+        if big_step > METRIC_MAX_NEWTON_STEP:
+            # Far from the solution (e.g. all lengths tiny: the Hessian is then
+            # nearly singular along constants) the Newton step can be huge.
+            d *= METRIC_MAX_NEWTON_STEP / big_step
+        if not np.isfinite(d).all():
+            history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
+                                factored=refactored, cg=cg_iters, refused=tri.refused))
+            break
+        # Near the solution E is quadratic to rounding along the step: the
+        # trapezoid rule on E' decides the step and E itself is not evaluated.
+        quadratic = err <= METRIC_QUADRATIC_REGIME_ERR
+        if quadratic:
+            e0, scale0 = energy if energy is not None else (np.nan, np.nan)
+        else:
+            e0, scale0 = energy if energy is not None else _energy_terms(tri, u, theta, geom)
+        slope = float(g @ d)
+        if not slope < 0:
+            # Rounding made H indefinite (nearly singular along constants when
+            # all triangles are tiny): fall back to steepest descent.
+            d = -g * (METRIC_MAX_NEWTON_STEP / max(np.abs(g).max(), 1e-300) if np.abs(g).max() > METRIC_MAX_NEWTON_STEP else 1.0)
+            slope = float(g @ d)
+            factor = None
+        step = 1.0
+        ok = False
+        while step >= METRIC_MIN_STEP:
+            u1 = u + step * d
+            # The energy at u1 is the one of the Delaunay triangulation there.
+            tri1 = tri.copy() if flips else tri
+            with np.errstate(over="ignore", invalid="ignore"):   # a too long step: rejected below
+                geom1 = tri1.geometry(u1)
+                finite = np.isfinite(geom1[1]).all()
+                if finite and flips and tri1.make_delaunay(u1, geom1[2]):
+                    geom1 = tri1.geometry(u1)
+                if quadratic:
+                    e1, scale1 = (np.nan, np.nan) if finite else (np.inf, np.inf)
+                else:
+                    e1, scale1 = _energy_terms(tri1, u1, theta, geom1) if finite else (np.inf, np.inf)
+            de = e1 - e0
+            if finite and (quadratic or abs(de) <= METRIC_ENERGY_ROUNDING_TOL * max(scale0, scale1)):
+                # Energy differences are lost in rounding: use the trapezoid rule
+                # on the directional derivative (exact for a quadratic).
+                g1 = _gradient(tri1, geom1[2], theta, n)
+                de = 0.5 * step * (slope + float(g1 @ d))
+            if np.isfinite(de) and de <= METRIC_ARMIJO_C * step * slope:
+                ok = True
+                break
+            # Minimiser of the quadratic through E(0), E'(0), E(step), kept in
+            # [0.1, 0.5] * step (plain halving where E(step) is not finite).
+            curvature = de - slope * step
+            shrink = -0.5 * slope * step / curvature if np.isfinite(de) and curvature > 0 else 0.5
+            step *= min(0.5, max(0.1, shrink))
+        history.append(dict(angle_error=err, step=step if ok else 0.0,
+                            flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0,
+                            factored=refactored, cg=cg_iters, refused=tri1.refused if ok else tri.refused))
+        if not ok:
+            break
+        if step < 1.0 or stale:
+            factor = None        # the next Hessian differs too much from the factored one
+        stale = False
+        u, tri, geom = u1, tri1, geom1
+        energy = (e1, scale1) if np.isfinite(e1) else None
+
+    return tri, u, geom, it, err, converged, history
+
+
+def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None, flips="auto"):
     """The discretely conformal hyperbolic metric with geodesic boundary.
 
     Newton's method with backtracking (Armijo) line search on the convex
-    energy of the module docstring; with ``flips=True`` the triangulation is
-    made Delaunay for the current metric (Ptolemy flips) before every step.
+    energy of the module docstring.  By default (``flips="auto"``) on the
+    triangulation F itself; where that fails -- a triangle degenerates (e.g. a
+    boundary vertex in a single triangle, which reaches the angle pi only by
+    degenerating), or Newton does not converge -- it starts again with the
+    triangulation kept Delaunay for the current metric (Ptolemy flips) before
+    every step.
 
     Parameters
     ----------
@@ -972,9 +1020,12 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
         Starting scale factors u; default: the constant u for which the
         mesh's triangles, taken as small hyperbolic triangles, have total
         area -2 pi chi.
-    flips : bool
-        Keep the triangulation Delaunay by intrinsic flips (needed where
-        triangles degenerate on the way); ``False``: plain Newton on F.
+    flips : {"auto", True, False}
+        ``True``: keep the triangulation Delaunay by intrinsic flips from the
+        start (needed where triangles degenerate on the way); ``False``:
+        plain Newton on F; ``"auto"``: plain Newton on F, and flips only if
+        that does not converge to a metric without degenerate triangles
+        (the iterations of both runs are counted).
 
     Returns
     -------
@@ -987,7 +1038,7 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     A disk with two holes (a pair of pants, chi = -1):
 
     >>> import numpy as np
-    >>> from hyperbary.surface.metric_examples import disk_with_holes
+    >>> from hyperbary.surface.examples import disk_with_holes
     >>> V, F = disk_with_holes(radius=0.05, h=0.15, ring_points=10)
     >>> res = hyperbolic_metric(V, F)
     >>> bool(res.converged), bool(res.angle_error < 1e-10)
@@ -996,31 +1047,26 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
     >>> bool(abs(area - 2 * np.pi) < 1e-8)
     True
     """
-    Va, Fa, l2log = _check_input(V, F)
+    if not (flips == "auto" or isinstance(flips, (bool, np.bool_))):
+        raise ValueError(f"flips must be 'auto', True or False; got {flips!r}")
+    Va, Fa, l2log, topo = _check_input(V, F)
     n, m = len(Va), len(Fa)
     if isinstance(tol, bool) or not isinstance(tol, (int, float)) or not tol > 0:
         raise ValueError(f"tol must be a positive number; got {tol!r}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 0:
         raise ValueError(f"max_iter must be a non-negative integer; got {max_iter!r}")
-    twin = _twins(Fa, n)
-    used = np.zeros(n, dtype=bool)
-    used[Fa.ravel()] = True
+    twin = _opposite_twins(topo.twin)
+    used = topo.referenced
     n_used = int(used.sum())
-    n_edges = (3 * m + int((twin < 0).sum())) // 2
-    chi = n_used - n_edges + m
+    chi = topo.euler_characteristic
     if chi >= 0:
         raise ValueError(f"the mesh must have Euler characteristic < 0 (genus >= 2, or with boundary and "
                          f"not a disk or annulus) for a hyperbolic metric; got chi = {chi}")
-    a = Fa[..., _NEXT].ravel()
-    b = Fa[..., _PREV].ravel()
-    adj = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
-    ncomp, labels = csgraph.connected_components(adj, directed=False)
-    if ncomp - (n - n_used) != 1:
-        raise ValueError(f"the mesh must be connected; F has {ncomp - (n - n_used)} components")
+    if topo.n_components != 1:
+        raise ValueError(f"the mesh must be connected; F has {topo.n_components} components")
     boundary = np.zeros(n, dtype=bool)
-    bh = np.flatnonzero(twin < 0)
-    boundary[a[bh]] = True
-    boundary[b[bh]] = True
+    for loop in topo.boundary_loops:
+        boundary[loop] = True
     theta = np.where(boundary, _PI, 2.0 * _PI)
     theta[~used] = 0.0
 
@@ -1040,128 +1086,30 @@ def hyperbolic_metric(V, F, *, tol=METRIC_ANGLE_TOL, max_iter=200, initial=None,
 
     tri = _Triangulation(Fa.copy(), l2log, twin, n, boundary)
     which = _solver(n_used)
-    history = []
-    it = 0
-    converged = False
-    err = np.inf
-    free = np.flatnonzero(used)
-    factor = None
-    stale = False
     u = _fit_constant_mode(tri, u, theta, used, chi)
-    geom = tri.geometry(u)
-    energy = None            # (E, scale) at u on tri, once known
-    while True:
-        nflip = 0
-        if flips:
-            nflip = tri.make_delaunay(u, geom[2])
-            if nflip:
-                geom = tri.geometry(u)
-                energy = None
-        lt, x, ang, degenerate = geom
-        g = _gradient(tri, ang, theta, n)
-        err = float(np.abs(g[used]).max())
-        if err <= tol:
-            # Degenerate triangles left at the target (a boundary vertex in a
-            # single triangle without flips): no step can repair them.
-            converged = not degenerate.any()
-            break
-        if it >= max_iter:
-            break
-        it += 1
-        H = _hessian(tri, x, ang, degenerate, n)
-        if n_used < n:
-            H = H[free][:, free]
-        diag = H.diagonal()
-        weak = diag <= SINGULAR_ROW_TOL * diag.max()
-        if weak.any():
-            # Every triangle at these vertices is degenerate, where the extended
-            # energy is flat: a positive proxy makes the system solvable (the
-            # line search keeps the step a descent step).
-            H = H + sp.diags(np.where(weak, diag.mean(), 0.0), format="csc")
-        rhs = -g[free]
-        sol, cg_iters = None, 0
-        if factor is not None and factor.cg_budget() >= 2:
-            # Inexact Newton: the last factorization preconditions CG on the
-            # new Hessian (on a 72k-vertex mesh, factoring costs ~40 SuperLU
-            # or ~15 PARDISO triangular solves).
-            # Relative residual eta: ~err keeps the convergence quadratic, ~tol/err
-            # suffices for the last step (the next error is about eta * err).
-            eta = min(PCG_RTOL, 0.1 * max(err, tol / err))
-            budget = factor.cg_budget()
-            sol, cg_iters = _pcg(H, rhs, factor, eta, budget)
-        refactored = sol is None
-        if not refactored and cg_iters > PCG_REFACTOR_FRACTION * budget:
-            stale = True         # good enough now, but factor the next Hessian anew
-        if refactored:
-            factor = _Factor(H, which)
-            sol = factor.solve(rhs)
-        d = np.zeros(n)
-        d[free] = sol
-        big_step = np.abs(d).max()
-        if big_step > MAX_NEWTON_STEP:
-            # Far from the solution (e.g. all lengths tiny: the Hessian is then
-            # nearly singular along constants) the Newton step can be huge.
-            d *= MAX_NEWTON_STEP / big_step
-        if not np.isfinite(d).all():
-            history.append(dict(angle_error=err, step=0.0, flips=nflip, energy=np.nan,
-                                factored=refactored, cg=cg_iters, refused=tri.refused))
-            break
-        # Near the solution E is quadratic to rounding along the step: the
-        # trapezoid rule on E' decides the step and E itself is not evaluated.
-        quadratic = err <= QUADRATIC_REGIME_ERR
-        if quadratic:
-            e0, scale0 = energy if energy is not None else (np.nan, np.nan)
+    made = []
+    try:
+        if flips == "auto":
+            # Plain Newton on F first (the layout then lives on F itself); flips
+            # only where a triangle degenerates or Newton does not converge.
+            plain = _newton(tri.copy(), u, theta, used, tol, max_iter, False, which, made, give_up_degenerate=True)
+            if plain[5] or plain[3] >= max_iter:
+                result, first = plain, ()          # converged, or no iterations left to redo it
+            else:
+                # From the start again, not from the last u of the failed run: it
+                # is next to a degenerate configuration (beetle: 13 iterations
+                # from the start, 15 from the u after one plain step).
+                result = _newton(tri, u, theta, used, tol, max(0, max_iter - plain[3]), True, which, made)
+                first = plain
         else:
-            e0, scale0 = energy if energy is not None else _energy_terms(tri, u, theta, geom)
-        slope = float(g @ d)
-        if not slope < 0:
-            # Rounding made H indefinite (nearly singular along constants when
-            # all triangles are tiny): fall back to steepest descent.
-            d = -g * (MAX_NEWTON_STEP / max(np.abs(g).max(), 1e-300) if np.abs(g).max() > MAX_NEWTON_STEP else 1.0)
-            slope = float(g @ d)
-            factor = None
-        step = 1.0
-        ok = False
-        while step >= MIN_STEP:
-            u1 = u + step * d
-            # The energy at u1 is the one of the Delaunay triangulation there.
-            tri1 = tri.copy() if flips else tri
-            with np.errstate(over="ignore", invalid="ignore"):   # a too long step: rejected below
-                geom1 = tri1.geometry(u1)
-                finite = np.isfinite(geom1[1]).all()
-                if finite and flips and tri1.make_delaunay(u1, geom1[2]):
-                    geom1 = tri1.geometry(u1)
-                if quadratic:
-                    e1, scale1 = (np.nan, np.nan) if finite else (np.inf, np.inf)
-                else:
-                    e1, scale1 = _energy_terms(tri1, u1, theta, geom1) if finite else (np.inf, np.inf)
-            de = e1 - e0
-            if finite and (quadratic or abs(de) <= ENERGY_ROUNDING_TOL * max(scale0, scale1)):
-                # Energy differences are lost in rounding: use the trapezoid rule
-                # on the directional derivative (exact for a quadratic).
-                g1 = _gradient(tri1, geom1[2], theta, n)
-                de = 0.5 * step * (slope + float(g1 @ d))
-            if np.isfinite(de) and de <= ARMIJO_C * step * slope:
-                ok = True
-                break
-            # Minimiser of the quadratic through E(0), E'(0), E(step), kept in
-            # [0.1, 0.5] * step (plain halving where E(step) is not finite).
-            curvature = de - slope * step
-            shrink = -0.5 * slope * step / curvature if np.isfinite(de) and curvature > 0 else 0.5
-            step *= min(0.5, max(0.1, shrink))
-        history.append(dict(angle_error=err, step=step if ok else 0.0,
-                            flips=nflip + ((tri1.flips - tri.flips) if ok else 0), energy=e0,
-                            factored=refactored, cg=cg_iters, refused=tri1.refused if ok else tri.refused))
-        if not ok:
-            break
-        if step < 1.0 or stale:
-            factor = None        # the next Hessian differs too much from the factored one
-        stale = False
-        u, tri, geom = u1, tri1, geom1
-        energy = (e1, scale1) if np.isfinite(e1) else None
-
-    if which == "pardiso" and _PARDISO is not None:
-        _PARDISO.free_memory()                 # PARDISO keeps its last factors otherwise
+            result, first = _newton(tri, u, theta, used, tol, max_iter, bool(flips), which, made), ()
+    finally:
+        if made:
+            made[-1].release()       # PARDISO keeps the last factors otherwise (one instance per process)
+    tri, u, geom, it, err, converged, history = result
+    if first:
+        it += first[3]
+        history = [dict(h, flips=0, plain=True) for h in first[6]] + history
     lt, x, ang, degenerate = geom           # always the metric of (tri, u) here
     log_scale = u.copy()
     log_scale[~used] = np.nan

@@ -6,8 +6,10 @@ Pipeline (each stage timed in ``Uniformization.timings``):
 1. ``topology``: :func:`~hyperbary.surface.topology.surface_topology` and the
    refusals of :func:`~hyperbary.surface.topology.check_hyperbolic`;
 2. ``metric``: :func:`hyperbary.surface.metric.hyperbolic_metric` (discrete
-   conformal scale factors; the triangulation may change by intrinsic
-   flips, so the layout lives on ``metric.faces``);
+   conformal scale factors).  By default (``flips="auto"``) plain Newton on
+   F; only where a triangle degenerates on the way or Newton does not
+   converge is it redone with intrinsic Delaunay flips, and the layout then
+   lives on the flipped ``metric.faces`` (``Uniformization.faces``);
 3. ``cut``: tree-cotree cut graph (:func:`~hyperbary.surface.topology.cut_graph`);
 4. ``layout``: faces placed on the hyperboloid across the dual tree
    (:func:`~hyperbary.surface.layout.layout_metric`);
@@ -25,18 +27,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .group import COMMUTATOR_TOL, boundary_holonomies, canonical_basis, lorentz_inverse, surface_group
+from .._tolerances import (
+    SURFACE_BARY_NEGATIVE_TOL,
+    SURFACE_BARY_SUM_TOL,
+    SURFACE_COMMUTATOR_TOL,
+    SURFACE_COVER_MAX_COPIES,
+)
+from .group import boundary_holonomies, canonical_basis, lorentz_inverse, surface_group
 from .layout import _dist, corner_angles, disk_from_hyperboloid, layout_metric
 from .topology import _cycles, check_hyperbolic, cut_graph, half_edges, surface_topology
 
 __all__ = ["Uniformization", "uniformize", "UniversalCover", "universal_cover", "layout_quality"]
-
-# --- tolerances and limits (to move into _tolerances.py) ---------------------
-#: Largest number of candidate copies :func:`universal_cover` computes.
-COVER_MAX_COPIES = 20000
-#: map_points: barycentric coordinates may be this negative, and their sum this far from 1.
-BARY_NEGATIVE_TOL = 1e-12
-BARY_SUM_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -57,9 +58,12 @@ class Uniformization:
         Indices into ``uv`` of each face's corners, oriented like ``F``
         (positive signed area in D).
     faces : ndarray (m, 3)
-        The triangulation the layout is on: ``F`` (same order) when the
-        metric needed no flips (``flips == 0``), else the metric's
-        intrinsically flipped triangulation on the same vertices.
+        The triangulation the layout is on: ``F`` itself (same rows, same
+        order, so ``faces_uv`` is in the order of F) unless flips were
+        needed -- with the default ``flips="auto"``, only where plain Newton
+        on F degenerates a triangle or does not converge (``flips > 0``) --
+        else the metric's intrinsically flipped triangulation on the same
+        vertices.
     uv_vertex : ndarray (k,)
         The mesh vertex of each copy.
     generators : ndarray (s, 3, 3)
@@ -151,7 +155,7 @@ class Uniformization:
         b = np.atleast_2d(np.asarray(bary, dtype=np.float64))
         if b.shape[-1] != 3:
             raise ValueError(f"bary must have shape (k, 3); got {b.shape}")
-        if np.any(b < -BARY_NEGATIVE_TOL) or np.any(np.abs(b.sum(-1) - 1) > BARY_SUM_TOL):
+        if np.any(b < -SURFACE_BARY_NEGATIVE_TOL) or np.any(np.abs(b.sum(-1) - 1) > SURFACE_BARY_SUM_TOL):
             raise ValueError("bary must be non-negative and sum to 1 (points of the triangle)")
         f = np.asarray(face)
         if not np.issubdtype(f.dtype, np.integer):
@@ -261,7 +265,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
     if bad.any():
         # plain Newton (flips=False) can end with lengths that are no triangle's: no layout exists
         warnings.warn(f"{int(bad.sum())} triangles of the metric violate the triangle inequality (degenerate); "
-                      "the layout cannot be consistent there: use flips=True", RuntimeWarning, stacklevel=3)
+                      "the layout cannot be consistent there: use flips='auto' or True", RuntimeWarning, stacklevel=3)
     t = time.perf_counter()
     cut = cut_graph(FF, n, L)
     timings["cut"] = time.perf_counter() - t
@@ -274,7 +278,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
     basis, hol, comm = None, None, np.nan
     if not loops_h:
         basis, comm = canonical_basis(cut, grp, genus)
-        if comm > COMMUTATOR_TOL:
+        if comm > SURFACE_COMMUTATOR_TOL:
             warnings.warn(f"the canonical basis satisfies prod [a_i, b_i] = I only to {comm:.2g}", RuntimeWarning,
                           stacklevel=3)
     else:
@@ -293,7 +297,7 @@ def _from_metric(V, F, metric, chi, genus, timings):
         root_face=int(cut.root), boundary_cycle=grp.boundary_cycle)
 
 
-def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=None, flips=True):
+def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=None, flips="auto"):
     """Uniformize a mesh with chi < 0: a fundamental domain in the Poincare disk and its group.
 
     Parameters
@@ -305,8 +309,13 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
     boundary : {"geodesic"}
         Boundary condition of the metric: boundary loops become geodesics
         (angle sum pi at boundary vertices).
-    tol, max_iter, initial, flips
+    tol, max_iter, initial
         Passed to :func:`hyperbary.surface.metric.hyperbolic_metric`.
+    flips : {"auto", True, False}
+        Intrinsic Delaunay flips of the metric: ``"auto"`` (default) only if
+        plain Newton on F degenerates a triangle or does not converge, so
+        ``faces`` is F wherever flips were not needed; ``True`` always,
+        ``False`` never (see :func:`~hyperbary.surface.metric.hyperbolic_metric`).
 
     Returns
     -------
@@ -393,7 +402,7 @@ def _cover_size_bound(s, depth):
     return 1 + sum(letters * (letters - 1) ** (k - 1) for k in range(1, depth + 1))
 
 
-def universal_cover(U, depth, max_copies=COVER_MAX_COPIES):
+def universal_cover(U, depth, max_copies=SURFACE_COVER_MAX_COPIES):
     """Images of the fundamental domain under the group words of length <= ``depth``.
 
     Copies are deduplicated like :func:`hyperbary.regular_tiling`: a k-d
