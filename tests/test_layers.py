@@ -10,7 +10,7 @@ PKG = Path(hyperbary.__file__).parent
 
 #: Layers, bottom to top; within the applications, a module may use those listed before it.
 LAYERS = [
-    ("core", ["_tolerances", "_optional", "_backends.formulas", "_validate", "_backends", "models",
+    ("core", ["_tolerances", "_optional", "_backends.formulas", "_validate", "_backends", "linalg", "models",
               "isometries", "geodesics", "planar", "triangle", "coordinates"]),
     ("io", ["io"]),
     ("mesh", ["mesh"]),
