@@ -5,6 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import hyperbary as hb
+
 from hyperbary.surface import metric as M
 from hyperbary.surface.metric import hyperbolic_metric, hyperbolic_triangle_angles
 from hyperbary.surface.examples import disk_with_holes
@@ -325,44 +327,50 @@ def test_flip_refusals_keep_the_triangulation_valid():
     np.testing.assert_array_equal(tri.faces, faces0)
 
 
+def _needs_numba():
+    from hyperbary._backends import numba_module
+
+    if numba_module() is None:
+        pytest.skip("numba absent: only the NumPy path exists")
+
+
 def test_numpy_flip_kernel_matches_compiled():
+    _needs_numba()
     tri, theta, u, n, rng = small_problem(seed=3, spread=1.5)
     a, b = tri.copy(), tri.copy()
-    kern = getattr(M._delaunay_kernel, "py_func", None)
-    if kern is None:
-        pytest.skip("numba absent: the kernel is the Python one already")
-    na = a.make_delaunay(u)
-    orig = M._delaunay_kernel
-    try:
-        M._delaunay_kernel = kern
-        globals_ = kern.__globals__
-        saved = {k: globals_[k] for k in ("_beta_scalar", "_has_edge", "_angle_scalar")}
-        for k in saved:
-            globals_[k] = getattr(saved[k], "py_func", saved[k])
+    with hb.use_backend("numba"):
+        na = a.make_delaunay(u)
+    with hb.use_backend("numpy"):                 # the Python statement of the flip loop
         nb = b.make_delaunay(u)
-    finally:
-        M._delaunay_kernel = orig
-        for k in saved:
-            globals_[k] = saved[k]
     assert na == nb > 0
     np.testing.assert_array_equal(a.faces, b.faces)
     np.testing.assert_array_equal(a.lam, b.lam)
 
 
-def test_numpy_geometry_and_energy_match_compiled(monkeypatch):
+def test_numpy_geometry_and_energy_match_compiled():
+    _needs_numba()
     tri, theta, u, n, rng = small_problem(seed=4, spread=2.0)
-    if M._geometry_compiled is None:
-        pytest.skip("numba absent: only the NumPy path exists")
-    fast = tri.geometry(u)
-    e_fast = M._energy_terms(tri, u, theta, fast)
+    with hb.use_backend("numba"):
+        fast = tri.geometry(u)
+        e_fast = M._energy_terms(tri, u, theta, fast)
     assert fast[3].any()                       # some degenerate triangles too
-    monkeypatch.setattr(M, "_geometry_compiled", None)
-    monkeypatch.setattr(M, "_face_energy_compiled", None)
-    slow = tri.geometry(u)
+    with hb.use_backend("numpy"):
+        slow = tri.geometry(u)
+        e_slow = M._energy_terms(tri, u, theta, slow)
     for a, b in zip(fast, slow):
         np.testing.assert_allclose(a, b, rtol=1e-14, atol=1e-15)
-    e_slow = M._energy_terms(tri, u, theta, slow)
     assert abs(e_fast[0] - e_slow[0]) <= 1e-13 * e_fast[1]
+
+
+def test_import_does_not_compile_and_numpy_backend_never_imports_numba():
+    import subprocess
+    import sys
+
+    code = ("import sys, hyperbary as hb; from hyperbary.surface.examples import genus_surface; "
+            "hb.uniformize(*genus_surface(2, resolution=6)); print('numba' in sys.modules)")
+    env = dict(__import__("os").environ, HYPERBARY_BACKEND="numpy")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert out.stdout.strip() == "False"
 
 
 # --- the solver on meshes -----------------------------------------------------------

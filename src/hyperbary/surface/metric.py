@@ -60,13 +60,13 @@ point of the line search is made Delaunay before its energy is compared.
 from __future__ import annotations
 
 import math
-import os
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 
+from .._backends import get_backend, numba_module
 from .._tolerances import (
     METRIC_ANGLE_TOL,
     METRIC_ARMIJO_C,
@@ -91,12 +91,26 @@ from .topology import degenerate_triangles
 
 __all__ = ["HyperbolicMetric", "hyperbolic_metric", "hyperbolic_triangle_angles"]
 
-_numba = None
-if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
-    try:
-        import numba as _numba
-    except ImportError:  # the [fast] extra is optional
-        _numba = None
+_COMPILED = None      # the numba kernels once built (compiled on first use, on the numba backend)
+
+
+def _compiled():
+    """The metric's compiled kernels (a dict), or None on the NumPy backend (the one switch,
+    :func:`hyperbary.set_backend`).  Built on first use, so importing hyperbary does not
+    import numba."""
+    global _COMPILED, _angle_scalar, _beta_scalar, _has_edge, _lob_scalar
+    if get_backend() != "numba":
+        return None
+    if _COMPILED is None:
+        nb = numba_module()
+        jit = nb.njit(cache=True, nogil=True)
+        inline = nb.njit(cache=True, nogil=True, inline="always")
+        # the kernels call these by their global names: bind the compiled versions first
+        _angle_scalar, _lob_scalar = inline(_angle_scalar), inline(_lob_scalar)
+        _beta_scalar, _has_edge = jit(_beta_scalar), jit(_has_edge)
+        _COMPILED = dict(lobachevsky=jit(_lobachevsky_kernel), delaunay=jit(_delaunay_kernel),
+                         geometry=jit(_geometry_kernel), face_energy=jit(_face_energy_kernel))
+    return _COMPILED
 
 _PI = math.pi
 _NEXT = np.array([1, 2, 0])     # ang[:, _NEXT][:, k] is the angle at corner k+1
@@ -284,13 +298,9 @@ def _lobachevsky(x):
     x = np.asarray(x, dtype=np.float64)
     flat = np.ascontiguousarray(x).ravel()
     out = np.empty_like(flat)
-    (_lobachevsky_compiled or _lobachevsky_numpy)(flat, _CL2, out)
+    k = _compiled()
+    (k["lobachevsky"] if k else _lobachevsky_numpy)(flat, _CL2, out)
     return out.reshape(x.shape)
-
-
-_lobachevsky_compiled = None
-if _numba is not None:
-    _lobachevsky_compiled = _numba.njit(cache=True, nogil=True)(_lobachevsky_kernel)
 
 
 # ---------------------------------------------------------------------------
@@ -503,12 +513,6 @@ def _delaunay_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen
     return flips, refused
 
 
-if _numba is not None:
-    _angle_scalar = _numba.njit(cache=True, nogil=True, inline="always")(_angle_scalar)
-    _beta_scalar = _numba.njit(cache=True, nogil=True)(_beta_scalar)
-    _has_edge = _numba.njit(cache=True, nogil=True)(_has_edge)
-    _delaunay_kernel = _numba.njit(cache=True, nogil=True)(_delaunay_kernel)
-
 
 def _lob_scalar(x, coef):
     t = 2.0 * x
@@ -585,13 +589,6 @@ def _face_energy_kernel(lt, ang, lam, twin, coef):
     return e, scale
 
 
-_geometry_compiled = None
-_face_energy_compiled = None
-if _numba is not None:
-    _lob_scalar = _numba.njit(cache=True, nogil=True, inline="always")(_lob_scalar)
-    _geometry_compiled = _numba.njit(cache=True, nogil=True)(_geometry_kernel)
-    _face_energy_compiled = _numba.njit(cache=True, nogil=True)(_face_energy_kernel)
-
 
 class _Triangulation:
     """Mutable flipped triangulation: faces (m, 3), reference log-lengths lam
@@ -620,11 +617,12 @@ class _Triangulation:
 
     def geometry(self, u):
         """(lt, x, angles, degenerate) of the metric at u."""
-        if _geometry_compiled is not None:
+        k = _compiled()
+        if k:
             m = len(self.faces)
             lt, x, ang = np.empty((m, 3)), np.empty((m, 3)), np.empty((m, 3))
             degenerate = np.empty(m, dtype=np.bool_)
-            _geometry_compiled(self.faces, self.lam, u, lt, x, ang, degenerate)
+            k["geometry"](self.faces, self.lam, u, lt, x, ang, degenerate)
             return lt, x, ang, degenerate
         lt = self.log_lengths(u)
         x = np.exp(0.5 * lt)
@@ -648,9 +646,10 @@ class _Triangulation:
         inqueue = np.zeros(len(t), dtype=np.bool_)
         inqueue[cand] = True
         max_flips = METRIC_MAX_FLIPS_PER_FACE * len(self.faces)
-        flips, refused = _delaunay_kernel(self.faces, self.lam, self.twin, u, self.degree, self.boundary,
-                                          queue, inqueue,
-                                          len(cand), METRIC_DELAUNAY_TOL, max_flips)
+        k = _compiled()
+        flips, refused = (k["delaunay"] if k else _delaunay_kernel)(
+            self.faces, self.lam, self.twin, u, self.degree, self.boundary, queue, inqueue, len(cand),
+            METRIC_DELAUNAY_TOL, max_flips)
         self.flips += int(flips)
         self.refused += int(refused)
         if flips:
@@ -675,8 +674,9 @@ def _energy_terms(tri, u, theta, geometry=None):
     """
     lt, _, ang, _ = tri.geometry(u) if geometry is None else geometry
     vert = (theta - _PI * tri.degree) * u
-    if _face_energy_compiled is not None:
-        e, scale = _face_energy_compiled(lt, ang, tri.lam, tri.twin, _CL2)
+    k = _compiled()
+    if k:
+        e, scale = k["face_energy"](lt, ang, tri.lam, tri.twin, _CL2)
         return float(e + vert.sum()), float(scale + np.abs(vert).sum())
     beta = 0.5 * (_PI + ang - ang[:, _NEXT] - ang[:, _PREV])
     lin = beta * lt
