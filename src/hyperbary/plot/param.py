@@ -5,12 +5,19 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PolyCollection
 
 from ..geodesics import geodesic
 from .base import disk_axes, new_figure, save_figure
 
-__all__ = ["draw_disk_mesh", "hyperbolic_checkerboard", "draw_checkered_surface", "parameterization_figures"]
+__all__ = ["draw_disk_mesh", "draw_flipped", "flipped_triangles", "hyperbolic_checkerboard", "draw_checkered_surface",
+           "parameterization_figures", "readable_view", "view_direction", "FLIPPED_COLOUR", "WIREFRAME_EDGES"]
+
+#: Fill colour of flipped triangles.
+FLIPPED_COLOUR = "#ff7f0e"
+
+#: Edges a wireframe draws at full weight; beyond, lines thin and fade (width and alpha ~ edges^-0.3).
+WIREFRAME_EDGES = 3000
 
 
 def _mesh_edges(F):
@@ -39,10 +46,14 @@ def draw_disk_mesh(ax, UV, F, n=8, boundary=None, **kw):
     """
     UV = np.asarray(UV, dtype=float)
     E = _mesh_edges(F)
-    t = np.linspace(0.0, 1.0, max(int(n), 2))[:, None]
+    # big meshes: thinner, fainter lines (and chords), so that 1e5+ edges read as a fabric,
+    # not a black disc
+    crowd = max(1.0, len(E) / WIREFRAME_EDGES)
+    t = np.linspace(0.0, 1.0, max(int(n) if crowd < 8 else 2, 2))[:, None]
     pts = geodesic(UV[E[:, 0]], UV[E[:, 1]], t)          # (n, edges, 2), vectorized
     kw.setdefault("colors", "0.15")
-    kw.setdefault("linewidths", 0.25 if len(E) > 3000 else 0.5)
+    kw.setdefault("linewidths", 0.5 / crowd ** 0.3)
+    kw.setdefault("alpha", min(1.0, 1.8 / crowd ** 0.3))
     lc = LineCollection(np.swapaxes(pts, 0, 1), **kw)
     ax.add_collection(lc)
     if boundary is not None:
@@ -50,6 +61,63 @@ def draw_disk_mesh(ax, UV, F, n=8, boundary=None, **kw):
         seg = geodesic(UV[loop], UV[np.roll(loop, -1)], t)
         ax.add_collection(LineCollection(np.swapaxes(seg, 0, 1), colors="tab:red", linewidths=1.4))
     return lc
+
+
+def flipped_triangles(UV, F):
+    """Indices of the triangles of a disk layout whose orientation is against the majority's.
+
+    Tested on the Klein images of the corners, where geodesic triangles are
+    straight, so the sign of the cross product is the hyperbolic orientation.
+
+    Examples
+    --------
+    >>> UV = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5], [0.4, 0.4]])
+    >>> flipped_triangles(UV, [[0, 1, 2], [1, 3, 2], [0, 2, 1], [1, 2, 3]]).tolist()
+    [2, 3]
+    """
+    UV = np.asarray(UV, dtype=float)
+    F = np.asarray(F, dtype=np.int64)
+    K = 2.0 * UV / (1.0 + np.sum(UV * UV, axis=-1, keepdims=True))
+    a, b, c = K[F[:, 0]], K[F[:, 1]], K[F[:, 2]]
+    cross = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    major = 1.0 if np.sum(cross > 0) >= np.sum(cross < 0) else -1.0
+    return np.flatnonzero(cross * major < 0)
+
+
+def draw_flipped(ax, UV, F, color=FLIPPED_COLOUR):
+    """Fill the flipped triangles (:func:`flipped_triangles`) of a disk layout; return their count."""
+    bad = flipped_triangles(UV, F)
+    if len(bad):
+        UV = np.asarray(UV, dtype=float)
+        ax.add_collection(PolyCollection(UV[np.asarray(F)[bad]], facecolors=color, edgecolors=color,
+                                         linewidths=0.6, zorder=3))
+    return len(bad)
+
+
+def readable_view(V, tilt=30.0):
+    """``(elev, azim)`` in degrees: looking at a surface along the normal of its best-fitting
+    plane (from the side the normal's z points to), tilted by ``tilt`` for depth.
+
+    Examples
+    --------
+    >>> g = np.linspace(-1, 1, 5)
+    >>> X, Y = np.meshgrid(g, g)
+    >>> [round(a) for a in readable_view(np.c_[X.ravel(), Y.ravel(), 0.1 * X.ravel() ** 2])]
+    [60, 0]
+    """
+    P = np.asarray(V, dtype=float)
+    P = P[np.all(np.isfinite(P), axis=1)]
+    _, _, W = np.linalg.svd(P - P.mean(axis=0), full_matrices=False)
+    nrm = W[-1] if W[-1][2] >= 0 else -W[-1]
+    elev = np.degrees(np.arcsin(np.clip(nrm[2], -1.0, 1.0)))
+    azim = np.degrees(np.arctan2(nrm[1], nrm[0])) if np.hypot(nrm[0], nrm[1]) > 1e-9 else 0.0
+    return float(np.clip(elev - tilt, -90.0, 90.0)), float(azim)
+
+
+def view_direction(elev, azim):
+    """The unit vector from the scene towards a matplotlib camera at ``(elev, azim)`` degrees."""
+    e, a = np.radians(elev), np.radians(azim)
+    return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
 
 
 def hyperbolic_checkerboard(UV, cell=0.5):
@@ -109,7 +177,7 @@ def _subdivided(V, F, UV, level):
     return sub, Uc
 
 
-def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=160000, colors=None, light=(0.3, -0.5, 0.8)):
+def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=160000, colors=None, light=None):
     """Draw the 3-D surface textured, through the map ``UV``, by the
     hyperbolic checkerboard of :func:`hyperbolic_checkerboard`, Lambert-shaded.
 
@@ -138,27 +206,31 @@ def draw_checkered_surface(ax, V, F, UV, cell=0.35, max_polygons=160000, colors=
     base = np.where(parity[:, None] == 0, np.asarray(c0), np.asarray(c1))
     nrm = np.cross(sub[:, 1] - sub[:, 0], sub[:, 2] - sub[:, 0])
     nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
-    lv = np.asarray(light, dtype=float)
-    lv /= np.linalg.norm(lv)
+    # default: a headlight from the camera, so the faces seen are the faces lit
+    lv = view_direction(ax.elev, ax.azim) if light is None else np.asarray(light, dtype=float)
+    lv = lv / np.linalg.norm(lv)
     shade = 0.35 + 0.65 * np.abs(nrm @ lv)
     pc = Poly3DCollection(sub, facecolors=np.clip(base * shade[:, None], 0, 1), edgecolors="none",
                           linewidths=0)
     ax.add_collection3d(pc)
     P = np.asarray(V, dtype=float)
     lo, hi = P.min(axis=0), P.max(axis=0)
-    mid, half = (lo + hi) / 2, (hi - lo).max() / 2
-    ax.set_xlim(mid[0] - half, mid[0] + half)
-    ax.set_ylim(mid[1] - half, mid[1] + half)
-    ax.set_zlim(mid[2] - half, mid[2] + half)
-    ax.set_box_aspect((1, 1, 1))
+    pad = 1e-3 * (hi - lo).max()                   # a flat surface still gets a box
+    lo, hi = lo - pad, hi + pad
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(hi - lo, zoom=1.1)            # true proportions, filling the axes
     ax.set_axis_off()
     return pc
 
 
 def parameterization_figures(V, F, UV, disk_path, surface_path, boundary=None, title=None,
-                             cell=0.35, view=(35, -60)):
-    """Write two PNGs: the mesh in the Poincare disk (geodesic edges) and the
-    3-D surface textured by the hyperbolic checkerboard through the map.
+                             cell=0.35, view=None):
+    """Write two PNGs: the mesh in the Poincare disk (geodesic edges, flipped
+    triangles filled in orange and counted) and the 3-D surface textured by
+    the hyperbolic checkerboard through the map, seen from ``view``
+    (``(elev, azim)`` degrees; default :func:`readable_view`).
 
     Returns
     -------
@@ -167,12 +239,16 @@ def parameterization_figures(V, F, UV, disk_path, surface_path, boundary=None, t
     fig = new_figure((6, 6))
     ax = disk_axes(fig.add_subplot(), title=title)
     draw_disk_mesh(ax, UV, F, boundary=boundary)
+    flipped = draw_flipped(ax, UV, F)
+    if flipped:
+        ax.text(0.0, -1.02, f"{flipped} flipped triangle(s), in orange", color=FLIPPED_COLOUR, ha="center",
+                va="top", fontsize=9)
     out = [save_figure(fig, Path(disk_path), dpi=150)]
     fig = new_figure((6, 6))
-    ax = fig.add_subplot(projection="3d")
+    ax = fig.add_axes((0.0, 0.0, 1.0, 0.94 if title else 1.0), projection="3d")
+    ax.view_init(*(readable_view(V) if view is None else view))
     draw_checkered_surface(ax, V, F, UV, cell=cell)
-    ax.view_init(*view)
     if title:
-        ax.set_title(title, fontsize=10)
+        fig.suptitle(title, fontsize=10)
     out.append(save_figure(fig, Path(surface_path), dpi=150))
     return out
