@@ -21,11 +21,13 @@ from __future__ import annotations
 
 import csv
 import json
+import sys
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from ._optional import require
 from ._tolerances import PARAM_MAX_RADIUS, PARAM_T_RANGE
@@ -385,6 +387,10 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
                                        dashboard_address=":0")
                 client = own_client = Client(cluster)
         futures = [client.submit(_param_one, *job, options, pure=False) for job in jobs]
+        # a bar on a terminal as meshes finish (in any order); rows stay in the order of paths
+        with tqdm(total=len(futures), desc="meshes", file=sys.stderr, leave=False, disable=None) as bar:
+            for _ in distributed.as_completed(futures):
+                bar.update()
         rows = []
         for (path, _, _), fut in zip(jobs, futures):
             try:

@@ -79,3 +79,24 @@ def test_the_readme_lists_every_option_of_every_command():
         for p in cmd.params:
             if getattr(p, "param_type_name", "") == "option":
                 assert any(o in block for o in p.opts), f"{name} {p.opts[0]} is not in the README"
+
+
+def test_a_missing_extra_is_one_line_naming_it(tmp_path, monkeypatch, data_dir):
+    import importlib
+
+    import hyperbary._optional as opt
+
+    real = importlib.import_module
+
+    def no_dask(name, *a, **k):
+        if name.split(".")[0] in ("distributed", "dask"):
+            raise ImportError(f"No module named {name!r}")
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(opt.importlib, "import_module", no_dask)
+    (tmp_path / "in").mkdir()
+    (tmp_path / "in" / "cup.obj").symlink_to(data_dir / "lilium.obj")
+    r = run("param-batch", tmp_path / "in", "-o", tmp_path / "out")
+    assert r.exit_code == 2, r.output
+    assert r.output.strip().splitlines() == ["Error: the batch on a Dask cluster needs distributed: "
+                                             "pip install 'hyperbary[dask]'"]

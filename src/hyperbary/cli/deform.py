@@ -14,7 +14,7 @@ from ..data import checkerboard_image, example_cages
 from ..geodesics import geodesic_polyline
 from ..io.images import read_image, write_png
 from ..plot import geodesic_edges, write_animation
-from ._common import CliError, check_output_path, kind_option, load_points, refuse_ignored
+from ._common import CliError, check_output_path, kind_option, load_points, progress, refuse_ignored
 
 
 def _read_image(path):
@@ -148,12 +148,21 @@ def deform(image, source, target, kind, model, outside, cages, size, output, gif
         P, Q = _load_cage(source, "--source", img.shape), _load_cage(target, "--target", img.shape)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", NotInvertibleWarning)   # reported below
-        warped, rep = warp_image(img, P, Q, kind=kind, model=model, outside=outside, full_output=True)
-        _write_image(out, draw_cage(warped.copy(), Q) if cages else warped)
+        with progress(2, "deform") as bar:
+            bar.set_postfix_str("warp")
+            warped, rep = warp_image(img, P, Q, kind=kind, model=model, outside=outside, full_output=True)
+            bar.update()
+            bar.set_postfix_str("write")
+            _write_image(out, draw_cage(warped.copy(), Q) if cages else warped)
+            bar.update()
         click.echo(f"wrote {out} ({warped.shape[1]} x {warped.shape[0]}, {warped.dtype}): {rep.summary()}")
         if gif_out is not None:
             cages = interpolated_cages(P, Q, np.linspace(0.0, 1.0, frames))
-            ims = [_gif_frame(warp_image(img, P, c, kind=kind, model=model, outside=outside), c) for c in cages]
+            ims = []
+            with progress(frames, "deform --gif") as bar:
+                for c in cages:          # a loop over frames, each warp vectorized
+                    ims.append(_gif_frame(warp_image(img, P, c, kind=kind, model=model, outside=outside), c))
+                    bar.update()
             write_animation(ims, gif_out, fps=1000 / 90, hold_last=4, colors=256)
             click.echo(f"wrote {gif_out} ({frames} frames)")
     if rep.n_failed:
