@@ -209,13 +209,16 @@ METRIC_SINGULAR_ROW_TOL = 1e-14
 #: Inexact Newton: CG preconditioned by the last factorization must reach a
 #: relative residual min(METRIC_PCG_RTOL, 0.1 max(err, tol / err)) within its
 #: step budget, or the Hessian is factored anew.  The budget is
-#: METRIC_PCG_COST_FRACTION times the measured cost of a factorization in
-#: triangular solves (at most METRIC_PCG_MAXITER); when CG took more than
-#: METRIC_PCG_REFACTOR_FRACTION of its budget, the next Hessian is factored
-#: (factoring is ~40 SuperLU or ~15 PARDISO solves on a 72k-vertex mesh).
+#: METRIC_PCG_COST_FRACTION times the cost of a factorization in triangular
+#: solves, METRIC_FACTOR_COST_IN_SOLVES (measured on a 72k-vertex mesh: ~40
+#: SuperLU or ~15 PARDISO solves; a fixed figure, not a timing, so that the
+#: same input gives the same result to the last bit on every run), at most
+#: METRIC_PCG_MAXITER; when CG took more than METRIC_PCG_REFACTOR_FRACTION of
+#: its budget, the next Hessian is factored.
 METRIC_PCG_RTOL = 1e-2
 METRIC_PCG_MAXITER = 30
 METRIC_PCG_COST_FRACTION = 0.8
+METRIC_FACTOR_COST_IN_SOLVES = {"superlu": 40, "pardiso": 15}
 METRIC_PCG_REFACTOR_FRACTION = 0.5
 
 #: Hessians of at least this many vertices are factored by PARDISO where

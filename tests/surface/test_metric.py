@@ -541,3 +541,11 @@ def test_refuses_nonnegative_euler_characteristic_and_bad_topology():
     two = np.concatenate([F, F + len(V)])
     with pytest.raises(ValueError, match="connected"):
         hyperbolic_metric(np.concatenate([V, V + 5]), two)
+
+
+def test_the_same_input_gives_the_same_metric_to_the_last_bit():
+    # no timing-dependent choice inside the solver: two runs agree exactly
+    V, F = disk_with_holes(radius=0.02)
+    a, b = hyperbolic_metric(V, F), hyperbolic_metric(V, F)
+    np.testing.assert_array_equal(a.log_scale, b.log_scale)
+    np.testing.assert_array_equal(a.lengths, b.lengths)

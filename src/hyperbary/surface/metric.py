@@ -60,7 +60,6 @@ point of the line search is made Delaunay before its energy is compared.
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -78,6 +77,7 @@ from .._tolerances import (
     METRIC_MAX_FLIPS_PER_FACE,
     METRIC_MAX_NEWTON_STEP,
     METRIC_MIN_STEP,
+    METRIC_FACTOR_COST_IN_SOLVES,
     METRIC_PCG_COST_FRACTION,
     METRIC_PCG_MAXITER,
     METRIC_PCG_REFACTOR_FRACTION,
@@ -749,31 +749,20 @@ def _solver(size):
 
 class _Factor:
     """A factorization of the (symmetric positive definite) Hessian by the
-    shared linear solvers (:mod:`hyperbary.linalg`, ``spd=True``), timed: the
-    measured cost of factoring against solving sets the CG budget."""
+    shared linear solvers (:mod:`hyperbary.linalg`, ``spd=True``)."""
 
     def __init__(self, H, which):
-        start = time.perf_counter()
         self._solver = linear_solver(which, H, spd=True)
-        self.factor_seconds = time.perf_counter() - start
-        self._solves = 0
-        self._solve_total = 0.0
+        self._which = which
 
     def cg_budget(self):
         """How many preconditioned CG steps cost less than a new factorization
-        (measured: on a 72k-vertex mesh PARDISO factors in ~10 of its solves,
-        SuperLU on a 20k-vertex one in ~3)."""
-        if self._solves == 0:
-            return METRIC_PCG_MAXITER
-        mean = self._solve_total / self._solves
-        return int(min(METRIC_PCG_MAXITER, METRIC_PCG_COST_FRACTION * self.factor_seconds / max(mean, 1e-9)))
+        (a fixed cost model, METRIC_FACTOR_COST_IN_SOLVES: no timing, so runs are reproducible)."""
+        cost = METRIC_FACTOR_COST_IN_SOLVES.get(self._which, min(METRIC_FACTOR_COST_IN_SOLVES.values()))
+        return int(min(METRIC_PCG_MAXITER, METRIC_PCG_COST_FRACTION * cost))
 
     def solve(self, b):
-        start = time.perf_counter()
-        x = self._solver.solve(b)
-        self._solves += 1
-        self._solve_total += time.perf_counter() - start
-        return x
+        return self._solver.solve(b)
 
     def release(self):
         self._solver.release()
