@@ -43,7 +43,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 
-__all__ = ["EuclideanMetric", "euclidean_metric", "euclidean_triangle_angles", "dual_tree", "layout_faces"]
+__all__ = ["EuclideanMetric", "euclidean_metric", "euclidean_triangle_angles", "half_edge_twins", "dual_tree",
+           "layout_faces"]
 
 #: Default stopping tolerance: max |angle sum - Theta| over free vertices (radians).
 EUCLIDEAN_ANGLE_TOL = 1e-11
@@ -216,28 +217,38 @@ def _opposite_angle(l_ij, l_jk, l_ki):
 
 
 def _has_edge(faces, twin, f0, c0, target):
-    """Whether vertex faces[f0, c0] already has an edge to ``target`` (one-ring walk, closed mesh)."""
-    f = f0
-    c = c0
-    for _ in range(1000000):
-        if faces[f, (c + 1) % 3] == target or faces[f, (c + 2) % 3] == target:
-            return True
-        h = twin[3 * f + (c + 2) % 3]
-        if h < 0:
-            return False
-        f = h // 3
-        c = (h % 3 + 2) % 3
-        if f == f0 and c == c0:
-            return False
+    """Whether vertex faces[f0, c0] already has an edge to ``target`` (one-ring walk both ways)."""
+    for direction in range(2):
+        f = f0
+        c = c0
+        for _ in range(1000000):
+            if faces[f, (c + 1) % 3] == target or faces[f, (c + 2) % 3] == target:
+                return True
+            if direction == 0:
+                h = twin[3 * f + (c + 2) % 3]
+                if h < 0:
+                    break
+                f = h // 3
+                c = (h % 3 + 2) % 3
+            else:
+                h = twin[3 * f + (c + 1) % 3]
+                if h < 0:
+                    break
+                f = h // 3
+                c = (h % 3 + 1) % 3
+            if f == f0 and c == c0:
+                return False
     return False
 
 
-def _flip_kernel(faces, lam, twin, u, degree, queue, inqueue, qlen, tol, max_flips):
+def _flip_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen, tol, max_flips):
     """Flip queued edges until each is Delaunay (a_k + a_l <= pi + tol).
 
-    Half-edge h = 3 f + k is the edge opposite corner k of face f.  Refused
-    (counted): quads glued to themselves, new edges that are loops or already
-    exist, and flips leaving a vertex in fewer than three triangles.
+    Half-edge h = 3 f + k is the edge opposite corner k of face f (twin -1 on
+    a boundary: never flipped).  Refused (counted): quads glued to
+    themselves, new edges that are loops or already exist, and flips leaving
+    a vertex in fewer than three triangles (a boundary vertex in fewer than
+    two).
     """
     m3 = twin.shape[0]
     flips = 0
@@ -281,7 +292,8 @@ def _flip_kernel(faces, lam, twin, u, degree, queue, inqueue, qlen, tol, max_fli
         t_jk = twin[3 * f + k1]
         t_il = twin[3 * g + kk1]
         t_lj = twin[3 * g + kk2]
-        if (degree[vi] <= 3 or degree[vj] <= 3 or f == g or vk == vl
+        if (degree[vi] <= (2 if boundary[vi] else 3) or degree[vj] <= (2 if boundary[vj] else 3)
+                or f == g or vk == vl
                 or t_ki // 3 == f or t_ki // 3 == g or t_jk // 3 == f or t_jk // 3 == g
                 or t_il // 3 == f or t_il // 3 == g or t_lj // 3 == f or t_lj // 3 == g
                 or _has_edge(faces, twin, f, k, vl)):
@@ -312,17 +324,21 @@ def _flip_kernel(faces, lam, twin, u, degree, queue, inqueue, qlen, tol, max_fli
         twin[3 * g] = t_jk
         twin[3 * g + 1] = 3 * f + 1
         twin[3 * g + 2] = t_lj
-        twin[t_il] = 3 * f
-        twin[t_ki] = 3 * f + 2
-        twin[t_jk] = 3 * g
-        twin[t_lj] = 3 * g + 2
+        if t_il >= 0:
+            twin[t_il] = 3 * f
+        if t_ki >= 0:
+            twin[t_ki] = 3 * f + 2
+        if t_jk >= 0:
+            twin[t_jk] = 3 * g
+        if t_lj >= 0:
+            twin[t_lj] = 3 * g + 2
         degree[vi] -= 1
         degree[vj] -= 1
         degree[vk] += 1
         degree[vl] += 1
         flips += 1
         for hh in (3 * f, 3 * f + 2, 3 * g, 3 * g + 2):
-            if not inqueue[hh] and not inqueue[twin[hh]]:
+            if twin[hh] >= 0 and not inqueue[hh] and not inqueue[twin[hh]]:
                 inqueue[hh] = True
                 queue[(head + count) % m3] = hh
                 count += 1
@@ -336,8 +352,17 @@ if _numba is not None:
     _flip_kernel = _numba.njit(cache=True, nogil=True)(_flip_kernel)
 
 
-def _twins(faces, n):
-    """Half-edge twins of a closed, consistently oriented manifold (h = 3 f + k opposite corner k)."""
+def half_edge_twins(faces, n):
+    """Half-edge twins (3m,) of an oriented manifold mesh, -1 on the boundary.
+
+    Half-edge h = 3 f + k is the edge of face f opposite corner k, directed
+    F[f, k+1] -> F[f, k+2]; its twin runs the other way.
+
+    Examples
+    --------
+    >>> half_edge_twins(np.array([[0, 1, 2], [2, 1, 3]]), 4).tolist()
+    [5, -1, -1, -1, -1, 0]
+    """
     a = faces[:, [1, 2, 0]].ravel()
     b = faces[:, [2, 0, 1]].ravel()
     key = a * np.int64(n) + b
@@ -355,8 +380,11 @@ class _Triangulation:
     def __init__(self, faces, lam, n):
         self.faces = faces
         self.lam = lam
-        self.twin = _twins(faces, n)
+        self.twin = half_edge_twins(faces, n)
         self.degree = np.bincount(faces.ravel(), minlength=n).astype(np.int64)
+        self.boundary = np.zeros(n, dtype=np.bool_)
+        h = np.flatnonzero(self.twin < 0)
+        self.boundary[faces[h // 3, (h % 3 + 1) % 3]] = True
         self.flips = 0
         self.refused = 0
         self.pattern = None
@@ -374,7 +402,7 @@ class _Triangulation:
         queue[:len(cand)] = cand
         inqueue = np.zeros(len(self.twin), dtype=np.bool_)
         inqueue[cand] = True
-        flips, refused = _flip_kernel(self.faces, self.lam, self.twin, u, self.degree, queue, inqueue,
+        flips, refused = _flip_kernel(self.faces, self.lam, self.twin, u, self.degree, self.boundary, queue, inqueue,
                                       len(cand), EUCLIDEAN_DELAUNAY_TOL, 50 * len(self.faces))
         self.flips += int(flips)
         self.refused += int(refused)

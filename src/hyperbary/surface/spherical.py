@@ -1,0 +1,447 @@
+"""Genus 0: a discrete conformal map of a closed triangle mesh onto the unit sphere.
+
+Scheme (vertex at infinity, stereographic projection).  Inversion in a
+sphere centred at a point p multiplies every chord by a vertex factor,
+|x' - y'| = r^2 |x - y| / (|x - p| |y - p|), and stereographic projection
+from a point of S^2 is such an inversion restricted to the sphere.  So
+vertex positions p_i on S^2 whose chordal lengths are discretely conformal
+to the mesh (l~_ij = exp((u_i + u_j) / 2) l_ij, Springborn, Schroeder,
+Pinkall 2008; Bobenko, Pinkall, Springborn 2015) are, projected from the
+position of one vertex v (sent to the north pole N), planar points whose
+distances are again a vertex scaling of l on the mesh minus the star of v.
+Conversely, with q = stereographic image, |p_i - N| = 2 / sqrt(1 + |q_i|^2)
+and |p_i - p_j| = 2 |q_i - q_j| / (sqrt(1 + |q_i|^2) sqrt(1 + |q_j|^2)), the
+edges i-v are also vertex-scaled exactly when exp(u_i / 2) l_iv is the same
+for every neighbour i of v.  Hence (SSP 2008, section 5, "maps to the
+sphere"):
+
+1. remove the star of a vertex v (default: the vertex of largest valence,
+   whose star is the most nearly flat on typical meshes),
+2. solve the flat metric on the remaining disk with angle sums 2 pi at the
+   interior vertices and the Dirichlet condition u_i = -2 log l_iv on the
+   link of v (a strictly convex problem: unique solution),
+3. lay it out in the plane across a dual spanning tree,
+4. carry it to S^2 by inverse stereographic projection, v to N,
+5. normalise by the Moebius transformation of the ball that moves the
+   vertices' centroid to the origin: Newton iteration on the centroid
+   condition, each step the hyperbolic translation x -> phi_a(x) of the
+   Poincare ball with a = (2 (I - M))^{-1} c (c the centroid, M the mean of
+   x x^T; the linearisation of the centroid of phi_a(x) at a = 0 is
+   c - 2 (I - M) a), shortened to |a| <= 0.5.  This is the conformal
+   centring of Springborn (and of Baden, Crane, Kazhdan, *Moebius
+   registration*, SGP 2018), here with equal vertex weights.
+
+What is then exact (to rounding): every vertex on S^2; the chordal lengths
+of the result are a vertex scaling of the mesh's lengths on the
+triangulation the metric lives on (on F itself when no flip was needed: the
+length cross-ratio of every edge is that of V); the geodesic triangles on
+the positions tile S^2 once (signed area 4 pi, angle sums 2 pi, when no
+triangle is flipped).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..mesh import mesh_topology
+from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
+
+__all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre",
+           "conformal_distortion"]
+
+#: Moebius centring stops when the centroid's norm is below this (or after CENTRE_MAX_ITER steps).
+CENTRE_TOL = 1e-13
+CENTRE_MAX_ITER = 200
+
+
+@dataclass(frozen=True)
+class SphericalUniformization:
+    """A genus-0 mesh mapped discretely conformally onto the unit sphere.
+
+    Attributes
+    ----------
+    positions : (n, 3) float64
+        Unit vectors, one per vertex; the vertices' centroid is the origin.
+    faces : (m, 3) int64
+        The input faces (oriented like the input; the triangles on S^2 are
+        counterclockwise seen from outside where not flipped).
+    geometry : str
+        ``"spherical"``.
+    genus, euler_characteristic : int
+        0 and 2.
+    infinity : int
+        The vertex sent to the north pole before centring.
+    converged : bool
+    iterations, flips : int
+        Newton iterations and intrinsic flips of the flat metric.
+    angle_error : float
+        Max |angle sum - 2 pi| of the flat metric at the interior vertices.
+    quality : dict
+        ``spherical_quality`` of the result.
+    timings : dict
+        Seconds per stage.
+    """
+
+    positions: np.ndarray
+    faces: np.ndarray
+    geometry: str
+    genus: int
+    euler_characteristic: int
+    infinity: int
+    converged: bool
+    iterations: int
+    flips: int
+    angle_error: float
+    quality: dict = field(default_factory=dict)
+    timings: dict = field(default_factory=dict)
+
+
+def _check(V, F):
+    if isinstance(V, (str, bytes)) or V is None:
+        raise TypeError(f"V must be an (n, 3) array of floats; got {type(V).__name__}")
+    Va = np.asarray(V)
+    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
+        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
+    Va = Va.astype(np.float64)
+    if Va.ndim != 2 or Va.shape[1] != 3:
+        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
+    if not np.isfinite(Va).all():
+        raise ValueError("V contains NaN or infinite values")
+    if isinstance(F, (str, bytes)) or F is None:
+        raise TypeError(f"F must be an (m, 3) array of integers; got {type(F).__name__}")
+    Fa = np.asarray(F)
+    if not np.issubdtype(Fa.dtype, np.integer):
+        raise TypeError(f"F must be an (m, 3) array of integers; got dtype {Fa.dtype}")
+    if Fa.ndim != 2 or Fa.shape[1] != 3 or len(Fa) == 0:
+        raise ValueError(f"F must have shape (m, 3) with m >= 1; got shape {Fa.shape}")
+    Fa = Fa.astype(np.int64)
+    if Fa.min() < 0 or Fa.max() >= len(Va):
+        raise ValueError(f"F has vertex indices outside [0, {len(Va)})")
+    e = Va[Fa[:, [2, 0, 1]]] - Va[Fa[:, [1, 2, 0]]]            # edge opposite corner k
+    l2 = np.einsum("fkd,fkd->fk", e, e)
+    area2 = np.linalg.norm(np.cross(e[:, 0], e[:, 1]), axis=1)
+    bad = area2 <= 1e-14 * l2.max(axis=1)
+    if bad.any():
+        f = int(np.argmax(bad))
+        raise ValueError(f"F[{f}] = {Fa[f].tolist()} is a degenerate triangle (zero area or a zero-length edge)")
+    return Va, Fa, np.log(l2)
+
+
+def closed_surface_check(V, F, genus):
+    """Validate a closed, connected, consistently oriented manifold mesh of the given genus.
+
+    Returns (V (n, 3) float64, F (m, 3) int64, lambda (m, 3) = 2 log edge lengths).
+    Raises ValueError naming what is wrong (and what to call instead).
+    """
+    Va, Fa, lam = _check(V, F)
+    topo = mesh_topology(Fa, len(Va))
+    topo.raise_if_not_manifold(what="closed surface")
+    if not topo.referenced.all():
+        raise ValueError(f"V has {int((~topo.referenced).sum())} vertices no face references; remove them")
+    if topo.n_components != 1:
+        raise ValueError(f"the mesh must be connected; it has {topo.n_components} components")
+    if len(topo.boundary_loops):
+        raise ValueError(f"the mesh has {len(topo.boundary_loops)} boundary loop(s); expected a closed surface "
+                         "(a disk goes to hyperbary.param.parameterize, surfaces with boundary and "
+                         "chi < 0 to hyperbary.surface.uniformize)")
+    chi = int(topo.euler_characteristic)
+    want = 2 - 2 * genus
+    if chi != want:
+        raise ValueError(f"the mesh must be a closed surface of genus {genus} (Euler characteristic {want}); "
+                         f"got Euler characteristic {chi}")
+    return Va, Fa, lam
+
+
+def _stereographic_inverse(q):
+    """(k, 2) plane -> (k, 3) unit sphere, from the north pole (0, 0, 1)."""
+    r2 = np.einsum("ij,ij->i", q, q)
+    out = np.empty((len(q), 3))
+    out[:, 0] = 2.0 * q[:, 0] / (1.0 + r2)
+    out[:, 1] = 2.0 * q[:, 1] / (1.0 + r2)
+    out[:, 2] = (r2 - 1.0) / (r2 + 1.0)
+    return out
+
+
+def _ball_translate(x, a):
+    """The Moebius map of the unit ball sending a to 0, applied to unit vectors x (k, 3)."""
+    aa = float(a @ a)
+    ax = x @ a
+    d = x - a
+    dd = np.einsum("ij,ij->i", d, d)
+    y = ((1.0 - aa) * d - dd[:, None] * a) / (1.0 - 2.0 * ax + aa)[:, None]
+    return y / np.linalg.norm(y, axis=1, keepdims=True)
+
+
+def mobius_centre(X, tol=CENTRE_TOL, max_iter=CENTRE_MAX_ITER):
+    """Moebius-normalise points of S^2 so that their centroid is the origin.
+
+    Newton iteration (module docstring); unique up to a rotation.
+
+    Parameters
+    ----------
+    X : (k, 3) array_like of unit vectors (not all on one circle)
+
+    Returns
+    -------
+    (Y (k, 3), iterations, |centroid|)
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> X = rng.normal(size=(200, 3)) + [0, 0, 2.0]
+    >>> X /= np.linalg.norm(X, axis=1, keepdims=True)
+    >>> Y, it, c = mobius_centre(X)
+    >>> bool(np.abs(Y.mean(axis=0)).max() < 1e-12)
+    True
+    """
+    Y = np.asarray(X, dtype=np.float64)
+    Y = Y / np.linalg.norm(Y, axis=1, keepdims=True)
+    c = Y.mean(axis=0)
+    it = 0
+    while np.linalg.norm(c) > tol and it < max_iter:
+        M = Y.T @ Y / len(Y)
+        a = np.linalg.solve(2.0 * (np.eye(3) - M), c)
+        na = np.linalg.norm(a)
+        if na > 0.5:
+            a *= 0.5 / na
+        Y = _ball_translate(Y, a)
+        c = Y.mean(axis=0)
+        it += 1
+    return Y, it, float(np.linalg.norm(c))
+
+
+def conformal_distortion(V, F, W):
+    """Per face, sigma_max / sigma_min of the affine map from triangle V[F] to W[F] (3-D or 2-D images).
+
+    Returns (m,) float (inf where the image is degenerate).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]); F = np.array([[0, 1, 2]])
+    >>> conformal_distortion(V, F, 3 * V[:, :2]).tolist()
+    [1.0]
+    """
+    def frame(P):
+        e1 = P[:, 1] - P[:, 0]
+        e2 = P[:, 2] - P[:, 0]
+        if P.shape[2] == 2:
+            return np.stack([e1, e2], axis=2)          # (m, 2, 2), columns e1, e2
+        x = e1 / np.linalg.norm(e1, axis=1, keepdims=True)
+        nrm = np.cross(e1, e2)
+        y = np.cross(nrm, x)
+        y /= np.maximum(np.linalg.norm(y, axis=1, keepdims=True), 1e-300)
+        A = np.stack([np.einsum("ij,ij->i", e1, x), np.einsum("ij,ij->i", e1, y)], axis=1)
+        B = np.stack([np.einsum("ij,ij->i", e2, x), np.einsum("ij,ij->i", e2, y)], axis=1)
+        return np.stack([A, B], axis=2)
+    P = np.asarray(V, dtype=np.float64)[F]
+    Q = np.asarray(W, dtype=np.float64)
+    Q = Q[F] if Q.ndim == 2 else Q
+    S, T = frame(P), frame(Q)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        J = T @ np.linalg.inv(S)
+        s = np.linalg.svd(J, compute_uv=False)
+        return np.where(s[:, 1] > 0, s[:, 0] / s[:, 1], np.inf)
+
+
+def _spherical_triangles(P, F):
+    """Signed areas and corner angles of the geodesic triangles on unit vectors P[F]."""
+    A, B, C = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+    det = np.einsum("ij,ij->i", A, np.cross(B, C))
+    den = 1.0 + np.einsum("ij,ij->i", A, B) + np.einsum("ij,ij->i", B, C) + np.einsum("ij,ij->i", C, A)
+    area = 2.0 * np.arctan2(det, den)          # Van Oosterom & Strackee 1983, signed
+
+    def corner(X, Y, Z):
+        # angle at X between the great circles to Y and Z: atan2 form, no acos
+        ty = np.cross(np.cross(X, Y), X)
+        tz = np.cross(np.cross(X, Z), X)
+        return np.arctan2(np.einsum("ij,ij->i", np.cross(ty, tz), X), np.einsum("ij,ij->i", ty, tz))
+    ang = np.stack([corner(A, B, C), corner(B, C, A), corner(C, A, B)], axis=1)
+    return area, ang
+
+
+def spherical_quality(V, F, P):
+    """Measured on the returned positions: area, angle sums, flips, conformal distortion.
+
+    Returns a dict: ``area`` (total signed spherical area; 4 pi for a
+    one-sheeted tiling), ``area_error`` (|area - 4 pi|), ``angle_error`` (max
+    over vertices |sum of signed geodesic corner angles - 2 pi|),
+    ``flipped`` (triangles clockwise seen from outside), ``off_sphere``
+    (max | |p| - 1 |), ``distortion_median`` / ``distortion_max`` (of the
+    affine maps from the 3-D triangles to the chordal triangles),
+    ``cross_ratio_error`` (max relative change of the length cross-ratio
+    l_il l_jk / (l_ki l_lj) of the edges of F; 0 for an exact vertex scaling).
+    """
+    area, ang = _spherical_triangles(P, F)
+    n = len(P)
+    sums = np.bincount(F.ravel(), weights=ang.ravel(), minlength=n)
+    dist = conformal_distortion(V, F, P)
+    return dict(area=float(area.sum()), area_error=float(abs(area.sum() - 4 * math.pi)),
+                angle_error=float(np.abs(sums - 2 * math.pi).max()), flipped=int((area <= 0).sum()),
+                off_sphere=float(np.abs(np.linalg.norm(P, axis=1) - 1.0).max()),
+                distortion_median=float(np.median(dist)), distortion_max=float(dist.max()),
+                cross_ratio_error=_cross_ratio_error(V, F, P))
+
+
+def _cross_ratio_error(V, F, P):
+    """Max over interior edges of |log cr(P) - log cr(V)|, cr = l_il l_jk / (l_ki l_lj)."""
+    n = len(V)
+    tw = half_edge_twins(F, n)
+
+    def logcr(X):
+        ll = np.log(np.linalg.norm(X[F[:, [2, 0, 1]]] - X[F[:, [1, 2, 0]]], axis=2)).ravel()
+        h = np.arange(3 * len(F))
+        nxt = 3 * (h // 3) + (h % 3 + 1) % 3
+        prv = 3 * (h // 3) + (h % 3 + 2) % 3
+        t = tw[h]
+        tn = 3 * (t // 3) + (t % 3 + 1) % 3
+        tp = 3 * (t // 3) + (t % 3 + 2) % 3
+        # face f: k, i, j; half-edge h opposite k; nxt is edge j-k, prv edge k-i; twin face l
+        return ll[nxt] + ll[tn] - ll[prv] - ll[tp]
+    return float(np.abs(logcr(P) - logcr(V)).max())
+
+
+#: How many vertices (the flattest first) are tried as the point at infinity.
+INFINITY_CANDIDATES = 8
+
+
+def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips):
+    """The flat metric of the mesh minus the star of v with the link data of the module docstring."""
+    n = len(Va)
+    star = (Fa == v).any(axis=1)
+    Fd, lamd = Fa[~star], lam[~star]
+    link = np.unique(Fa[star])
+    link = link[link != v]
+    # Dirichlet data u_i = -2 log |V_i - V_v| on the link, and the same everywhere as the start:
+    # the chords of the mesh inverted at V_v (exact where the mesh is inscribed in a sphere).
+    r = np.linalg.norm(Va - Va[v], axis=1)
+    r[v] = 1.0
+    u0 = -2.0 * np.log(r)
+    u0 -= np.median(u0)
+    fixed = np.zeros(n, dtype=bool)
+    fixed[link] = True
+    fixed[v] = True
+    theta = np.full(n, 2.0 * math.pi)
+    met = euclidean_metric(Fd, lamd, theta, fixed=fixed, initial=u0, tol=tol, max_iter=max_iter, flips=flips)
+    return met, Fd, fixed
+
+
+def _metric_cross_ratio_error(met, P):
+    """Max |log cr(chords of P) - log cr(metric)| over the interior edges of the metric's
+    (flipped) triangulation: 0 when the chords are a vertex scaling of its lengths."""
+    F = met.faces
+    tw = half_edge_twins(F, len(P))
+    chord = 2.0 * np.log(np.linalg.norm(P[F[:, [2, 0, 1]]] - P[F[:, [1, 2, 0]]], axis=2)).ravel()
+    metric = met.log_lengths.ravel()
+    h = np.flatnonzero(tw >= 0)
+    t = tw[h]
+
+    def logcr(ll):
+        nx = 3 * (h // 3) + (h % 3 + 1) % 3
+        pv = 3 * (h // 3) + (h % 3 + 2) % 3
+        tn = 3 * (t // 3) + (t % 3 + 1) % 3
+        tp = 3 * (t // 3) + (t % 3 + 2) % 3
+        return ll[nx] + ll[tn] - ll[pv] - ll[tp]
+    return float(0.5 * np.abs(logcr(chord) - logcr(metric)).max())
+
+
+def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=True):
+    """Map a closed genus-0 mesh discretely conformally onto S^2 (module docstring).
+
+    Parameters
+    ----------
+    V : (n, 3) array_like of float
+    F : (m, 3) array_like of int
+        A closed, connected, consistently oriented manifold mesh of genus 0.
+    infinity : int, optional
+        The vertex whose star is removed.  Default: the flattest vertex (of
+        valence >= 5) for which the metric converges, of the
+        ``INFINITY_CANDIDATES`` flattest.
+    tol : float
+        Angle-sum tolerance of the flat metric (radians).
+    max_iter : int
+    flips : bool
+        Intrinsic Delaunay flips in the flat metric (``euclidean_metric``).
+
+    Returns
+    -------
+    SphericalUniformization
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from hyperbary.surface.examples import sphere
+    >>> V, F = sphere(200)
+    >>> S = uniformize_sphere(V * [1.0, 2.0, 0.5], F)
+    >>> bool(S.converged), S.quality["flipped"]
+    (True, 0)
+    >>> bool(np.abs(np.linalg.norm(S.positions, axis=1) - 1).max() < 1e-12)
+    True
+    """
+    t0 = time.perf_counter()
+    timings = {}
+    Va, Fa, lam = closed_surface_check(V, F, 0)
+    n, m = len(Va), len(Fa)
+    deg = np.bincount(Fa.ravel(), minlength=n)
+    if infinity is None:
+        # The flattest vertices first (angle defect ~ 0): their star maps to a nearly round
+        # cap.  A candidate is abandoned when the metric leaves a triangle at the removed star
+        # degenerate (the Dirichlet data admit no flat disk there; a flip across the link
+        # would change the star itself), see the module docstring.
+        ang0 = euclidean_triangle_angles(np.exp(0.5 * lam))
+        defect = np.abs(2.0 * math.pi - np.bincount(Fa.ravel(), weights=ang0.ravel(), minlength=n))
+        candidates = np.argsort(defect + 1e3 * (deg < 5), kind="stable")[:INFINITY_CANDIDATES].tolist()
+    else:
+        if isinstance(infinity, bool) or not isinstance(infinity, (int, np.integer)) or not 0 <= infinity < n:
+            raise ValueError(f"infinity must be a vertex index in [0, {n}); got {infinity!r}")
+        candidates = [int(infinity)]
+    timings["setup"] = time.perf_counter() - t0
+    t = time.perf_counter()
+    tried = 0
+    for v in candidates:                      # a handful of solves at most
+        tried += 1
+        met, Fd, fixed = _disk_metric(Va, Fa, lam, v, tol, max_iter, flips)
+        if met.converged:
+            break
+    timings["metric"] = time.perf_counter() - t
+    t = time.perf_counter()
+    tw = half_edge_twins(met.faces, n)
+    # Rooted at the smallest triangle: the plane's triangles grow towards the removed star
+    # (by ~1e7 on bunny), and laying out from the small end keeps each corner's rounding
+    # error relative to its own triangle (from a large root, small triangles far away lose
+    # all their digits).
+    parent, ph, depth = dual_tree(tw, root=int(np.argmin(met.log_lengths.max(axis=1))))
+    uv = layout_faces(met.faces, met.log_lengths, tw, parent, ph, depth)
+    q = np.zeros((n, 2))
+    q[met.faces.ravel()] = uv.reshape(-1, 2)
+    # centre and scale the plane first (a similarity: a Moebius map), for a well-spread projection
+    q -= np.median(q, axis=0)
+    q /= np.median(np.linalg.norm(q, axis=1))
+    timings["layout"] = time.perf_counter() - t
+    t = time.perf_counter()
+    P = _stereographic_inverse(q)
+    P[v] = (0.0, 0.0, 1.0)
+    # Orientation: a counterclockwise plane maps to a clockwise sphere seen from outside from
+    # the north pole, so reflect when the faces come out clockwise.
+    det = np.einsum("ij,ij->i", P[Fa[:, 0]], np.cross(P[Fa[:, 1]], P[Fa[:, 2]]))
+    if np.count_nonzero(det < 0) > len(det) // 2:
+        P[:, 1] = -P[:, 1]
+    P, cit, cres = mobius_centre(P)
+    P = P / np.linalg.norm(P, axis=1, keepdims=True)
+    timings["sphere"] = time.perf_counter() - t
+    t = time.perf_counter()
+    quality = spherical_quality(Va, Fa, P)
+    quality["centring_iterations"] = cit
+    quality["infinity_candidates_tried"] = tried
+    quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, P)
+    quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
+    timings["quality"] = time.perf_counter() - t
+    timings["total"] = time.perf_counter() - t0
+    return SphericalUniformization(positions=P, faces=Fa, geometry="spherical", genus=0, euler_characteristic=2,
+                                   infinity=v, converged=bool(met.converged), iterations=met.iterations,
+                                   flips=met.flips, angle_error=met.angle_error, quality=quality, timings=timings)
