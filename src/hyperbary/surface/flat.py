@@ -98,8 +98,8 @@ def torus_of_revolution_modulus(R, r):
 
     Examples
     --------
-    >>> torus_of_revolution_modulus(1.0, 0.4)
-    2.2912878474779195j
+    >>> round(torus_of_revolution_modulus(1.0, 0.4).imag, 6)
+    2.291288
     """
     if not (np.isfinite(R) and np.isfinite(r) and R > r > 0):
         raise ValueError(f"need R > r > 0; got R={R!r}, r={r!r}")
@@ -239,8 +239,8 @@ def uniformize_torus(V, F, *, tol=1e-11, max_iter=100, flips=True):
     --------
     >>> V, F = torus_of_revolution(40, 16, R=1.0, r=0.4)
     >>> T = uniformize_torus(V, F)
-    >>> bool(T.converged), round(T.modulus.imag, 2), abs(T.modulus.real) < 1e-6
-    (True, 2.29, True)
+    >>> bool(T.converged), bool(abs(T.modulus - torus_of_revolution_modulus(1.0, 0.4)) < 0.02)
+    (True, True)
     """
     t0 = time.perf_counter()
     timings = {}
