@@ -50,7 +50,7 @@ import numpy as np
 from ..mesh import mesh_topology
 from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
 
-__all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre",
+__all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre", "ball_translate",
            "conformal_distortion"]
 
 #: Moebius centring stops when the centroid's norm is below this (or after CENTRE_MAX_ITER steps).
@@ -166,7 +166,7 @@ def _stereographic_inverse(q):
     return out
 
 
-def _ball_translate(x, a):
+def ball_translate(x, a):
     """The Moebius map of the unit ball sending a to 0, applied to unit vectors x (k, 3)."""
     aa = float(a @ a)
     ax = x @ a
@@ -209,7 +209,7 @@ def mobius_centre(X, tol=CENTRE_TOL, max_iter=CENTRE_MAX_ITER):
         na = np.linalg.norm(a)
         if na > 0.5:
             a *= 0.5 / na
-        Y = _ball_translate(Y, a)
+        Y = ball_translate(Y, a)
         c = Y.mean(axis=0)
         it += 1
     return Y, it, float(np.linalg.norm(c))
@@ -306,8 +306,36 @@ def _cross_ratio_error(V, F, P):
     return float(np.abs(logcr(P) - logcr(V)).max())
 
 
-#: How many vertices (the flattest first) are tried as the point at infinity.
+#: How many vertices (best score first) are tried as the point at infinity.
 INFINITY_CANDIDATES = 8
+
+
+def _infinity_scores(Va, Fa):
+    """Per vertex v: the largest angle, in the mesh inverted at V[v] (the start of the
+    metric), of a triangle across the link of v at its corner opposite the link edge.
+
+    The Dirichlet problem fails (no flat disk, see the module docstring) when such an
+    angle reaches pi; the vertex with the smallest score leaves the most room.
+    """
+    n, m = len(Va), len(Fa)
+    tw = half_edge_twins(Fa, n)
+    h = np.arange(3 * m)
+    f, k = h // 3, h % 3
+    g, kk = tw // 3, tw % 3
+    v, i, j, a = Fa[f, k], Fa[f, (k + 1) % 3], Fa[f, (k + 2) % 3], Fa[g, kk]
+
+    def inverted(x, y):
+        return (np.linalg.norm(Va[x] - Va[y], axis=1)
+                / (np.linalg.norm(Va[x] - Va[v], axis=1) * np.linalg.norm(Va[y] - Va[v], axis=1)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        L = np.stack([inverted(i, j), inverted(j, a), inverted(i, a)], axis=1)
+        bad = ~np.isfinite(L).all(axis=1) | (L <= 0).any(axis=1)      # a == v: valence-3 link
+        L[bad] = 1.0
+    ang = euclidean_triangle_angles(L)[:, 0]
+    ang[bad] = np.pi
+    score = np.full(n, -1.0)
+    np.maximum.at(score, v, ang)
+    return score
 
 
 def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips):
@@ -359,9 +387,9 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     F : (m, 3) array_like of int
         A closed, connected, consistently oriented manifold mesh of genus 0.
     infinity : int, optional
-        The vertex whose star is removed.  Default: the flattest vertex (of
-        valence >= 5) for which the metric converges, of the
-        ``INFINITY_CANDIDATES`` flattest.
+        The vertex whose star is removed.  Default: of the
+        ``INFINITY_CANDIDATES`` vertices with the smallest ``_infinity_scores``,
+        the first for which the metric converges.
     tol : float
         Angle-sum tolerance of the flat metric (radians).
     max_iter : int
@@ -389,13 +417,7 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     n, m = len(Va), len(Fa)
     deg = np.bincount(Fa.ravel(), minlength=n)
     if infinity is None:
-        # The flattest vertices first (angle defect ~ 0): their star maps to a nearly round
-        # cap.  A candidate is abandoned when the metric leaves a triangle at the removed star
-        # degenerate (the Dirichlet data admit no flat disk there; a flip across the link
-        # would change the star itself), see the module docstring.
-        ang0 = euclidean_triangle_angles(np.exp(0.5 * lam))
-        defect = np.abs(2.0 * math.pi - np.bincount(Fa.ravel(), weights=ang0.ravel(), minlength=n))
-        candidates = np.argsort(defect + 1e3 * (deg < 5), kind="stable")[:INFINITY_CANDIDATES].tolist()
+        candidates = np.argsort(_infinity_scores(Va, Fa), kind="stable")[:INFINITY_CANDIDATES].tolist()
     else:
         if isinstance(infinity, bool) or not isinstance(infinity, (int, np.integer)) or not 0 <= infinity < n:
             raise ValueError(f"infinity must be a vertex index in [0, {n}); got {infinity!r}")
@@ -439,6 +461,12 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     quality["centring_iterations"] = cit
     quality["infinity_candidates_tried"] = tried
     quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, P)
+    # the same measures on the triangulation the metric lives on (the flipped disk and the star)
+    G = np.concatenate([met.faces, Fa[(Fa == v).any(axis=1)]])
+    area_g, ang_g = _spherical_triangles(P, G)
+    quality["metric_flipped"] = int((area_g <= 0).sum())
+    quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
+                                                 - 2 * math.pi).max())
     quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
     timings["quality"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
