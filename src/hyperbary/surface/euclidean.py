@@ -432,7 +432,7 @@ def _energy(tri, u, theta, lt, ang, fixed_mask):
 
 
 def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EUCLIDEAN_ANGLE_TOL,
-                     max_iter=100, flips=True):
+                     max_iter=100, flips=True, give_up=None):
     """Scale factors u making the vertex-scaled metric flat with angle sums ``theta``.
 
     Parameters
@@ -455,6 +455,10 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
     max_iter : int
     flips : bool
         Keep the triangulation intrinsically Delaunay (Ptolemy flips).
+    give_up : float, optional
+        Stop (not converged) as soon as the angle error exceeds ``give_up``
+        times the initial one: Newton far from home (a caller with another
+        start to try).
 
     Returns
     -------
@@ -504,6 +508,10 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
             converged = not bad.any()
             break
         if it >= max_iter:
+            break
+        if it == 0:
+            err0 = err
+        elif give_up is not None and err > give_up * err0:
             break
         it += 1
         H = _hessian(tri, t, n)[free][:, free].tocsc()

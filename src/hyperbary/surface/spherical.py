@@ -306,6 +306,13 @@ def _cross_ratio_error(V, F, P):
     return float(np.abs(logcr(P) - logcr(V)).max())
 
 
+#: A candidate point at infinity is abandoned when Newton's angle error grows beyond this
+#: factor of its initial value (far from home; the next candidate usually converges).
+GIVE_UP = 3.0
+
+#: Rounds of flips into the star of the vertex at infinity (see ``_disk_metric``).
+MAX_STAR_ROUNDS = 12
+
 #: How many vertices (best score first) are tried as the point at infinity.
 INFINITY_CANDIDATES = 8
 
@@ -338,25 +345,75 @@ def _infinity_scores(Va, Fa):
     return score
 
 
-def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips):
-    """The flat metric of the mesh minus the star of v with the link data of the module docstring."""
+def _flip_into_star(Fc, lamc, tw, h):
+    """Flip the edge of half-edge h (a disk face's edge to the star of the vertex at
+    infinity) with Ptolemy: the disk face's third vertex joins the star.  In place."""
+    f, k = h // 3, h % 3
+    t = tw[h]
+    g, kk = t // 3, t % 3
+    k1, k2, kk1, kk2 = (k + 1) % 3, (k + 2) % 3, (kk + 1) % 3, (kk + 2) % 3
+    vi, vj, vk, vl = Fc[f, k1], Fc[f, k2], Fc[f, k], Fc[g, kk]
+    l_ij, l_jk, l_ki = lamc[f, k], lamc[f, k1], lamc[f, k2]
+    l_il, l_lj = lamc[g, kk1], lamc[g, kk2]
+    p, q = 0.5 * (l_ki + l_lj), 0.5 * (l_il + l_jk)
+    l_kl = 2.0 * np.logaddexp(p, q) - l_ij
+    Fc[f] = (vk, vi, vl)
+    lamc[f] = (l_il, l_kl, l_ki)
+    Fc[g] = (vl, vj, vk)
+    lamc[g] = (l_jk, l_kl, l_lj)
+
+
+def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips, max_rounds=MAX_STAR_ROUNDS):
+    """The flat metric of the mesh minus the star of v with the link data of the module docstring.
+
+    Where the solution would push a vertex k across the link (its disk triangle on a link
+    edge ij degenerates, the angle pi at k), the edge ij is flipped to k-v by Ptolemy in
+    the closed intrinsic triangulation (Delaunay with respect to the vertex at infinity,
+    Gillespie, Springborn, Crane 2021): k joins the link, its u held where it is (there
+    exp(u_k / 2) l_kv = exp(u_i / 2) l_iv exactly: k lies on the segment ij), and the
+    Dirichlet problem is solved again from there.  Returns (metric, closed faces, closed
+    lambda, fixed mask, rounds, Newton iterations and flips of all rounds).
+    """
     n = len(Va)
-    star = (Fa == v).any(axis=1)
-    Fd, lamd = Fa[~star], lam[~star]
-    link = np.unique(Fa[star])
-    link = link[link != v]
     # Dirichlet data u_i = -2 log |V_i - V_v| on the link, and the same everywhere as the start:
     # the chords of the mesh inverted at V_v (exact where the mesh is inscribed in a sphere).
     r = np.linalg.norm(Va - Va[v], axis=1)
     r[v] = 1.0
-    u0 = -2.0 * np.log(r)
-    u0 -= np.median(u0)
-    fixed = np.zeros(n, dtype=bool)
-    fixed[link] = True
-    fixed[v] = True
+    u = -2.0 * np.log(r)
+    u -= np.median(u)
     theta = np.full(n, 2.0 * math.pi)
-    met = euclidean_metric(Fd, lamd, theta, fixed=fixed, initial=u0, tol=tol, max_iter=max_iter, flips=flips)
-    return met, Fd, fixed
+    Fc, lamc = Fa.copy(), lam.copy()
+    its = nflips = 0
+    for rounds in range(1, max_rounds + 1):
+        star = (Fc == v).any(axis=1)
+        fixed = np.zeros(n, dtype=bool)
+        fixed[Fc[star].ravel()] = True
+        met = euclidean_metric(Fc[~star], lamc[~star], theta, fixed=fixed, initial=u, tol=tol,
+                               max_iter=max_iter, flips=flips, give_up=GIVE_UP)
+        u = met.log_scale
+        its += met.iterations
+        nflips += met.flips
+        G = met.faces
+        lamd = met.log_lengths - u[G[:, [1, 2, 0]]] - u[G[:, [2, 0, 1]]]
+        Fc = np.concatenate([G, Fc[star]])
+        lamc = np.concatenate([lamd, lamc[star]])
+        if met.converged:
+            break
+        ang = met.angles
+        tw = half_edge_twins(Fc, n)
+        h = 3 * np.arange(len(G))[:, None] + np.arange(3)
+        across = (ang >= math.pi) & (tw[h] >= 3 * len(G))         # angle pi facing a link edge
+        hs = h[across]
+        if len(hs) == 0:
+            break
+        touched = np.zeros(len(Fc), dtype=bool)
+        for hh in hs.tolist():                                   # a few edges per round
+            f, g = hh // 3, tw[hh] // 3
+            if touched[f] or touched[g]:
+                continue
+            touched[f] = touched[g] = True
+            _flip_into_star(Fc, lamc, tw, hh)
+    return met, Fc, lamc, fixed, rounds, its, nflips
 
 
 def _metric_cross_ratio_error(met, P):
@@ -427,7 +484,7 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     tried = 0
     for v in candidates:                      # a handful of solves at most
         tried += 1
-        met, Fd, fixed = _disk_metric(Va, Fa, lam, v, tol, max_iter, flips)
+        met, Fc, lamc, fixed, rounds, its, nflips = _disk_metric(Va, Fa, lam, v, tol, max_iter, flips)
         if met.converged:
             break
     timings["metric"] = time.perf_counter() - t
@@ -460,9 +517,11 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     quality = spherical_quality(Va, Fa, P)
     quality["centring_iterations"] = cit
     quality["infinity_candidates_tried"] = tried
+    quality["star_rounds"] = rounds
+    quality["star_size"] = int((Fc == v).any(axis=1).sum())
     quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, P)
     # the same measures on the triangulation the metric lives on (the flipped disk and the star)
-    G = np.concatenate([met.faces, Fa[(Fa == v).any(axis=1)]])
+    G = Fc
     area_g, ang_g = _spherical_triangles(P, G)
     quality["metric_flipped"] = int((area_g <= 0).sum())
     quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
@@ -471,5 +530,5 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     timings["quality"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     return SphericalUniformization(positions=P, faces=Fa, geometry="spherical", genus=0, euler_characteristic=2,
-                                   infinity=v, converged=bool(met.converged), iterations=met.iterations,
-                                   flips=met.flips, angle_error=met.angle_error, quality=quality, timings=timings)
+                                   infinity=v, converged=bool(met.converged), iterations=its,
+                                   flips=nflips, angle_error=met.angle_error, quality=quality, timings=timings)
