@@ -51,6 +51,7 @@ from ..mesh import mesh_topology
 from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
 
 __all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre", "ball_translate",
+           "closed_surface_check",
            "conformal_distortion"]
 
 #: Moebius centring stops when the centroid's norm is below this (or after CENTRE_MAX_ITER steps).
@@ -310,6 +311,10 @@ def _cross_ratio_error(V, F, P):
 #: factor of its initial value (far from home; the next candidate usually converges).
 GIVE_UP = 3.0
 
+#: Flips into the star are made only at a solution up to its degenerate link triangles
+#: (angle error below this); a round that ended farther away is a failed candidate.
+STAR_FLIP_ERR = 1e-6
+
 #: Rounds of flips into the star of the vertex at infinity (see ``_disk_metric``).
 MAX_STAR_ROUNDS = 12
 
@@ -397,8 +402,8 @@ def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips, max_rounds=MAX_STAR_ROUND
         lamd = met.log_lengths - u[G[:, [1, 2, 0]]] - u[G[:, [2, 0, 1]]]
         Fc = np.concatenate([G, Fc[star]])
         lamc = np.concatenate([lamd, lamc[star]])
-        if met.converged:
-            break
+        if met.converged or met.angle_error > STAR_FLIP_ERR:
+            break                      # solved, or Newton gave up far from a solution: no star flips
         ang = met.angles
         tw = half_edge_twins(Fc, n)
         h = 3 * np.arange(len(G))[:, None] + np.arange(3)
