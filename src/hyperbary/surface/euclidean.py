@@ -35,12 +35,13 @@ the scale is a free gauge: the first free vertex is held at its initial value.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from .._backends import get_backend, numba_module
 
 
 __all__ = ["EuclideanMetric", "euclidean_metric", "euclidean_triangle_angles", "half_edge_twins", "dual_tree",
@@ -63,12 +64,22 @@ _PI = math.pi
 _NEXT = np.array([1, 2, 0])
 _PREV = np.array([2, 0, 1])
 
-_numba = None
-if os.environ.get("HYPERBARY_DISABLE_NUMBA", "") in ("", "0"):
-    try:
-        import numba as _numba
-    except ImportError:  # the [fast] extra is optional
-        _numba = None
+_FLIP_COMPILED = None      # the numba flip kernel, built on first use on the numba backend
+
+
+def _flip_compiled():
+    """The compiled flip kernel, or None on the NumPy backend (:func:`hyperbary.set_backend`)."""
+    global _FLIP_COMPILED, _corner_angle, _opposite_angle, _has_edge
+    if get_backend() != "numba":
+        return None
+    if _FLIP_COMPILED is None:
+        nb = numba_module()
+        jit = nb.njit(cache=True, nogil=True)
+        # the kernel calls these by their global names: bind the compiled versions first
+        _corner_angle = nb.njit(cache=True, nogil=True, inline="always")(_corner_angle)
+        _opposite_angle, _has_edge = jit(_opposite_angle), jit(_has_edge)
+        _FLIP_COMPILED = jit(_flip_kernel)
+    return _FLIP_COMPILED
 
 
 @dataclass(frozen=True)
@@ -345,12 +356,6 @@ def _flip_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen, to
     return flips, refused
 
 
-if _numba is not None:
-    _corner_angle = _numba.njit(cache=True, nogil=True, inline="always")(_corner_angle)
-    _opposite_angle = _numba.njit(cache=True, nogil=True)(_opposite_angle)
-    _has_edge = _numba.njit(cache=True, nogil=True)(_has_edge)
-    _flip_kernel = _numba.njit(cache=True, nogil=True)(_flip_kernel)
-
 
 def half_edge_twins(faces, n):
     """Half-edge twins (3m,) of an oriented manifold mesh, -1 on the boundary.
@@ -402,7 +407,7 @@ class _Triangulation:
         queue[:len(cand)] = cand
         inqueue = np.zeros(len(self.twin), dtype=np.bool_)
         inqueue[cand] = True
-        flips, refused = _flip_kernel(self.faces, self.lam, self.twin, u, self.degree, self.boundary, queue, inqueue,
+        flips, refused = (_flip_compiled() or _flip_kernel)(self.faces, self.lam, self.twin, u, self.degree, self.boundary, queue, inqueue,
                                       len(cand), EUCLIDEAN_DELAUNAY_TOL, 50 * len(self.faces))
         self.flips += int(flips)
         self.refused += int(refused)
