@@ -11,6 +11,18 @@ tolerances on planar configurations are relative to the configuration's size.
 #: z**2 because that is how the rounding error of x**2 + y**2 - z**2 grows.
 HYPERBOLOID_TOL = 1e-9
 
+#: A point X of the sphere model (a unit vector of R^3) is accepted when
+#: | |X|^2 - 1 | <= SPHERE_TOL (|X| = 1 to relative ~SPHERE_TOL / 2).  The
+#: coordinates use only the directions of the points, so such a defect costs
+#: no accuracy; ``reconstruct`` returns the point itself.
+SPHERE_TOL = 1e-9
+
+#: A spherical polygon lies "in an open hemisphere" when some unit vector m has
+#: <m, v_i> > SPHERE_HEMISPHERE_TOL for every vertex (a margin of that many
+#: radians short of 90 degrees); two vertices within REPEATED_VERTEX_TOL of
+#: being antipodal are refused first, with their own message.
+SPHERE_HEMISPHERE_TOL = 1e-12
+
 #: Two polygon vertices closer than this hyperbolic (or, for planar polygons,
 #: relative) distance are "repeated".
 REPEATED_VERTEX_TOL = 1e-12

@@ -8,7 +8,7 @@ import numbers
 import numpy as np
 
 from ._backends.formulas import one_minus_norm2
-from ._tolerances import BLOCK_ROWS, HYPERBOLOID_TOL
+from ._tolerances import BLOCK_ROWS, HYPERBOLOID_TOL, SPHERE_TOL
 
 __all__ = [
     "as_float_array",
@@ -21,6 +21,10 @@ __all__ = [
 ALL_MODELS = ("hyperboloid", "poincare", "klein", "halfplane", "euclidean")
 HYPERBOLIC_MODELS = ALL_MODELS[:4]
 DIM = {"hyperboloid": 3, "poincare": 2, "klein": 2, "halfplane": 2, "euclidean": 2}
+#: The sphere (curvature +1): unit vectors of R^3.  Not in ALL_MODELS, whose
+#: models are hyperbolic or planar (it has no conversion to them).
+SPHERE_MODEL = "sphere"
+DIM[SPHERE_MODEL] = 3
 
 
 def check_choice(value, name, choices):
@@ -113,6 +117,10 @@ def _domain_bad(a, model, xp=np):
         return off, defect
     if model == "halfplane":
         return a[..., 1] <= 0.0, None
+    if model == SPHERE_MODEL:
+        x, y, z = a[..., 0], a[..., 1], a[..., 2]
+        defect = xp.abs(x * x + y * y + z * z - 1.0)
+        return ~(defect <= SPHERE_TOL), defect
     return xp.zeros(a.shape[:-1], dtype=xp.bool), None
 
 
@@ -143,6 +151,8 @@ def check_in_model(a, name, model, xp=np):
         if model == "hyperboloid":
             lower += int(np.count_nonzero(flat[lo:hi, 2] <= 0.0))
             defect = max(defect, float(dft.max(initial=0.0)))
+        elif model == SPHERE_MODEL:
+            defect = max(defect, float(dft.max(initial=0.0)))
     if bad:
         raise_outside_domain(name, model, bad, lower, defect)
     return a
@@ -155,6 +165,11 @@ def raise_outside_domain(name, model, bad, lower=0, defect=None):
         raise ValueError(
             f"{name} must lie strictly inside the unit disk (|u| < 1) for model={model!r}; "
             f"{bad} point(s) are on or outside the unit circle")
+    if model == SPHERE_MODEL:
+        largest = f" (largest | |x|^2 - 1 | {defect:.3g})" if defect is not None else ""
+        raise ValueError(
+            f"{name} must lie on the unit sphere |x| = 1 of R^3 for model='sphere' to tolerance "
+            f"| |x|^2 - 1 | <= {SPHERE_TOL:g}; {bad} point(s) are off it{largest}")
     if model == "hyperboloid":
         if lower:
             raise ValueError(

@@ -40,7 +40,9 @@ import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
 from ._backends.formulas import gnomonic, scale_from_hat
+from ._backends.formulas import sphere_gnomonic
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
+from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import (
     DIM,
     as_float_array,
@@ -51,7 +53,9 @@ from ._validate import (
     check_model,
 )
 from .isometries import disk_translate
+from ._validate import SPHERE_MODEL
 from .models import disk_distance, lorentz_inner, to_disk
+from .models import sphere_distance
 from .planar import (
     KINDS,
     check_planar_polygon,
@@ -71,6 +75,7 @@ __all__ = [
     "gnomonic_projection",
     "closed_form_coordinates",
     "check_polygon",
+    "check_sphere_polygon",
 ]
 
 _COORD_MODELS = ("hyperboloid", "poincare", "klein", "euclidean")
@@ -81,7 +86,7 @@ def _check_coord_model(model):
         raise ValueError(
             "model='halfplane' has no barycentric coordinates: its points are not a linear image of "
             "the hyperboloid, so no linear reproduction holds there; convert to 'poincare' first")
-    return check_model(model, "model", _COORD_MODELS)
+    return check_model(model, "model", _COORD_MODELS + (SPHERE_MODEL,))
 
 
 def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
@@ -116,6 +121,8 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
     ...
     ValueError: polygon has repeated vertices (0 and 2)
     """
+    if model == SPHERE_MODEL:
+        return check_sphere_polygon(polygon, convex, name), None
     d = DIM[model]
     P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")
     check_polygon_shape(P, name)
@@ -208,6 +215,8 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
                                 "take arrays of any array-API library")
             return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
         compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
+        if model == SPHERE_MODEL:
+            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind if compiled else None)
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
             S = Z[:, 0]                                     # unused by the planar path
@@ -243,6 +252,99 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
 
     coords.__wrapped__ = planar_fn
     return coords
+
+
+def _sphere_coordinates(planar_fn, points, polygon, convex, kind):
+    """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the compiled family, or None."""
+    V = check_sphere_polygon(polygon, convex)
+    X = as_float_array(points, "points", last_dim=3, convert=False, finite=kind is None)
+    lead = X.shape[:-1]
+    flat = X.reshape(-1, 3)
+    m, n = len(flat), len(V)
+    out = np.empty((m, n))
+    if kind is not None:
+        bad = np.zeros(4, dtype=np.int64)
+        for lo, hi in blocks(m):
+            _, flags = _kernels.coordinates_kernel(flat[lo:hi], V, V[:, 0], kind, SPHERE_MODEL, out=out[lo:hi])
+            bad += np.bincount(flags, minlength=4)[:4]
+        if bad[1:].any():
+            _raise_bad_points(bad, flat, SPHERE_MODEL)
+        return out.reshape(lead + (n,))
+    check_in_model(X, "points", SPHERE_MODEL)
+    for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
+        xb = flat[lo:hi].astype(np.float64, copy=False)
+        d, q, visible = sphere_gnomonic(V[None], xb[:, None, :])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            lam = planar_fn(np.zeros((hi - lo, 2)), d) * q
+        lam[~visible.all(axis=1)] = np.nan
+        out[lo:hi] = lam
+    return out.reshape(lead + (n,))
+
+
+def check_sphere_polygon(polygon, convex=False, name="polygon"):
+    """Validate a geodesic polygon of the unit sphere; return it as a float array ``(n, 3)``.
+
+    Checks: shape ``(n, 3)`` with ``n >= 3``, finite, on the unit sphere
+    (``| |x|^2 - 1 | <= 1e-9``), no repeated vertices, no antipodal pair,
+    inside an open hemisphere (some direction ``m`` with ``<m, v_i> > 0``
+    for every vertex), simple, and strictly geodesically convex when
+    ``convex``.  Simplicity and convexity are tested on the gnomonic image
+    seen from the hemisphere's centre (great circles project to straight
+    lines), in the frame where that centre is the pole.  Either orientation
+    is accepted; the polygon is the region bounded inside the hemisphere.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and what was wrong.
+
+    Examples
+    --------
+    >>> octant = np.eye(3)
+    >>> check_sphere_polygon(octant).shape
+    (3, 3)
+    >>> check_sphere_polygon([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: polygon has antipodal vertices (0 and 2); a spherical polygon must lie in an open hemisphere
+    """
+    P = as_float_array(polygon, name, last_dim=3, ndim=2, shape_desc="(n, 3)")
+    check_polygon_shape(P, name)
+    P = as_model_points(P, name, SPHERE_MODEL)
+    dist = sphere_distance(P[:, None], P[None])
+    np.fill_diagonal(dist, np.inf)
+    if dist.min() <= REPEATED_VERTEX_TOL:
+        i, j = np.unravel_index(np.argmin(dist), dist.shape)
+        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    np.fill_diagonal(dist, -np.inf)
+    if dist.max() >= np.pi - REPEATED_VERTEX_TOL:
+        i, j = np.unravel_index(np.argmax(dist), dist.shape)
+        raise ValueError(f"{name} has antipodal vertices ({min(i, j)} and {max(i, j)}); "
+                         "a spherical polygon must lie in an open hemisphere")
+    centre = _hemisphere_centre(P / np.linalg.norm(P, axis=1)[:, None], name)
+    d, _, _ = sphere_gnomonic(P, centre[None])
+    check_simple_and_convex(d, name, convex)
+    return P
+
+
+def _hemisphere_centre(U, name):
+    """A unit vector ``m`` with ``min <m, u_i> > SPHERE_HEMISPHERE_TOL`` (the mean direction, or
+    the best one of a small linear program), else the ValueError."""
+    m = U.sum(axis=0)
+    if np.linalg.norm(m) > 0.0:
+        m = m / np.linalg.norm(m)
+        if (U @ m).min() > SPHERE_HEMISPHERE_TOL:
+            return m
+    from scipy.optimize import linprog
+    # maximize t subject to <m, u_i> >= t, |m_k| <= 1
+    res = linprog(np.r_[0.0, 0.0, 0.0, -1.0], A_ub=np.c_[-U, np.ones(len(U))], b_ub=np.zeros(len(U)),
+                  bounds=[(-1, 1)] * 3 + [(None, 1)], method="highs")
+    if res.status == 0 and np.linalg.norm(res.x[:3]) > 0.0:
+        m = res.x[:3] / np.linalg.norm(res.x[:3])
+        if (U @ m).min() > SPHERE_HEMISPHERE_TOL:
+            return m
+    raise ValueError(f"{name} must lie inside an open hemisphere (all its vertices less than 90 degrees "
+                     "from one direction); its vertices do not")
 
 
 # The named families are lifts of the planar ones; ``_kind`` lets them run the

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_float_array, as_model_points, check_model
-from .models import disk_distance, from_disk, to_disk
+from ._validate import SPHERE_MODEL, as_float_array, as_model_points, check_model
+from .models import disk_distance, from_disk, sphere_distance, to_disk
 
 __all__ = ["geodesic", "geodesic_polyline"]
 
@@ -26,6 +26,8 @@ def geodesic(a, b, t, model="poincare"):
     t : float or array_like, shape (...)
         Broadcast against the leading shape of ``a`` and ``b``.
     model : str
+        One of :data:`hyperbary.MODELS`, or ``"sphere"``: the great circle
+        (slerp ``sin((1-t)d)/sin(d) a + sin(td)/sin(d) b``, ``d < pi``).
 
     Returns
     -------
@@ -39,6 +41,8 @@ def geodesic(a, b, t, model="poincare"):
     array([[0. , 0. ],
            [0.5, 0. ]])
     """
+    if model == SPHERE_MODEL:
+        return _slerp(a, b, t)
     check_model(model)
     a = as_model_points(a, "a", model)
     b = as_model_points(b, "b", model)
@@ -94,3 +98,24 @@ def geodesic_polyline(a, b, n=64, model="poincare"):
     """
     ts = np.linspace(0.0, 1.0, int(n))
     return geodesic(np.asarray(a, dtype=float)[None], np.asarray(b, dtype=float)[None], ts, model=model)
+
+
+def _slerp(a, b, t):
+    """The great circle from ``a`` to ``b`` on the unit sphere (see :func:`geodesic`)."""
+    a = as_model_points(a, "a", SPHERE_MODEL)
+    b = as_model_points(b, "b", SPHERE_MODEL)
+    t = as_float_array(t, "t", min_ndim=0)
+    d = sphere_distance(a, b)
+    if np.any(d >= np.pi - 1e-8):
+        raise ValueError("a and b must not be antipodal for model='sphere' (the great circle through them "
+                         "is not unique); got a pair within 1e-8 of antipodal")
+    shape = np.broadcast_shapes(t.shape, a.shape[:-1], b.shape[:-1])
+    a = np.broadcast_to(a, shape + (3,))
+    b = np.broadcast_to(b, shape + (3,))
+    t = np.broadcast_to(t, shape)
+    d = np.broadcast_to(d, shape)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sd = np.sin(d)
+        ca = np.where(d > 1e-8, np.sin((1.0 - t) * d) / sd, 1.0 - t)
+        cb = np.where(d > 1e-8, np.sin(t * d) / sd, t)
+    return ca[..., None] * a + cb[..., None] * b

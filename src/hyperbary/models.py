@@ -26,15 +26,22 @@ from ._backends import formulas
 from ._validate import (
     ALL_MODELS,
     HYPERBOLIC_MODELS,
+    SPHERE_MODEL,
     as_model_points,
     check_model,
     one_minus_norm2,
 )
 
-__all__ = ["MODELS", "convert", "lorentz_inner", "distance"]
+__all__ = ["MODELS", "convert", "lorentz_inner", "distance", "SPHERE_MODEL", "GEOMETRIES", "sphere_distance"]
 
 #: Names of the supported models, hyperbolic ones first.
 MODELS = ALL_MODELS
+
+#: The models of each geometry (curvature -1, 0, +1).  ``"sphere"`` (unit
+#: vectors of R^3) is kept out of :data:`MODELS`, whose models all convert
+#: into one another (or are the plane): no map of the sphere to the hyperbolic
+#: plane is an isometry.
+GEOMETRIES = {"hyperbolic": HYPERBOLIC_MODELS, "euclidean": ("euclidean",), "spherical": (SPHERE_MODEL,)}
 
 
 def lorentz_inner(x, y):
@@ -122,6 +129,11 @@ def convert(points, source, target):
     >>> convert([[0.6, 0.0, 1.1661903789690602]], "hyperboloid", "poincare").round(6)
     array([[0.27699, 0.     ]])
     """
+    for model, name in ((source, "source"), (target, "target")):
+        if model == SPHERE_MODEL:
+            raise ValueError(
+                f"{name}='sphere' cannot be converted to or from the hyperbolic models: the sphere has "
+                "curvature +1 and the hyperbolic plane -1 (different geometries, no isometry between them)")
     check_model(source, "source", HYPERBOLIC_MODELS)
     check_model(target, "target", HYPERBOLIC_MODELS)
     a = as_model_points(points, "points", source)
@@ -142,7 +154,8 @@ def distance(a, b, model="poincare"):
     Computed as ``2 asinh(|u - w| / sqrt((1-|u|^2)(1-|w|^2)))`` in the disk
     (an exact rewriting of eq. (2)), which keeps full relative accuracy for
     nearby points and for points near the rim.  ``model="euclidean"`` gives
-    the Euclidean distance.
+    the Euclidean distance, ``model="sphere"`` the great-circle distance
+    (:func:`sphere_distance`).
 
     Parameters
     ----------
@@ -160,6 +173,8 @@ def distance(a, b, model="poincare"):
     >>> float(distance([0, 0, 1], [np.sinh(2.0), 0, np.cosh(2.0)], model="hyperboloid"))
     2.0
     """
+    if model == SPHERE_MODEL:
+        return sphere_distance(a, b)
     check_model(model)
     a = as_model_points(a, "a", model)
     b = as_model_points(b, "b", model)
@@ -178,3 +193,33 @@ def disk_distance(ua, sa, ub, sb):
     """Distance between disk points given with their ``1 - |u|^2``."""
     d = ua - ub
     return 2.0 * np.arcsinh(np.hypot(d[..., 0], d[..., 1]) / np.sqrt(sa * sb))
+
+
+def sphere_distance(a, b):
+    """Great-circle distance (curvature +1) between broadcastable arrays of unit vectors.
+
+    ``atan2(|a x b|, a . b)``: full relative accuracy for nearby points (where
+    ``arccos(a . b)`` keeps only ~8 digits of 1e-8) and for nearly antipodal
+    ones (where ``arcsin |a x b|`` loses them); only the directions enter.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 3)
+        Points of the unit sphere (``| |x|^2 - 1 | <= 1e-9``).
+
+    Returns
+    -------
+    ndarray, shape (...)
+        In ``[0, pi]``.
+
+    Examples
+    --------
+    >>> float(sphere_distance([0.0, 0.0, 1.0], [np.sin(1e-9), 0.0, np.cos(1e-9)]))
+    1e-09
+    >>> float(sphere_distance([1.0, 0.0, 0.0], [-1.0, 0.0, 0.0])) == np.pi
+    True
+    """
+    a = as_model_points(a, "a", SPHERE_MODEL)
+    b = as_model_points(b, "b", SPHERE_MODEL)
+    c = np.cross(a, b)
+    return np.arctan2(np.sqrt((c * c).sum(axis=-1)), (a * b).sum(axis=-1))

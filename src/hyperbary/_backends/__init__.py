@@ -31,6 +31,7 @@ BACKENDS = ("auto", "numpy", "numba")
 #: Integer codes of the coordinate families and models in the compiled kernels.
 KIND_CODE = {"mean_value": 0, "wachspress": 1, "discrete_harmonic": 2}
 MODEL_CODE = {"euclidean": 0, "hyperboloid": 1, "poincare": 2, "klein": 3}
+MODEL_CODE["sphere"] = 4            # curvature +1: unit vectors of R^3
 
 
 def _initial_choice():

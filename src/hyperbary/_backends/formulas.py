@@ -277,3 +277,90 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0):
     lam = w / xp.where(bad | special, xp.ones_like(tot), tot)
     lam = xp.where(special, _boundary(at_vertex, on_edge, r, rn, xp), lam)
     return xp.where(bad, xp.full_like(lam, float("nan")), lam)
+
+
+# --------------------------------------------------------------------------
+# The sphere (curvature +1): eq. (9) with cos for cosh (Langer, Belyaev & Seidel 2006).
+# The planar weights above are taken at the gnomonic image, in the frame where the
+# query is the pole; the numba kernel's sphere branch is the scalar statement.
+
+__all__ += ["sphere_frame", "sphere_gnomonic"]
+
+
+def sphere_frame(v, xp=np):
+    """An orthonormal tangent frame ``(e1, e2)`` at the directions ``v (..., 3)``.
+
+    The branch-free basis of Duff et al. (*Building an orthonormal basis,
+    revisited*, JCGT 2017) of ``vh = v / |v|``: the rows of a rotation taking
+    ``vh`` to the pole, right-handed (``e1 x e2 = vh``), accurate to a few ulps
+    for every direction (no cancellation: ``sign + z >= 1``).
+
+    Returns
+    -------
+    e1, e2 : array, shape (..., 3)
+
+    Examples
+    --------
+    >>> e1, e2 = sphere_frame(np.array([0.0, 0.0, 2.0]))
+    >>> e1, e2
+    (array([1., 0., 0.]), array([0., 1., 0.]))
+    """
+    nv = xp.sqrt(xp.sum(v * v, axis=-1))
+    x, y, z = v[..., 0] / nv, v[..., 1] / nv, v[..., 2] / nv
+    sign = xp.where(z >= 0.0, xp.ones_like(z), -xp.ones_like(z))
+    a = -1.0 / (sign + z)
+    b = x * y * a
+    e1 = xp.stack([1.0 + sign * x * x * a, sign * b, -sign * x], axis=-1)
+    e2 = xp.stack([b, sign + y * y * a, -y], axis=-1)
+    return e1, e2
+
+
+def sphere_gnomonic(V, v, xp=np):
+    """The gnomonic image of the vertices ``V`` seen from ``v``, in the frame where ``v`` is the pole.
+
+    Seen from the direction ``vh = v / |v|``, the vertex ``v_i`` projects to
+    ``v_i / <vh, v_i>`` on the tangent plane at ``vh``; its offset from
+    ``vh`` in the frame of :func:`sphere_frame` is
+    ``d_i = (e1 . delta_i, e2 . delta_i) / <vh, v_i>`` with ``delta_i = v_i - v``:
+    the difference of nearby inputs is exact (Sterbenz), and ``e1, e2`` are
+    orthogonal to ``v``, so the offsets keep their relative accuracy for
+    polygons of any size, 1e-8 radians included (the textbook ``v_i / <v, v_i>
+    - v`` loses ``log10(1 / size)`` digits).  Only directions enter: points
+    off the unit sphere by a rounding defect lose nothing.
+
+    The coordinates are then ``lambda_i = lambda_hat_i * q_i`` with ``q_i =
+    |v|^2 / <v, v_i>`` (so ``sum lambda_i v_i = v`` for the point as given:
+    ``1 / cos(theta_i)`` on the unit sphere).  ``visible`` is where
+    ``<v, v_i> > 0``: the construction needs every vertex in the open
+    hemisphere centred at ``v``; elsewhere ``d`` and ``q`` are set finite
+    (1.0), and the caller sets NaN on rows with a vertex not visible.
+
+    Parameters
+    ----------
+    V : array, shape (..., n, 3)
+    v : array, shape (..., 1, 3)
+        Broadcast against each other; no checks.
+
+    Returns
+    -------
+    d : array, shape (..., n, 2)
+    q : array, shape (..., n)
+    visible : array of bool, shape (..., n)
+
+    Examples
+    --------
+    >>> V = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]) / np.sqrt(2.0)
+    >>> d, q, vis = sphere_gnomonic(V, np.array([[0.0, 0.0, 1.0]]))
+    >>> d.round(12) + 0.0, q.round(12)           # tan(45 deg) along e1, e2; 1 / cos(45 deg)
+    (array([[1., 0.],
+           [0., 1.]]), array([1.414213562373, 1.414213562373]))
+    """
+    delta = V - v
+    dot = xp.sum(V * v, axis=-1)
+    nv2 = xp.sum(v * v, axis=-1)
+    e1, e2 = sphere_frame(v, xp)
+    visible = dot > 0.0
+    dot = xp.where(visible, dot, xp.ones_like(dot))
+    g = xp.sqrt(nv2) / dot                           # 1 / <vh, v_i>
+    d = xp.stack([xp.sum(delta * e1, axis=-1) * g, xp.sum(delta * e2, axis=-1) * g], axis=-1)
+    return d, nv2 / dot, visible

@@ -18,6 +18,7 @@ import numpy as np
 from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
 from .._tolerances import HYPERBOLOID_TOL, KERNEL_BLOCK_ROWS, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
 from .formulas import SPLIT64
+from .._tolerances import SPHERE_TOL
 
 __all__ = ["available", "compiled", "coordinates_kernel", "point_weights", "point_weights_jac",
            "one_minus_norm2", "KIND_ID", "MODEL_ID"]
@@ -307,7 +308,11 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
         D = np.empty(n)
         w = np.empty(n)
         T = np.empty(n)
+        G = np.empty((n, 2))
         for i in range(b * KERNEL_BLOCK_ROWS, min(m, (b + 1) * KERNEL_BLOCK_ROWS)):
+            if model == 4:
+                flags[i] = _sphere_row(pts[i], Z, kind, G, kx, ky, cc, r, X, D, T, w, out[i])
+                continue
             flag = 0
             si = 1.0
             if model == 1:
@@ -382,6 +387,54 @@ def _boundary_py(r, X, D, rmax, w, n):
             return
 
 
+def _sphere_row_py(v, V, kind, G, kx, ky, cc, r, X, D, T, w, out):
+    """Coordinates of one point ``v (3,)`` of the sphere w.r.t. the polygon ``V (n, 3)`` into
+    ``out (n,)``; returns the flag (0, 1 non-finite, 2 off the sphere).
+
+    The scalar statement of :func:`hyperbary._backends.formulas.sphere_gnomonic`
+    (Duff et al.'s frame at ``v``, offsets from the exact ``V_j - v``) followed
+    by the planar weights of :func:`_point_weights_py` at the gnomonic image
+    ``G`` (the query at its origin) and ``lambda_j = lambda_hat_j |v|^2 / <v, V_j>``;
+    NaN where a vertex is not in the open hemisphere centred at ``v``.
+    """
+    n = V.shape[0]
+    x, y, z = v[0], v[1], v[2]
+    if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+        for j in range(n):
+            out[j] = np.nan
+        return 1
+    nv2 = x * x + y * y + z * z
+    if not abs(nv2 - 1.0) <= SPHERE_TOL:
+        for j in range(n):
+            out[j] = np.nan
+        return 2
+    nv = np.sqrt(nv2)
+    hx, hy, hz = x / nv, y / nv, z / nv
+    sign = 1.0 if hz >= 0.0 else -1.0
+    a = -1.0 / (sign + hz)
+    b = hx * hy * a
+    e1x, e1y, e1z = 1.0 + sign * hx * hx * a, sign * b, -sign * hx
+    e2x, e2y, e2z = b, sign + hy * hy * a, -hy
+    visible = True
+    for j in range(n):
+        dot = V[j, 0] * x + V[j, 1] * y + V[j, 2] * z
+        visible &= dot > 0.0
+        if not dot > 0.0:
+            dot = 1.0
+        dx, dy, dz = V[j, 0] - x, V[j, 1] - y, V[j, 2] - z
+        g = nv / dot
+        G[j, 0] = (dx * e1x + dy * e1y + dz * e1z) * g
+        G[j, 1] = (dx * e2x + dy * e2y + dz * e2z) * g
+        cc[j] = nv2 / dot
+    if not visible or point_weights(0.0, 0.0, 1.0, G, cc, kind, True, kx, ky, cc, r, X, D, T, w):
+        for j in range(n):
+            out[j] = np.nan
+        return 0
+    for j in range(n):
+        out[j] = w[j] * cc[j]
+    return 0
+
+
 # Until compiled() builds them, the names are the Python versions (run by
 # tests, and by deform's pure-Python references).
 _prange = range
@@ -389,6 +442,7 @@ _boundary = _boundary_py
 point_weights = _point_weights_py
 point_weights_jac = _point_weights_jac_py
 one_minus_norm2 = _one_minus_norm2_py
+_sphere_row = _sphere_row_py
 _compiled = None
 
 
@@ -400,6 +454,8 @@ def _build(numba):
     point_weights = numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
     point_weights_jac = numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
     one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
+    global _sphere_row
+    _sphere_row = numba.njit(cache=True, nogil=True)(_sphere_row_py)
     _compiled = numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
     _built = True
 
