@@ -1,5 +1,5 @@
 """Every path of the coordinates against the others, from one parametrization:
-{numpy, numba, array-api-strict} x kinds x models.
+{numpy, numba, array-api-strict} x kinds x models (the sphere, curvature +1, included).
 
 The NumPy and array-API paths run the same statements
 (:mod:`hyperbary._backends.formulas`); the numba kernels are their scalar
@@ -19,7 +19,7 @@ import hyperbary as hb
 from hyperbary._backends import formulas
 
 PATHS = ("numpy", "numba", "array_api_strict")
-MODELS = ("poincare", "hyperboloid", "klein", "euclidean")
+MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
 SEED = 20240915
 
 
@@ -69,7 +69,11 @@ def polygon():
 
 
 def in_model(A, model):
-    """Disk points in ``model`` (the plane takes them as they are)."""
+    """Disk points in ``model`` (the plane takes them as they are; the sphere as a gnomonic chart
+    at the pole, whose straight lines are great circles)."""
+    if model == "sphere":
+        S = np.concatenate([A, np.ones(A.shape[:-1] + (1,))], axis=-1)
+        return S / np.linalg.norm(S, axis=-1, keepdims=True)
     return A if model in ("poincare", "euclidean") else hb.convert(A, "poincare", model)
 
 
@@ -105,7 +109,7 @@ def test_edge_points_get_the_edge_coordinates(case):
     path, kind, model = case
     P = in_model(polygon(), model)
     t = np.array([1e-6, 0.37, 0.5, 1 - 1e-6])
-    E = edge_points(polygon(), "euclidean" if model == "euclidean" else "poincare", t)
+    E = edge_points(polygon(), "euclidean" if model in ("euclidean", "sphere") else "poincare", t)
     E = in_model(E, model)
     c = path.coords(E, P, kind, model)
     np.testing.assert_allclose(c, reference(E, P, kind, model), rtol=0, atol=1e-13)
@@ -141,8 +145,8 @@ RIM_TRANSLATION = {"poincare": 9.5, "hyperboloid": 9.5, "klein": 4.75}
 
 def test_rim(case):
     path, kind, model = case
-    if model == "euclidean":
-        pytest.skip("the plane has no rim")
+    if model in ("euclidean", "sphere"):
+        pytest.skip("the plane and the sphere have no rim (the sphere's accuracy: tests/test_sphere.py)")
     far = hb.Mobius(np.cosh(RIM_TRANSLATION[model]), np.sinh(RIM_TRANSLATION[model]))
     rng = np.random.default_rng(SEED)
     Pd, Xd = far(0.3 * polygon()), far(rng.uniform(-0.1, 0.1, (50, 2)))
@@ -165,8 +169,8 @@ FAR = {"poincare": np.tanh(10.0), "hyperboloid": np.tanh(10.0), "klein": 1 - 1e-
 
 def test_cancellation_far_outside_is_nan(case):
     path, kind, model = case
-    if model == "euclidean":
-        pytest.skip("the plane has no query far enough for float64 to flag (see the Accuracy notes)")
+    if model in ("euclidean", "sphere"):
+        pytest.skip("the plane and the sphere have no query far enough for float64 to flag")
     t = np.linspace(0, 2 * np.pi, 5, endpoint=False) + 0.3
     P = in_model(0.3 * np.c_[np.cos(t), np.sin(t)], model)
     x = FAR[model] * np.array([[np.cos(2.0), np.sin(2.0)]])
@@ -198,6 +202,12 @@ def bad_inputs(model):
         X = in_model(np.array([[0.1, 0.2], [0.3, 0.0]]), model)
         out.append((X * np.array([1.0, 1.0, 1.1]), P))               # off the sheet
         out.append((-X, P))                                          # the lower sheet
+    if model == "sphere":
+        X = in_model(np.array([[0.1, 0.2], [0.3, 0.0]]), model)
+        out.append((X * 1.001, P))                                   # off the sphere
+        equator = np.array([[1.0, 0, 0], [-0.5, 0.75 ** 0.5, 0], [-0.5, -0.75 ** 0.5, 0]])
+        out.append((X, equator))                                     # in no open hemisphere
+        out.append((X, np.vstack([P[:3], -P[:1]])))                  # antipodal vertices
     return out, in_model(star, model) if model != "euclidean" else star
 
 

@@ -17,6 +17,7 @@ import numpy as np
 
 from .._validate import DIM, check_finite, check_in_model
 from .formulas import gnomonic, one_minus_norm2, planar_weights, scale_from_hat, to_disk
+from .formulas import sphere_gnomonic
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "device", "coordinates",
            "reconstruct", "one_minus_norm2"]
@@ -130,6 +131,11 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     if model == "euclidean":
         return xp.reshape(planar_weights(P[None, ...] - Xf[:, None, :], kind, xp, eps_scale),
                           lead + (P.shape[0],))
+    if model == "sphere":
+        k, q, visible = sphere_gnomonic(P[None, ...], Xf[:, None, :], xp)
+        lam = planar_weights(k, kind, xp, eps_scale) * q
+        seen = xp.all(visible, axis=-1, keepdims=True)
+        return xp.reshape(xp.where(seen, lam, xp.full_like(lam, float("nan"))), lead + (P.shape[0],))
     u, s = to_disk(Xf, model, xp)
     Z, S = to_disk(P, model, xp)
     k, c = gnomonic(Z[None, ...], S[None, ...], u[:, None, :], s[:, None], xp)
