@@ -259,3 +259,175 @@ def test_accuracy_figures():
             ref = np.array([reference(x, P, kind) for x in X])
             rels.append(np.abs(lam - ref).max() / np.abs(ref).max())
         print(f"size {size:.6g}: " + "  ".join(f"{k} {r:.2e}" for k, r in zip(hb.KINDS, rels)))
+
+
+# --------------------------------------------------------------------------
+# refusals
+
+def _pent():
+    return cap_polygon(0.4)
+
+
+REFUSALS = [
+    # (points, polygon, kind, message)
+    (np.array([[0.0, 0.0, 1.001]]), _pent(), "mean_value", "points must lie on the unit sphere"),
+    (np.array([[0.0, np.nan, 1.0]]), _pent(), "mean_value", "points contains NaN"),
+    (np.array([[0.0, 1.0]]), _pent(), "mean_value", r"points must have shape \(\.\.\., 3\)"),
+    (np.array([[0.0, 0.0, 1.0]]), _pent() * 1.01, "mean_value", "polygon must lie on the unit sphere"),
+    (np.array([[0.0, 0.0, 1.0]]), _pent()[:2], "mean_value", "n >= 3"),
+    (np.array([[0.0, 0.0, 1.0]]), np.vstack([_pent(), _pent()[:1]]), "mean_value", r"repeated vertices \(0 and 5\)"),
+    (np.array([[0.0, 0.0, 1.0]]), np.vstack([_pent()[:3], -_pent()[:1]]), "mean_value",
+     r"antipodal vertices \(0 and 3\)"),
+    (np.array([[0.0, 0.0, 1.0]]), np.array([[1.0, 0, 0], [-0.5, 0.75 ** 0.5, 0], [-0.5, -0.75 ** 0.5, 0]]),
+     "mean_value", "must lie inside an open hemisphere"),
+    (np.array([[0.0, 0.0, 1.0]]), chart([[0.2, 0.2], [-0.2, -0.2], [0.2, -0.2], [-0.2, 0.2]]), "mean_value",
+     r"self-intersecting \(edges 0 and 2"),
+    (np.array([[0.0, 0.0, 1.0]]), chart([[0.6, 0], [0.1, 0.1], [0, 0.6], [-0.1, 0.1], [-0.6, 0], [0, -0.6]]),
+     "wachspress", "strictly convex"),
+    (np.array([[0.0, 0.0, 1.0]]), chart([[0.6, 0], [0.1, 0.1], [0, 0.6], [-0.1, 0.1], [-0.6, 0], [0, -0.6]]),
+     "discrete_harmonic", "strictly convex"),
+]
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+@pytest.mark.parametrize("X, P, kind, message", REFUSALS)
+def test_refusals(X, P, kind, message, backend):
+    if backend == "numba":
+        pytest.importorskip("numba", reason="numba is the [fast] extra")
+    with hb.use_backend(backend), pytest.raises(ValueError, match=message):
+        hb.barycentric_coordinates(X, P, kind, model="sphere")
+
+
+def test_a_polygon_whose_mean_direction_is_not_a_centre_is_accepted():
+    # two vertices at the pole, one 175 degrees away: the mean direction sees that one beyond
+    # 90 degrees, a tilted hemisphere holds all three (found by the linear program)
+    P = np.array([[0.0, 0.0, 1.0], [0.0, np.sin(0.01), np.cos(0.01)],
+                  [np.sin(np.radians(175)), 0.0, np.cos(np.radians(175))]])
+    m = P.sum(axis=0) / np.linalg.norm(P.sum(axis=0))
+    assert (P @ m).min() < 0
+    assert check_sphere_polygon(P).shape == (3, 3)
+
+
+def test_convert_refuses_the_sphere():
+    with pytest.raises(ValueError, match="source='sphere' cannot be converted.*different geometries"):
+        hb.convert([[0.0, 0.0, 1.0]], "sphere", "poincare")
+    with pytest.raises(ValueError, match="target='sphere' cannot be converted"):
+        hb.convert([[0.0, 0.0]], "poincare", "sphere")
+
+
+def test_sphere_is_not_one_of_the_hyperbolic_models():
+    assert "sphere" not in hb.MODELS
+    assert hb.models.GEOMETRIES["spherical"] == ("sphere",)
+
+
+# --------------------------------------------------------------------------
+# distance and geodesics
+
+def test_great_circle_distance_is_accurate_near_0_and_near_pi():
+    for d in (1e-12, 1e-8, 1e-3, 1.0, np.pi - 1e-3, np.pi - 1e-8):
+        b = np.array([np.sin(d), 0.0, np.cos(d)])
+        exact = float(mp.atan2(mp.sqrt(mp.mpf(b[0]) ** 2 + mp.mpf(b[1]) ** 2), mp.mpf(b[2])))
+        got = float(hb.distance([0.0, 0.0, 1.0], b, model="sphere"))
+        assert abs(got - exact) <= 2e-16 * exact, d
+
+
+def test_slerp():
+    rng = np.random.default_rng(SEED)
+    a, b = cap_points(1.0, 20, rng), cap_points(1.0, 20, rng)
+    d = sphere_distance(a, b)
+    for t in (0.0, 0.3, 1.0):
+        g = hb.geodesic(a, b, t, model="sphere")
+        np.testing.assert_allclose(np.linalg.norm(g, axis=1), 1.0, atol=1e-15)
+        np.testing.assert_allclose(sphere_distance(a, g), t * d, atol=1e-14)
+        np.testing.assert_allclose(sphere_distance(g, b), (1 - t) * d, atol=1e-14)
+    with pytest.raises(ValueError, match="must not be antipodal"):
+        hb.geodesic([0.0, 0.0, 1.0], [0.0, 0.0, -1.0], 0.5, model="sphere")
+
+
+# --------------------------------------------------------------------------
+# array libraries
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_torch_equals_numpy_and_differentiates(kind):
+    torch = pytest.importorskip("torch", reason="torch is optional")
+    pytest.importorskip("array_api_compat", reason="array-api-compat is part of the [test] extra")
+    rng = np.random.default_rng(SEED)
+    X, P = configuration(0.6, rng, m=50)
+    with hb.use_backend("numpy"):
+        ref = hb.barycentric_coordinates(X, P, kind, model="sphere")
+    Xt = torch.tensor(X, requires_grad=True)
+    got = hb.barycentric_coordinates(Xt, torch.tensor(P), kind, model="sphere")
+    np.testing.assert_allclose(got.detach().numpy(), ref, rtol=0, atol=1e-14)
+    # the gradient of a linear reproduction: d/dX (lambda @ P) = identity
+    rec = got @ torch.tensor(P)
+    rec[:, 1].sum().backward()
+    np.testing.assert_allclose(Xt.grad.numpy(), np.tile([0.0, 1.0, 0.0], (50, 1)), atol=1e-12)
+
+
+def test_dask_points():
+    da = pytest.importorskip("dask.array", reason="dask is optional")
+    rng = np.random.default_rng(SEED)
+    X, P = configuration(0.6, rng, m=40)
+    lazy = hb.barycentric_coordinates(da.from_array(X, chunks=(16, 3)), P, "wachspress", model="sphere")
+    np.testing.assert_array_equal(lazy.compute(), hb.barycentric_coordinates(X, P, "wachspress", model="sphere"))
+
+
+# --------------------------------------------------------------------------
+# cage deformation and morph on the sphere
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_cage_deformation_on_the_sphere(kind):
+    rng = np.random.default_rng(SEED)
+    t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    P = chart(0.5 * np.c_[np.cos(t), np.sin(t)])
+    Q = chart(np.c_[0.5 * np.cos(t) + 0.2, 0.35 * np.sin(t)])
+    R = rotation(rng)
+    P, Q = P @ R.T, Q @ R.T
+    f = hb.CageDeformation(P, Q, kind, model="sphere")
+    np.testing.assert_allclose(f(P), Q, atol=1e-15)
+    X = chart(rng.uniform(-0.3, 0.3, (100, 2))) @ R.T
+    Y = f(X)
+    np.testing.assert_allclose(np.linalg.norm(Y, axis=1), 1.0, atol=1e-15)
+    assert np.isfinite(Y).all()
+    np.testing.assert_allclose(hb.CageDeformation(P, P, kind, model="sphere")(X), X, atol=1e-15)
+    # rotation-equivariant: f_{RP -> RQ}(R x) = R f(x)
+    S = rotation(rng)
+    g = hb.CageDeformation(P @ S.T, Q @ S.T, kind, model="sphere")
+    np.testing.assert_allclose(g(X @ S.T), Y @ S.T, atol=1e-13)
+    with pytest.raises(NotImplementedError, match="inverse is not implemented for model='sphere'"):
+        f.inverse(Y)
+    with pytest.raises(ValueError, match="source and target must have the same number of vertices"):
+        hb.CageDeformation(P, Q[:5], kind, model="sphere")
+    with pytest.raises(ValueError, match="target must lie on the unit sphere"):
+        hb.CageDeformation(P, 2 * Q, kind, model="sphere")
+
+
+def test_cage_deformation_on_the_sphere_with_torch():
+    torch = pytest.importorskip("torch", reason="torch is optional")
+    pytest.importorskip("array_api_compat", reason="array-api-compat is part of the [test] extra")
+    t = np.linspace(0, 2 * np.pi, 5, endpoint=False)
+    P = chart(0.5 * np.c_[np.cos(t), np.sin(t)])
+    Q = chart(np.c_[0.5 * np.cos(t) + 0.1, 0.4 * np.sin(t)])
+    X = chart(np.random.default_rng(SEED).uniform(-0.3, 0.3, (20, 2)))
+    f = hb.CageDeformation(P, Q, model="sphere")
+    np.testing.assert_allclose(f(torch.tensor(X)).numpy(), f(X), atol=1e-15)
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_morph_on_the_sphere(kind):
+    t = np.linspace(0, 2 * np.pi, 40, endpoint=False)
+    c0 = chart(0.3 * np.c_[np.cos(t), np.sin(t)])
+    c1 = chart(0.2 * np.c_[np.cos(t) + 0.3, 1.5 * np.sin(t)])
+    cage = chart(0.9 * np.c_[np.cos(t[::5]), np.sin(t[::5])])
+    times = np.array([0.0, 0.25, 0.5, 1.0])
+    F = hb.morph_curves(c0, c1, cage, times, model="sphere", kind=kind)
+    assert F.shape == (4, 40, 3)
+    np.testing.assert_allclose(F[0], c0, atol=1e-15)
+    np.testing.assert_allclose(F[-1], c1, atol=1e-15)
+    # the interpolated coordinates reconstruct the pointwise great-circle interpolation
+    for k, s in enumerate(times):
+        np.testing.assert_allclose(F[k], hb.geodesic(c0, c1, s, model="sphere"), atol=1e-15)
+    with pytest.raises(ValueError, match="method must be 'paper' for model='sphere'"):
+        hb.morph_curves(c0, c1, cage, times, model="sphere", method="intrinsic")
+    with pytest.raises(ValueError, match="curve1 must lie on the unit sphere"):
+        hb.morph_curves(c0, 2 * c1, cage, times, model="sphere")

@@ -55,10 +55,12 @@ import numpy as np
 
 from ._tolerances import MORPH_CLOSURE_TOL, MORPH_MAX_HALVINGS, MORPH_MAX_NEWTON_STEPS, MORPH_SMALL_DISTANCE
 from ._validate import as_float_array, as_model_points, check_choice, check_int, check_real
+from ._validate import SPHERE_MODEL
 from .coordinates import KINDS, barycentric_coordinates, centred_klein, check_polygon, reconstruct
 from .geodesics import geodesic
 from .isometries import disk_translate
 from .models import convert, disk_distance, distance, from_disk, to_disk
+from .models import sphere_distance
 from .planar import polygon_self_intersections, polygon_signed_area
 
 __all__ = [
@@ -79,13 +81,14 @@ MORPH_MODELS = ("poincare", "hyperboloid")
 MORPH_METHODS = ("paper", "intrinsic")
 
 _DIM = {"poincare": 2, "hyperboloid": 3}
+_DIM[SPHERE_MODEL] = 3           # morph_curves(model="sphere"): the paper's method with sin weights
 
 
 # --------------------------------------------------------------------------
 # validation
 
-def _check_morph_model(model):
-    return check_choice(model, "model", MORPH_MODELS)
+def _check_morph_model(model, sphere=False):
+    return check_choice(model, "model", MORPH_MODELS + ((SPHERE_MODEL,) if sphere else ()))
 
 
 def _curve(curve, name, model, min_points=3):
@@ -94,6 +97,8 @@ def _curve(curve, name, model, min_points=3):
     if a.shape[0] < min_points:
         raise ValueError(f"{name} must have at least {min_points} points; got shape {a.shape}")
     as_model_points(a, name, model)             # inside the model's domain, named
+    if model == SPHERE_MODEL:
+        return a, None, None
     u, s = to_disk(a, model)
     return a, u[:, 0] + 1j * u[:, 1], s
 
@@ -350,6 +355,19 @@ def _paper_frames(X0, X1, cage, t, model, kind):
     T = t[:, None, None]
     if model == "poincare":
         lam = (1.0 - T) * lam0 + T * lam1
+    elif model == SPHERE_MODEL:
+        # the sin weights of the great circle (slerp), the analogue of the sinh weights on H^2
+        theta = sphere_distance(X0, X1)[:, None]
+        if np.any(theta >= np.pi - MORPH_SMALL_DISTANCE):
+            i = int(np.argmax(theta[:, 0]))
+            raise ValueError(f"curve0 and curve1 have antipodal points (index {i}): the great circle "
+                             "between them is not unique")
+        small = theta <= MORPH_SMALL_DISTANCE
+        with np.errstate(invalid="ignore", divide="ignore"):
+            st = np.sin(theta)
+            w0 = np.where(small, 1.0 - T, np.sin((1.0 - T) * theta) / st)
+            w1 = np.where(small, T, np.sin(T * theta) / st)
+        lam = w0 * lam0 + w1 * lam1
     else:
         theta = distance(X0, X1, model="hyperboloid")[:, None]     # (n, 1)
         small = theta <= MORPH_SMALL_DISTANCE
@@ -376,9 +394,12 @@ def morph_curves(curve0, curve1, cage, times, model="poincare", kind="mean_value
         :func:`enclosing_cage` makes one.
     times : array_like, shape (k,)
         Times in [0, 1].
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
         Model of the curves, the cage and the result (hyperboloid: time
-        coordinate last).
+        coordinate last; sphere: unit vectors of R^3, curvature +1, the
+        paper's method only, with the sin weights
+        ``sin((1-t) theta_i) / sin(theta_i)``, ``sin(t theta_i) / sin(theta_i)``:
+        pointwise slerp).
     kind : {"mean_value", "wachspress", "discrete_harmonic"}
         The coordinate family of the paper's method.
     method : {"paper", "intrinsic"}
@@ -421,9 +442,12 @@ def morph_curves(curve0, curve1, cage, times, model="poincare", kind="mean_value
     >>> bool(np.allclose(intr[0], c0) and np.allclose(intr[-1], c1))
     True
     """
-    _check_morph_model(model)
+    _check_morph_model(model, sphere=True)
     check_choice(kind, "kind", KINDS)
     check_choice(method, "method", MORPH_METHODS)
+    if model == SPHERE_MODEL and method != "paper":
+        raise ValueError("method must be 'paper' for model='sphere' (the intrinsic morph is implemented "
+                         "on H^2 only); got method='intrinsic'")
     X0, z0, s0 = _curve(curve0, "curve0", model)
     X1, z1, s1 = _curve(curve1, "curve1", model)
     if X0.shape != X1.shape:

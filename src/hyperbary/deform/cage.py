@@ -18,6 +18,8 @@ from .._backends.deform_kernels import DeformCage, make_cage
 from .._tolerances import DEFORM_BOX_MARGIN
 from .._validate import as_float_array, as_model_points, check_choice, one_minus_norm2
 from ..coordinates import barycentric_coordinates, check_polygon
+from ..coordinates import check_sphere_polygon
+from .._validate import SPHERE_MODEL
 from ..geodesics import geodesic
 from ..planar import KINDS
 from .forward import evaluate, in_polygon
@@ -125,11 +127,15 @@ class CageDeformation:
         (pixel coordinates: convert with :func:`disk_from_pixels`).
         Wachspress and discrete harmonic coordinates need both convex.
     kind : {"mean_value", "wachspress", "discrete_harmonic"}
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
         ``"poincare"``: ``f(u) = sum_i phi_i(u; P) q_i`` (the paper's map).
         ``"hyperboloid"``: ``f(v) = normalize(sum_i lambda_i(v; P) Q~_i)`` on
         H^2, isometry-equivariant (see the module docstring).  Points are
-        disk points in both.
+        disk points in both.  ``"sphere"``: cages and points are unit vectors
+        of R^3 (shape ``(n, 3)``, ``(..., 3)``) and ``f(v) = normalize(sum_i
+        lambda_i(v; P) q_i)`` with the spherical coordinates, rotation-equivariant;
+        the forward map only (``inverse`` and ``contains_target`` raise
+        NotImplementedError).
 
     Calling it on points ``(..., 2)`` returns their images ``(..., 2)``;
     NaN where ``f`` is undefined: outside ``P`` for Wachspress and discrete
@@ -159,6 +165,9 @@ class CageDeformation:
 
     def __init__(self, source, target, kind="mean_value", model="poincare"):
         self.kind = check_choice(kind, "kind", KINDS)
+        if model == SPHERE_MODEL:
+            self._init_sphere(source, target)
+            return
         self.model = check_choice(model, "model", DEFORM_MODELS)
         # arrays of other array-API libraries (PyTorch, ...) are kept for __call__, so that
         # gradients flow to the cage; the checks and the host paths use NumPy copies
@@ -173,6 +182,53 @@ class CageDeformation:
     def __repr__(self):
         return (f"CageDeformation(n={len(self.source)}, kind={self.kind!r}, model={self.model!r})")
 
+    # ----------------------------------------------------------------------
+    # the sphere (curvature +1): f(v) = normalize(sum_i lambda_i(v; P) q_i), forward map only
+
+    def _init_sphere(self, source, target):
+        self.model = SPHERE_MODEL
+        self._foreign = tuple(None if _array_api.is_numpy(a) else a for a in (source, target))
+        source, target = (a if f is None else _array_api.to_numpy(a)
+                          for a, f in zip((source, target), self._foreign))
+        convex = self.kind != "mean_value"
+        P = check_sphere_polygon(source, convex, name="source").copy()
+        Q = check_sphere_polygon(target, convex, name="target").copy()
+        if len(P) != len(Q):
+            raise ValueError(f"source and target must have the same number of vertices; "
+                             f"got {len(P)} (source) and {len(Q)} (target)")
+        for a in (P, Q):
+            a.setflags(write=False)
+        self.source, self.target = P, Q
+        self.prepared = None               # no compiled kernels of their own: the coordinates' paths
+
+    def _call_sphere(self, points):
+        """``normalize(sum_i lambda_i(v; P) q_i)`` on any path of the coordinates; NaN where the
+        coordinates are (outside P for Wachspress / discrete harmonic, beyond the construction's
+        domain) and where the combination vanishes."""
+        if _array_api.is_dask(points):
+            return _array_api.dask_map_points(self._call_sphere, points, 3)
+        if _array_api.is_numpy(points) and all(a is None for a in self._foreign):
+            v = as_model_points(points, "points", SPHERE_MODEL)
+            f = barycentric_coordinates(v.reshape(-1, 3), self.source, self.kind, SPHERE_MODEL) @ self.target
+            with np.errstate(invalid="ignore", divide="ignore"):
+                f = f / np.linalg.norm(f, axis=1, keepdims=True)
+            return f.reshape(v.shape)
+        src = self.source if self._foreign[0] is None else self._foreign[0]
+        tgt = self.target if self._foreign[1] is None else self._foreign[1]
+        xp, v, P, Q = _xp_inputs(points, src, tgt)
+        if v.ndim < 1 or v.shape[-1] != 3:
+            raise ValueError(f"points must have shape (..., 3); got shape {tuple(v.shape)}")
+        lead = tuple(v.shape[:-1])
+        f = barycentric_coordinates(xp.reshape(v, (-1, 3)), P, self.kind, SPHERE_MODEL) @ Q
+        n = xp.sqrt(xp.sum(f * f, axis=-1, keepdims=True))
+        f = f / xp.where(n > 0.0, n, xp.full_like(n, float("nan")))
+        return xp.reshape(f, lead + (3,))
+
+    def _refuse_sphere(self, what):
+        if self.model == SPHERE_MODEL:
+            raise NotImplementedError(f"CageDeformation.{what} is not implemented for model='sphere' "
+                                      "(only the forward map f is)")
+
     def __call__(self, points):
         """Images ``f(points)``, shape ``(..., 2)``.
 
@@ -184,6 +240,8 @@ class CageDeformation:
         :func:`hyperbary.barycentric_coordinates`).  A dask array gives a
         lazy dask array, computed chunk by chunk.
         """
+        if self.model == SPHERE_MODEL:
+            return self._call_sphere(points)
         if _array_api.is_dask(points):
             return _array_api.dask_map_points(self._call_numpy, points, 2)
         if not _array_api.is_numpy(points) or any(a is not None for a in self._foreign):
@@ -216,6 +274,7 @@ class CageDeformation:
         -------
         ndarray of bool, shape (...)
         """
+        self._refuse_sphere("contains_target")
         u = as_model_points(points, "points", "poincare")
         return self._in_target(u.reshape(-1, 2)).reshape(u.shape[:-1])
 
@@ -272,6 +331,7 @@ class CageDeformation:
         >>> rep.outside
         array([False,  True])
         """
+        self._refuse_sphere("inverse")
         check_choice(errors, "errors", ("raise", "nan"))
         if _array_api.is_dask(points) or not _array_api.is_numpy(points):
             raise TypeError(f"points: the inverse takes NumPy arrays (got {type(points).__module__}."
