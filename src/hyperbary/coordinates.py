@@ -22,7 +22,23 @@ hyperboloid    lambda_i (eq. 9), ``sum lambda_i v_i = v``            <= 1
 poincare       phi_i = (1-|u|^2)/(1-|u_i|^2) lambda_i (eq. 15)       <= 1
 klein          kappa_i = lambda_i z_i / z                            = 1
 euclidean      the planar coordinates (Section 5.1)                  = 1
+sphere         lambda_i = lambda_hat_i / cos(theta_i), curvature +1  >= 1
 =============  ====================================================  ==============
+
+On the sphere (``model="sphere"``, unit vectors of R^3; Langer, Belyaev &
+Seidel, *Spherical barycentric coordinates*, SGP 2006) the same construction
+runs with cos for cosh: seen from v, the vertex v_i projects to
+``v_i / <v, v_i>`` on the tangent plane at v, the planar coordinates of v there
+are lifted by ``lambda_i = lambda_hat_i / <v, v_i>``, and ``sum lambda_i v_i = v``
+in R^3 (the sum is >= 1 where the planar coordinates are >= 0).  It is evaluated
+in the frame where v is the pole, from the exact differences ``v_i - v``
+(:func:`hyperbary._backends.formulas.sphere_gnomonic`), which keeps ~1e-15
+relative accuracy from polygons of 1e-6 radians to nearly a hemisphere.  The
+polygon must lie in an open hemisphere; the construction needs every vertex
+less than 90 degrees from the query, and the coordinates are NaN where one is
+not (far outside the polygon, or near the boundary of polygons wider than 90
+degrees).  On an edge the 1-D coordinates are the sin weights
+``sin(d(v, v_2)) / sin(c)``, ``sin(d(v, v_1)) / sin(c)``.
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
@@ -370,10 +386,12 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
         mean value; strictly (geodesically) convex for Wachspress and discrete
         harmonic.
     kind : {"mean_value", "wachspress", "discrete_harmonic"}
-    model : {"poincare", "hyperboloid", "klein", "euclidean"}
+    model : {"poincare", "hyperboloid", "klein", "euclidean", "sphere"}
         The model of ``points`` and ``polygon``; the coordinates returned are
         that model's (see the module docstring).  ``"euclidean"`` gives the
-        planar families of Section 5.1.
+        planar families of Section 5.1, ``"sphere"`` the spherical ones
+        (points and vertices unit vectors of R^3, ``d = 3``; the polygon in an
+        open hemisphere).
 
     Returns
     -------
@@ -388,7 +406,9 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     ------
     ValueError
         Bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
-        off the hyperboloid's upper sheet beyond relative tolerance 1e-9),
+        off the hyperboloid's upper sheet beyond relative tolerance 1e-9;
+        off the unit sphere, ``| |x|^2 - 1 | > 1e-9``), a spherical polygon in
+        no open hemisphere or with antipodal vertices,
         ``n < 3``, repeated vertices, a self-intersecting polygon, a
         non-convex polygon for Wachspress or discrete harmonic, or
         ``model="halfplane"``.
@@ -401,6 +421,14 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     >>> phi = barycentric_coordinates([[0.1, 0.2]], square, kind="wachspress")
     >>> reconstruct(phi, square).round(12)
     array([[0.1, 0.2]])
+
+    On the sphere, the octant triangle seen from its centre:
+
+    >>> lam = barycentric_coordinates(np.ones(3) / np.sqrt(3), np.eye(3), model="sphere")
+    >>> lam.round(8)                                         # 1 / sqrt(3) each; sum >= 1
+    array([0.57735027, 0.57735027, 0.57735027])
+    >>> bool(np.allclose(reconstruct(lam, np.eye(3), model="sphere"), np.ones(3) / np.sqrt(3)))
+    True
     """
     check_choice(kind, "kind", KINDS)
     return _LIFTED[kind](points, polygon, model=model)

@@ -302,7 +302,7 @@ def sphere_frame(v, xp=np):
     Examples
     --------
     >>> e1, e2 = sphere_frame(np.array([0.0, 0.0, 2.0]))
-    >>> e1, e2
+    >>> e1 + 0.0, e2 + 0.0
     (array([1., 0., 0.]), array([0., 1., 0.]))
     """
     nv = xp.sqrt(xp.sum(v * v, axis=-1))
@@ -351,9 +351,11 @@ def sphere_gnomonic(V, v, xp=np):
     --------
     >>> V = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]) / np.sqrt(2.0)
     >>> d, q, vis = sphere_gnomonic(V, np.array([[0.0, 0.0, 1.0]]))
-    >>> d.round(12) + 0.0, q.round(12)           # tan(45 deg) along e1, e2; 1 / cos(45 deg)
-    (array([[1., 0.],
-           [0., 1.]]), array([1.414213562373, 1.414213562373]))
+    >>> d.round(12) + 0.0                        # tan(45 deg) along e1, e2
+    array([[1., 0.],
+           [0., 1.]])
+    >>> bool(np.allclose(q, np.sqrt(2.0)))       # 1 / cos(45 deg)
+    True
     """
     delta = V - v
     dot = xp.sum(V * v, axis=-1)
