@@ -24,6 +24,12 @@ def best_of(fn, repeat):
     return best
 
 
+def on_sphere(A):
+    """Disk points as points of the sphere, through the gnomonic chart at the pole."""
+    S = np.c_[A, np.ones(len(A))]
+    return S / np.linalg.norm(S, axis=1)[:, None]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=1_000_000)
@@ -55,9 +61,12 @@ def main():
         except ImportError:
             print(f"backend {name!r} is not installed")
     print(f"{'kind':<18} {'model':<12} " + " ".join(f"{p + ' ns/pair':>15} {'ratio':>6}" for p in paths))
-    for model in ("poincare", "hyperboloid", "klein", "euclidean"):
-        P = poly if model in ("euclidean", "poincare") else hb.convert(poly, "poincare", model)
-        X = pts if model in ("euclidean", "poincare") else hb.convert(pts, "poincare", model)
+    for model in ("poincare", "hyperboloid", "klein", "euclidean", "sphere"):
+        if model == "sphere":
+            P, X = on_sphere(poly), on_sphere(pts)
+        else:
+            P = poly if model in ("euclidean", "poincare") else hb.convert(poly, "poincare", model)
+            X = pts if model in ("euclidean", "poincare") else hb.convert(pts, "poincare", model)
         for kind in hb.KINDS:
             cells = []
             for name in paths:
