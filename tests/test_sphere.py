@@ -243,9 +243,57 @@ def test_outside(kind):
         np.testing.assert_allclose(lam[:5], ref, rtol=1e-13)
     else:
         assert np.isnan(lam).all()
-    # beyond the construction's domain (a vertex 90 degrees or more away): NaN for every family
-    far = np.array([[0.0, 0.0, -1.0], [np.sin(2.2), 0.0, np.cos(2.2)]])
-    assert np.isnan(hb.barycentric_coordinates(far, P, kind, model="sphere")).all()
+    # beyond the gnomonic image's domain (a vertex 90 degrees or more away): NaN for Wachspress
+    # and discrete harmonic; mean value coordinates continue (Langer et al.'s angle formula)
+    far = np.array([[0.0, 0.0, -1.0], [np.sin(2.2), 0.0, np.cos(2.2)], [0.6, 0.0, -0.8]])
+    lam = hb.barycentric_coordinates(far, P, kind, model="sphere")
+    if kind == "mean_value":
+        assert np.isfinite(lam).all()
+        np.testing.assert_allclose(hb.reconstruct(lam, P, model="sphere"), far, atol=1e-14)
+        np.testing.assert_allclose(lam, [reference_langer(x, P) for x in far], rtol=1e-13)
+    else:
+        assert np.isnan(lam).all()
+
+
+def reference_langer(x, polygon):
+    """Spherical mean value coordinates from angles (Langer et al. 2006, in 50 digits):
+    w_i = (tan(alpha_{i-1}/2) + tan(alpha_i/2)) / sin(theta_i), lambda = w / sum w_j cos(theta_j);
+    valid wherever no vertex is the query or its antipode."""
+    v, nv = _mp_unit(x)
+    U, norms = zip(*[_mp_unit(q) for q in polygon])
+    n = len(U)
+    T = [[u[k] - _dot(v, u) * v[k] for k in range(3)] for u in U]
+    def det(a, b, c):
+        return (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                + a[2] * (b[0] * c[1] - b[1] * c[0]))
+    alpha = [mp.atan2(det(v, T[i], T[(i + 1) % n]), _dot(T[i], T[(i + 1) % n])) for i in range(n)]
+    sin = [mp.sqrt(_dot(t, t)) for t in T]
+    cos = [_dot(v, u) for u in U]
+    w = [(mp.tan(alpha[i - 1] / 2) + mp.tan(alpha[i] / 2)) / sin[i] for i in range(n)]
+    tot = sum(wi * ci for wi, ci in zip(w, cos))
+    return np.array([float(wi / tot * nv / ni) for wi, ni in zip(w, norms)])
+
+
+@pytest.mark.parametrize("size", [1.0, 1.5, np.pi / 2 - 1e-3])
+def test_mean_value_inside_polygons_wider_than_90_degrees(size):
+    # points near the boundary of a wide polygon see the far vertices beyond 90 degrees
+    rng = np.random.default_rng(SEED)
+    P = cap_polygon(size) @ rotation(rng).T
+    W = rng.dirichlet(0.3 * np.ones(5), 40)
+    X = W @ P
+    X /= np.linalg.norm(X, axis=1)[:, None]
+    assert (X @ P.T).min() < 0                          # some vertex beyond 90 degrees
+    lam = hb.mean_value_coordinates(X, P, model="sphere")
+    assert np.isfinite(lam).all() and (lam > 0).all()
+    np.testing.assert_allclose(hb.reconstruct(lam, P, model="sphere"), X, atol=1e-14)
+    ref = np.array([reference_langer(x, P) for x in X])
+    # measured 2e-16, 1e-15, 1.6e-13 (size 1, 1.5, pi/2 - 1e-3): near a hemisphere the normalisation
+    # sum lambda_hat_j cos(theta_j) adds terms of both signs, cos(theta_j) ~ +-1e-3
+    rel = np.abs(lam - ref).max() / np.abs(ref).max()
+    assert rel <= (1e-14 if size <= 1.5 else 1e-12), rel
+    # the other families need the gnomonic image: NaN exactly where a vertex is 90 degrees away or more
+    wach = hb.wachspress_coordinates(X, P, model="sphere")
+    np.testing.assert_array_equal(np.isnan(wach).any(axis=1), (X @ P.T <= 0).any(axis=1))
 
 
 def test_accuracy_figures():

@@ -34,10 +34,15 @@ in R^3 (the sum is >= 1 where the planar coordinates are >= 0).  It is evaluated
 in the frame where v is the pole, from the exact differences ``v_i - v``
 (:func:`hyperbary._backends.formulas.sphere_gnomonic`), which keeps ~1e-15
 relative accuracy from polygons of 1e-6 radians to nearly a hemisphere.  The
-polygon must lie in an open hemisphere; the construction needs every vertex
-less than 90 degrees from the query, and the coordinates are NaN where one is
-not (far outside the polygon, or near the boundary of polygons wider than 90
-degrees).  On an edge the 1-D coordinates are the sin weights
+polygon must lie in an open hemisphere.  The gnomonic image needs every
+vertex less than 90 degrees from the query: Wachspress and discrete harmonic
+coordinates (and lifts of user functions) are NaN where one is not (far
+outside the polygon, or near the boundary of polygons wider than 90 degrees);
+mean value coordinates depend on the image only through the directions of the
+geodesics from the query and ``sin(theta_i)``, and are computed in that form
+(:func:`hyperbary._backends.formulas.sphere_mean_value`, Langer et al.'s
+formula), equal to the construction where it is defined and its continuation
+to the whole sphere (NaN only where their normalisation cancels).  On an edge the 1-D coordinates are the sin weights
 ``sin(d(v, v_2)) / sin(c)``, ``sin(d(v, v_1)) / sin(c)``.
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
@@ -56,7 +61,7 @@ import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
 from ._backends.formulas import gnomonic, scale_from_hat
-from ._backends.formulas import sphere_gnomonic
+from ._backends.formulas import sphere_gnomonic, sphere_mean_value, sphere_tangent
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import (
@@ -232,7 +237,7 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
             return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
         compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
         if model == SPHERE_MODEL:
-            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind if compiled else None)
+            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled)
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
             S = Z[:, 0]                                     # unused by the planar path
@@ -270,15 +275,18 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     return coords
 
 
-def _sphere_coordinates(planar_fn, points, polygon, convex, kind):
-    """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the compiled family, or None."""
+def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
+    """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the named family
+    (None for a user's function), run by the compiled kernel when ``compiled``.  Mean value
+    coordinates take the form of :func:`hyperbary._backends.formulas.sphere_mean_value`, defined
+    beyond 90 degrees too; the others need every vertex within 90 degrees (NaN elsewhere)."""
     V = check_sphere_polygon(polygon, convex)
-    X = as_float_array(points, "points", last_dim=3, convert=False, finite=kind is None)
+    X = as_float_array(points, "points", last_dim=3, convert=False, finite=not compiled)
     lead = X.shape[:-1]
     flat = X.reshape(-1, 3)
     m, n = len(flat), len(V)
     out = np.empty((m, n))
-    if kind is not None:
+    if compiled:
         bad = np.zeros(4, dtype=np.int64)
         for lo, hi in blocks(m):
             _, flags = _kernels.coordinates_kernel(flat[lo:hi], V, V[:, 0], kind, SPHERE_MODEL, out=out[lo:hi])
@@ -289,6 +297,9 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind):
     check_in_model(X, "points", SPHERE_MODEL)
     for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
         xb = flat[lo:hi].astype(np.float64, copy=False)
+        if kind == "mean_value":
+            out[lo:hi] = sphere_mean_value(*sphere_tangent(V[None], xb[:, None, :]))
+            continue
         d, q, visible = sphere_gnomonic(V[None], xb[:, None, :])
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             lam = planar_fn(np.zeros((hi - lo, 2)), d) * q

@@ -366,3 +366,57 @@ def sphere_gnomonic(V, v, xp=np):
     g = xp.sqrt(nv2) / dot                           # 1 / <vh, v_i>
     d = xp.stack([xp.sum(delta * e1, axis=-1) * g, xp.sum(delta * e2, axis=-1) * g], axis=-1)
     return d, nv2 / dot, visible
+
+
+def sphere_tangent(V, v, xp=np):
+    """The vertices ``V (..., n, 3)`` seen from ``v (..., 1, 3)``, undivided: ``t_i = (e1 . delta_i,
+    e2 . delta_i)`` in the frame of :func:`sphere_frame`, with ``dot_i = <v, v_i>`` and ``|v|^2``.
+
+    ``t_i`` points along the geodesic from ``v`` to ``v_i`` for every vertex,
+    also those 90 degrees or more away, where the gnomonic image (``t_i /
+    <vh, v_i>``) is undefined or reversed.  Mean value coordinates depend on
+    the images only through these directions and ``1 / |image|``, which is why
+    :func:`sphere_mean_value` extends them to the whole sphere.
+
+    Returns
+    -------
+    t : array, shape (..., n, 2)
+    dot : array, shape (..., n)
+    nv2 : array, shape (..., 1)
+    """
+    delta = V - v
+    e1, e2 = sphere_frame(v, xp)
+    t = xp.stack([xp.sum(delta * e1, axis=-1), xp.sum(delta * e2, axis=-1)], axis=-1)
+    return t, xp.sum(V * v, axis=-1), xp.sum(v * v, axis=-1)
+
+
+def sphere_mean_value(t, dot, nv2, xp=np, eps_scale=1.0):
+    """Spherical mean value coordinates from :func:`sphere_tangent`'s quantities.
+
+    With ``w_i = (tan(alpha_{i-1} / 2) + tan(alpha_i / 2)) / sin(theta_i)``
+    (angles at ``v`` between the geodesics to the vertices), ``sum w_i t_i = 0``
+    in the tangent plane, hence ``sum w_i v_i = (sum w_i cos(theta_i)) v`` and
+    ``lambda_i = w_i / sum_j w_j cos(theta_j)``.  The planar mean value
+    coordinates of the origin w.r.t. the ``t_i`` are ``w`` normalized (same
+    angles, ``|t_i| = sin(theta_i)``), so this is
+    ``lambda_i = lambda_hat_i |v|^2 / sum_j lambda_hat_j <v, v_j>``: where every
+    vertex is within 90 degrees, exactly eq. (9) with cos for cosh (the gnomonic
+    construction); beyond, its continuation (Langer et al.'s formula).  On an
+    edge this gives the sin weights, at a vertex the unit vector.  NaN where
+    ``sum_j lambda_hat_j <v, v_j>`` cancels below ``MVC_CANCELLATION_TOL`` of
+    its terms (the coordinates' poles, far from the polygon).
+    """
+    lam_hat = planar_weights(t, "mean_value", xp, eps_scale)
+    terms = lam_hat * dot
+    den = xp.sum(terms, axis=-1, keepdims=True)
+    ok = xp.abs(den) > MVC_CANCELLATION_TOL * xp.sum(xp.abs(terms), axis=-1, keepdims=True)
+    if xp is np:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = lam_hat * (nv2 / den)
+        lam[~ok[..., 0]] = np.nan
+        return lam
+    lam = lam_hat * (nv2 / xp.where(ok, den, xp.ones_like(den)))
+    return xp.where(ok, lam, xp.full_like(lam, float("nan")))
+
+
+__all__ += ["sphere_tangent", "sphere_mean_value"]

@@ -395,7 +395,9 @@ def _sphere_row_py(v, V, kind, G, kx, ky, cc, r, X, D, T, w, out):
     (Duff et al.'s frame at ``v``, offsets from the exact ``V_j - v``) followed
     by the planar weights of :func:`_point_weights_py` at the gnomonic image
     ``G`` (the query at its origin) and ``lambda_j = lambda_hat_j |v|^2 / <v, V_j>``;
-    NaN where a vertex is not in the open hemisphere centred at ``v``.
+    NaN where a vertex is not in the open hemisphere centred at ``v``.  Mean value
+    coordinates: :func:`hyperbary._backends.formulas.sphere_mean_value`'s form,
+    from the undivided tangent images (defined beyond 90 degrees too).
     """
     n = V.shape[0]
     x, y, z = v[0], v[1], v[2]
@@ -415,6 +417,30 @@ def _sphere_row_py(v, V, kind, G, kx, ky, cc, r, X, D, T, w, out):
     b = hx * hy * a
     e1x, e1y, e1z = 1.0 + sign * hx * hx * a, sign * b, -sign * hx
     e2x, e2y, e2z = b, sign + hy * hy * a, -hy
+    if kind == 0:
+        # mean value: the undivided tangent images (formulas.sphere_tangent / sphere_mean_value)
+        for j in range(n):
+            dx, dy, dz = V[j, 0] - x, V[j, 1] - y, V[j, 2] - z
+            G[j, 0] = dx * e1x + dy * e1y + dz * e1z
+            G[j, 1] = dx * e2x + dy * e2y + dz * e2z
+            cc[j] = V[j, 0] * x + V[j, 1] * y + V[j, 2] * z
+        if point_weights(0.0, 0.0, 1.0, G, cc, kind, True, kx, ky, cc, r, X, D, T, w):
+            for j in range(n):
+                out[j] = np.nan
+            return 0
+        den = 0.0
+        aden = 0.0
+        for j in range(n):
+            tj = w[j] * cc[j]
+            den += tj
+            aden += abs(tj)
+        if not abs(den) > MVC_CANCELLATION_TOL * aden:
+            for j in range(n):
+                out[j] = np.nan
+            return 0
+        for j in range(n):
+            out[j] = w[j] * (nv2 / den)
+        return 0
     visible = True
     for j in range(n):
         dot = V[j, 0] * x + V[j, 1] * y + V[j, 2] * z

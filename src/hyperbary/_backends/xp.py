@@ -17,7 +17,7 @@ import numpy as np
 
 from .._validate import DIM, check_finite, check_in_model
 from .formulas import gnomonic, one_minus_norm2, planar_weights, scale_from_hat, to_disk
-from .formulas import sphere_gnomonic
+from .formulas import sphere_gnomonic, sphere_mean_value, sphere_tangent
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "device", "coordinates",
            "reconstruct", "one_minus_norm2"]
@@ -131,6 +131,9 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     if model == "euclidean":
         return xp.reshape(planar_weights(P[None, ...] - Xf[:, None, :], kind, xp, eps_scale),
                           lead + (P.shape[0],))
+    if model == "sphere" and kind == "mean_value":
+        t, dot, nv2 = sphere_tangent(P[None, ...], Xf[:, None, :], xp)
+        return xp.reshape(sphere_mean_value(t, dot, nv2, xp, eps_scale), lead + (P.shape[0],))
     if model == "sphere":
         k, q, visible = sphere_gnomonic(P[None, ...], Xf[:, None, :], xp)
         lam = planar_weights(k, kind, xp, eps_scale) * q
