@@ -243,8 +243,8 @@ def test_outside(kind):
         np.testing.assert_allclose(lam[:5], ref, rtol=1e-13)
     else:
         assert np.isnan(lam).all()
-    # beyond the gnomonic image's domain (a vertex 90 degrees or more away): NaN for Wachspress
-    # and discrete harmonic; mean value coordinates continue (Langer et al.'s angle formula)
+    # beyond the gnomonic image's domain (a vertex 90 degrees or more away), outside the polygon:
+    # NaN for Wachspress and discrete harmonic; mean value coordinates continue (Langer et al.)
     far = np.array([[0.0, 0.0, -1.0], [np.sin(2.2), 0.0, np.cos(2.2)], [0.6, 0.0, -0.8]])
     lam = hb.barycentric_coordinates(far, P, kind, model="sphere")
     if kind == "mean_value":
@@ -275,7 +275,7 @@ def reference_langer(x, polygon):
 
 
 @pytest.mark.parametrize("size", [1.0, 1.5, np.pi / 2 - 1e-3])
-def test_mean_value_inside_polygons_wider_than_90_degrees(size):
+def test_mean_value_and_wachspress_inside_polygons_wider_than_90_degrees(size):
     # points near the boundary of a wide polygon see the far vertices beyond 90 degrees
     rng = np.random.default_rng(SEED)
     P = cap_polygon(size) @ rotation(rng).T
@@ -291,9 +291,35 @@ def test_mean_value_inside_polygons_wider_than_90_degrees(size):
     # sum lambda_hat_j cos(theta_j) adds terms of both signs, cos(theta_j) ~ +-1e-3
     rel = np.abs(lam - ref).max() / np.abs(ref).max()
     assert rel <= (1e-14 if size <= 1.5 else 1e-12), rel
-    # the other families need the gnomonic image: NaN exactly where a vertex is 90 degrees away or more
+    # Wachspress coordinates are projectively invariant: defined in the whole polygon (the
+    # homogeneous formula); discrete harmonic ones need the per-query gnomonic image, and are NaN
+    # exactly where a vertex is 90 degrees away or more
     wach = hb.wachspress_coordinates(X, P, model="sphere")
-    np.testing.assert_array_equal(np.isnan(wach).any(axis=1), (X @ P.T <= 0).any(axis=1))
+    assert np.isfinite(wach).all() and (wach > 0).all()
+    np.testing.assert_allclose(hb.reconstruct(wach, P, model="sphere"), X, atol=1e-14)
+    ref = np.array([reference_wachspress_homogeneous(x, P) for x in X])
+    rel = np.abs(wach - ref).max() / np.abs(ref).max()
+    assert rel <= (1e-14 if size <= 1.5 else 1e-12), rel
+    dh = hb.discrete_harmonic_coordinates(X, P, model="sphere")
+    np.testing.assert_array_equal(np.isnan(dh).any(axis=1), (X @ P.T <= 0).any(axis=1))
+
+
+def _det(a, b, c):
+    return (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+
+
+def reference_wachspress_homogeneous(x, polygon):
+    """Spherical Wachspress coordinates from determinants (50 digits):
+    w_i = det(v_{i-1}, v_i, v_{i+1}) / (det(v, v_{i-1}, v_i) det(v, v_i, v_{i+1})),
+    lambda = w / sum w_j cos(theta_j); eq. (9) with cos written without a projection plane."""
+    v, nv = _mp_unit(x)
+    U, norms = zip(*[_mp_unit(q) for q in polygon])
+    n = len(U)
+    w = [_det(U[i - 1], U[i], U[(i + 1) % n]) / (_det(v, U[i - 1], U[i]) * _det(v, U[i], U[(i + 1) % n]))
+         for i in range(n)]
+    tot = sum(wi * _dot(v, u) for wi, u in zip(w, U))
+    return np.array([float(wi / tot * nv / ni) for wi, ni in zip(w, norms)])
 
 
 def test_accuracy_figures():

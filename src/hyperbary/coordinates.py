@@ -35,14 +35,19 @@ in the frame where v is the pole, from the exact differences ``v_i - v``
 (:func:`hyperbary._backends.formulas.sphere_gnomonic`), which keeps ~1e-15
 relative accuracy from polygons of 1e-6 radians to nearly a hemisphere.  The
 polygon must lie in an open hemisphere.  The gnomonic image needs every
-vertex less than 90 degrees from the query: Wachspress and discrete harmonic
-coordinates (and lifts of user functions) are NaN where one is not (far
-outside the polygon, or near the boundary of polygons wider than 90 degrees);
-mean value coordinates depend on the image only through the directions of the
-geodesics from the query and ``sin(theta_i)``, and are computed in that form
-(:func:`hyperbary._backends.formulas.sphere_mean_value`, Langer et al.'s
-formula), equal to the construction where it is defined and its continuation
-to the whole sphere (NaN only where their normalisation cancels).  On an edge the 1-D coordinates are the sin weights
+vertex less than 90 degrees from the query, which fails far outside the
+polygon and near the boundary of polygons wider than 90 degrees.  There:
+
+* mean value coordinates depend on the image only through the directions of
+  the geodesics from the query and ``sin(theta_i)``, and are computed in that
+  form (:func:`hyperbary._backends.formulas.sphere_mean_value`, Langer et
+  al.'s formula): equal to the construction where it is defined, continued to
+  the whole sphere (NaN only where their normalisation cancels);
+* Wachspress coordinates are projectively invariant, and are computed in the
+  polygon's own gnomonic chart
+  (:func:`hyperbary._backends.formulas.sphere_chart_offsets`): equal to the
+  construction where it is defined, and defined in the whole polygon;
+* discrete harmonic coordinates (and lifts of user functions) are NaN.  On an edge the 1-D coordinates are the sin weights
 ``sin(d(v, v_2)) / sin(c)``, ``sin(d(v, v_1)) / sin(c)``.
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
@@ -61,7 +66,7 @@ import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
 from ._backends.formulas import gnomonic, scale_from_hat
-from ._backends.formulas import sphere_gnomonic, sphere_mean_value, sphere_tangent
+from ._backends.formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import (
@@ -143,7 +148,7 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
     ValueError: polygon has repeated vertices (0 and 2)
     """
     if model == SPHERE_MODEL:
-        return check_sphere_polygon(polygon, convex, name), None
+        return _check_sphere(polygon, convex, name)
     d = DIM[model]
     P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")
     check_polygon_shape(P, name)
@@ -279,8 +284,10 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
     """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the named family
     (None for a user's function), run by the compiled kernel when ``compiled``.  Mean value
     coordinates take the form of :func:`hyperbary._backends.formulas.sphere_mean_value`, defined
-    beyond 90 degrees too; the others need every vertex within 90 degrees (NaN elsewhere)."""
-    V = check_sphere_polygon(polygon, convex)
+    beyond 90 degrees too; Wachspress coordinates are taken in the polygon's own gnomonic chart
+    (:func:`hyperbary._backends.formulas.sphere_chart_offsets`: projective invariance), defined
+    in the whole polygon; the others need every vertex within 90 degrees (NaN elsewhere)."""
+    V, centre = _check_sphere(polygon, convex, "polygon")
     X = as_float_array(points, "points", last_dim=3, convert=False, finite=not compiled)
     lead = X.shape[:-1]
     flat = X.reshape(-1, 3)
@@ -289,7 +296,7 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
     if compiled:
         bad = np.zeros(4, dtype=np.int64)
         for lo, hi in blocks(m):
-            _, flags = _kernels.coordinates_kernel(flat[lo:hi], V, V[:, 0], kind, SPHERE_MODEL, out=out[lo:hi])
+            _, flags = _kernels.coordinates_kernel(flat[lo:hi], V, centre, kind, SPHERE_MODEL, out=out[lo:hi])
             bad += np.bincount(flags, minlength=4)[:4]
         if bad[1:].any():
             _raise_bad_points(bad, flat, SPHERE_MODEL)
@@ -299,6 +306,13 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
         xb = flat[lo:hi].astype(np.float64, copy=False)
         if kind == "mean_value":
             out[lo:hi] = sphere_mean_value(*sphere_tangent(V[None], xb[:, None, :]))
+            continue
+        if kind == "wachspress":
+            d, scale, seen = sphere_chart_offsets(V[None], xb[:, None, :], centre)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                lam = planar_fn(np.zeros((hi - lo, 2)), d) * scale
+            lam[~seen[:, 0]] = np.nan
+            out[lo:hi] = lam
             continue
         d, q, visible = sphere_gnomonic(V[None], xb[:, None, :])
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -335,6 +349,11 @@ def check_sphere_polygon(polygon, convex=False, name="polygon"):
     ...
     ValueError: polygon has antipodal vertices (0 and 2); a spherical polygon must lie in an open hemisphere
     """
+    return _check_sphere(polygon, convex, name)[0]
+
+
+def _check_sphere(polygon, convex, name):
+    """:func:`check_sphere_polygon`, also returning the hemisphere centre it found (unit, (3,))."""
     P = as_float_array(polygon, name, last_dim=3, ndim=2, shape_desc="(n, 3)")
     check_polygon_shape(P, name)
     P = as_model_points(P, name, SPHERE_MODEL)
@@ -351,7 +370,7 @@ def check_sphere_polygon(polygon, convex=False, name="polygon"):
     centre = _hemisphere_centre(P / np.linalg.norm(P, axis=1)[:, None], name)
     d, _, _ = sphere_gnomonic(P, centre[None])
     check_simple_and_convex(d, name, convex)
-    return P
+    return P, centre
 
 
 def _hemisphere_centre(U, name):

@@ -420,3 +420,47 @@ def sphere_mean_value(t, dot, nv2, xp=np, eps_scale=1.0):
 
 
 __all__ += ["sphere_tangent", "sphere_mean_value"]
+
+
+def sphere_chart_offsets(V, v, m, xp=np):
+    """Offsets ``p_i - p`` of the gnomonic images in the fixed chart of the direction ``m``.
+
+    ``p = v / <m, v>``, ``p_i = v_i / <m, v_i>`` on the tangent plane at the unit
+    vector ``m (3,)`` (the polygon's hemisphere centre), in the frame of
+    :func:`sphere_frame` at ``m``:
+    ``e . (p_i - p) = (a e . delta_i - <m, delta_i> e . v) / (a a_i)`` with
+    ``a = <m, v>``, ``a_i = <m, v_i>`` and the exact ``delta_i = v_i - v``, so
+    that small polygons keep their digits.  Wachspress coordinates are
+    projectively invariant: the planar ones of ``p`` w.r.t. the ``p_i``, times
+    ``a / a_i``, are those of the per-query construction wherever that is
+    defined, and they exist wherever ``a > 0`` (the whole polygon, however wide).
+
+    Parameters
+    ----------
+    V : array, shape (..., n, 3)
+    v : array, shape (..., 1, 3)
+    m : array, shape (3,)
+
+    Returns
+    -------
+    d : array, shape (..., n, 2)
+    scale : array, shape (..., n)
+        ``a / a_i`` (``lambda_i = kappa_i * scale_i``), 1.0 where ``a <= 0``.
+    seen : array of bool, shape (..., 1)
+        ``a > 0``.
+    """
+    delta = V - v
+    e1, e2 = sphere_frame(m, xp)
+    a = xp.sum(v * m, axis=-1)                     # (..., 1)
+    ai = xp.sum(V * m, axis=-1)                    # (..., n)
+    md = xp.sum(delta * m, axis=-1)
+    seen = a > 0.0
+    a = xp.where(seen, a, xp.ones_like(a))
+    g = 1.0 / (a * ai)
+    ve1, ve2 = xp.sum(v * e1, axis=-1), xp.sum(v * e2, axis=-1)
+    d = xp.stack([(a * xp.sum(delta * e1, axis=-1) - md * ve1) * g,
+                  (a * xp.sum(delta * e2, axis=-1) - md * ve2) * g], axis=-1)
+    return d, a / ai, seen
+
+
+__all__ += ["sphere_chart_offsets"]

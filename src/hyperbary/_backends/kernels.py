@@ -311,7 +311,7 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
         G = np.empty((n, 2))
         for i in range(b * KERNEL_BLOCK_ROWS, min(m, (b + 1) * KERNEL_BLOCK_ROWS)):
             if model == 4:
-                flags[i] = _sphere_row(pts[i], Z, kind, G, kx, ky, cc, r, X, D, T, w, out[i])
+                flags[i] = _sphere_row(pts[i], Z, S, kind, G, kx, ky, cc, r, X, D, T, w, out[i])
                 continue
             flag = 0
             si = 1.0
@@ -387,9 +387,10 @@ def _boundary_py(r, X, D, rmax, w, n):
             return
 
 
-def _sphere_row_py(v, V, kind, G, kx, ky, cc, r, X, D, T, w, out):
-    """Coordinates of one point ``v (3,)`` of the sphere w.r.t. the polygon ``V (n, 3)`` into
-    ``out (n,)``; returns the flag (0, 1 non-finite, 2 off the sphere).
+def _sphere_row_py(v, V, m, kind, G, kx, ky, cc, r, X, D, T, w, out):
+    """Coordinates of one point ``v (3,)`` of the sphere w.r.t. the polygon ``V (n, 3)`` (with
+    its hemisphere centre ``m (3,)``) into ``out (n,)``; returns the flag (0, 1 non-finite,
+    2 off the sphere).
 
     The scalar statement of :func:`hyperbary._backends.formulas.sphere_gnomonic`
     (Duff et al.'s frame at ``v``, offsets from the exact ``V_j - v``) followed
@@ -397,7 +398,8 @@ def _sphere_row_py(v, V, kind, G, kx, ky, cc, r, X, D, T, w, out):
     ``G`` (the query at its origin) and ``lambda_j = lambda_hat_j |v|^2 / <v, V_j>``;
     NaN where a vertex is not in the open hemisphere centred at ``v``.  Mean value
     coordinates: :func:`hyperbary._backends.formulas.sphere_mean_value`'s form,
-    from the undivided tangent images (defined beyond 90 degrees too).
+    from the undivided tangent images (defined beyond 90 degrees too); Wachspress
+    coordinates: in the chart of ``m`` (:func:`hyperbary._backends.formulas.sphere_chart_offsets`).
     """
     n = V.shape[0]
     x, y, z = v[0], v[1], v[2]
@@ -417,6 +419,36 @@ def _sphere_row_py(v, V, kind, G, kx, ky, cc, r, X, D, T, w, out):
     b = hx * hy * a
     e1x, e1y, e1z = 1.0 + sign * hx * hx * a, sign * b, -sign * hx
     e2x, e2y, e2z = b, sign + hy * hy * a, -hy
+    if kind == 1:
+        # Wachspress: the polygon's chart at m (formulas.sphere_chart_offsets)
+        mx, my, mz = m[0], m[1], m[2]
+        sm = 1.0 if mz >= 0.0 else -1.0
+        am = -1.0 / (sm + mz)
+        bm = mx * my * am
+        f1x, f1y, f1z = 1.0 + sm * mx * mx * am, sm * bm, -sm * mx
+        f2x, f2y, f2z = bm, sm + my * my * am, -my
+        a = x * mx + y * my + z * mz
+        if not a > 0.0:
+            for j in range(n):
+                out[j] = np.nan
+            return 0
+        ve1 = x * f1x + y * f1y + z * f1z
+        ve2 = x * f2x + y * f2y + z * f2z
+        for j in range(n):
+            dx, dy, dz = V[j, 0] - x, V[j, 1] - y, V[j, 2] - z
+            ai = V[j, 0] * mx + V[j, 1] * my + V[j, 2] * mz
+            md = dx * mx + dy * my + dz * mz
+            g = 1.0 / (a * ai)
+            G[j, 0] = (a * (dx * f1x + dy * f1y + dz * f1z) - md * ve1) * g
+            G[j, 1] = (a * (dx * f2x + dy * f2y + dz * f2z) - md * ve2) * g
+            cc[j] = a / ai
+        if point_weights(0.0, 0.0, 1.0, G, cc, kind, True, kx, ky, cc, r, X, D, T, w):
+            for j in range(n):
+                out[j] = np.nan
+            return 0
+        for j in range(n):
+            out[j] = w[j] * cc[j]
+        return 0
     if kind == 0:
         # mean value: the undivided tangent images (formulas.sphere_tangent / sphere_mean_value)
         for j in range(n):

@@ -17,7 +17,7 @@ import numpy as np
 
 from .._validate import DIM, check_finite, check_in_model
 from .formulas import gnomonic, one_minus_norm2, planar_weights, scale_from_hat, to_disk
-from .formulas import sphere_gnomonic, sphere_mean_value, sphere_tangent
+from .formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "device", "coordinates",
            "reconstruct", "one_minus_norm2"]
@@ -119,7 +119,7 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     if model == "euclidean":
         check_planar_polygon(Pn, "polygon", convex)
     else:
-        check_polygon(Pn, model, convex)
+        _, centre = check_polygon(Pn, model, convex)
     d = DIM[model]
     if X.ndim < 1 or X.shape[-1] != d:
         raise ValueError(f"points must have shape (..., {d}); got shape {tuple(X.shape)}")
@@ -134,6 +134,11 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     if model == "sphere" and kind == "mean_value":
         t, dot, nv2 = sphere_tangent(P[None, ...], Xf[:, None, :], xp)
         return xp.reshape(sphere_mean_value(t, dot, nv2, xp, eps_scale), lead + (P.shape[0],))
+    if model == "sphere" and kind == "wachspress":
+        m = xp.asarray(centre, dtype=dtype, device=dev)
+        k, scale, seen = sphere_chart_offsets(P[None, ...], Xf[:, None, :], m, xp)
+        lam = planar_weights(k, kind, xp, eps_scale) * scale
+        return xp.reshape(xp.where(seen, lam, xp.full_like(lam, float("nan"))), lead + (P.shape[0],))
     if model == "sphere":
         k, q, visible = sphere_gnomonic(P[None, ...], Xf[:, None, :], xp)
         lam = planar_weights(k, kind, xp, eps_scale) * q
