@@ -47,8 +47,10 @@ polygon and near the boundary of polygons wider than 90 degrees.  There:
   polygon's own gnomonic chart
   (:func:`hyperbary._backends.formulas.sphere_chart_offsets`): equal to the
   construction where it is defined, and defined in the whole polygon;
-* discrete harmonic coordinates (and lifts of user functions) are NaN.  On an edge the 1-D coordinates are the sin weights
-``sin(d(v, v_2)) / sin(c)``, ``sin(d(v, v_1)) / sin(c)``.
+* discrete harmonic coordinates (and lifts of user functions) are NaN.
+
+On an edge the 1-D coordinates are the sin weights ``sin(d(v, v_2)) / sin(c)``,
+``sin(d(v, v_1)) / sin(c)``.
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
