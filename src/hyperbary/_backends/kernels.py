@@ -513,7 +513,7 @@ def _build(numba):
     point_weights_jac = numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
     one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     global _sphere_row
-    _sphere_row = numba.njit(cache=True, nogil=True)(_sphere_row_py)
+    _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
     _compiled = numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
     _built = True
 
