@@ -505,3 +505,20 @@ def test_morph_on_the_sphere(kind):
         hb.morph_curves(c0, c1, cage, times, model="sphere", method="intrinsic")
     with pytest.raises(ValueError, match="curve1 must lie on the unit sphere"):
         hb.morph_curves(c0, 2 * c1, cage, times, model="sphere")
+
+
+def test_cage_deformation_contains_target_on_the_sphere():
+    rng = np.random.default_rng(SEED)
+    t = np.linspace(0, 2 * np.pi, 6, endpoint=False)
+    R = rotation(rng)
+    hexagon = np.c_[0.5 * np.cos(t) + 0.2, 0.35 * np.sin(t)]
+    P = chart(0.5 * np.c_[np.cos(t), np.sin(t)]) @ R.T
+    Q = chart(hexagon) @ R.T
+    f = hb.CageDeformation(P, Q, model="sphere")
+    A = rng.uniform(-1, 1, (500, 2))
+    # in the gnomonic chart at R's pole the target is the planar hexagon (great circles are lines)
+    expect = np.isfinite(hb.wachspress_coordinates(A, hexagon, model="euclidean")).all(axis=1)
+    assert 0 < expect.sum() < len(A)
+    np.testing.assert_array_equal(f.contains_target(chart(A) @ R.T), expect)
+    assert f.contains_target(Q).all()                                           # boundary included
+    assert not f.contains_target(-(chart(A) @ R.T)).any()                       # the far side

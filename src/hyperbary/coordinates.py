@@ -324,7 +324,7 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
     return out.reshape(lead + (n,))
 
 
-def check_sphere_polygon(polygon, convex=False, name="polygon"):
+def check_sphere_polygon(polygon, convex=False, name="polygon", return_centre=False):
     """Validate a geodesic polygon of the unit sphere; return it as a float array ``(n, 3)``.
 
     Checks: shape ``(n, 3)`` with ``n >= 3``, finite, on the unit sphere
@@ -335,6 +335,14 @@ def check_sphere_polygon(polygon, convex=False, name="polygon"):
     seen from the hemisphere's centre (great circles project to straight
     lines), in the frame where that centre is the pole.  Either orientation
     is accepted; the polygon is the region bounded inside the hemisphere.
+
+    Returns
+    -------
+    P : ndarray, shape (n, 3)
+    centre : ndarray, shape (3,)
+        Only with ``return_centre``: a unit vector within 90 degrees of every
+        vertex (the mean direction when it is one), the centre of the
+        hemisphere found.
 
     Raises
     ------
@@ -351,7 +359,8 @@ def check_sphere_polygon(polygon, convex=False, name="polygon"):
     ...
     ValueError: polygon has antipodal vertices (0 and 2); a spherical polygon must lie in an open hemisphere
     """
-    return _check_sphere(polygon, convex, name)[0]
+    P, centre = _check_sphere(polygon, convex, name)
+    return (P, centre) if return_centre else P
 
 
 def _check_sphere(polygon, convex, name):

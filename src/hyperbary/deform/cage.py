@@ -19,6 +19,7 @@ from .._tolerances import DEFORM_BOX_MARGIN
 from .._validate import as_float_array, as_model_points, check_choice, one_minus_norm2
 from ..coordinates import barycentric_coordinates, check_polygon
 from ..coordinates import check_sphere_polygon
+from .._backends.formulas import sphere_frame
 from .._validate import SPHERE_MODEL
 from ..geodesics import geodesic
 from ..planar import KINDS
@@ -134,7 +135,7 @@ class CageDeformation:
         disk points in both.  ``"sphere"``: cages and points are unit vectors
         of R^3 (shape ``(n, 3)``, ``(..., 3)``) and ``f(v) = normalize(sum_i
         lambda_i(v; P) q_i)`` with the spherical coordinates, rotation-equivariant;
-        the forward map only (``inverse`` and ``contains_target`` raise
+        the forward map and ``contains_target`` (``inverse`` raises
         NotImplementedError).
 
     Calling it on points ``(..., 2)`` returns their images ``(..., 2)``;
@@ -192,7 +193,8 @@ class CageDeformation:
                           for a, f in zip((source, target), self._foreign))
         convex = self.kind != "mean_value"
         P = check_sphere_polygon(source, convex, name="source").copy()
-        Q = check_sphere_polygon(target, convex, name="target").copy()
+        Q, m = check_sphere_polygon(target, convex, name="target", return_centre=True)
+        Q = Q.copy()
         if len(P) != len(Q):
             raise ValueError(f"source and target must have the same number of vertices; "
                              f"got {len(P)} (source) and {len(Q)} (target)")
@@ -200,6 +202,9 @@ class CageDeformation:
             a.setflags(write=False)
         self.source, self.target = P, Q
         self.prepared = None               # no compiled kernels of their own: the coordinates' paths
+        # the gnomonic chart of the target's hemisphere (great circles: lines), for contains_target
+        self._chart = (m,) + sphere_frame(m)
+        self._target_chart = self._to_chart(Q)
 
     def _call_sphere(self, points):
         """``normalize(sum_i lambda_i(v; P) q_i)`` on any path of the coordinates; NaN where the
@@ -223,6 +228,14 @@ class CageDeformation:
         n = xp.sqrt(xp.sum(f * f, axis=-1, keepdims=True))
         f = f / xp.where(n > 0.0, n, xp.full_like(n, float("nan")))
         return xp.reshape(f, lead + (3,))
+
+    def _to_chart(self, v):
+        """Gnomonic chart coordinates ``(e1 . v, e2 . v) / <m, v>`` (NaN where ``<m, v> <= 0``)."""
+        m, e1, e2 = self._chart
+        a = v @ m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.stack([v @ e1, v @ e2], axis=-1) / np.where(a > 0, a, np.nan)[:, None]
+        return k
 
     def _refuse_sphere(self, what):
         if self.model == SPHERE_MODEL:
@@ -274,7 +287,13 @@ class CageDeformation:
         -------
         ndarray of bool, shape (...)
         """
-        self._refuse_sphere("contains_target")
+        if self.model == SPHERE_MODEL:
+            v = as_model_points(points, "points", SPHERE_MODEL)
+            k = self._to_chart(v.reshape(-1, 3))
+            inside = np.zeros(len(k), dtype=bool)
+            seen = np.isfinite(k).all(axis=1)
+            inside[seen] = in_polygon(k[seen], self._target_chart)
+            return inside.reshape(v.shape[:-1])
         u = as_model_points(points, "points", "poincare")
         return self._in_target(u.reshape(-1, 2)).reshape(u.shape[:-1])
 
