@@ -468,8 +468,15 @@ def test_cage_deformation_on_the_sphere(kind):
     S = rotation(rng)
     g = hb.CageDeformation(P @ S.T, Q @ S.T, kind, model="sphere")
     np.testing.assert_allclose(g(X @ S.T), Y @ S.T, atol=1e-13)
-    with pytest.raises(NotImplementedError, match="inverse is not implemented for model='sphere'"):
-        f.inverse(Y)
+    # the inverse: Newton's method in the tangent plane, d(f(x), y) <= 1e-10
+    Xi, rep = f.inverse(np.vstack([Y, -Q[:1]]), errors="nan", full_output=True)
+    assert rep.converged[:-1].all() and rep.outside[-1] and np.isnan(Xi[-1]).all()
+    assert (rep.residual[:-1] <= 1e-10).all()
+    np.testing.assert_allclose(Xi[:-1], X, atol=1e-9)
+    with pytest.raises(ValueError, match="1 of 1 point\\(s\\) cannot be inverted \\(1 outside"):
+        f.inverse(-Q[:1])
+    with pytest.raises(ValueError, match="points must lie on the unit sphere"):
+        f.inverse(2 * Y)
     with pytest.raises(ValueError, match="source and target must have the same number of vertices"):
         hb.CageDeformation(P, Q[:5], kind, model="sphere")
     with pytest.raises(ValueError, match="target must lie on the unit sphere"):

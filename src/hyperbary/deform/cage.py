@@ -25,6 +25,7 @@ from ..geodesics import geodesic
 from ..planar import KINDS
 from .forward import evaluate, in_polygon
 from .inverse import InverseReport, InverseStatus, newton
+from .sphere import sphere_newton
 
 __all__ = ["CageDeformation", "PreparedCages", "DEFORM_MODELS", "interpolated_cages", "map_through_coordinates"]
 
@@ -135,8 +136,8 @@ class CageDeformation:
         disk points in both.  ``"sphere"``: cages and points are unit vectors
         of R^3 (shape ``(n, 3)``, ``(..., 3)``) and ``f(v) = normalize(sum_i
         lambda_i(v; P) q_i)`` with the spherical coordinates, rotation-equivariant;
-        the forward map and ``contains_target`` (``inverse`` raises
-        NotImplementedError).
+        ``inverse`` by Newton's method in the tangent plane (great-circle
+        distance ``d(f(x), y) <= 1e-10``).
 
     Calling it on points ``(..., 2)`` returns their images ``(..., 2)``;
     NaN where ``f`` is undefined: outside ``P`` for Wachspress and discrete
@@ -237,10 +238,21 @@ class CageDeformation:
             k = np.stack([v @ e1, v @ e2], axis=-1) / np.where(a > 0, a, np.nan)[:, None]
         return k
 
-    def _refuse_sphere(self, what):
-        if self.model == SPHERE_MODEL:
-            raise NotImplementedError(f"CageDeformation.{what} is not implemented for model='sphere' "
-                                      "(only the forward map f is)")
+    def _sphere_inverse_flat(self, y):
+        """:meth:`inverse_flat` on the sphere (:func:`hyperbary.deform.sphere.sphere_newton`)."""
+        m = len(y)
+        status = np.full(m, InverseStatus.OUTSIDE, dtype=np.int64)
+        x = np.full((m, 3), np.nan)
+        it = np.zeros(m, dtype=np.int64)
+        res = np.full(m, np.nan)
+        idx = np.flatnonzero(self.contains_target(y)) if m else np.zeros(0, dtype=np.int64)
+        if len(idx):
+            yq = y[idx]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                x0 = barycentric_coordinates(yq, self.target, self.kind, SPHERE_MODEL) @ self.source
+                x0 = x0 / np.linalg.norm(x0, axis=1, keepdims=True)
+            x[idx], status[idx], it[idx], res[idx] = sphere_newton(self._call_sphere, yq, x0)
+        return x, InverseReport.from_status(status, it, res)
 
     def __call__(self, points):
         """Images ``f(points)``, shape ``(..., 2)``.
@@ -350,27 +362,29 @@ class CageDeformation:
         >>> rep.outside
         array([False,  True])
         """
-        self._refuse_sphere("inverse")
         check_choice(errors, "errors", ("raise", "nan"))
         if _array_api.is_dask(points) or not _array_api.is_numpy(points):
             raise TypeError(f"points: the inverse takes NumPy arrays (got {type(points).__module__}."
                             f"{type(points).__name__}); it is an iterative solve whose gradients would "
                             "need the implicit-function theorem, so convert with numpy.asarray")
-        y = as_model_points(points, "points", "poincare")
+        dim = 3 if self.model == SPHERE_MODEL else 2
+        y = as_model_points(points, "points", SPHERE_MODEL if dim == 3 else "poincare")
         lead = y.shape[:-1]
-        x, rep = self.inverse_flat(y.reshape(-1, 2))
+        x, rep = self.inverse_flat(y.reshape(-1, dim))
         if errors == "raise" and not rep.converged.all():
             raise ValueError(
                 f"points: {rep.n_points - int(rep.converged.sum())} of {rep.n_points} point(s) cannot be "
                 f"inverted ({rep.n_outside} outside the target cage, {rep.n_failed} where Newton's method "
                 f"did not converge); pass errors='nan' to get NaN there")
-        x = x.reshape(lead + (2,))
+        x = x.reshape(lead + (dim,))
         if not full_output:
             return x
         return x, rep.reshape(lead)
 
     def inverse_flat(self, y):
         """:meth:`inverse` of checked disk points ``y (m, 2)``, errors as NaN, with its report."""
+        if self.model == SPHERE_MODEL:
+            return self._sphere_inverse_flat(y)
         m = len(y)
         status = np.full(m, InverseStatus.OUTSIDE, dtype=np.int64)
         idx = np.flatnonzero(self._in_target(y))
