@@ -293,7 +293,8 @@ class CageDeformation:
         return f.reshape(u.shape)
 
     def contains_target(self, points):
-        """Whether disk points ``(..., 2)`` lie in the target cage ``Q`` (boundary included).
+        """Whether disk points ``(..., 2)`` lie in the target cage ``Q`` (boundary included);
+        unit vectors ``(..., 3)`` for ``model="sphere"``.
 
         Returns
         -------
@@ -323,7 +324,10 @@ class CageDeformation:
         the residual), started from
         the backward map ``sum_i phi_i(y; Q) p_i`` (its hyperboloid analogue
         for ``model="hyperboloid"``), until ``d(f(x), y) <= 1e-10`` in the
-        disk's hyperbolic metric.
+        disk's hyperbolic metric.  For ``model="sphere"`` the points are unit
+        vectors ``(..., 3)`` and Newton's method runs in the tangent plane
+        (:mod:`hyperbary.deform.sphere`) until the great-circle distance
+        ``d(f(x), y) <= 1e-10``.
 
         Parameters
         ----------
