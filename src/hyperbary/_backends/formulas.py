@@ -357,15 +357,20 @@ def sphere_gnomonic(V, v, xp=np):
     >>> bool(np.allclose(q, np.sqrt(2.0)))       # 1 / cos(45 deg)
     True
     """
-    delta = V - v
     dot = xp.sum(V * v, axis=-1)
     nv2 = xp.sum(v * v, axis=-1)
-    e1, e2 = sphere_frame(v, xp)
     visible = dot > 0.0
     dot = xp.where(visible, dot, xp.ones_like(dot))
     g = xp.sqrt(nv2) / dot                           # 1 / <vh, v_i>
-    d = xp.stack([xp.sum(delta * e1, axis=-1) * g, xp.sum(delta * e2, axis=-1) * g], axis=-1)
+    d = _tangent_projection(V - v, v, xp) * g[..., None]
     return d, nv2 / dot, visible
+
+
+def _tangent_projection(delta, v, xp):
+    """``(e1 . delta_i, e2 . delta_i)`` in the frame at ``v (..., 1, 3)``: one batched product."""
+    e1, e2 = sphere_frame(v, xp)
+    E = xp.stack([e1[..., 0, :], e2[..., 0, :]], axis=-1)      # (..., 3, 2)
+    return xp.matmul(delta, E)
 
 
 def sphere_tangent(V, v, xp=np):
@@ -384,9 +389,7 @@ def sphere_tangent(V, v, xp=np):
     dot : array, shape (..., n)
     nv2 : array, shape (..., 1)
     """
-    delta = V - v
-    e1, e2 = sphere_frame(v, xp)
-    t = xp.stack([xp.sum(delta * e1, axis=-1), xp.sum(delta * e2, axis=-1)], axis=-1)
+    t = _tangent_projection(V - v, v, xp)
     return t, xp.sum(V * v, axis=-1), xp.sum(v * v, axis=-1)
 
 
@@ -449,17 +452,18 @@ def sphere_chart_offsets(V, v, m, xp=np):
     seen : array of bool, shape (..., 1)
         ``a > 0``.
     """
-    delta = V - v
     e1, e2 = sphere_frame(m, xp)
+    E = xp.stack([e1, e2, m], axis=-1)             # (3, 3): one product for the three projections
+    proj = xp.matmul(V - v, E)                     # (..., n, 3): e1, e2, m . delta_i
     a = xp.sum(v * m, axis=-1)                     # (..., 1)
-    ai = xp.sum(V * m, axis=-1)                    # (..., n)
-    md = xp.sum(delta * m, axis=-1)
+    ai = xp.sum(V * m, axis=-1)                    # (..., n), as a: a = a_i exactly at a vertex
     seen = a > 0.0
     a = xp.where(seen, a, xp.ones_like(a))
     g = 1.0 / (a * ai)
-    ve1, ve2 = xp.sum(v * e1, axis=-1), xp.sum(v * e2, axis=-1)
-    d = xp.stack([(a * xp.sum(delta * e1, axis=-1) - md * ve1) * g,
-                  (a * xp.sum(delta * e2, axis=-1) - md * ve2) * g], axis=-1)
+    ve = xp.matmul(v, E)                           # (..., 1, 3)
+    md = proj[..., 2]
+    d = xp.stack([(a * proj[..., 0] - md * ve[..., 0]) * g,
+                  (a * proj[..., 1] - md * ve[..., 1]) * g], axis=-1)
     return d, a / ai, seen
 
 
