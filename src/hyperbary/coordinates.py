@@ -22,6 +22,7 @@ hyperboloid    lambda_i (eq. 9), ``sum lambda_i v_i = v``            <= 1 (*)
 poincare       phi_i = (1-|u|^2)/(1-|u_i|^2) lambda_i (eq. 15)       <= 1 (*)
 klein          kappa_i = lambda_i z_i / z                            = 1
 euclidean      the planar coordinates (Section 5.1)                  = 1
+sphere         lambda_i = lambda_hat_i / cos(theta_i), curvature +1  >= 1
 =============  ====================================================  ==============
 
 (*) Only where every coordinate is >= 0: ``sum lambda_i = sum lambda_hat_i /
@@ -31,6 +32,33 @@ and Wachspress coordinates are positive inside a convex polygon, so their sum
 is <= 1 there (= 1 only at the vertices); discrete harmonic coordinates can be
 negative inside a convex polygon, and there the sum can exceed 1 (1.028 on
 the hyperboloid, 1.013 in the disk, for a convex pentagon in the tests).
+
+On the sphere (``model="sphere"``, unit vectors of R^3; Langer, Belyaev &
+Seidel, *Spherical barycentric coordinates*, SGP 2006) the same construction
+runs with cos for cosh: seen from v, the vertex v_i projects to
+``v_i / <v, v_i>`` on the tangent plane at v, the planar coordinates of v there
+are lifted by ``lambda_i = lambda_hat_i / <v, v_i>``, and ``sum lambda_i v_i = v``
+in R^3 (the sum is >= 1 where the planar coordinates are >= 0).  It is evaluated
+in the frame where v is the pole, from the exact differences ``v_i - v``
+(:func:`hyperbary._backends.formulas.sphere_gnomonic`), which keeps ~1e-15
+relative accuracy from polygons of 1e-6 radians to nearly a hemisphere.  The
+polygon must lie in an open hemisphere.  The gnomonic image needs every
+vertex less than 90 degrees from the query, which fails far outside the
+polygon and near the boundary of polygons wider than 90 degrees.  There:
+
+* mean value coordinates depend on the image only through the directions of
+  the geodesics from the query and ``sin(theta_i)``, and are computed in that
+  form (:func:`hyperbary._backends.formulas.sphere_mean_value`, Langer et
+  al.'s formula): equal to the construction where it is defined, continued to
+  the whole sphere (NaN only where their normalisation cancels);
+* Wachspress coordinates are projectively invariant, and are computed in the
+  polygon's own gnomonic chart
+  (:func:`hyperbary._backends.formulas.sphere_chart_offsets`): equal to the
+  construction where it is defined, and defined in the whole polygon;
+* discrete harmonic coordinates (and lifts of user functions) are NaN.
+
+On an edge the 1-D coordinates are the sin weights ``sin(d(v, v_2)) / sin(c)``,
+``sin(d(v, v_1)) / sin(c)``.
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
@@ -48,7 +76,9 @@ import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
 from ._backends.formulas import gnomonic, scale_from_hat
+from ._backends.formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
+from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import (
     DIM,
     as_float_array,
@@ -59,7 +89,9 @@ from ._validate import (
     check_model,
 )
 from .isometries import disk_translate
+from ._validate import SPHERE_MODEL
 from .models import disk_distance, lorentz_inner, to_disk
+from .models import sphere_distance
 from .planar import (
     KINDS,
     check_planar_polygon,
@@ -79,6 +111,7 @@ __all__ = [
     "gnomonic_projection",
     "closed_form_coordinates",
     "check_polygon",
+    "check_sphere_polygon",
 ]
 
 _COORD_MODELS = ("hyperboloid", "poincare", "klein", "euclidean")
@@ -89,7 +122,7 @@ def _check_coord_model(model):
         raise ValueError(
             "model='halfplane' has no barycentric coordinates: its points are not a linear image of "
             "the hyperboloid, so no linear reproduction holds there; convert to 'poincare' first")
-    return check_model(model, "model", _COORD_MODELS)
+    return check_model(model, "model", _COORD_MODELS + (SPHERE_MODEL,))
 
 
 def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
@@ -124,6 +157,8 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
     ...
     ValueError: polygon has repeated vertices (0 and 2)
     """
+    if model == SPHERE_MODEL:
+        return _check_sphere(polygon, convex, name)
     d = DIM[model]
     P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")
     check_polygon_shape(P, name)
@@ -216,6 +251,8 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
                                 "take arrays of any array-API library")
             return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
         compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
+        if model == SPHERE_MODEL:
+            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled)
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
             S = Z[:, 0]                                     # unused by the planar path
@@ -253,6 +290,128 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     return coords
 
 
+def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
+    """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the named family
+    (None for a user's function), run by the compiled kernel when ``compiled``.  Mean value
+    coordinates take the form of :func:`hyperbary._backends.formulas.sphere_mean_value`, defined
+    beyond 90 degrees too; Wachspress coordinates are taken in the polygon's own gnomonic chart
+    (:func:`hyperbary._backends.formulas.sphere_chart_offsets`: projective invariance), defined
+    in the whole polygon; the others need every vertex within 90 degrees (NaN elsewhere)."""
+    V, centre = _check_sphere(polygon, convex, "polygon")
+    X = as_float_array(points, "points", last_dim=3, convert=False, finite=not compiled)
+    lead = X.shape[:-1]
+    flat = X.reshape(-1, 3)
+    m, n = len(flat), len(V)
+    out = np.empty((m, n))
+    if compiled:
+        bad = np.zeros(4, dtype=np.int64)
+        for lo, hi in blocks(m):
+            _, flags = _kernels.coordinates_kernel(flat[lo:hi], V, centre, kind, SPHERE_MODEL, out=out[lo:hi])
+            bad += np.bincount(flags, minlength=4)[:4]
+        if bad[1:].any():
+            _raise_bad_points(bad, flat, SPHERE_MODEL)
+        return out.reshape(lead + (n,))
+    check_in_model(X, "points", SPHERE_MODEL)
+    for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
+        xb = flat[lo:hi].astype(np.float64, copy=False)
+        if kind == "mean_value":
+            out[lo:hi] = sphere_mean_value(*sphere_tangent(V[None], xb[:, None, :]))
+            continue
+        if kind == "wachspress":
+            d, scale, seen = sphere_chart_offsets(V[None], xb[:, None, :], centre)
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                lam = planar_fn(np.zeros((hi - lo, 2)), d) * scale
+            lam[~seen[:, 0]] = np.nan
+            out[lo:hi] = lam
+            continue
+        d, q, visible = sphere_gnomonic(V[None], xb[:, None, :])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            lam = planar_fn(np.zeros((hi - lo, 2)), d) * q
+        lam[~visible.all(axis=1)] = np.nan
+        out[lo:hi] = lam
+    return out.reshape(lead + (n,))
+
+
+def check_sphere_polygon(polygon, convex=False, name="polygon", return_centre=False):
+    """Validate a geodesic polygon of the unit sphere; return it as a float array ``(n, 3)``.
+
+    Checks: shape ``(n, 3)`` with ``n >= 3``, finite, on the unit sphere
+    (``| |x|^2 - 1 | <= 1e-9``), no repeated vertices, no antipodal pair,
+    inside an open hemisphere (some direction ``m`` with ``<m, v_i> > 0``
+    for every vertex), simple, and strictly geodesically convex when
+    ``convex``.  Simplicity and convexity are tested on the gnomonic image
+    seen from the hemisphere's centre (great circles project to straight
+    lines), in the frame where that centre is the pole.  Either orientation
+    is accepted; the polygon is the region bounded inside the hemisphere.
+
+    Returns
+    -------
+    P : ndarray, shape (n, 3)
+    centre : ndarray, shape (3,)
+        Only with ``return_centre``: a unit vector within 90 degrees of every
+        vertex (the mean direction when it is one), the centre of the
+        hemisphere found.
+
+    Raises
+    ------
+    ValueError
+        Naming ``name`` and what was wrong.
+
+    Examples
+    --------
+    >>> octant = np.eye(3)
+    >>> check_sphere_polygon(octant).shape
+    (3, 3)
+    >>> check_sphere_polygon([[1.0, 0, 0], [0, 1.0, 0], [-1.0, 0, 0]])
+    Traceback (most recent call last):
+    ...
+    ValueError: polygon has antipodal vertices (0 and 2); a spherical polygon must lie in an open hemisphere
+    """
+    P, centre = _check_sphere(polygon, convex, name)
+    return (P, centre) if return_centre else P
+
+
+def _check_sphere(polygon, convex, name):
+    """:func:`check_sphere_polygon`, also returning the hemisphere centre it found (unit, (3,))."""
+    P = as_float_array(polygon, name, last_dim=3, ndim=2, shape_desc="(n, 3)")
+    check_polygon_shape(P, name)
+    P = as_model_points(P, name, SPHERE_MODEL)
+    dist = sphere_distance(P[:, None], P[None])
+    np.fill_diagonal(dist, np.inf)
+    if dist.min() <= REPEATED_VERTEX_TOL:
+        i, j = np.unravel_index(np.argmin(dist), dist.shape)
+        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    np.fill_diagonal(dist, -np.inf)
+    if dist.max() >= np.pi - REPEATED_VERTEX_TOL:
+        i, j = np.unravel_index(np.argmax(dist), dist.shape)
+        raise ValueError(f"{name} has antipodal vertices ({min(i, j)} and {max(i, j)}); "
+                         "a spherical polygon must lie in an open hemisphere")
+    centre = _hemisphere_centre(P / np.linalg.norm(P, axis=1)[:, None], name)
+    d, _, _ = sphere_gnomonic(P, centre[None])
+    check_simple_and_convex(d, name, convex)
+    return P, centre
+
+
+def _hemisphere_centre(U, name):
+    """A unit vector ``m`` with ``min <m, u_i> > SPHERE_HEMISPHERE_TOL`` (the mean direction, or
+    the best one of a small linear program), else the ValueError."""
+    m = U.sum(axis=0)
+    if np.linalg.norm(m) > 0.0:
+        m = m / np.linalg.norm(m)
+        if (U @ m).min() > SPHERE_HEMISPHERE_TOL:
+            return m
+    from scipy.optimize import linprog
+    # maximize t subject to <m, u_i> >= t, |m_k| <= 1
+    res = linprog(np.r_[0.0, 0.0, 0.0, -1.0], A_ub=np.c_[-U, np.ones(len(U))], b_ub=np.zeros(len(U)),
+                  bounds=[(-1, 1)] * 3 + [(None, 1)], method="highs")
+    if res.status == 0 and np.linalg.norm(res.x[:3]) > 0.0:
+        m = res.x[:3] / np.linalg.norm(res.x[:3])
+        if (U @ m).min() > SPHERE_HEMISPHERE_TOL:
+            return m
+    raise ValueError(f"{name} must lie inside an open hemisphere (all its vertices less than 90 degrees "
+                     "from one direction); its vertices do not")
+
+
 # The named families are lifts of the planar ones; ``_kind`` lets them run the
 # fused compiled kernel (same arithmetic) when the backend is numba, and the
 # array-API path on arrays of other libraries.
@@ -276,10 +435,12 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
         mean value; strictly (geodesically) convex for Wachspress and discrete
         harmonic.
     kind : {"mean_value", "wachspress", "discrete_harmonic"}
-    model : {"poincare", "hyperboloid", "klein", "euclidean"}
+    model : {"poincare", "hyperboloid", "klein", "euclidean", "sphere"}
         The model of ``points`` and ``polygon``; the coordinates returned are
         that model's (see the module docstring).  ``"euclidean"`` gives the
-        planar families of Section 5.1.
+        planar families of Section 5.1, ``"sphere"`` the spherical ones
+        (points and vertices unit vectors of R^3, ``d = 3``; the polygon in an
+        open hemisphere).
 
     Returns
     -------
@@ -294,7 +455,9 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     ------
     ValueError
         Bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
-        off the hyperboloid's upper sheet beyond relative tolerance 1e-9),
+        off the hyperboloid's upper sheet beyond relative tolerance 1e-9;
+        off the unit sphere, ``| |x|^2 - 1 | > 1e-9``), a spherical polygon in
+        no open hemisphere or with antipodal vertices,
         ``n < 3``, repeated vertices, a self-intersecting polygon, a
         non-convex polygon for Wachspress or discrete harmonic, or
         ``model="halfplane"``.
@@ -307,6 +470,14 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     >>> phi = barycentric_coordinates([[0.1, 0.2]], square, kind="wachspress")
     >>> reconstruct(phi, square).round(12)
     array([[0.1, 0.2]])
+
+    On the sphere, the octant triangle seen from its centre:
+
+    >>> lam = barycentric_coordinates(np.ones(3) / np.sqrt(3), np.eye(3), model="sphere")
+    >>> lam.round(8)                                         # 1 / sqrt(3) each; sum >= 1
+    array([0.57735027, 0.57735027, 0.57735027])
+    >>> bool(np.allclose(reconstruct(lam, np.eye(3), model="sphere"), np.ones(3) / np.sqrt(3)))
+    True
     """
     check_choice(kind, "kind", KINDS)
     return _LIFTED[kind](points, polygon, model=model)

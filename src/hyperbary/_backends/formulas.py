@@ -277,3 +277,194 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0):
     lam = w / xp.where(bad | special, xp.ones_like(tot), tot)
     lam = xp.where(special, _boundary(at_vertex, on_edge, r, rn, xp), lam)
     return xp.where(bad, xp.full_like(lam, float("nan")), lam)
+
+
+# --------------------------------------------------------------------------
+# The sphere (curvature +1): eq. (9) with cos for cosh (Langer, Belyaev & Seidel 2006).
+# The planar weights above are taken at the gnomonic image, in the frame where the
+# query is the pole; the numba kernel's sphere branch is the scalar statement.
+
+__all__ += ["sphere_frame", "sphere_gnomonic"]
+
+
+def sphere_frame(v, xp=np):
+    """An orthonormal tangent frame ``(e1, e2)`` at the directions ``v (..., 3)``.
+
+    The branch-free basis of Duff et al. (*Building an orthonormal basis,
+    revisited*, JCGT 2017) of ``vh = v / |v|``: the rows of a rotation taking
+    ``vh`` to the pole, right-handed (``e1 x e2 = vh``), accurate to a few ulps
+    for every direction (no cancellation: ``sign + z >= 1``).
+
+    Returns
+    -------
+    e1, e2 : array, shape (..., 3)
+
+    Examples
+    --------
+    >>> e1, e2 = sphere_frame(np.array([0.0, 0.0, 2.0]))
+    >>> e1 + 0.0, e2 + 0.0
+    (array([1., 0., 0.]), array([0., 1., 0.]))
+    """
+    nv = xp.sqrt(xp.sum(v * v, axis=-1))
+    x, y, z = v[..., 0] / nv, v[..., 1] / nv, v[..., 2] / nv
+    sign = xp.where(z >= 0.0, xp.ones_like(z), -xp.ones_like(z))
+    a = -1.0 / (sign + z)
+    b = x * y * a
+    e1 = xp.stack([1.0 + sign * x * x * a, sign * b, -sign * x], axis=-1)
+    e2 = xp.stack([b, sign + y * y * a, -y], axis=-1)
+    return e1, e2
+
+
+def sphere_gnomonic(V, v, xp=np):
+    """The gnomonic image of the vertices ``V`` seen from ``v``, in the frame where ``v`` is the pole.
+
+    Seen from the direction ``vh = v / |v|``, the vertex ``v_i`` projects to
+    ``v_i / <vh, v_i>`` on the tangent plane at ``vh``; its offset from
+    ``vh`` in the frame of :func:`sphere_frame` is
+    ``d_i = (e1 . delta_i, e2 . delta_i) / <vh, v_i>`` with ``delta_i = v_i - v``:
+    the difference of nearby inputs is exact (Sterbenz), and ``e1, e2`` are
+    orthogonal to ``v``, so the offsets keep their relative accuracy for
+    polygons of any size, 1e-8 radians included (the textbook ``v_i / <v, v_i>
+    - v`` loses ``log10(1 / size)`` digits).  Only directions enter: points
+    off the unit sphere by a rounding defect lose nothing.
+
+    The coordinates are then ``lambda_i = lambda_hat_i * q_i`` with ``q_i =
+    |v|^2 / <v, v_i>`` (so ``sum lambda_i v_i = v`` for the point as given:
+    ``1 / cos(theta_i)`` on the unit sphere).  ``visible`` is where
+    ``<v, v_i> > 0``: the construction needs every vertex in the open
+    hemisphere centred at ``v``; elsewhere ``d`` and ``q`` are set finite
+    (1.0), and the caller sets NaN on rows with a vertex not visible.
+
+    Parameters
+    ----------
+    V : array, shape (..., n, 3)
+    v : array, shape (..., 1, 3)
+        Broadcast against each other; no checks.
+
+    Returns
+    -------
+    d : array, shape (..., n, 2)
+    q : array, shape (..., n)
+    visible : array of bool, shape (..., n)
+
+    Examples
+    --------
+    >>> V = np.array([[1.0, 0.0, 1.0], [0.0, 1.0, 1.0]]) / np.sqrt(2.0)
+    >>> d, q, vis = sphere_gnomonic(V, np.array([[0.0, 0.0, 1.0]]))
+    >>> d.round(12) + 0.0                        # tan(45 deg) along e1, e2
+    array([[1., 0.],
+           [0., 1.]])
+    >>> bool(np.allclose(q, np.sqrt(2.0)))       # 1 / cos(45 deg)
+    True
+    """
+    dot = xp.sum(V * v, axis=-1)
+    nv2 = xp.sum(v * v, axis=-1)
+    visible = dot > 0.0
+    dot = xp.where(visible, dot, xp.ones_like(dot))
+    g = xp.sqrt(nv2) / dot                           # 1 / <vh, v_i>
+    d = _tangent_projection(V - v, v, xp) * g[..., None]
+    return d, nv2 / dot, visible
+
+
+def _tangent_projection(delta, v, xp):
+    """``(e1 . delta_i, e2 . delta_i)`` in the frame at ``v (..., 1, 3)``: one batched product."""
+    e1, e2 = sphere_frame(v, xp)
+    E = xp.stack([e1[..., 0, :], e2[..., 0, :]], axis=-1)      # (..., 3, 2)
+    return xp.matmul(delta, E)
+
+
+def sphere_tangent(V, v, xp=np):
+    """The vertices ``V (..., n, 3)`` seen from ``v (..., 1, 3)``, undivided: ``t_i = (e1 . delta_i,
+    e2 . delta_i)`` in the frame of :func:`sphere_frame`, with ``dot_i = <v, v_i>`` and ``|v|^2``.
+
+    ``t_i`` points along the geodesic from ``v`` to ``v_i`` for every vertex,
+    also those 90 degrees or more away, where the gnomonic image (``t_i /
+    <vh, v_i>``) is undefined or reversed.  Mean value coordinates depend on
+    the images only through these directions and ``1 / |image|``, which is why
+    :func:`sphere_mean_value` extends them to the whole sphere.
+
+    Returns
+    -------
+    t : array, shape (..., n, 2)
+    dot : array, shape (..., n)
+    nv2 : array, shape (..., 1)
+    """
+    t = _tangent_projection(V - v, v, xp)
+    return t, xp.sum(V * v, axis=-1), xp.sum(v * v, axis=-1)
+
+
+def sphere_mean_value(t, dot, nv2, xp=np, eps_scale=1.0):
+    """Spherical mean value coordinates from :func:`sphere_tangent`'s quantities.
+
+    With ``w_i = (tan(alpha_{i-1} / 2) + tan(alpha_i / 2)) / sin(theta_i)``
+    (angles at ``v`` between the geodesics to the vertices), ``sum w_i t_i = 0``
+    in the tangent plane, hence ``sum w_i v_i = (sum w_i cos(theta_i)) v`` and
+    ``lambda_i = w_i / sum_j w_j cos(theta_j)``.  The planar mean value
+    coordinates of the origin w.r.t. the ``t_i`` are ``w`` normalized (same
+    angles, ``|t_i| = sin(theta_i)``), so this is
+    ``lambda_i = lambda_hat_i |v|^2 / sum_j lambda_hat_j <v, v_j>``: where every
+    vertex is within 90 degrees, exactly eq. (9) with cos for cosh (the gnomonic
+    construction); beyond, its continuation (Langer et al.'s formula).  On an
+    edge this gives the sin weights, at a vertex the unit vector.  NaN where
+    ``sum_j lambda_hat_j <v, v_j>`` cancels below ``MVC_CANCELLATION_TOL`` of
+    its terms (the coordinates' poles, far from the polygon).
+    """
+    lam_hat = planar_weights(t, "mean_value", xp, eps_scale)
+    terms = lam_hat * dot
+    den = xp.sum(terms, axis=-1, keepdims=True)
+    ok = xp.abs(den) > MVC_CANCELLATION_TOL * xp.sum(xp.abs(terms), axis=-1, keepdims=True)
+    if xp is np:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = lam_hat * (nv2 / den)
+        lam[~ok[..., 0]] = np.nan
+        return lam
+    lam = lam_hat * (nv2 / xp.where(ok, den, xp.ones_like(den)))
+    return xp.where(ok, lam, xp.full_like(lam, float("nan")))
+
+
+__all__ += ["sphere_tangent", "sphere_mean_value"]
+
+
+def sphere_chart_offsets(V, v, m, xp=np):
+    """Offsets ``p_i - p`` of the gnomonic images in the fixed chart of the direction ``m``.
+
+    ``p = v / <m, v>``, ``p_i = v_i / <m, v_i>`` on the tangent plane at the unit
+    vector ``m (3,)`` (the polygon's hemisphere centre), in the frame of
+    :func:`sphere_frame` at ``m``:
+    ``e . (p_i - p) = (a e . delta_i - <m, delta_i> e . v) / (a a_i)`` with
+    ``a = <m, v>``, ``a_i = <m, v_i>`` and the exact ``delta_i = v_i - v``, so
+    that small polygons keep their digits.  Wachspress coordinates are
+    projectively invariant: the planar ones of ``p`` w.r.t. the ``p_i``, times
+    ``a / a_i``, are those of the per-query construction wherever that is
+    defined, and they exist wherever ``a > 0`` (the whole polygon, however wide).
+
+    Parameters
+    ----------
+    V : array, shape (..., n, 3)
+    v : array, shape (..., 1, 3)
+    m : array, shape (3,)
+
+    Returns
+    -------
+    d : array, shape (..., n, 2)
+    scale : array, shape (..., n)
+        ``a / a_i`` (``lambda_i = kappa_i * scale_i``), 1.0 where ``a <= 0``.
+    seen : array of bool, shape (..., 1)
+        ``a > 0``.
+    """
+    e1, e2 = sphere_frame(m, xp)
+    E = xp.stack([e1, e2, m], axis=-1)             # (3, 3): one product for the three projections
+    proj = xp.matmul(V - v, E)                     # (..., n, 3): e1, e2, m . delta_i
+    a = xp.sum(v * m, axis=-1)                     # (..., 1)
+    ai = xp.sum(V * m, axis=-1)                    # (..., n), as a: a = a_i exactly at a vertex
+    seen = a > 0.0
+    a = xp.where(seen, a, xp.ones_like(a))
+    g = 1.0 / (a * ai)
+    ve = xp.matmul(v, E)                           # (..., 1, 3)
+    md = proj[..., 2]
+    d = xp.stack([(a * proj[..., 0] - md * ve[..., 0]) * g,
+                  (a * proj[..., 1] - md * ve[..., 1]) * g], axis=-1)
+    return d, a / ai, seen
+
+
+__all__ += ["sphere_chart_offsets"]

@@ -18,10 +18,14 @@ from .._backends.deform_kernels import DeformCage, make_cage
 from .._tolerances import DEFORM_BOX_MARGIN
 from .._validate import as_float_array, as_model_points, check_choice, one_minus_norm2
 from ..coordinates import barycentric_coordinates, check_polygon
+from ..coordinates import check_sphere_polygon
+from .._backends.formulas import sphere_frame
+from .._validate import SPHERE_MODEL
 from ..geodesics import geodesic
 from ..planar import KINDS
 from .forward import evaluate, in_polygon
 from .inverse import InverseReport, InverseStatus, newton
+from .sphere import sphere_newton
 
 __all__ = ["CageDeformation", "PreparedCages", "DEFORM_MODELS", "interpolated_cages", "map_through_coordinates"]
 
@@ -125,11 +129,15 @@ class CageDeformation:
         (pixel coordinates: convert with :func:`disk_from_pixels`).
         Wachspress and discrete harmonic coordinates need both convex.
     kind : {"mean_value", "wachspress", "discrete_harmonic"}
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
         ``"poincare"``: ``f(u) = sum_i phi_i(u; P) q_i`` (the paper's map).
         ``"hyperboloid"``: ``f(v) = normalize(sum_i lambda_i(v; P) Q~_i)`` on
         H^2, isometry-equivariant (see the module docstring).  Points are
-        disk points in both.
+        disk points in both.  ``"sphere"``: cages and points are unit vectors
+        of R^3 (shape ``(n, 3)``, ``(..., 3)``) and ``f(v) = normalize(sum_i
+        lambda_i(v; P) q_i)`` with the spherical coordinates, rotation-equivariant;
+        ``inverse`` by Newton's method in the tangent plane (great-circle
+        distance ``d(f(x), y) <= 1e-10``).
 
     Calling it on points ``(..., 2)`` returns their images ``(..., 2)``;
     NaN where ``f`` is undefined: outside ``P`` for Wachspress and discrete
@@ -159,6 +167,9 @@ class CageDeformation:
 
     def __init__(self, source, target, kind="mean_value", model="poincare"):
         self.kind = check_choice(kind, "kind", KINDS)
+        if model == SPHERE_MODEL:
+            self._init_sphere(source, target)
+            return
         self.model = check_choice(model, "model", DEFORM_MODELS)
         # arrays of other array-API libraries (PyTorch, ...) are kept for __call__, so that
         # gradients flow to the cage; the checks and the host paths use NumPy copies
@@ -173,6 +184,76 @@ class CageDeformation:
     def __repr__(self):
         return (f"CageDeformation(n={len(self.source)}, kind={self.kind!r}, model={self.model!r})")
 
+    # ----------------------------------------------------------------------
+    # the sphere (curvature +1): f(v) = normalize(sum_i lambda_i(v; P) q_i), forward map only
+
+    def _init_sphere(self, source, target):
+        self.model = SPHERE_MODEL
+        self._foreign = tuple(None if _array_api.is_numpy(a) else a for a in (source, target))
+        source, target = (a if f is None else _array_api.to_numpy(a)
+                          for a, f in zip((source, target), self._foreign))
+        convex = self.kind != "mean_value"
+        P = check_sphere_polygon(source, convex, name="source").copy()
+        Q, m = check_sphere_polygon(target, convex, name="target", return_centre=True)
+        Q = Q.copy()
+        if len(P) != len(Q):
+            raise ValueError(f"source and target must have the same number of vertices; "
+                             f"got {len(P)} (source) and {len(Q)} (target)")
+        for a in (P, Q):
+            a.setflags(write=False)
+        self.source, self.target = P, Q
+        self.prepared = None               # no compiled kernels of their own: the coordinates' paths
+        # the gnomonic chart of the target's hemisphere (great circles: lines), for contains_target
+        self._chart = (m,) + sphere_frame(m)
+        self._target_chart = self._to_chart(Q)
+
+    def _call_sphere(self, points):
+        """``normalize(sum_i lambda_i(v; P) q_i)`` on any path of the coordinates; NaN where the
+        coordinates are (outside P for Wachspress / discrete harmonic, beyond the construction's
+        domain) and where the combination vanishes."""
+        if _array_api.is_dask(points):
+            return _array_api.dask_map_points(self._call_sphere, points, 3)
+        if _array_api.is_numpy(points) and all(a is None for a in self._foreign):
+            v = as_model_points(points, "points", SPHERE_MODEL)
+            f = barycentric_coordinates(v.reshape(-1, 3), self.source, self.kind, SPHERE_MODEL) @ self.target
+            with np.errstate(invalid="ignore", divide="ignore"):
+                f = f / np.linalg.norm(f, axis=1, keepdims=True)
+            return f.reshape(v.shape)
+        src = self.source if self._foreign[0] is None else self._foreign[0]
+        tgt = self.target if self._foreign[1] is None else self._foreign[1]
+        xp, v, P, Q = _xp_inputs(points, src, tgt)
+        if v.ndim < 1 or v.shape[-1] != 3:
+            raise ValueError(f"points must have shape (..., 3); got shape {tuple(v.shape)}")
+        lead = tuple(v.shape[:-1])
+        f = barycentric_coordinates(xp.reshape(v, (-1, 3)), P, self.kind, SPHERE_MODEL) @ Q
+        n = xp.sqrt(xp.sum(f * f, axis=-1, keepdims=True))
+        f = f / xp.where(n > 0.0, n, xp.full_like(n, float("nan")))
+        return xp.reshape(f, lead + (3,))
+
+    def _to_chart(self, v):
+        """Gnomonic chart coordinates ``(e1 . v, e2 . v) / <m, v>`` (NaN where ``<m, v> <= 0``)."""
+        m, e1, e2 = self._chart
+        a = v @ m
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.stack([v @ e1, v @ e2], axis=-1) / np.where(a > 0, a, np.nan)[:, None]
+        return k
+
+    def _sphere_inverse_flat(self, y):
+        """:meth:`inverse_flat` on the sphere (:func:`hyperbary.deform.sphere.sphere_newton`)."""
+        m = len(y)
+        status = np.full(m, InverseStatus.OUTSIDE, dtype=np.int64)
+        x = np.full((m, 3), np.nan)
+        it = np.zeros(m, dtype=np.int64)
+        res = np.full(m, np.nan)
+        idx = np.flatnonzero(self.contains_target(y)) if m else np.zeros(0, dtype=np.int64)
+        if len(idx):
+            yq = y[idx]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                x0 = barycentric_coordinates(yq, self.target, self.kind, SPHERE_MODEL) @ self.source
+                x0 = x0 / np.linalg.norm(x0, axis=1, keepdims=True)
+            x[idx], status[idx], it[idx], res[idx] = sphere_newton(self._call_sphere, yq, x0)
+        return x, InverseReport.from_status(status, it, res)
+
     def __call__(self, points):
         """Images ``f(points)``, shape ``(..., 2)``.
 
@@ -184,6 +265,8 @@ class CageDeformation:
         :func:`hyperbary.barycentric_coordinates`).  A dask array gives a
         lazy dask array, computed chunk by chunk.
         """
+        if self.model == SPHERE_MODEL:
+            return self._call_sphere(points)
         if _array_api.is_dask(points):
             return _array_api.dask_map_points(self._call_numpy, points, 2)
         if not _array_api.is_numpy(points) or any(a is not None for a in self._foreign):
@@ -210,12 +293,20 @@ class CageDeformation:
         return f.reshape(u.shape)
 
     def contains_target(self, points):
-        """Whether disk points ``(..., 2)`` lie in the target cage ``Q`` (boundary included).
+        """Whether disk points ``(..., 2)`` lie in the target cage ``Q`` (boundary included);
+        unit vectors ``(..., 3)`` for ``model="sphere"``.
 
         Returns
         -------
         ndarray of bool, shape (...)
         """
+        if self.model == SPHERE_MODEL:
+            v = as_model_points(points, "points", SPHERE_MODEL)
+            k = self._to_chart(v.reshape(-1, 3))
+            inside = np.zeros(len(k), dtype=bool)
+            seen = np.isfinite(k).all(axis=1)
+            inside[seen] = in_polygon(k[seen], self._target_chart)
+            return inside.reshape(v.shape[:-1])
         u = as_model_points(points, "points", "poincare")
         return self._in_target(u.reshape(-1, 2)).reshape(u.shape[:-1])
 
@@ -233,7 +324,10 @@ class CageDeformation:
         the residual), started from
         the backward map ``sum_i phi_i(y; Q) p_i`` (its hyperboloid analogue
         for ``model="hyperboloid"``), until ``d(f(x), y) <= 1e-10`` in the
-        disk's hyperbolic metric.
+        disk's hyperbolic metric.  For ``model="sphere"`` the points are unit
+        vectors ``(..., 3)`` and Newton's method runs in the tangent plane
+        (:mod:`hyperbary.deform.sphere`) until the great-circle distance
+        ``d(f(x), y) <= 1e-10``.
 
         Parameters
         ----------
@@ -277,21 +371,24 @@ class CageDeformation:
             raise TypeError(f"points: the inverse takes NumPy arrays (got {type(points).__module__}."
                             f"{type(points).__name__}); it is an iterative solve whose gradients would "
                             "need the implicit-function theorem, so convert with numpy.asarray")
-        y = as_model_points(points, "points", "poincare")
+        dim = 3 if self.model == SPHERE_MODEL else 2
+        y = as_model_points(points, "points", SPHERE_MODEL if dim == 3 else "poincare")
         lead = y.shape[:-1]
-        x, rep = self.inverse_flat(y.reshape(-1, 2))
+        x, rep = self.inverse_flat(y.reshape(-1, dim))
         if errors == "raise" and not rep.converged.all():
             raise ValueError(
                 f"points: {rep.n_points - int(rep.converged.sum())} of {rep.n_points} point(s) cannot be "
                 f"inverted ({rep.n_outside} outside the target cage, {rep.n_failed} where Newton's method "
                 f"did not converge); pass errors='nan' to get NaN there")
-        x = x.reshape(lead + (2,))
+        x = x.reshape(lead + (dim,))
         if not full_output:
             return x
         return x, rep.reshape(lead)
 
     def inverse_flat(self, y):
         """:meth:`inverse` of checked disk points ``y (m, 2)``, errors as NaN, with its report."""
+        if self.model == SPHERE_MODEL:
+            return self._sphere_inverse_flat(y)
         m = len(y)
         status = np.full(m, InverseStatus.OUTSIDE, dtype=np.int64)
         idx = np.flatnonzero(self._in_target(y))
