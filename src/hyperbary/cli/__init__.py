@@ -16,6 +16,7 @@ from .deform import deform
 from .demo import DEMO_PARTS, demo
 from .morph import morph
 from .param import param, param_batch
+from .studio import studio
 from .tiling import tiling
 
 __all__ = ["main", "cli", "CliError", "DEMO_PARTS"]
@@ -27,7 +28,7 @@ def cli():
     """hyperbary: hyperbolic barycentric coordinates and their applications."""
 
 
-for _command in (coords, param, param_batch, deform, morph, tiling, demo):
+for _command in (coords, param, param_batch, deform, morph, tiling, demo, studio):
     cli.add_command(_command)
 
 
