@@ -16,6 +16,9 @@ import pytest
 
 CI = os.environ.get("CI", "").lower() in ("1", "true", "yes")
 SHOTS = Path(os.environ.get("HYPERBARY_SCREENSHOTS", "/tmp/studio-shots"))
+#: WebGL on SwiftShader (no GPU here); the page composited in software, cheaper than through SwiftShader.
+CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist",
+                 "--disable-gpu-compositing", "--disable-accelerated-2d-canvas"]
 CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "google-chrome-stable")
 
 
@@ -74,7 +77,7 @@ def browser():
         _missing("Playwright is not installed (pip install playwright)")
     with sync_playwright() as pw:
         b = pw.chromium.launch(executable_path=exe, headless=True,
-                               args=["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--ignore-gpu-blocklist"])
+                               args=CHROMIUM_ARGS)
         yield b
         b.close()
 
@@ -102,8 +105,13 @@ class Page:
 
 
 @pytest.fixture
-def studio_page(browser, studio_server):
-    ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+def viewport():
+    return {"width": 1280, "height": 800}
+
+
+@pytest.fixture
+def studio_page(browser, studio_server, viewport):
+    ctx = browser.new_context(viewport=viewport)
     page = Page(ctx.new_page(), studio_server[0])
     yield page
     ctx.close()

@@ -14,7 +14,11 @@
     handleScreenPosition: (i) => views[studio.view].handle(i),
     imageDataURL: () => fetch(imageURL()).then((r) => r.blob()).then(blobToDataURL),
     exportWarp: () => views.deform.exportWarp(),
-    pictureDataURL: () => (studio.view === "deform" ? gl.canvas : overlay).toDataURL("image/png"),
+    // milliseconds per frame of the current view's drawing alone (n frames, GPU work included): a diagnostic
+    benchmark: (n = 20) => { const t = performance.now(); for (let i = 0; i < n; i++) views[studio.view].paint();
+      if (studio.view === "deform") gl.finish(); else octx.getImageData(0, 0, 1, 1); return (performance.now() - t) / n; },
+    // the picture drawn (the current mesh, drawn again in this task: the WebGL buffer is not preserved)
+    pictureDataURL: () => (studio.view === "deform" ? (renderer.draw(), gl.canvas) : overlay).toDataURL("image/png"),
   });
 
   // ------------------------------------------------------------------ geometry of the disk
@@ -135,7 +139,7 @@
       s.onclose = () => {
         socket = null; $("status").textContent = "disconnected: retrying…";
         for (const [, p] of pending) p.fail(new Error("the connection to the studio server closed"));
-        pending.clear(); for (const c of Object.values(channels)) c.busy = false;
+        pending.clear(); for (const c of Object.values(channels)) c.busy = 0;
         setTimeout(() => connect().then(() => views[studio.view].enter(info)), 1000);
       };
       s.onmessage = (ev) => {
@@ -153,20 +157,21 @@
       pending.set(id, { ok, fail }); socket.send(JSON.stringify(Object.assign({}, msg, { id })));
     });
   }
-  // A live channel: at most one request in flight; while one is, the latest state waits and goes next, so a
-  // drag never queues stale frames.  done() resolves once an answer reflecting the state at call time arrived.
-  function channel(name, build, onFrame, onError) {
-    const c = channels[name] = { busy: false, again: false, sent: 0, waiters: [] };
+  // A live channel: at most `depth` requests in flight (answers come back in order on the one socket); while
+  // they are, the latest state waits and goes next, so a drag never queues stale frames.  done() resolves once
+  // an answer reflecting the state at call time arrived.
+  function channel(name, build, onFrame, onError, depth = 1) {
+    const c = channels[name] = { busy: 0, again: false, sent: 0, waiters: [] };
     function go() {
-      c.busy = true; c.again = false; const seq = ++c.sent;
+      c.busy++; c.again = false; const seq = ++c.sent;
       request(build()).then(onFrame, (e) => onError(e)).finally(() => {
-        c.busy = false;
+        c.busy = Math.max(0, c.busy - 1);
         c.waiters = c.waiters.filter((w) => (seq >= w.seq ? (w.ok(), false) : true));
-        if (c.again) go();
+        if (c.again && c.busy < depth) go();
       });
     }
-    c.update = () => (c.busy ? (c.again = true) : go());
-    c.done = () => new Promise((ok) => { c.waiters.push({ seq: c.sent + (c.busy ? 1 : 0), ok }); if (!c.busy && !c.again) ok(); });
+    c.update = () => (c.busy >= depth ? (c.again = true) : go());
+    c.done = () => new Promise((ok) => { c.waiters.push({ seq: c.sent + (c.again ? 1 : 0), ok }); if (!c.busy && !c.again) ok(); });
     return c;
   }
   function reportError(e) { showMessage(e.message || String(e)); }
@@ -174,7 +179,9 @@
   // ------------------------------------------------------------------ WebGL: the textured mesh
   const gl = (function () {
     const canvas = $("gl");
-    const opts = { preserveDrawingBuffer: true, antialias: true, premultipliedAlpha: false };
+    // no multisampling and no preserved buffer: each costs frames where WebGL runs on the CPU (SwiftShader);
+    // the overlay draws the cages' edges smoothly, and pictureDataURL redraws before it reads
+    const opts = { preserveDrawingBuffer: false, antialias: false, premultipliedAlpha: false };
     let g = canvas.getContext("webgl2", opts), v2 = true;
     if (!g) { g = canvas.getContext("webgl", opts); v2 = false; if (g) g.getExtension("OES_element_index_uint"); }
     return g ? Object.assign(g, { v2 }) : null;
@@ -251,7 +258,7 @@
   // ------------------------------------------------------------------ #deform
   const deform = (function () {
     const st = { source: [], target: [], kind: "mean_value", model: "poincare", showSource: true, error: null };
-    let initial = null, drag = null, meshInfo = "", lastMs = 0, t0 = 0;
+    let initial = null, drag = null, meshInfo = "", lastMs = 0, t0 = 0, infoAt = 0;
     const live = channel("deform",
       () => { t0 = performance.now(); return { op: "deform", source: st.source, target: st.target, kind: st.kind, model: st.model }; },
       (r) => {
@@ -262,11 +269,14 @@
         meshInfo = `${r.header.vertices} mesh vertices, ${r.header.triangles} triangles; last update ${lastMs.toFixed(1)} ms`;
         if (studio.view === "deform") { paint(); }
       },
-      (e) => { st.error = e.message; if (studio.view === "deform") { showMessage("Cage refused: " + e.message); drawOverlay(); } });
+      (e) => { st.error = e.message; if (studio.view === "deform") { showMessage("Cage refused: " + e.message); drawOverlay(); } },
+      2);   // two in flight: the server computes the next frame while the page draws this one
     function paint() {
       if (renderer.draw()) { studio.framesRendered++; studio.ready = true; }
       drawOverlay();
-      $("deform-info").textContent = meshInfo;
+      // the panel's text at most twice a second: repainting it every frame costs frames on a slow machine
+      const now = performance.now();
+      if (now - infoAt > 500) { infoAt = now; $("deform-info").textContent = meshInfo; }
     }
     function drawOverlay() {
       octx.clearRect(0, 0, overlay.width, overlay.height);
