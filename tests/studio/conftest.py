@@ -44,7 +44,7 @@ def studio_server():
     """``(base_url, app)`` of a studio served by uvicorn in a thread; stopped after the session."""
     pytest.importorskip("starlette", reason="the studio needs the [studio] extra (starlette)")
     uvicorn = pytest.importorskip("uvicorn", reason="the studio needs the [studio] extra (uvicorn)")
-    from hyperbary.studio import create_app
+    from hyperbary.studio import create_app, uvicorn_config
     from hyperbary.studio.server import warm_up
 
     warm_up()                                   # numba compiled before any timing
@@ -52,7 +52,7 @@ def studio_server():
     sock = socket.socket()
     sock.bind(("127.0.0.1", 0))
     port = sock.getsockname()[1]
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", ws="websockets"))
+    server = uvicorn.Server(uvicorn_config(app))
     thread = threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
     deadline = time.monotonic() + 20

@@ -29,7 +29,7 @@ def studio(image, port, host, no_browser):
     try:
         require("starlette", "studio", "hyperbary studio")
         uvicorn = require("uvicorn", "studio", "hyperbary studio")
-        from ..studio import create_app, protocol
+        from ..studio import create_app, protocol, uvicorn_config
     except MissingDependency as e:
         raise CliError(str(e)) from None
     arr = None
@@ -55,7 +55,7 @@ def studio(image, port, host, no_browser):
     shown = "127.0.0.1" if host in ("0.0.0.0", "::") else host
     url = f"http://{'[' + shown + ']' if ':' in shown else shown}:{port}/#deform"
     click.echo(f"hyperbary studio at {url} (Ctrl-C stops it)")
-    server = uvicorn.Server(uvicorn.Config(app, log_level="warning", ws="websockets"))
+    server = uvicorn.Server(uvicorn_config(app))
     if not no_browser:
         import threading
         import webbrowser

@@ -13,7 +13,20 @@ from __future__ import annotations
 from .protocol import StudioError
 from .server import STATIC_DIR, create_app
 
-__all__ = ["create_app", "serve", "StudioError", "STATIC_DIR"]
+__all__ = ["create_app", "serve", "uvicorn_config", "StudioError", "STATIC_DIR"]
+
+
+def uvicorn_config(app, **kw):
+    """uvicorn's Config for the studio: WebSockets through the ``websockets`` library (sans-I/O where this
+    uvicorn has it: the older implementation is deprecated)."""
+    import importlib.util
+
+    from .._optional import require
+
+    uvicorn = require("uvicorn", "studio", "hyperbary studio")
+    sansio = importlib.util.find_spec("uvicorn.protocols.websockets.websockets_sansio_impl") is not None
+    kw.setdefault("log_level", "warning")
+    return uvicorn.Config(app, ws="websockets-sansio" if sansio else "websockets", **kw)
 
 
 def serve(app, host="127.0.0.1", port=8765, log_level="warning"):
@@ -21,6 +34,6 @@ def serve(app, host="127.0.0.1", port=8765, log_level="warning"):
     from .._optional import require
 
     uvicorn = require("uvicorn", "studio", "hyperbary studio")
-    server = uvicorn.Server(uvicorn.Config(app, host=host, port=port, log_level=log_level, ws="websockets"))
+    server = uvicorn.Server(uvicorn_config(app, host=host, port=port, log_level=log_level))
     server.run()
     return server

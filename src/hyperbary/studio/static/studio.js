@@ -267,12 +267,19 @@
         st.error = null; clearMessage();
         lastMs = performance.now() - t0;
         meshInfo = `${r.header.vertices} mesh vertices, ${r.header.triangles} triangles; last update ${lastMs.toFixed(1)} ms`;
-        if (studio.view === "deform") { paint(); }
+        if (studio.view === "deform") schedule(true);
       },
       (e) => { st.error = e.message; if (studio.view === "deform") { showMessage("Cage refused: " + e.message); drawOverlay(); } },
       2);   // two in flight: the server computes the next frame while the page draws this one
+    // one browser frame draws what changed since the last: the picture (a new mesh came) and the cages
+    let pictureDirty = false, overlayDirty = false, frameAsked = false;
+    function schedule(picture) {
+      if (picture) pictureDirty = true; else overlayDirty = true;
+      if (!frameAsked) { frameAsked = true; requestAnimationFrame(() => { frameAsked = false; if (studio.view === "deform") paint(); }); }
+    }
     function paint() {
-      if (renderer.draw()) { studio.framesRendered++; studio.ready = true; }
+      if (pictureDirty || !overlayDirty) { if (renderer.draw()) { studio.framesRendered++; studio.ready = true; } }
+      pictureDirty = overlayDirty = false;
       drawOverlay();
       // the panel's text at most twice a second: repainting it every frame costs frames on a slow machine
       const now = performance.now();
@@ -290,7 +297,7 @@
       octx.strokeStyle = st.error ? "#c0392b" : "#d9622b"; octx.stroke();
       handles(octx, st.target, st.error ? "#c0392b" : "#d9622b", true);
     }
-    function update() { drawOverlay(); live.update(); }
+    function update() { schedule(false); live.update(); }
     overlay.addEventListener("pointerdown", (e) => {
       if (studio.view !== "deform") return;
       let cage = "target", i = nearest(st.target, e);
@@ -347,6 +354,7 @@
         .then(() => { clearMessage(); paint(); }).catch(reportError);
     };
     function exportWarp() {
+      if (st.error) { showMessage("Export refused: " + st.error); return Promise.reject(new Error(st.error)); }
       return fetch("/api/warp", { method: "POST", headers: { "Content-Type": "application/json" },
         body: JSON.stringify({ source: st.source, target: st.target, kind: st.kind, model: st.model }) })
         .then((r) => (r.ok ? r.blob().then(blobToDataURL) : r.json().then((j) => { showMessage("Export refused: " + j.error); throw new Error(j.error); })));
@@ -358,7 +366,8 @@
       if (s.kind) { st.kind = s.kind; $("deform-kind").value = s.kind; }
       if (s.model) { st.model = s.model; $("deform-model").value = s.model; }
       update();
-      return live.done().then(() => deform.state());
+      // resolves after the browser frame that drew the answer (its callback runs after the drawing one)
+      return live.done().then(() => new Promise((ok) => requestAnimationFrame(ok))).then(() => deform.state());
     }
     return {
       exportWarp, set, paint,
@@ -366,7 +375,7 @@
         if (!initial) { initial = { source: info.source, target: info.target }; st.source = info.source.map((p) => p.slice()); st.target = info.target.map((p) => p.slice()); }
         if (!renderer) { showMessage("This browser has no WebGL: the live deformation needs it."); return; }
         imageVersion = info.image.version; await loadTexture();
-        update(); await live.done();
+        update(); await live.done(); await new Promise((ok) => requestAnimationFrame(ok));
       },
       resize() { drawOverlay(); if (renderer) paint(); },
       state: () => ({ view: "deform", kind: st.kind, model: st.model, source: st.source.map((p) => p.slice()),
