@@ -110,6 +110,21 @@ def viewport():
 
 
 @pytest.fixture
+def open_page(browser, studio_server):
+    """A function ``(view) -> Page`` in a context of its own (closed after the test); errors not asserted."""
+    contexts = []
+
+    def make(view):
+        ctx = browser.new_context(viewport={"width": 1280, "height": 800})
+        contexts.append(ctx)
+        return Page(ctx.new_page(), studio_server[0]).open(view)
+
+    yield make
+    for ctx in contexts:
+        ctx.close()
+
+
+@pytest.fixture
 def studio_page(browser, studio_server, viewport):
     ctx = browser.new_context(viewport=viewport)
     page = Page(ctx.new_page(), studio_server[0])

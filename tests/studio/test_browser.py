@@ -261,7 +261,7 @@ def test_coords_field_hover_and_drag(studio_page):
     xy = (x - 120, y + 40)
     s.page.mouse.move(*xy)
     s.page.wait_for_function("studio.probe && document.querySelectorAll('#probe tbody tr').length === %d"
-                             % (len(poly) + 1))
+                             % len(poly))
     st = s.eval("(s) => studio.set(s)", {})
     u = np.array(st["probe"] and disk_of_page(s, xy))
     for kind in ("mean_value", "wachspress", "discrete_harmonic"):
@@ -280,3 +280,36 @@ def test_coords_field_hover_and_drag(studio_page):
     after = np.array(st["source"])
     assert np.allclose(after[1], disk_of_page(s, (x + 20, y + 10)), atol=1e-5)
     assert np.array_equal(np.delete(after, 1, 0), np.delete(poly, 1, 0)) and st["vertex"] == 1
+
+
+def test_bad_upload_shows_a_message_and_a_good_one_replaces_the_image(open_page):
+    from PIL import Image
+
+    # the upload changes the server's image: the test puts the built-in one back at the end
+    s = open_page("deform")
+    page, errors = s.page, s.errors
+    picture = s.eval("studio.pictureDataURL()")
+    page.set_input_files("#upload-image", files=[{"name": "bad.png", "mimeType": "image/png", "buffer": b"garbage"}])
+    page.wait_for_function("document.getElementById('message').textContent.includes('Image refused')")
+    assert page.locator("#message").is_visible() and "not an image" in page.locator("#message").inner_text()
+    assert s.eval("studio.pictureDataURL()") == picture
+    s.shot("deform-bad-upload")
+    # the browser reports the refused request (HTTP 400) itself; nothing else may be logged
+    assert all("status of 400" in e for e in errors), errors
+    rng = np.random.default_rng(12)
+    img = rng.integers(0, 256, (64, 96, 3), dtype=np.uint8)
+    buf = io.BytesIO(); Image.fromarray(img).save(buf, format="PNG")
+    try:
+        page.set_input_files("#upload-image", files=[{"name": "ok.png", "mimeType": "image/png", "buffer": buf.getvalue()}])
+        page.wait_for_function("document.getElementById('message').hidden")
+        shown = png_array(s.eval("studio.imageDataURL()"))
+        assert np.array_equal(shown[..., :3], img)
+        out = png_array(s.eval("studio.exportWarp()"))
+        st = s.eval("studio.state()")
+        assert np.abs(out.astype(int) - hb.warp_image(img, np.array(st["source"]), np.array(st["target"]))).max() <= 1
+    finally:
+        checker = hb.data.checkerboard_image(512)
+        buf = io.BytesIO(); Image.fromarray(checker).save(buf, format="PNG")
+        page.set_input_files("#upload-image", files=[{"name": "c.png", "mimeType": "image/png", "buffer": buf.getvalue()}])
+        page.wait_for_function("document.getElementById('message').hidden")
+    assert all("status of 400" in e for e in errors), errors

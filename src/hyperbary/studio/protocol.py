@@ -41,7 +41,7 @@ MAX_CAGE_VERTICES = 64
 #: Points per side of the grid of the source cage's mesh (about 10^4 vertices inside the example cage).
 GRID_SIDE = 144
 #: Samples per side of the coordinate field of ``#coords``.
-FIELD_SIDE = 96
+FIELD_SIDE = 128
 FIELD_RIM = 0.998
 #: Largest tiling the studio draws (tiles), and the largest depth asked for.
 MAX_TILES = 5000

@@ -525,8 +525,13 @@
       const n = st.polygon.length, k = KINDS.indexOf(st.kind), j = Math.min(st.vertex, n - 1);
       off.width = off.height = side;
       const c2 = off.getContext("2d"), img = c2.createImageData(side, side);
+      const at = (p) => field[(k * side * side + p) * n + j];
       for (let p = 0; p < side * side; p++) {
-        const v = field[(k * side * side + p) * n + j];
+        let v = at(p);
+        // undefined just outside the polygon (Wachspress, harmonic): a neighbour's value, then the drawing is
+        // clipped to the geodesic polygon, so its edge is the polygon's and not the grid's staircase
+        if (!Number.isFinite(v)) for (const q of [p - 1, p + 1, p - side, p + side, p - side - 1, p - side + 1, p + side - 1, p + side + 1])
+          if (q >= 0 && q < side * side && Number.isFinite(at(q))) { v = at(q); break; }
         if (Number.isFinite(v)) colour(v, img.data, 4 * p); else img.data[4 * p + 3] = 0;
       }
       c2.putImageData(img, 0, 0);
@@ -534,6 +539,7 @@
       octx.clearRect(0, 0, W, W);
       diskBackground(octx, "#fff");
       octx.save(); octx.beginPath(); octx.arc(W / 2, W / 2, W / 2 - 1, 0, 2 * Math.PI); octx.clip();
+      if (st.kind !== "mean_value") { polygonPath(octx, st.polygon); octx.clip(); }
       octx.imageSmoothingEnabled = true; octx.drawImage(off, 0, 0, W, W); octx.restore();
       diskBackground(octx, null);
       drawPolygon(true);
@@ -551,8 +557,6 @@
       const cell = (kind, i) => { const v = values[kind]; return typeof v === "string" ? "—" : v[i] === null ? "NaN" : v[i].toFixed(4); };
       for (let i = 0; i < n; i++)
         rows.push(`<tr class="${i === st.vertex ? "sel" : ""}"><td>${i}</td>${KINDS.map((k) => `<td>${cell(k, i)}</td>`).join("")}</tr>`);
-      const sum = (k) => (typeof values[k] === "string" ? "—" : values[k].reduce((a, b) => a + (b === null ? NaN : b), 0).toFixed(4));
-      rows.push(`<tr><td>sum</td>${KINDS.map((k) => `<td>${sum(k)}</td>`).join("")}</tr>`);
       body.innerHTML = rows.join("");
       studio.probe = values;
     }
