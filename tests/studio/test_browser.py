@@ -104,6 +104,8 @@ def test_live_drag_at_20_fps_at_512(studio_page, kind):
     s = studio_page.open("deform")
     s.eval("(s) => studio.set(s)", {"kind": kind})
     assert s.eval("[document.getElementById('gl').width, document.getElementById('gl').height]") == [512, 512]
+    s.eval(TIMED_DRAG_JS, [2, 500])                  # warm: the page's JIT, the first frames of a new page
+    s.eval("studio.set({})")
     r = s.eval(TIMED_DRAG_JS, [2, 1000 * DRAG_SECONDS])
     fps = 1000 * r["frames"] / r["ms"]
     print(f"\n{kind} drag at 512^2: {r['moves']} pointer events, {r['frames']} frames in {r['ms']:.0f} ms "

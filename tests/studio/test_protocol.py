@@ -72,7 +72,7 @@ def test_source_mesh_fills_the_geodesic_polygon(which):
     # every vertex is in the closed polygon: the mapped mesh stays in the target cage
     f = hb.CageDeformation(P, P)
     assert np.all(f.contains_target(V[np.linalg.norm(V - np.roll(V, 1, 0), axis=1) > 0] * (1 - 1e-9)))
-    assert 5000 < len(V) < 20000
+    assert 3000 < len(V) < 20000
 
 
 def test_session_sends_the_mesh_once_and_the_forward_map():

@@ -38,8 +38,8 @@ MAX_UPLOAD_BYTES = 8 * 1024 * 1024
 MAX_IMAGE_SIDE = 4096
 #: Most vertices of a cage or polygon the studio takes (the kernels take any; the page stays usable).
 MAX_CAGE_VERTICES = 64
-#: Points per side of the grid of the source cage's mesh (about 10^4 vertices inside the example cage).
-GRID_SIDE = 144
+#: Points per side of the grid of the source cage's mesh (about 4200 vertices inside the example cage).
+GRID_SIDE = 112
 #: Samples per side of the coordinate field of ``#coords``.
 FIELD_SIDE = 128
 FIELD_RIM = 0.998
