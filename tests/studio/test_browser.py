@@ -8,6 +8,7 @@ console error or an uncaught exception of the page (the fixture).
 import base64
 import io
 import time
+import warnings
 
 import numpy as np
 import pytest
@@ -143,7 +144,14 @@ def test_export_is_warp_image_of_the_state_shown(studio_page, kind, model):
     t_export = time.perf_counter() - t0
     img = png_array(s.eval("studio.imageDataURL()"))
     assert img.shape == (512, 512, 4) and (img[..., 3] == 255).all()
-    want = hb.warp_image(img[..., :3], np.array(st["source"]), np.array(st["target"]), kind=kind, model=model)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", hb.deform.NotInvertibleWarning)
+        want = hb.warp_image(img[..., :3], np.array(st["source"]), np.array(st["target"]), kind=kind, model=model)
+    # the warp's warning, if any, is shown in the page with the export
+    note = s.eval("studio.state().exportNote")
+    assert note == (str(caught[0].message) if caught else None)
+    if note:
+        assert note in s.page.locator("#message").inner_text()
     assert want.shape == out.shape == (512, 512, 3)
     diff = np.abs(out.astype(int) - want.astype(int)).max()
     print(f"\nexport {kind}/{model}: {t_export:.2f} s, max grey-level difference {diff}")

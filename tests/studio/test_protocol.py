@@ -149,8 +149,15 @@ def test_png_bytes_round_trip(tmp_path, rng, dtype, channels):
 def test_warp_png_is_warp_image(tmp_path):
     img = hb.data.checkerboard_image(64)
     P, Q = hb.data.example_cages()
-    (tmp_path / "w.png").write_bytes(pr.warp_png(img, example_msg()))
-    assert np.array_equal(hb.io.read_image(tmp_path / "w.png"), hb.warp_image(img, P, Q))
+    data, note = pr.warp_png(img, example_msg())
+    (tmp_path / "w.png").write_bytes(data)
+    assert np.array_equal(hb.io.read_image(tmp_path / "w.png"), hb.warp_image(img, P, Q)) and note is None
+    # pixels that cannot be inverted (a discrete harmonic map that folds) are reported, not hidden
+    Q2 = Q.copy(); Q2[1] *= 1.12
+    with pytest.warns(hb.deform.NotInvertibleWarning) as w:
+        hb.warp_image(img, P, Q2, kind="discrete_harmonic")
+    data, note = pr.warp_png(img, example_msg(target=Q2.tolist(), kind="discrete_harmonic"))
+    assert note == str(w[0].message)
 
 
 def test_tiling_frames():

@@ -285,8 +285,25 @@ def display_png(image):
 
 
 def warp_png(image, msg):
-    """The exact warp (:func:`hyperbary.warp_image`) of ``image`` by the request's cages, as PNG bytes."""
-    return png_bytes(warp_image(np.asarray(image), deformation(msg)))
+    """The exact warp (:func:`hyperbary.warp_image`) of ``image`` by the request's cages, as PNG bytes.
+
+    Returns
+    -------
+    png : bytes
+    warning : str or None
+        The :class:`~hyperbary.deform.NotInvertibleWarning` of the warp (pixels
+        inside the target cage that kept their colour), for the page to show.
+    """
+    import warnings
+
+    from ..deform import NotInvertibleWarning
+
+    f = deformation(msg)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", NotInvertibleWarning)
+        out = warp_image(np.asarray(image), f)
+    notes = [str(w.message) for w in caught if issubclass(w.category, NotInvertibleWarning)]
+    return png_bytes(out), (notes[0] if notes else None)
 
 
 def tiling_frames(msg):

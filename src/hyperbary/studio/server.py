@@ -6,7 +6,8 @@ Routes
 ``GET /api/info``          the image's size, the built-in cages, the choices of the controls
 ``GET /api/image.png``     the current image as an 8-bit RGBA PNG (the page's texture)
 ``POST /api/image``        replace the image: the body is an image file (at most 8 MB, 4096 pixels a side)
-``POST /api/warp``         ``{"source", "target", "kind", "model"}`` -> the exact warp as PNG
+``POST /api/warp``         ``{"source", "target", "kind", "model"}`` -> the exact warp as PNG (header
+                           ``X-Hyperbary-Warning``: pixels that could not be inverted, if any)
 ``WS /ws``                 JSON requests ``{"op": "deform" | "coords" | "probe" | "tiling", "id", ...}``;
                            answers are binary frames (:mod:`.protocol`) or JSON ``{"op": "error", "id",
                            "message"}``
@@ -128,10 +129,13 @@ def create_app(image=None, warm=True):
     async def warp(request):
         try:
             msg = await read_json(request)
-            png = await run(protocol.warp_png, state.image, msg)
+            png, warning = await run(protocol.warp_png, state.image, msg)
         except StudioError as e:
             return error(str(e))
-        return Response(png, media_type="image/png", headers={"Content-Disposition": 'attachment; filename="warp.png"'})
+        headers = {"Content-Disposition": 'attachment; filename="warp.png"'}
+        if warning:
+            headers["X-Hyperbary-Warning"] = warning
+        return Response(png, media_type="image/png", headers=headers)
 
     handlers = {"coords": protocol.coordinate_field, "probe": protocol.probe, "tiling": protocol.tiling_frames}
 

@@ -357,7 +357,8 @@
       if (st.error) { showMessage("Export refused: " + st.error); return Promise.reject(new Error(st.error)); }
       return fetch("/api/warp", { method: "POST", headers: { "Content-Type": "application/json" },
         body: JSON.stringify({ source: st.source, target: st.target, kind: st.kind, model: st.model }) })
-        .then((r) => (r.ok ? r.blob().then(blobToDataURL) : r.json().then((j) => { showMessage("Export refused: " + j.error); throw new Error(j.error); })));
+        .then((r) => (r.ok ? ((st.exportNote = r.headers.get("X-Hyperbary-Warning")) && showMessage("Exported; " + st.exportNote, true),
+          r.blob().then(blobToDataURL)) : r.json().then((j) => { showMessage("Export refused: " + j.error); throw new Error(j.error); })));
     }
     function set(s) {
       const pts = (v) => (Array.isArray(v) ? v.map((p) => [Number(p[0]), Number(p[1])]) : null);
@@ -379,7 +380,7 @@
       },
       resize() { drawOverlay(); if (renderer) paint(); },
       state: () => ({ view: "deform", kind: st.kind, model: st.model, source: st.source.map((p) => p.slice()),
-        target: st.target.map((p) => p.slice()), error: st.error, lastUpdateMs: lastMs }),
+        target: st.target.map((p) => p.slice()), error: st.error, exportNote: st.exportNote || null, lastUpdateMs: lastMs }),
       handle: (i) => toPage(st.target[i]),
     };
   })();
