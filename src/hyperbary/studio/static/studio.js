@@ -258,7 +258,7 @@
   // ------------------------------------------------------------------ #deform
   const deform = (function () {
     const st = { source: [], target: [], kind: "mean_value", model: "poincare", showSource: true, error: null };
-    let initial = null, drag = null, meshInfo = "", lastMs = 0, t0 = 0, infoAt = 0;
+    let initial = null, drag = null, meshInfo = "", lastMs = 0, t0 = 0, infoAt = -Infinity;
     const live = channel("deform",
       () => { t0 = performance.now(); return { op: "deform", source: st.source, target: st.target, kind: st.kind, model: st.model }; },
       (r) => {
