@@ -18,8 +18,8 @@ LAYERS = [
     ("data", ["data"]),
     ("plot", ["plot"]),
     ("batch", ["batch"]),
-    ("cli", ["cli"]),
     ("studio", ["studio"]),
+    ("cli", ["cli"]),
     ("entry point", ["__main__"]),
 ]
 RANK = {top: i for i, (_, tops) in enumerate(LAYERS) for top in tops}

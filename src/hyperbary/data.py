@@ -9,11 +9,12 @@ from ._validate import as_float_array, check_int, check_real, one_minus_norm2
 from .deform.warp import pixel_centres
 from .isometries import mobius_translation
 from .models import convert
-from .morph import resample_curve, self_intersections  # noqa: F401 (self_intersections: doctests)
+from .coordinates import barycentric_coordinates
+from .morph import align_curves, morph_curves, resample_curve, self_intersections  # noqa: F401 (doctests)
 from .planar import polygon_signed_area
 
 __all__ = ["DEMO_PENTAGON", "star_curve", "blob_curve", "glyph_curve", "example_cages", "checkerboard_image",
-           "disk_surface"]
+           "disk_surface", "tiling_motifs"]
 
 #: The built-in geodesic pentagon of the demo (Poincare disk): irregular, strictly convex.
 DEMO_PENTAGON = (np.array([0.80, 0.62, 0.85, 0.58, 0.74])[:, None]
@@ -290,3 +291,33 @@ def disk_surface(n_vertices=3000):
     F = np.concatenate([up, down])
     F = F[np.all(F >= 0, axis=1)]
     return V, F
+
+
+# --------------------------------------------------------------------------
+# motifs of the tilings
+
+#: Successive shrink factors of the built-in motifs until every frame of the morph fits the tile.
+MOTIF_SHRINK, MOTIF_TRIES = 0.85, 10
+
+
+def tiling_motifs(tiling, method="paper", times=(0.0, 0.5, 1.0), n=120):
+    """Built-in motifs of the tiling animation: a star and a glyph inside the central tile.
+
+    The intrinsic morph's frames can bulge out of the motifs' hull, so the
+    motifs shrink until every frame of the morph (sampled finely) lies inside
+    the tile at ``times``.
+    """
+    r = np.tanh(0.5 * tiling.inradius())          # Poincare inradius of the central tile
+    t = np.asarray(times, dtype=float)
+    for scale in MOTIF_SHRINK ** np.arange(MOTIF_TRIES):
+        a = star_curve(n, arms=tiling.p, inner=0.3 * scale * r, outer=0.8 * scale * r, rotation=np.pi / tiling.p)
+        b = glyph_curve("S", n, radius=0.75 * scale * r)
+        a, b = align_curves(a, b, orientation="same")
+        frames = morph_curves(convert(a, "poincare", "hyperboloid"), convert(b, "poincare", "hyperboloid"),
+                              tiling.central, t, model="hyperboloid", method=method)
+        # Wachspress coordinates are finite exactly inside the (convex) tile
+        inside = np.isfinite(barycentric_coordinates(frames, tiling.central, kind="wachspress", model="hyperboloid"))
+        if inside.all():
+            return a, b
+    raise ValueError(f"the built-in motifs do not fit the {{{tiling.p},{tiling.q}}} tile through a "
+                     f"{method} morph; try method='paper'")

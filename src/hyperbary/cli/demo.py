@@ -8,7 +8,7 @@ import click
 import numpy as np
 
 from ..coordinates import KINDS
-from ..data import DEMO_PENTAGON, checkerboard_image, disk_surface, example_cages
+from ..data import DEMO_PENTAGON, checkerboard_image, disk_surface, example_cages, tiling_motifs
 from ..deform import warp_image
 from ..morph import morph_curves, self_intersecting_frames
 from ..param import boundary_loop, parameterize
@@ -19,7 +19,6 @@ from ..surface import genus_surface, uniformize
 from ..tiling import animated_tiling, regular_tiling
 from ._common import progress
 from .morph import morph_setup
-from .tiling import tiling_motifs
 
 
 def demo_coordinates(outdir):

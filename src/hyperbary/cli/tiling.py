@@ -5,40 +5,11 @@ from __future__ import annotations
 import click
 import numpy as np
 
-from ..coordinates import barycentric_coordinates
-from ..data import glyph_curve, star_curve
-from ..models import convert
-from ..morph import MORPH_METHODS, align_curves, morph_curves
+from ..data import tiling_motifs
+from ..morph import MORPH_METHODS
 from ..plot import check_animation_path, save_figure, tiling_animation, tiling_figure
 from ..tiling import animated_tiling, regular_tiling
-from ._common import CliError, check_output_path
-
-
-#: Successive shrink factors of the built-in motifs until every frame of the morph fits the tile.
-MOTIF_SHRINK, MOTIF_TRIES = 0.85, 10
-
-
-def tiling_motifs(tiling, method="paper", times=(0.0, 0.5, 1.0), n=120):
-    """Built-in motifs of the tiling animation: a star and a glyph inside the central tile.
-
-    The intrinsic morph's frames can bulge out of the motifs' hull, so the
-    motifs shrink until every frame of the morph (sampled finely) lies inside
-    the tile at ``times``.
-    """
-    r = np.tanh(0.5 * tiling.inradius())          # Poincare inradius of the central tile
-    t = np.asarray(times, dtype=float)
-    for scale in MOTIF_SHRINK ** np.arange(MOTIF_TRIES):
-        a = star_curve(n, arms=tiling.p, inner=0.3 * scale * r, outer=0.8 * scale * r, rotation=np.pi / tiling.p)
-        b = glyph_curve("S", n, radius=0.75 * scale * r)
-        a, b = align_curves(a, b, orientation="same")
-        frames = morph_curves(convert(a, "poincare", "hyperboloid"), convert(b, "poincare", "hyperboloid"),
-                              tiling.central, t, model="hyperboloid", method=method)
-        # Wachspress coordinates are finite exactly inside the (convex) tile
-        inside = np.isfinite(barycentric_coordinates(frames, tiling.central, kind="wachspress", model="hyperboloid"))
-        if inside.all():
-            return a, b
-    raise CliError(f"the built-in motifs do not fit the {{{tiling.p},{tiling.q}}} tile through a "
-                   f"{method} morph; try --method paper")
+from ._common import check_output_path
 
 
 @click.command()

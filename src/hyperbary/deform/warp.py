@@ -109,7 +109,7 @@ def pixel_centres(H, W):
 
 
 
-def _check_shape_dtype(image):
+def check_image_layout(image):
     if image.ndim not in (2, 3) or (image.ndim == 3 and image.shape[2] not in (1, 2, 3, 4)):
         raise ValueError(f"image must have shape (H, W) (gray) or (H, W, C) with C in 1 (gray), "
                          f"2 (gray + alpha), 3 (RGB), 4 (RGBA); got shape {image.shape}")
@@ -122,7 +122,7 @@ def _check_shape_dtype(image):
 def _check_image(image):
     if not isinstance(image, np.ndarray):
         raise ValueError(f"image must be a NumPy array of shape (H, W) or (H, W, C); got {type(image).__name__}")
-    _check_shape_dtype(image)
+    check_image_layout(image)
     if image.dtype.kind == "f" and not np.all(np.isfinite(image)):
         raise ValueError("image contains NaN or infinite values")
     return image if image.ndim == 3 else image[:, :, None]
@@ -471,5 +471,5 @@ def _open_input(image):
         arr = image
     else:
         raise TypeError(f"image must be a path or a NumPy array; got {type(image).__name__}")
-    _check_shape_dtype(arr)
+    check_image_layout(arr)
     return arr

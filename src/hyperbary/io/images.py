@@ -86,7 +86,7 @@ def read_image(path, mmap=True, name="image"):
     try:
         with Image.open(path) as im:
             im.load()
-            return _from_pillow(im, path, name)
+            return array_from_pillow(im, path, name)
     except UnidentifiedImageError:
         raise ValueError(f"{name}: {path} is not .npy nor an image Pillow can read") from None
 
@@ -107,7 +107,7 @@ def _read_png_16bit_colour(path):
     return a.reshape(H, W, info["planes"])
 
 
-def _from_pillow(im, path, name):
+def array_from_pillow(im, path, name):
     mode = im.mode
     if mode in _AS_IS:
         return np.array(im)

@@ -21,8 +21,8 @@ import numpy as np
 from .._validate import check_choice
 from ..coordinates import barycentric_coordinates
 from ..deform import CageDeformation, warp_image
-from ..deform.warp import _check_shape_dtype
-from ..io.images import _from_pillow
+from ..deform.warp import check_image_layout
+from ..io.images import array_from_pillow
 from ..models import convert
 from ..tiling import regular_tiling
 
@@ -239,13 +239,13 @@ def decode_image(data, name="image"):
                 raise StudioError(f"{name}: {W} x {H} pixels; the studio takes at most "
                                   f"{MAX_IMAGE_SIDE} pixels a side")
             im.load()
-            arr = _from_pillow(im, "the upload", name)
+            arr = array_from_pillow(im, "the upload", name)
     except StudioError:
         raise
     except (UnidentifiedImageError, OSError, SyntaxError, ValueError) as e:
         raise StudioError(f"{name}: not an image Pillow can read ({type(e).__name__})") from None
     try:
-        _check_shape_dtype(arr)
+        check_image_layout(arr)
     except ValueError as e:
         raise StudioError(str(e)) from None
     return arr
@@ -314,8 +314,7 @@ def tiling_frames(msg):
     tile (:func:`hyperbary.animated_tiling` of the built-in motifs of
     ``hyperbary tiling``).
     """
-    from ..cli._common import CliError
-    from ..cli.tiling import tiling_motifs
+    from ..data import tiling_motifs
     from ..morph import MORPH_METHODS
     from ..tiling import animated_tiling
 
@@ -337,7 +336,7 @@ def tiling_frames(msg):
     try:
         a, b = tiling_motifs(T, method, t, n=MOTIF_POINTS)
         F = animated_tiling(a, b, T, t, method=method)
-    except (CliError, ValueError) as e:
+    except ValueError as e:
         raise StudioError(str(e)) from None
     return encode_frame({"op": "tiling", "id": msg.get("id"), "p": p, "q": q, "depth": depth, "method": method,
                          "count": len(T), "side_length": float(T.side_length())},

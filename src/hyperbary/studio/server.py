@@ -77,7 +77,7 @@ def create_app(image=None, warm=True):
     run = concurrency.run_in_threadpool
 
     if image is not None:
-        protocol._check_shape_dtype(np.asarray(image))
+        protocol.check_image_layout(np.asarray(image))
     state = StudioState(image)
 
     def error(message, status=400):
