@@ -14,7 +14,7 @@ re-exported here.
 """
 
 from ._backends import get_backend, set_backend, use_backend
-from .models import MODELS, convert, distance, lorentz_inner
+from .models import GEOMETRIES, MODELS, SPHERE_MODEL, convert, distance, lorentz_inner, sphere_distance
 from .isometries import (
     Mobius,
     apply_lorentz,
@@ -34,6 +34,7 @@ from .coordinates import (
     KINDS,
     barycentric_coordinates,
     check_polygon,
+    check_sphere_polygon,
     closed_form_coordinates,
     discrete_harmonic_coordinates,
     gnomonic_projection,
@@ -75,7 +76,8 @@ from .morph import (
     self_intersections,
 )
 from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
-from .surface import Uniformization, UniversalCover, genus_surface, surface_topology, uniformize, universal_cover
+from .surface import (FlatUniformization, SphericalUniformization, Uniformization, UniversalCover, genus_surface,
+                      surface_topology, uniformize, uniformize_sphere, uniformize_torus, universal_cover)
 from .data import blob_curve, checkerboard_image, disk_surface, example_cages, glyph_curve, star_curve
 from .io import read_curve, read_image, read_points, write_curve, write_points
 
@@ -85,13 +87,13 @@ __all__ = [
     # backends
     "get_backend", "set_backend", "use_backend",
     # core
-    "MODELS", "convert", "distance", "lorentz_inner",
+    "MODELS", "GEOMETRIES", "SPHERE_MODEL", "convert", "distance", "lorentz_inner", "sphere_distance",
     "Mobius", "apply_lorentz", "boost", "boost_to_apex", "is_lorentz",
     "lorentz_to_mobius", "mobius_to_lorentz", "mobius_translation", "reflection", "rotation",
     "geodesic", "geodesic_polyline",
     "polygon_self_intersections", "is_convex_polygon", "polygon_signed_area",
     "triangle_coordinates",
-    "KINDS", "barycentric_coordinates", "check_polygon", "closed_form_coordinates",
+    "KINDS", "barycentric_coordinates", "check_polygon", "check_sphere_polygon", "closed_form_coordinates",
     "discrete_harmonic_coordinates", "gnomonic_projection", "lift_planar",
     "mean_value_coordinates", "reconstruct", "wachspress_coordinates",
     # parameterization
@@ -107,6 +109,8 @@ __all__ = [
     "RegularTiling", "animated_tiling", "regular_polygon", "regular_tiling", "tiled_motif",
     # surfaces of negative Euler characteristic
     "Uniformization", "UniversalCover", "surface_topology", "uniformize", "universal_cover",
+    # closed surfaces of genus 0 and 1
+    "SphericalUniformization", "FlatUniformization", "uniformize_sphere", "uniformize_torus",
     # built-in data
     "blob_curve", "checkerboard_image", "disk_surface", "example_cages", "genus_surface", "glyph_curve",
     "star_curve",

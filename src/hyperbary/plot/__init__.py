@@ -17,6 +17,7 @@ from .animation import check_animation_path, figure_frames, write_animation
 from .base import as_disk, closed_curve, disk_axes, draw_geodesic_polygon, geodesic_edges, new_figure, save_figure
 from .coordinates import VERTEX_COLOURS, coordinate_field_figure, disk_grid, models_figure
 from .deform import deformation_figure, show_disk_image
+from .geometries import sphere_checkerboard_figure, torus_checkerboard_figure, torus_lattice_figure
 from .morph import morph_animation, morph_strip_figure
 from .param import draw_checkered_surface, draw_disk_mesh, hyperbolic_checkerboard, parameterization_figures
 from .surface import textured_surface_figure, universal_cover_figure
@@ -32,4 +33,5 @@ __all__ = [
     "morph_strip_figure", "morph_animation",
     "tiling_figure", "tiling_animation",
     "universal_cover_figure", "textured_surface_figure",
+    "sphere_checkerboard_figure", "torus_lattice_figure", "torus_checkerboard_figure",
 ]

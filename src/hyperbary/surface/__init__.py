@@ -1,10 +1,14 @@
-"""Hyperbolic uniformization of triangle meshes (surfaces of Euler characteristic < 0).
+"""Uniformization of triangle meshes: surfaces of Euler characteristic < 0 in the
+hyperbolic plane; closed surfaces of genus 0 on the sphere and of genus 1 on a flat torus.
 
 ``uniformize(V, F)`` computes the discrete conformal hyperbolic metric of a
 closed surface of genus >= 2 (or of a surface with boundary and chi < 0, the
 boundary made geodesic), lays a fundamental domain out in the Poincare disk
 and returns its deck group (side pairings, a canonical basis or the boundary
 holonomies).  ``universal_cover`` tiles the disk with copies of the domain.
+``uniformize_sphere`` (genus 0) and ``uniformize_torus`` (genus 1, with its
+lattice and modulus) cover the other closed surfaces, on the Euclidean
+discrete conformal metric of :mod:`~hyperbary.surface.euclidean`.
 """
 
 from .topology import SurfaceTopology, check_hyperbolic, cut_graph, half_edges, orient_faces, surface_topology
@@ -12,6 +16,9 @@ from .layout import corner_angles, layout_metric
 from .group import commutator_product, isometry_from_frames, lorentz_inverse, translation_length
 from .uniformize import Uniformization, UniversalCover, layout_quality, uniformize, universal_cover
 from .examples import genus_surface
+from .euclidean import EuclideanMetric, euclidean_metric
+from .spherical import SphericalUniformization, uniformize_sphere
+from .flat import FlatUniformization, torus_of_revolution, torus_of_revolution_modulus, uniformize_torus
 
 __all__ = [
     "uniformize", "Uniformization", "universal_cover", "UniversalCover", "layout_quality",
@@ -19,4 +26,6 @@ __all__ = [
     "layout_metric", "corner_angles",
     "commutator_product", "isometry_from_frames", "lorentz_inverse", "translation_length",
     "genus_surface",
+    "uniformize_sphere", "SphericalUniformization", "uniformize_torus", "FlatUniformization",
+    "euclidean_metric", "EuclideanMetric", "torus_of_revolution", "torus_of_revolution_modulus",
 ]
