@@ -169,7 +169,7 @@ def torus_lattice_figure(T, copies=2, cells=4, size=(9, 9), title=None, max_face
     """The flat torus: the laid-out fundamental domain, its lattice translates, the period parallelogram.
 
     The domain (bright, its boundary, the seams, in black) and its
-    translates ``a omega_1 + b omega_2``, |a|, |b| <= copies (pale), tile the
+    translates ``a omega_1 + b omega_2``, ``|a|``, ``|b|`` <= copies (pale), tile the
     plane; every copy carries the mesh's edges and the same checkerboard of
     the flat torus (``cells`` cells along omega_1, square cells), which
     continues across the seams.  The period parallelogram is drawn in red.

@@ -99,7 +99,7 @@ class EuclideanMetric:
         Corner angles of the flat triangles.
     iterations, flips : int
     angle_error : float
-        Max over free vertices of |angle sum - Theta|.
+        Max over free vertices of ``|angle sum - Theta|``.
     converged : bool
         ``angle_error <= tol`` and no triangle degenerate.
     history : tuple of dict
@@ -456,7 +456,7 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
     initial : (n,) float array, optional
         Starting u (default 0).
     tol : float
-        Stop when max |angle sum - theta| over free vertices <= tol.
+        Stop when max ``|angle sum - theta|`` over free vertices <= tol.
     max_iter : int
     flips : bool
         Keep the triangulation intrinsically Delaunay (Ptolemy flips).
@@ -574,7 +574,7 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
 # ---------------------------------------------------------------------------
 
 def _third_point(P, Q, l_pr, l_qr):
-    """The point R left of P -> Q with |PR| = l_pr, |QR| = l_qr (rows)."""
+    """The point R left of P -> Q with ``|PR|`` = l_pr, ``|QR|`` = l_qr (rows)."""
     e = Q - P
     c = np.hypot(e[:, 0], e[:, 1])
     x = (c * c + l_pr * l_pr - l_qr * l_qr) / (2.0 * c)

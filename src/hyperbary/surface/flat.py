@@ -5,10 +5,10 @@ sum 2 pi at every vertex is flat; cut along a tree-cotree cut graph
 (``cut_graph``) the surface is a disk, laid out in the plane face by face
 across a dual spanning tree.  Across every seam the two copies of an edge
 differ by a translation of the lattice of periods; the lattice is reduced
-(Lagrange-Gauss: omega_1 a shortest vector, |omega_2| >= |omega_1|,
-|Re(omega_2 / omega_1)| <= 1/2), normalised by a similarity of the plane
+(Lagrange-Gauss: omega_1 a shortest vector, ``|omega_2|`` >= ``|omega_1|``,
+``|Re(omega_2 / omega_1)|`` <= 1/2), normalised by a similarity of the plane
 (area 1, omega_1 along +x) and its modulus tau = omega_2 / omega_1, in the
-fundamental domain of the modular group (|tau| >= 1, |Re tau| <= 1/2,
+fundamental domain of the modular group (``|tau|`` >= 1, ``|Re tau|`` <= 1/2,
 Im tau > 0), is a conformal invariant of the torus.
 
 Reference value: the torus of revolution
@@ -57,9 +57,9 @@ class FlatUniformization:
     seam_edges : (s, 2) int64
         The mesh vertices of each seam edge.
     lattice : (2, 2) float64
-        omega_1, omega_2 as rows (area 1, omega_1 = (|omega_1|, 0)).
+        omega_1, omega_2 as rows (area 1, omega_1 = (``|omega_1|``, 0)).
     modulus : complex
-        tau = omega_2 / omega_1, reduced (|tau| >= 1, |Re tau| <= 1/2, Im tau > 0).
+        tau = omega_2 / omega_1, reduced (``|tau|`` >= 1, ``|Re tau|`` <= 1/2, Im tau > 0).
     geometry : str
         ``"euclidean"``.
     genus, euler_characteristic : int
@@ -67,7 +67,7 @@ class FlatUniformization:
     converged : bool
     iterations, flips : int
     angle_error : float
-        Max |angle sum - 2 pi| of the metric.
+        Max ``|angle sum - 2 pi|`` of the metric.
     quality : dict
         ``flat_quality``.
     timings : dict
@@ -134,8 +134,8 @@ def torus_of_revolution(nu, nv, R=1.0, r=0.4, rotate=True):
 def reduce_lattice(w1, w2):
     """Lagrange-Gauss reduction of a lattice basis (complex numbers).
 
-    Returns (omega_1, omega_2) with |omega_1| minimal, tau = omega_2 / omega_1
-    in the fundamental domain (|tau| >= 1, |Re tau| <= 1/2, Im tau > 0).
+    Returns (omega_1, omega_2) with ``|omega_1|`` minimal, tau = omega_2 / omega_1
+    in the fundamental domain (``|tau|`` >= 1, ``|Re tau|`` <= 1/2, Im tau > 0).
 
     Examples
     --------

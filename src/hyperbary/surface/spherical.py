@@ -2,15 +2,15 @@
 
 Scheme (vertex at infinity, stereographic projection).  Inversion in a
 sphere centred at a point p multiplies every chord by a vertex factor,
-|x' - y'| = r^2 |x - y| / (|x - p| |y - p|), and stereographic projection
+``|x' - y'|`` = r^2 ``|x - y|`` / (``|x - p|`` ``|y - p|``), and stereographic projection
 from a point of S^2 is such an inversion restricted to the sphere.  So
 vertex positions p_i on S^2 whose chordal lengths are discretely conformal
 to the mesh (l~_ij = exp((u_i + u_j) / 2) l_ij, Springborn, Schroeder,
 Pinkall 2008; Bobenko, Pinkall, Springborn 2015) are, projected from the
 position of one vertex v (sent to the north pole N), planar points whose
 distances are again a vertex scaling of l on the mesh minus the star of v.
-Conversely, with q = stereographic image, |p_i - N| = 2 / sqrt(1 + |q_i|^2)
-and |p_i - p_j| = 2 |q_i - q_j| / (sqrt(1 + |q_i|^2) sqrt(1 + |q_j|^2)), the
+Conversely, with q = stereographic image, ``|p_i - N|`` = 2 / sqrt(1 + ``|q_i|``^2)
+and ``|p_i - p_j|`` = 2 ``|q_i - q_j|`` / (sqrt(1 + ``|q_i|``^2) sqrt(1 + ``|q_j|``^2)), the
 edges i-v are also vertex-scaled exactly when exp(u_i / 2) l_iv is the same
 for every neighbour i of v.  Hence (SSP 2008, section 5, "maps to the
 sphere"):
@@ -27,7 +27,7 @@ sphere"):
    condition, each step the hyperbolic translation x -> phi_a(x) of the
    Poincare ball with a = (2 (I - M))^{-1} c (c the centroid, M the mean of
    x x^T; the linearisation of the centroid of phi_a(x) at a = 0 is
-   c - 2 (I - M) a), shortened to |a| <= 0.5.  This is the conformal
+   c - 2 (I - M) a), shortened to ``|a|`` <= 0.5.  This is the conformal
    centring of Springborn (and of Baden, Crane, Kazhdan, *Moebius
    registration*, SGP 2018), here with equal vertex weights.
 
@@ -80,7 +80,7 @@ class SphericalUniformization:
     iterations, flips : int
         Newton iterations and intrinsic flips of the flat metric.
     angle_error : float
-        Max |angle sum - 2 pi| of the flat metric at the interior vertices.
+        Max ``|angle sum - 2 pi|`` of the flat metric at the interior vertices.
     quality : dict
         ``spherical_quality`` of the result.
     timings : dict
@@ -188,7 +188,7 @@ def mobius_centre(X, tol=CENTRE_TOL, max_iter=CENTRE_MAX_ITER):
 
     Returns
     -------
-    (Y (k, 3), iterations, |centroid|)
+    (Y (k, 3), iterations, ``|centroid|``)
 
     Examples
     --------
@@ -270,10 +270,10 @@ def spherical_quality(V, F, P):
     """Measured on the returned positions: area, angle sums, flips, conformal distortion.
 
     Returns a dict: ``area`` (total signed spherical area; 4 pi for a
-    one-sheeted tiling), ``area_error`` (|area - 4 pi|), ``angle_error`` (max
-    over vertices |sum of signed geodesic corner angles - 2 pi|),
+    one-sheeted tiling), ``area_error`` (``|area - 4 pi|``), ``angle_error`` (max
+    over vertices ``|sum of signed geodesic corner angles - 2 pi|``),
     ``flipped`` (triangles clockwise seen from outside), ``off_sphere``
-    (max | |p| - 1 |), ``distortion_median`` / ``distortion_max`` (of the
+    (max ``| |``p``| - 1 |``), ``distortion_median`` / ``distortion_max`` (of the
     affine maps from the 3-D triangles to the chordal triangles),
     ``cross_ratio_error`` (max relative change of the length cross-ratio
     l_il l_jk / (l_ki l_lj) of the edges of F; 0 for an exact vertex scaling).
@@ -290,7 +290,7 @@ def spherical_quality(V, F, P):
 
 
 def _cross_ratio_error(V, F, P):
-    """Max over interior edges of |log cr(P) - log cr(V)|, cr = l_il l_jk / (l_ki l_lj)."""
+    """Max over interior edges of ``|log cr(P) - log cr(V)|``, cr = l_il l_jk / (l_ki l_lj)."""
     n = len(V)
     tw = half_edge_twins(F, n)
 
@@ -422,7 +422,7 @@ def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips, max_rounds=MAX_STAR_ROUND
 
 
 def _metric_cross_ratio_error(met, P):
-    """Max |log cr(chords of P) - log cr(metric)| over the interior edges of the metric's
+    """Max ``|log cr(chords of P) - log cr(metric)|`` over the interior edges of the metric's
     (flipped) triangulation: 0 when the chords are a vertex scaling of its lengths."""
     F = met.faces
     tw = half_edge_twins(F, len(P))
