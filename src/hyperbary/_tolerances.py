@@ -29,11 +29,30 @@ VERTEX_TOL = 1e-14
 ON_EDGE_TOL = 1e-14
 
 #: Mean value coordinates far outside a polygon are a sum of weights of both
-#: signs that cancel.  Where |sum w| <= MVC_CANCELLATION_TOL * sum |w|, float64
-#: leaves fewer than ~3 correct digits, and the coordinates are NaN instead
-#: (in the disk this happens only for queries near the rim, ~18 or more
-#: units away from the polygon).
+#: signs that cancel.  Each query's coordinates come with a first-order bound
+#: on their rounding error (the angles at the query, rounded to
+#: FRAME_ROUNDING_UNITS ulps, carried through the half tangents, the weights
+#: and their normalization, plus the rounding of the sum): where the bound on
+#: ``sum_i |error of lambda_hat_i|`` exceeds MVC_ERROR_TOL ``sum_i |lambda_hat_i|``
+#: the coordinates are NaN instead of digits of noise (far outside, near the
+#: rim, or tiny polygons seen from far away, in every model).  A coordinate
+#: returned is thus right to about 1e-8 of the coordinates' own size.
+MVC_ERROR_TOL = 1e-8
+
+#: Kept for callers of the former cancellation test (|sum w| against sum |w|).
 MVC_CANCELLATION_TOL = 1e-13
+
+#: Relative rounding, in ulps, of the offsets ``p_i - x`` of the query's
+#: frame (one subtraction in the plane; the gnomonic image in the disk is
+#: measured at 1-2 ulps): the sign, edge and error tests take it as the
+#: rounding of the cross products ``X_i``.
+FRAME_ROUNDING_UNITS = 8.0
+
+#: Rounding, in ulps, of the *inputs* as the on-edge and at-vertex tests
+#: see it: a query (or vertex) ``u`` is only known to ``eps |u|`` in the
+#: disk, ``2 eps |u| / (1 - |u|^2)`` in the query's gnomonic frame; a query
+#: within that of an edge is on it, within twice that of a vertex is at it.
+INPUT_ROUNDING_UNITS = 2.0
 
 #: Convexity and simplicity tests: a turn (or an orientation test) counts as
 #: zero when |cross| <= CONVEXITY_TOL * |a| * |b|.

@@ -26,10 +26,17 @@ euclidean      the planar coordinates (Section 5.1)                  = 1
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
-harmonic coordinates are NaN there.  Far outside (in practice: queries within
-~1e-8 of the rim, ~18 units or more from the polygon) the mean value weights
-cancel beyond float64's resolution; those coordinates are NaN rather than
-digits of noise.
+harmonic coordinates are NaN there.  Far outside the mean value weights
+cancel; every query's coordinates come with a first-order bound on their
+rounding error, and where it exceeds ``MVC_ERROR_TOL`` (1e-8) of the
+coordinates' size they are NaN rather than digits of noise: a number returned
+is right to about that, at every scale and in every model (NaN happens near
+the rim far from the polygon, or for tiny polygons seen from far away).
+
+Points on an edge or at a vertex within the rounding of the inputs (``eps |u|``
+in the disk) get the boundary values (1-D coordinates, Lagrange vector) in
+every family; Wachspress and discrete harmonic decide inside/outside from the
+signs of the cross products beyond their rounding, without a cancelling sum.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ from functools import partial
 import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
-from ._backends.formulas import gnomonic, scale_from_hat
+from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._validate import (
     DIM,
@@ -237,7 +244,10 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
                 continue
             u, s = to_disk(xb, model)
             k, c = gnomonic(Z[None], S[None], u[:, None], s[:, None])
-            lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+            if _kind is None:
+                lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+            else:       # the built-in families also know the rounding of the inputs in the frame
+                lam_hat = planar_weights(k, _kind, delta=offset_rounding(Z[None], u[:, None], s[:, None], c))
             out[lo:hi] = scale_from_hat(lam_hat, c, s, S, model)
         return out.reshape(lead + (n,))
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._backends.formulas import KINDS, planar_weights
+from ._backends.formulas import KINDS, planar_offset_rounding, planar_weights
 from ._tolerances import BLOCK_ELEMS, CONVEXITY_TOL, REPEATED_VERTEX_TOL
 from ._validate import as_float_array
 
@@ -73,7 +73,8 @@ def planar_coordinates(points, polygon, kind="mean_value"):
     for lo in range(0, m, block):  # blocks of points, each fully vectorized
         hi = min(m, lo + block)
         Pb = P[lo:hi] if P.ndim == 3 else P
-        out[lo:hi] = planar_weights(Pb - x[lo:hi, None, :], kind)
+        xb = x[lo:hi, None, :]
+        out[lo:hi] = planar_weights(Pb - xb, kind, delta=planar_offset_rounding(Pb, xb))
     return out.reshape(shape + (n,))
 
 

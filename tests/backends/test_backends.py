@@ -175,10 +175,8 @@ def test_cancellation_far_outside_is_nan(case):
     ref = reference(X, P, kind, model)
     np.testing.assert_array_equal(np.isnan(c), np.isnan(ref))
     np.testing.assert_allclose(c, ref, rtol=1e-12, equal_nan=True)
-    if kind != "mean_value" and not np.isnan(c).all():
-        # the sign test on the gnomonic image's cross products, flattened radially by
-        # 1/cosh^2(d), is lost to rounding this far out (all paths alike, as before issue 9)
-        pytest.xfail("known: Wachspress / discrete harmonic far outside (d >~ 14) may miss the NaN")
+    # Wachspress / discrete harmonic too: the inside test no longer rests on the polygon's
+    # orientation summed in the query's frame (which cancelled to 0 this far out)
     assert np.isnan(c).all()
 
 

@@ -23,16 +23,21 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._tolerances import MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
+from .._tolerances import (FRAME_ROUNDING_UNITS, INPUT_ROUNDING_UNITS, MVC_ERROR_TOL, ON_EDGE_TOL,
+                           VERTEX_TOL)
 
 __all__ = ["one_minus_norm2", "to_disk", "gnomonic", "scale_from_hat", "planar_weights", "KINDS",
-           "SPLIT64", "SPLIT32"]
+           "SPLIT64", "SPLIT32",
+           "offset_rounding", "planar_offset_rounding", "EPS64"]
 
 #: The coordinate families, in the order of the paper.
 KINDS = ("mean_value", "wachspress", "discrete_harmonic")
 
 #: Dekker's splitting constants: 2^27 + 1 for float64, 2^12 + 1 for float32.
 SPLIT64 = 134217729.0
+
+#: float64's unit roundoff times 2 (numpy.finfo(float).eps).
+EPS64 = 2.220446049250313e-16
 SPLIT32 = 4097.0
 
 
@@ -164,11 +169,16 @@ def _roll(a, shift, xp):
     return xp.roll(a, shift, axis=-1)
 
 
-def _mean_value(d, r, X, D, xp):
+def _half_tangents(r, X, D, xp):
+    """tan(alpha_i / 2), alpha_i the signed angle at x from d_i to d_{i+1}, in the form
+    without cancellation on each side of alpha = pi/2."""
     rr = r * _roll(r, -1, xp)
-    # tan(alpha/2) in the form without cancellation on each side of alpha = pi/2
     pos = D >= 0.0
-    t = xp.where(pos, X, rr - D) / xp.where(pos, rr + D, X)
+    return xp.where(pos, X, rr - D) / xp.where(pos, rr + D, X)
+
+
+def _mean_value(d, r, X, D, xp):
+    t = _half_tangents(r, X, D, xp)
     return (_roll(t, 1, xp) + t) / r
 
 
@@ -218,19 +228,76 @@ def _terms(d, xp):
     return xp.sqrt(dx * dx + dy * dy), dx * dyn - dy * dxn, dx * dxn + dy * dyn
 
 
-def planar_weights(d, kind, xp=np, eps_scale=1.0):
+def offset_rounding(Z, u, s, c, xp=np, eps_scale=1.0):
+    """Rounding of the inputs as seen in the query's gnomonic frame, shape (m, n).
+
+    The query ``u`` (``s = 1 - |u|^2``) and a vertex ``Z_i`` are known to
+    ``eps |.|`` in the disk; the frame stretches a displacement at ``u`` by
+    ``2 / s`` and one at ``Z_i`` by at most ``2 s c_i`` (``c`` from
+    :func:`gnomonic`).
+    """
+    eps = INPUT_ROUNDING_UNITS * EPS64 * eps_scale
+    nu = xp.sqrt(u[..., 0] * u[..., 0] + u[..., 1] * u[..., 1])
+    nz = xp.sqrt(Z[..., 0] * Z[..., 0] + Z[..., 1] * Z[..., 1])
+    return (2.0 * eps) * (nu / s + nz * (s * c))
+
+
+def planar_offset_rounding(P, x, xp=np, eps_scale=1.0):
+    """Rounding of the inputs in the planar frame: ``eps (|x| + |p_i|)``, shape (m, n)."""
+    eps = INPUT_ROUNDING_UNITS * EPS64 * eps_scale
+    nx = xp.sqrt(x[..., 0] * x[..., 0] + x[..., 1] * x[..., 1])
+    nP = xp.sqrt(P[..., 0] * P[..., 0] + P[..., 1] * P[..., 1])
+    return eps * (nx + nP)
+
+
+def _mvc_error_bound(t, w, r, rn, xp, eps):
+    """First-order bound on ``sum_i |error of lambda_i| / sum_i |lambda_i|`` of mean value coordinates.
+
+    ``t_j = tan(alpha_j / 2)`` enters ``w_j`` and ``w_{j+1}`` (through ``1 / r``);
+    with ``lambda = w / W`` its sensitivity, summed over i, is ``G_j`` below
+    (computed exactly, not by the triangle inequality, so that the large but
+    harmless errors of ``t`` near an edge, common to both of its weights,
+    cancel as they do in ``lambda``).  The angles are taken as rounded to
+    FRAME_ROUNDING_UNITS ulps, the weights and the sum as rounded once each.
+    """
+    W = xp.sum(w, axis=-1, keepdims=True)
+    aW = xp.abs(W)
+    lam = w / W
+    alam = xp.abs(lam)
+    L = xp.sum(alam, axis=-1, keepdims=True)
+    b = 1.0 / r + 1.0 / rn
+    lamn = _roll(lam, -1, xp)
+    rest = xp.maximum(L - alam - _roll(alam, -1, xp), xp.zeros_like(L))
+    G = (xp.abs(1.0 / r - lam * b) + xp.abs(1.0 / rn - lamn * b) + b * rest) / aW
+    et = (0.5 * FRAME_ROUNDING_UNITS * eps) * (1.0 + t * t) + (2.0 * eps) * xp.abs(t)
+    n = w.shape[-1]
+    return xp.sum(et * G, axis=-1, keepdims=True) / L + (n + 2.0) * eps * L
+
+
+def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
     """Normalized planar coordinates of x from the offsets ``d = p_i - x``, shape (..., n, 2).
 
     Conventions: ``r_i = |d_i|``, ``X_i = cross(d_i, d_{i+1})`` (twice the
-    signed area), ``D_i = d_i . d_{i+1}``.  At a vertex (``r_i <= VERTEX_TOL
-    max r``) the Lagrange vector; on an edge (``|X_i| <= ON_EDGE_TOL (r_i +
-    r_{i+1}) max r`` and ``D_i < 0``) the 1-D coordinates; outside a convex
-    polygon NaN for Wachspress and discrete harmonic; NaN for mean value
-    weights that cancel below ``MVC_CANCELLATION_TOL`` (far outside).
+    signed area), ``D_i = d_i . d_{i+1}``.  ``delta`` (shape (..., n), default
+    0) is the uncertainty of the offsets from the rounding of the inputs
+    (:func:`offset_rounding`, :func:`planar_offset_rounding`); ``E_i =
+    FRAME_ROUNDING_UNITS eps r_i r_{i+1} + delta_i r_{i+1} + delta_{i+1} r_i``
+    bounds the error of ``X_i``.
+
+    * at a vertex (``r_i <= VERTEX_TOL max r`` or ``r_i <= 2 delta_i``): the
+      Lagrange vector;
+    * on an edge (``|X_i| <= max(E_i, ON_EDGE_TOL (r_i + r_{i+1}) max r)`` and
+      ``D_i < 0``): the 1-D coordinates;
+    * Wachspress and discrete harmonic: NaN outside, i.e. where two ``X_i``
+      have opposite signs beyond ``E_i``, or one is within ``E_i`` of 0 while
+      ``D_i >= 0`` (beyond a vertex on an edge's line); no orientation is
+      needed, so no cancelling sum decides;
+    * mean value: NaN where the first-order bound on the rounding error of
+      the coordinates (:func:`_mvc_error_bound`) exceeds ``MVC_ERROR_TOL``.
 
     No validation: the polygon must already be known to be simple (and
     strictly convex for Wachspress and discrete harmonic).  ``eps_scale``
-    scales the vertex and edge tolerances to the dtype (float32: eps32/eps64).
+    scales the tolerances to the dtype (float32: eps32/eps64).
 
     Returns
     -------
@@ -243,31 +310,51 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0):
     array([[0.375, 0.375, 0.125, 0.125]])
     """
     numpy = xp is np
+    eps = EPS64 * eps_scale
     r, X, D = _terms(d, xp)
+    rn = _roll(r, -1, xp)
+    if delta is None:
+        delta = xp.zeros_like(r)
+    EX = (FRAME_ROUNDING_UNITS * eps) * (r * rn) + delta * rn + _roll(delta, -1, xp) * r
+    scale = xp.max(r, axis=-1, keepdims=True)
+    at_vertex = (r <= (VERTEX_TOL * eps_scale) * scale) | (r <= 2.0 * delta)
+    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's
+    # size, or within the rounding of X
+    aX = xp.abs(X)
+    on_edge = ((aX <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) | (aX <= EX)) & (D < 0.0)
+    special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
     if numpy:
-        # the weights first, on every row (the boundary rows are overwritten below):
-        # fewer live temporaries, faster
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            w = _WEIGHTS[kind](d, r, X, D, xp)
+            if kind == "mean_value":
+                t = _half_tangents(r, X, D, xp)
+                w = (_roll(t, 1, xp) + t) / r
+            else:
+                w = _WEIGHTS[kind](d, r, X, D, xp)
             tot = xp.sum(w, axis=-1, keepdims=True)
             lam = w / tot
-    rn = _roll(r, -1, xp)
-    scale = xp.max(r, axis=-1, keepdims=True)
-    at_vertex = r <= (VERTEX_TOL * eps_scale) * scale
-    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's size
-    on_edge = (xp.abs(X) <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) & (D < 0.0)
-    special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
-    if not numpy:
+    else:
         one = xp.ones_like(r)               # the masked-out branches stay finite
-        w = _WEIGHTS[kind](d, xp.where(special, one, r), xp.where(special, one, X), D, xp)
+        rs, Xs = xp.where(special, one, r), xp.where(special, one, X)
+        if kind == "mean_value":
+            Xs = xp.where(Xs == 0.0, one, Xs)
+            t = _half_tangents(rs, Xs, D, xp)
+            w = (_roll(t, 1, xp) + t) / rs
+        else:
+            Xs = xp.where(aX <= EX, one, Xs)
+            w = _WEIGHTS[kind](d, rs, Xs, D, xp)
         tot = xp.sum(w, axis=-1, keepdims=True)
     if kind == "mean_value":
-        # far outside, the weights cancel beyond what float64 resolves: no digits left
-        with np.errstate(invalid="ignore"):
-            bad = ~(xp.abs(tot) > MVC_CANCELLATION_TOL * xp.sum(xp.abs(w), axis=-1, keepdims=True)) & ~special
+        rb = r if numpy else rs
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            bound = _mvc_error_bound(t, w, rb, _roll(rb, -1, xp), xp, eps)
+            # float32 (eps_scale > 1): the same share of its digits, half of them
+            bad = ~(bound <= MVC_ERROR_TOL * eps_scale ** 0.5) & ~special
     else:
-        sigma = xp.sign(xp.sum(X, axis=-1, keepdims=True))  # orientation of the polygon
-        bad = xp.any((X * sigma < 0.0) & ~on_edge, axis=-1, keepdims=True) & ~special
+        definite = aX > EX
+        pos = xp.any(definite & (X > 0.0), axis=-1, keepdims=True)
+        neg = xp.any(definite & (X < 0.0), axis=-1, keepdims=True)
+        beyond = xp.any(~definite & (D >= 0.0), axis=-1, keepdims=True)
+        bad = ((pos & neg) | beyond) & ~special
     if numpy:
         lam[bad[..., 0]] = np.nan
         sp = special[..., 0]

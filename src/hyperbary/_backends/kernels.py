@@ -16,8 +16,12 @@ from __future__ import annotations
 import numpy as np
 
 from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
-from .._tolerances import HYPERBOLOID_TOL, KERNEL_BLOCK_ROWS, MVC_CANCELLATION_TOL, ON_EDGE_TOL, VERTEX_TOL
-from .formulas import SPLIT64
+from .._tolerances import (FRAME_ROUNDING_UNITS, HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, KERNEL_BLOCK_ROWS,
+                           MVC_ERROR_TOL, ON_EDGE_TOL, VERTEX_TOL)
+from .formulas import EPS64, SPLIT64
+
+_EPSF = FRAME_ROUNDING_UNITS * EPS64      # rounding of the frame's offsets
+_EPSI = INPUT_ROUNDING_UNITS * EPS64      # rounding of the inputs
 
 __all__ = ["available", "compiled", "coordinates_kernel", "point_weights", "point_weights_jac",
            "one_minus_norm2", "KIND_ID", "MODEL_ID"]
@@ -72,12 +76,15 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
     """
     n = Z.shape[0]
     rmax = 0.0
+    nu = np.sqrt(ux * ux + uy * uy)
     for j in range(n):
         dx = Z[j, 0] - ux
         dy = Z[j, 1] - uy
+        nz = np.sqrt(Z[j, 0] * Z[j, 0] + Z[j, 1] * Z[j, 1])
         if planar:
             kx[j] = dx
             ky[j] = dy
+            T[j] = _EPSI * (nu + nz)              # planar_offset_rounding
         else:
             dd = dx * dx + dy * dy
             c = 1.0 / ((dd + S[j] * si) + dd)
@@ -87,27 +94,34 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
             g = 2.0 * c
             kx[j] = (dx * re + dy * im) * g
             ky[j] = (dy * re - dx * im) * g
+            T[j] = (2.0 * _EPSI) * (nu / si + nz * (si * c))     # offset_rounding
         rj = np.sqrt(kx[j] * kx[j] + ky[j] * ky[j])
         r[j] = rj
         rmax = max(rmax, rj)
-    xsum = 0.0
     special = False
+    pos = False
+    neg = False
+    beyond = False
     for j in range(n):
         jn = j + 1 if j + 1 < n else 0
         Xj = kx[j] * ky[jn] - ky[j] * kx[jn]
         Dj = kx[j] * kx[jn] + ky[j] * ky[jn]
         X[j] = Xj
         D[j] = Dj
-        xsum += Xj
-        special |= (r[j] <= VERTEX_TOL * rmax) or (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax and Dj < 0.0)
+        ex = _EPSF * (r[j] * r[jn]) + T[j] * r[jn] + T[jn] * r[j]
+        special |= (r[j] <= VERTEX_TOL * rmax) or (r[j] <= 2.0 * T[j]) or (
+            (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax or abs(Xj) <= ex) and Dj < 0.0)
+        if abs(Xj) > ex:
+            pos |= Xj > 0.0
+            neg |= Xj < 0.0
+        else:
+            beyond |= Dj >= 0.0
     if special:
-        _boundary(r, X, D, rmax, w, n)
+        _boundary(r, X, D, rmax, w, n, T)
     else:
         nan = False
         if kind != 0:
-            sigma = 1.0 if xsum > 0 else (-1.0 if xsum < 0 else 0.0)
-            for j in range(n):
-                nan |= X[j] * sigma < 0.0
+            nan = (pos and neg) or beyond
         tot = 0.0
         atot = 0.0
         if not nan:
@@ -124,7 +138,7 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
                     w[j] = wj
                     tot += wj
                     atot += abs(wj)
-                nan = not (abs(tot) > MVC_CANCELLATION_TOL * atot)
+                nan = not (_mvc_error_bound(T, w, r, tot, atot, n) <= MVC_ERROR_TOL)
             else:
                 for j in range(n):
                     jp = j - 1 if j > 0 else n - 1
@@ -167,6 +181,7 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
     rmax = 0.0
     dsa = -2.0 * ux
     dsb = -2.0 * uy
+    nu = np.sqrt(ux * ux + uy * uy)
     for j in range(n):
         zx = Z[j, 0]
         zy = Z[j, 1]
@@ -195,6 +210,7 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
         d[5, j] = dAb * g + A * 2.0 * dcb
         d[6, j] = dBa * g + B * 2.0 * dca
         d[7, j] = dBb * g + B * 2.0 * dcb
+        T[j] = (2.0 * _EPSI) * (nu / si + np.sqrt(zx * zx + zy * zy) * (si * c))     # offset_rounding
         rj = np.sqrt(kx[j] * kx[j] + ky[j] * ky[j])
         r[j] = rj
         rmax = max(rmax, rj)
@@ -205,8 +221,10 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
         else:
             d[8, j] = 0.0
             d[9, j] = 0.0
-    xsum = 0.0
     special = False
+    pos = False
+    neg = False
+    beyond = False
     for j in range(n):
         jn = j + 1 if j + 1 < n else 0
         Xj = kx[j] * ky[jn] - ky[j] * kx[jn]
@@ -217,17 +235,18 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
         d[11, j] = d[5, j] * ky[jn] + kx[j] * d[7, jn] - d[7, j] * kx[jn] - ky[j] * d[5, jn]
         d[12, j] = d[4, j] * kx[jn] + kx[j] * d[4, jn] + d[6, j] * ky[jn] + ky[j] * d[6, jn]
         d[13, j] = d[5, j] * kx[jn] + kx[j] * d[5, jn] + d[7, j] * ky[jn] + ky[j] * d[7, jn]
-        xsum += Xj
-        special |= (r[j] <= VERTEX_TOL * rmax) or (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax and Dj < 0.0)
+        ex = _EPSF * (r[j] * r[jn]) + T[j] * r[jn] + T[jn] * r[j]
+        special |= (r[j] <= VERTEX_TOL * rmax) or (r[j] <= 2.0 * T[j]) or (
+            (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax or abs(Xj) <= ex) and Dj < 0.0)
+        if abs(Xj) > ex:
+            pos |= Xj > 0.0
+            neg |= Xj < 0.0
+        else:
+            beyond |= Dj >= 0.0
     if special:
-        _boundary(r, X, D, rmax, w, n)
+        _boundary(r, X, D, rmax, w, n, T)
         return 2
-    nan = False
-    if kind != 0:
-        sigma = 1.0 if xsum > 0 else (-1.0 if xsum < 0 else 0.0)
-        for j in range(n):
-            nan |= X[j] * sigma < 0.0
-    if nan:
+    if kind != 0 and ((pos and neg) or beyond):
         return 1
     tot = 0.0
     atot = 0.0
@@ -253,7 +272,7 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
             d[1, j] = ((d[15, jp] + d[15, j]) - wj * d[9, j]) / r[j]
             ta += d[0, j]
             tb += d[1, j]
-        if not (abs(tot) > MVC_CANCELLATION_TOL * atot):
+        if not (_mvc_error_bound(T, w, r, tot, atot, n) <= MVC_ERROR_TOL):
             return 1
     else:
         for j in range(n):
@@ -360,12 +379,33 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
                     out[i, j] = w[j] * (s2 * cc[j]) * ((2.0 - S[j]) / (2.0 - si))
 
 
-def _boundary_py(r, X, D, rmax, w, n):
-    """Lagrange vector at the nearest vertex, else 1-D coordinates on the first edge."""
+def _mvc_error_bound_py(T, w, r, tot, atot, n):
+    """:func:`hyperbary._backends.formulas._mvc_error_bound` for one query (``T``: the
+    half tangents, ``w``: the weights, ``tot``, ``atot``: their sum and sum of moduli)."""
+    aW = abs(tot)
+    if not aW > 0.0:
+        return np.inf
+    L = atot / aW
+    acc = 0.0
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        lj = w[j] / tot
+        ljn = w[jn] / tot
+        b = 1.0 / r[j] + 1.0 / r[jn]
+        rest = max(L - abs(lj) - abs(ljn), 0.0)
+        G = (abs(1.0 / r[j] - lj * b) + abs(1.0 / r[jn] - ljn * b) + b * rest) / aW
+        t = T[j]
+        acc += ((0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)) * G
+    return acc / L + (n + 2.0) * EPS64 * L
+
+
+def _boundary_py(r, X, D, rmax, w, n, delta):
+    """Lagrange vector at the nearest vertex, else 1-D coordinates on the first edge
+    (the tests of :func:`hyperbary._backends.formulas.planar_weights`)."""
     iv = -1
     best = np.inf
     for j in range(n):
-        if r[j] <= VERTEX_TOL * rmax and r[j] < best:
+        if (r[j] <= VERTEX_TOL * rmax or r[j] <= 2.0 * delta[j]) and r[j] < best:
             best = r[j]
             iv = j
     for j in range(n):
@@ -375,7 +415,8 @@ def _boundary_py(r, X, D, rmax, w, n):
         return
     for j in range(n):
         jn = j + 1 if j + 1 < n else 0
-        if abs(X[j]) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax and D[j] < 0.0:
+        ex = _EPSF * (r[j] * r[jn]) + delta[j] * r[jn] + delta[jn] * r[j]
+        if (abs(X[j]) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax or abs(X[j]) <= ex) and D[j] < 0.0:
             a, c = r[j], r[jn]
             w[j] = c / (a + c)
             w[jn] = a / (a + c)
@@ -386,6 +427,7 @@ def _boundary_py(r, X, D, rmax, w, n):
 # tests, and by deform's pure-Python references).
 _prange = range
 _boundary = _boundary_py
+_mvc_error_bound = _mvc_error_bound_py
 point_weights = _point_weights_py
 point_weights_jac = _point_weights_jac_py
 one_minus_norm2 = _one_minus_norm2_py
@@ -394,9 +436,10 @@ _compiled = None
 
 def _build(numba):
     """Bind the compiled versions (lazily compiled by numba on their first call)."""
-    global _prange, _boundary, point_weights, point_weights_jac, one_minus_norm2, _compiled, _built
+    global _prange, _boundary, _mvc_error_bound, point_weights, point_weights_jac, one_minus_norm2, _compiled, _built
     _prange = numba.prange
     _boundary = numba.njit(cache=True, nogil=True)(_boundary_py)
+    _mvc_error_bound = numba.njit(cache=True, nogil=True)(_mvc_error_bound_py)
     point_weights = numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
     point_weights_jac = numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
     one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)

@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from .._validate import DIM, check_finite, check_in_model
-from .formulas import gnomonic, one_minus_norm2, planar_weights, scale_from_hat, to_disk
+from .formulas import (gnomonic, offset_rounding, one_minus_norm2, planar_offset_rounding, planar_weights,
+                       scale_from_hat, to_disk)
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "device", "coordinates",
            "reconstruct", "one_minus_norm2"]
@@ -128,12 +129,14 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     lead = tuple(X.shape[:-1])
     Xf = xp.reshape(X, (-1, d))
     if model == "euclidean":
-        return xp.reshape(planar_weights(P[None, ...] - Xf[:, None, :], kind, xp, eps_scale),
+        delta = planar_offset_rounding(P[None, ...], Xf[:, None, :], xp, eps_scale)
+        return xp.reshape(planar_weights(P[None, ...] - Xf[:, None, :], kind, xp, eps_scale, delta),
                           lead + (P.shape[0],))
     u, s = to_disk(Xf, model, xp)
     Z, S = to_disk(P, model, xp)
     k, c = gnomonic(Z[None, ...], S[None, ...], u[:, None, :], s[:, None], xp)
-    lam = scale_from_hat(planar_weights(k, kind, xp, eps_scale), c, s, S, model)
+    delta = offset_rounding(Z[None, ...], u[:, None, :], s[:, None], c, xp, eps_scale)
+    lam = scale_from_hat(planar_weights(k, kind, xp, eps_scale, delta), c, s, S, model)
     return xp.reshape(lam, lead + (P.shape[0],))
 
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._backends import KIND_CODE, MODEL_CODE, deform_kernels
-from .._backends.formulas import gnomonic, planar_weights
+from .._backends.formulas import gnomonic, offset_rounding, planar_weights
 from .._tolerances import DEFORM_BLOCK, DEFORM_EDGE_REL
 from .._validate import one_minus_norm2
 
@@ -51,7 +51,8 @@ def evaluate_numpy(x, cage):
         xb = x[lo:lo + DEFORM_BLOCK]
         sb = one_minus_norm2(xb)
         k, c = gnomonic(cage.A[None], cage.SA[None], xb[:, None], sb[:, None])
-        lam = planar_weights(k, kind) * ((cage.SA * sb[:, None]) * c)   # lambda_hat / cosh(theta)
+        delta = offset_rounding(cage.A[None], xb[:, None], sb[:, None], c)
+        lam = planar_weights(k, kind, delta=delta) * ((cage.SA * sb[:, None]) * c)   # lambda_hat / cosh(theta)
         out[lo:lo + DEFORM_BLOCK] = combine(lam, sb, cage)
     return out
 
