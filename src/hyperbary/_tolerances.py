@@ -62,6 +62,10 @@ CONVEXITY_TOL = 1e-12
 #: relative accuracy.
 GROUP_TOL = 1e-9
 
+#: Largest |rapidity| of a Lorentz boost: cosh(r)^2 must stay finite in float64
+#: for the matrix to be checked or applied.
+BOOST_MAX_RAPIDITY = 350.0
+
 #: Block sizes of the core.  Checks and compiled calls on many points go
 #: through blocks of BLOCK_ROWS rows (bounded temporaries whatever the number
 #: of points); the NumPy coordinates through blocks of BLOCK_ELEMS

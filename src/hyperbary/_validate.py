@@ -15,6 +15,7 @@ __all__ = [
     "check_model",
     "check_choice",
     "one_minus_norm2",
+    "check_representable",
 ]
 
 #: All model names, in the order of ``hyperbary.MODELS``.
@@ -104,15 +105,17 @@ def blocks(m, rows=BLOCK_ROWS):
 def _domain_bad(a, model, xp=np):
     """Boolean mask (leading shape) of points outside ``model``'s domain, and the defects
     ``|<X, X> + 1|`` on the hyperboloid (None for the other models)."""
+    # every test is written as "not (good)", so that NaN (from an overflow of a huge
+    # coordinate, or given) counts as outside: NaN <= 0 is False
     if model in ("poincare", "klein"):
-        return one_minus_norm2(a, xp) <= 0.0, None
+        return ~(one_minus_norm2(a, xp) > 0.0), None
     if model == "hyperboloid":
         x, y, z = a[..., 0], a[..., 1], a[..., 2]
         defect = xp.abs(x * x + y * y - z * z + 1.0)
-        off = (defect > HYPERBOLOID_TOL * (1.0 + z * z)) | (z <= 0.0)
+        off = ~(defect <= HYPERBOLOID_TOL * (1.0 + z * z)) | ~(z > 0.0)
         return off, defect
     if model == "halfplane":
-        return a[..., 1] <= 0.0, None
+        return ~(a[..., 1] > 0.0), None
     return xp.zeros(a.shape[:-1], dtype=xp.bool), None
 
 
@@ -132,17 +135,18 @@ def check_in_model(a, name, model, xp=np):
         b, dft = _domain_bad(a, model, xp)
         bad = _count(b, xp)
         if bad:
-            lower = _count(a[..., 2] <= 0.0, xp) if model == "hyperboloid" else 0
+            lower = _count(~(a[..., 2] > 0.0), xp) if model == "hyperboloid" else 0
             raise_outside_domain(name, model, bad, lower, None if dft is None else float(xp.max(dft)))
         return a
     flat = a.reshape(-1, a.shape[-1])
     bad, lower, defect = 0, 0, 0.0
     for lo, hi in blocks(len(flat)):
-        b, dft = _domain_bad(flat[lo:hi], model)
+        with np.errstate(over="ignore", invalid="ignore"):       # huge inputs: inf/NaN, refused
+            b, dft = _domain_bad(flat[lo:hi], model)
         bad += int(np.count_nonzero(b))
         if model == "hyperboloid":
-            lower += int(np.count_nonzero(flat[lo:hi, 2] <= 0.0))
-            defect = max(defect, float(dft.max(initial=0.0)))
+            lower += int(np.count_nonzero(~(flat[lo:hi, 2] > 0.0)))
+            defect = max(defect, float(np.nanmax(dft, initial=0.0)) if np.isfinite(dft).all() else np.inf)
     if bad:
         raise_outside_domain(name, model, bad, lower, defect)
     return a
@@ -172,3 +176,37 @@ def as_model_points(x, name, model):
     """Float array of points of ``model`` with shape (..., d), checked."""
     a = as_float_array(x, name, last_dim=DIM[model])
     return check_in_model(a, name, model)
+
+
+def check_representable(points, name, model):
+    """Raise if results of ``model`` cannot be held in float64: disk points rounded onto
+    (or past) the unit circle, half-plane points onto the real axis, hyperboloid
+    points that overflowed.  Never a point silently on the rim.
+
+    Examples
+    --------
+    >>> check_representable(np.array([[1.0, 0.0]]), "result", "poincare")
+    Traceback (most recent call last):
+    ...
+    ValueError: result: 1 point(s) are too close to the rim for the 'poincare' model in float64 (|u| rounds to 1 or more); the hyperboloid model holds them (model='hyperboloid')
+    """
+    a = np.asarray(points)
+    if model in ("poincare", "klein"):
+        bad = ~(one_minus_norm2(a) > 0.0)
+        what = "|u| rounds to 1 or more"
+    elif model == "halfplane":
+        bad = ~(a[..., 1] > 0.0) | ~np.isfinite(a).all(axis=-1)
+        what = "y rounds to 0 or the point overflows"
+    elif model == "hyperboloid":
+        bad = ~np.isfinite(a).all(axis=-1)
+        what = "the coordinates overflow"
+    else:
+        bad = ~np.isfinite(a).all(axis=-1)
+        what = "the coordinates overflow"
+    nbad = int(np.count_nonzero(bad))
+    if nbad:
+        hint = ("the hyperboloid model holds them (model='hyperboloid')" if model in ("poincare", "klein", "halfplane")
+                else "they are beyond float64 in every model")
+        raise ValueError(f"{name}: {nbad} point(s) are too close to the rim for the {model!r} model in float64 "
+                         f"({what}); {hint}")
+    return points

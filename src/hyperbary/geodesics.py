@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_float_array, as_model_points, check_model
+from ._validate import as_float_array, as_model_points, check_model, check_representable
 from .models import disk_distance, from_disk, to_disk
 
 __all__ = ["geodesic", "geodesic_polyline"]
@@ -54,11 +54,13 @@ def geodesic(a, b, t, model="poincare"):
     ub, sb = to_disk(b, model)
     d = disk_distance(ua, sa, ub, sb)
     if model == "hyperboloid":
-        with np.errstate(invalid="ignore", divide="ignore"):
+        with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
             sd = np.sinh(d)
             ca = np.where(d > 1e-8, np.sinh((1.0 - t) * d) / sd, 1.0 - t)
             cb = np.where(d > 1e-8, np.sinh(t * d) / sd, t)
-        return ca[..., None] * a + cb[..., None] * b
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = ca[..., None] * a + cb[..., None] * b
+        return check_representable(out, "geodesic", model)
     za = ua[..., 0] + 1j * ua[..., 1]
     zb = ub[..., 0] + 1j * ub[..., 1]
     delta = zb - za
@@ -73,7 +75,11 @@ def geodesic(a, b, t, model="poincare"):
     u = np.stack([z.real, z.imag], axis=-1)
     # 1 - |z|^2 from the Moebius identity, exact in exact arithmetic
     st = sa * (1.0 - np.abs(wt)) * (1.0 + np.abs(wt)) / np.abs(1.0 + np.conj(za) * wt) ** 2
-    return from_disk(u, st, model)
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        out = from_disk(u, st, model)
+    if model in ("poincare", "klein"):
+        check_representable(u, "geodesic", "poincare")
+    return check_representable(out, "geodesic", model)
 
 
 def geodesic_polyline(a, b, n=64, model="poincare"):

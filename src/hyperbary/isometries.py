@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._tolerances import GROUP_TOL
-from ._validate import as_float_array, as_model_points, check_in_model
+from ._tolerances import BOOST_MAX_RAPIDITY, GROUP_TOL
+from ._validate import as_float_array, as_model_points, check_in_model, check_representable
 
 __all__ = [
     "J",
@@ -36,6 +36,12 @@ __all__ = [
 J = np.diag([1.0, 1.0, -1.0])
 
 
+def _finite_parameter(x, name):
+    """A float array of finite real numbers, or TypeError/ValueError naming ``x``."""
+    a = as_float_array(x, name, min_ndim=0)
+    return a
+
+
 def rotation(angle):
     """Lorentz rotation about the apex (0, 0, 1) by ``angle`` (radians).
 
@@ -52,7 +58,7 @@ def rotation(angle):
     >>> apply_lorentz(rotation(np.pi / 2), [1.0, 0.0, np.sqrt(2.0)]).round(12)
     array([0.        , 1.        , 1.41421356])
     """
-    t = np.asarray(angle, dtype=np.float64)
+    t = _finite_parameter(angle, "angle")
     c, s = np.cos(t), np.sin(t)
     o, z = np.ones_like(t), np.zeros_like(t)
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
@@ -72,8 +78,12 @@ def boost(rapidity, direction=0.0):
     >>> apply_lorentz(boost(1.0), [0.0, 0.0, 1.0]).round(6)
     array([1.175201, 0.      , 1.543081])
     """
-    r = np.asarray(rapidity, dtype=np.float64)
-    t = np.asarray(direction, dtype=np.float64)
+    r = _finite_parameter(rapidity, "rapidity")
+    t = _finite_parameter(direction, "direction")
+    if np.any(np.abs(r) > BOOST_MAX_RAPIDITY):
+        raise ValueError(f"rapidity must be at most {BOOST_MAX_RAPIDITY:g} in absolute value (cosh overflows "
+                         f"float64 beyond ~710, and the matrix loses every digit of L^T J L = J well before); "
+                         f"got {np.abs(r).max():g}")
     v = np.stack(np.broadcast_arrays(np.sinh(r) * np.cos(t), np.sinh(r) * np.sin(t), np.cosh(r)), -1)
     return _boost_from_apex(v)
 
@@ -201,8 +211,11 @@ class Mobius:
         a, b = complex(self.a), complex(self.b)
         if not (np.isfinite(a) and np.isfinite(b)):
             raise ValueError("Mobius coefficients a and b must be finite")
-        det = abs(a) ** 2 - abs(b) ** 2
-        if abs(det - 1.0) > GROUP_TOL * (abs(a) ** 2 + abs(b) ** 2):
+        if max(abs(a), abs(b)) > 1e150:       # |a|^2 would overflow: no such map in float64
+            raise ValueError(f"Mobius coefficients are too large for float64 (|a| = {abs(a):.3g}); "
+                             f"|a|^2 - |b|^2 = 1 cannot be checked or used")
+        det = (abs(a) - abs(b)) * (abs(a) + abs(b))
+        if not abs(det - 1.0) <= GROUP_TOL * (abs(a) ** 2 + abs(b) ** 2):
             raise ValueError(f"Mobius coefficients must satisfy |a|^2 - |b|^2 = 1; got {det!r}")
         object.__setattr__(self, "a", a)
         object.__setattr__(self, "b", b)
@@ -212,7 +225,7 @@ class Mobius:
         u = as_model_points(points, "points", "poincare")
         z = u[..., 0] + 1j * u[..., 1]
         w = (self.a * z + self.b) / (np.conj(self.b) * z + np.conj(self.a))
-        return np.stack([w.real, w.imag], axis=-1)
+        return check_representable(np.stack([w.real, w.imag], axis=-1), "Mobius image", "poincare")
 
     def __matmul__(self, other):
         """Composition ``(self @ other)(z) = self(other(z))``."""

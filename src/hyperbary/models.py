@@ -26,8 +26,10 @@ from ._backends import formulas
 from ._validate import (
     ALL_MODELS,
     HYPERBOLIC_MODELS,
+    as_float_array,
     as_model_points,
     check_model,
+    check_representable,
     one_minus_norm2,
 )
 
@@ -54,8 +56,8 @@ def lorentz_inner(x, y):
     >>> lorentz_inner([0.0, 0.0, 1.0], [0.0, 0.0, 1.0])
     np.float64(-1.0)
     """
-    x = np.asarray(x, dtype=np.float64)
-    y = np.asarray(y, dtype=np.float64)
+    x = as_float_array(x, "x", finite=False)
+    y = as_float_array(y, "y", finite=False)
     if x.shape[-1:] != (3,) or y.shape[-1:] != (3,):
         raise ValueError(f"lorentz_inner expects vectors of shape (..., 3); got {x.shape} and {y.shape}")
     return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] - x[..., 2] * y[..., 2]
@@ -128,12 +130,13 @@ def convert(points, source, target):
     if source == target:
         return a.copy()
     u, s = to_disk(a, source)
-    out = from_disk(u, s, target)
-    if target == "klein" and np.any(one_minus_norm2(out) <= 0.0):
+    with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+        out = from_disk(u, s, target)
+    if target == "klein" and np.any(~(one_minus_norm2(out) > 0.0)) and np.all(one_minus_norm2(u) > 0.0):
         raise ValueError(
             "points are too close to the rim for the Klein model in float64 (1 - |k| would round to 0); "
             "keep them in the Poincare disk, which represents them accurately")
-    return out
+    return check_representable(out, "points", target)
 
 
 def distance(a, b, model="poincare"):

@@ -87,7 +87,7 @@ def test_same_nan_pattern_and_values_on_every_path(data):
         fast = hb.barycentric_coordinates(X, P, kind, model)
     strict = np.from_dlpack(hb.barycentric_coordinates(xps.asarray(X), xps.asarray(P), kind, model))
     for got in (fast, strict):
-        np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
+        assert (np.isnan(got) == np.isnan(ref)).all(), (P.tolist(), X.tolist(), kind, model)
         np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-12, equal_nan=True)
 
 
@@ -149,12 +149,15 @@ def test_points_on_edges_and_at_vertices_get_boundary_values(P, t, kind, model, 
 
 @fuzz(30)
 @given(convex_polygons(max_n=6), st.data())
-def test_deform_and_morph_follow_the_coordinates_guard(P, data):
-    """The cage deformation's map is NaN exactly where the mean value coordinates are."""
+def test_deform_follows_the_coordinates_guard(P, data):
+    """The cage deformation's map is NaN wherever the mean value coordinates are (it may be
+    NaN elsewhere too: where its image leaves the disk), on the NumPy and compiled paths."""
     from hyperbary.deform import CageDeformation
     X = np.array([data.draw(queries(P)) for _ in range(5)])
     Q = hb.Mobius(np.cosh(0.2), np.sinh(0.2))(P)
     f = CageDeformation(P, Q, kind="mean_value")
-    got = f(X)
     c = hb.mean_value_coordinates(X, P)
-    np.testing.assert_array_equal(np.isnan(got).any(axis=1), np.isnan(c).any(axis=1))
+    for backend in ("numpy", "numba"):
+        with hb.use_backend(backend):
+            got = f(X)
+        assert np.isnan(got[np.isnan(c).any(axis=1)]).all(), (P.tolist(), X.tolist(), backend)

@@ -83,6 +83,11 @@ def one_minus_norm2(u, xp=np):
         split = SPLIT32 if u.dtype == xp.float32 else SPLIT64
     x, y = xp.abs(u[..., 0]), xp.abs(u[..., 1])
     big, small = xp.maximum(x, y), xp.minimum(x, y)
+    if xp is np:
+        with np.errstate(over="ignore", invalid="ignore"):    # huge |u|: NaN or -inf, "outside"
+            pb, eb = _two_square(big, split)
+            ps, es = _two_square(small, split)
+            return ((1.0 - pb) - ps) - (eb + es)
     pb, eb = _two_square(big, split)
     ps, es = _two_square(small, split)
     # pb >= 0.5 whenever the result is small, so both subtractions are exact
@@ -285,7 +290,8 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
     bounds the error of ``X_i``.
 
     * at a vertex (``r_i <= VERTEX_TOL max r`` or ``r_i <= 2 delta_i``): the
-      Lagrange vector;
+      Lagrange vector; NaN where ``r_i <= 2 delta_i`` for two vertices or more
+      (the rounding of the inputs is as large as the polygon: nothing resolved);
     * on an edge (``|X_i| <= max(E_i, ON_EDGE_TOL (r_i + r_{i+1}) max r)`` and
       ``D_i < 0``): the 1-D coordinates;
     * Wachspress and discrete harmonic: NaN outside, i.e. where two ``X_i``
@@ -317,11 +323,14 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
         delta = xp.zeros_like(r)
     EX = (FRAME_ROUNDING_UNITS * eps) * (r * rn) + delta * rn + _roll(delta, -1, xp) * r
     scale = xp.max(r, axis=-1, keepdims=True)
-    at_vertex = (r <= (VERTEX_TOL * eps_scale) * scale) | (r <= 2.0 * delta)
+    blur = r <= 2.0 * delta
+    # the inputs' rounding reaches two vertices: nothing about the query is resolved
+    lost = xp.sum(xp.astype(blur, xp.int32), axis=-1, keepdims=True) >= 2
+    at_vertex = ((r <= (VERTEX_TOL * eps_scale) * scale) | blur) & ~lost
     # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's
     # size, or within the rounding of X
     aX = xp.abs(X)
-    on_edge = ((aX <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) | (aX <= EX)) & (D < 0.0)
+    on_edge = ((aX <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) | (aX <= EX)) & (D < 0.0) & ~lost
     special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
     if numpy:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -336,8 +345,7 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
         one = xp.ones_like(r)               # the masked-out branches stay finite
         rs, Xs = xp.where(special, one, r), xp.where(special, one, X)
         if kind == "mean_value":
-            Xs = xp.where(Xs == 0.0, one, Xs)
-            t = _half_tangents(rs, Xs, D, xp)
+            t = _half_tangents(rs, Xs, D, xp)     # X = 0 divides only where D < 0: an edge
             w = (_roll(t, 1, xp) + t) / rs
         else:
             Xs = xp.where(aX <= EX, one, Xs)
@@ -348,13 +356,13 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             bound = _mvc_error_bound(t, w, rb, _roll(rb, -1, xp), xp, eps)
             # float32 (eps_scale > 1): the same share of its digits, half of them
-            bad = ~(bound <= MVC_ERROR_TOL * eps_scale ** 0.5) & ~special
+            bad = (~(bound <= MVC_ERROR_TOL * eps_scale ** 0.5) & ~special) | lost
     else:
         definite = aX > EX
         pos = xp.any(definite & (X > 0.0), axis=-1, keepdims=True)
         neg = xp.any(definite & (X < 0.0), axis=-1, keepdims=True)
         beyond = xp.any(~definite & (D >= 0.0), axis=-1, keepdims=True)
-        bad = ((pos & neg) | beyond) & ~special
+        bad = (((pos & neg) | beyond) & ~special) | lost
     if numpy:
         lam[bad[..., 0]] = np.nan
         sp = special[..., 0]

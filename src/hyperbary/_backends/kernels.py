@@ -99,6 +99,7 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
         r[j] = rj
         rmax = max(rmax, rj)
     special = False
+    nblur = 0
     pos = False
     neg = False
     beyond = False
@@ -109,6 +110,8 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
         X[j] = Xj
         D[j] = Dj
         ex = _EPSF * (r[j] * r[jn]) + T[j] * r[jn] + T[jn] * r[j]
+        if r[j] <= 2.0 * T[j]:
+            nblur += 1
         special |= (r[j] <= VERTEX_TOL * rmax) or (r[j] <= 2.0 * T[j]) or (
             (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax or abs(Xj) <= ex) and Dj < 0.0)
         if abs(Xj) > ex:
@@ -116,6 +119,8 @@ def _point_weights_py(ux, uy, si, Z, S, kind, planar, kx, ky, cc, r, X, D, T, w)
             neg |= Xj < 0.0
         else:
             beyond |= Dj >= 0.0
+    if nblur >= 2:              # the inputs' rounding reaches two vertices: nothing resolved
+        return True
     if special:
         _boundary(r, X, D, rmax, w, n, T)
     else:
@@ -222,6 +227,7 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
             d[8, j] = 0.0
             d[9, j] = 0.0
     special = False
+    nblur = 0
     pos = False
     neg = False
     beyond = False
@@ -236,6 +242,8 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
         d[12, j] = d[4, j] * kx[jn] + kx[j] * d[4, jn] + d[6, j] * ky[jn] + ky[j] * d[6, jn]
         d[13, j] = d[5, j] * kx[jn] + kx[j] * d[5, jn] + d[7, j] * ky[jn] + ky[j] * d[7, jn]
         ex = _EPSF * (r[j] * r[jn]) + T[j] * r[jn] + T[jn] * r[j]
+        if r[j] <= 2.0 * T[j]:
+            nblur += 1
         special |= (r[j] <= VERTEX_TOL * rmax) or (r[j] <= 2.0 * T[j]) or (
             (abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax or abs(Xj) <= ex) and Dj < 0.0)
         if abs(Xj) > ex:
@@ -243,6 +251,8 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
             neg |= Xj < 0.0
         else:
             beyond |= Dj >= 0.0
+    if nblur >= 2:
+        return 1
     if special:
         _boundary(r, X, D, rmax, w, n, T)
         return 2
@@ -335,7 +345,7 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
                     flag = 1
                 elif z <= 0.0:
                     flag = 3
-                elif abs(x * x + y * y - z * z + 1.0) > HYPERBOLOID_TOL * (1.0 + z * z):
+                elif not abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z):   # NaN: off
                     flag = 2
                 zp1 = 1.0 + z
                 ux, uy, si = x / zp1, y / zp1, 2.0 / zp1
