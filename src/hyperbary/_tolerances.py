@@ -140,6 +140,10 @@ MORPH_SMALL_DISTANCE = 1e-8
 #: inradii apart, so any value below 1 is safe against rounding).
 TILE_DUPLICATE_FRACTION = 0.5
 
+#: Most candidate tiles of one layer of a regular tiling (each a 3 x 3 matrix: 72 bytes);
+#: beyond, regular_tiling refuses the depth instead of running out of memory.
+TILING_MAX_CANDIDATES = 4_000_000
+
 # deformation
 #: The inverse of a cage deformation has converged when the hyperbolic
 #: distance d(f(x), y) is at most this.

@@ -29,6 +29,7 @@ import numpy as np
 from ._optional import require
 from ._tolerances import PARAM_MAX_RADIUS, PARAM_T_RANGE
 from ._validate import check_choice, check_int, check_real
+from .io.atomic import atomic_output, same_file
 from .io.meshes import MESH_SUFFIXES, read_mesh, write_obj
 from .mesh import DiskMesh, checked_vertices, mesh_topology
 from .param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
@@ -69,6 +70,23 @@ def mesh_paths(folder):
                   key=lambda p: p.name)
 
 
+#: The name ending of a batch's meshes (``STEM-hyperbolic.obj``); a folder's files with
+#: it are an earlier run's outputs, not inputs.
+OUTPUT_SUFFIX = "-hyperbolic.obj"
+
+
+def _earlier_output(path):
+    """Whether ``path`` is a mesh an earlier batch wrote: named ``*-hyperbolic.obj`` and
+    starting with :func:`hyperbary.io.meshes.write_obj`'s header line."""
+    if not path.name.endswith(OUTPUT_SUFFIX):
+        return False
+    try:
+        with open(path, "rb") as f:
+            return f.readline().rstrip() == b"# written by hyperbary"
+    except OSError:
+        return False
+
+
 def output_names(paths):
     """One output stem per input: STEM, or STEM_SUFFIX where two inputs share a stem.
 
@@ -85,10 +103,25 @@ def output_names(paths):
     >>> from pathlib import Path
     >>> output_names([Path("a.obj"), Path("a.off"), Path("b.ply")])
     ['a_obj', 'a_off', 'b']
+
+    Distinct even where a disambiguated name is another input's stem, and
+    without regard to case (a case-insensitive file system):
+
+    >>> output_names([Path("a.obj"), Path("a.off"), Path("a_obj.obj"), Path("a.OBJ")])
+    ['a_obj', 'a_off', 'a_obj_2', 'a_obj_3']
     """
-    stems = [p.stem for p in paths]
+    stems = [p.stem.casefold() for p in paths]
     dup = {s for s in stems if stems.count(s) > 1}
-    return [f"{p.stem}_{p.suffix[1:].lower()}" if p.stem in dup else p.stem for p in paths]
+    names, taken = [], set()
+    for p, s in zip(paths, stems):
+        name = f"{p.stem}_{p.suffix[1:].lower()}" if s in dup else p.stem
+        base, k = name, 2
+        while name.casefold() in taken:
+            name = f"{base}_{k}"
+            k += 1
+        taken.add(name.casefold())
+        names.append(name)
+    return names
 
 
 def disk_job(V, topology, options, report=lambda **fields: None):
@@ -294,7 +327,8 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
     """
     if isinstance(paths, (str, Path)):
         p = Path(paths)
-        paths = mesh_paths(p) if p.is_dir() else [p]
+        # a folder: its meshes, but not the outputs of an earlier run written there
+        paths = [q for q in mesh_paths(p) if not _earlier_output(q)] if p.is_dir() else [p]
     paths = [Path(p) for p in paths]
     if not paths:
         raise ValueError("paths: no mesh files (OBJ, OFF, PLY, STL) to parameterize")
@@ -303,13 +337,12 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
         raise ValueError("give client or scheduler, not both")
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    inputs = {p.resolve() for p in paths if p.exists()}
     jobs = []
     for p, stem in zip(paths, output_names(paths)):
-        obj = outdir / f"{stem}-hyperbolic.obj"
+        obj = outdir / f"{stem}{OUTPUT_SUFFIX}"
         png_base = outdir / f"{stem}-hyperbolic" if png else None
         targets = [obj] + ([png_base.with_name(png_base.name + s) for s in (".png", "-surface.png")] if png else [])
-        if any(q.resolve() in inputs for q in targets):
+        if any(q.resolve() == i.resolve() or same_file(q, i) for q in targets for i in paths):
             raise ValueError(f"outdir {outdir}: output {obj.name} would overwrite an input file")
         jobs.append((str(p.absolute()), str(obj.absolute()), None if png_base is None else str(png_base.absolute())))
 
@@ -348,12 +381,13 @@ def parameterize_batch(paths, outdir, client=None, scheduler=None, boundary="cir
 
 
 def _write_summary(outdir, rows):
-    with open(outdir / "summary.csv", "w", newline="") as f:
+    with atomic_output(outdir / "summary.csv") as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=SUMMARY_FIELDS)
         w.writeheader()
         w.writerows(rows)
     clean = [{k: (None if isinstance(v, float) and not np.isfinite(v) else v) for k, v in r.items()} for r in rows]
-    (outdir / "summary.json").write_text(json.dumps(clean, indent=1) + "\n")
+    with atomic_output(outdir / "summary.json") as tmp:
+        tmp.write_text(json.dumps(clean, indent=1) + "\n")
 
 
 def summary_table(rows):

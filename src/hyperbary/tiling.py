@@ -29,8 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ._tolerances import TILE_DUPLICATE_FRACTION
-from ._validate import as_float_array, check_choice, check_int
+from ._tolerances import TILE_DUPLICATE_FRACTION, TILING_MAX_CANDIDATES
+from ._validate import as_float_array, check_choice, check_in_model, check_int
 from .coordinates import KINDS, barycentric_coordinates, reconstruct
 from .isometries import reflection
 from .models import convert
@@ -118,6 +118,11 @@ class RegularTiling:
         """The tiles' vertices, shape (T, p, d), in ``model``."""
         check_choice(model, "model", ("poincare", "hyperboloid", "klein"))
         V = np.einsum("tij,pj->tpi", self.transforms, self.central)
+        try:
+            check_in_model(V, "tiles", "hyperboloid")       # far tiles: the products' rounding
+        except ValueError as exc:
+            raise ValueError(f"the {{{self.p},{self.q}}} tiling to depth {self.depth} reaches tiles that float64 "
+                             f"cannot place on the hyperboloid ({exc}); use a smaller depth") from None
         return V if model == "hyperboloid" else convert(V, "hyperboloid", model)
 
     def counts_per_layer(self):
@@ -195,6 +200,15 @@ def regular_tiling(p, q, depth):
     layers = [np.zeros(1, dtype=int)]
     frontier = transforms[0]
     for layer in range(1, depth + 1):          # a loop over layers; each layer is vectorized
+        need = len(frontier) * len(W)
+        if layer > 2:           # the layers grow geometrically: refuse as soon as the last would not fit
+            growth = max(len(frontier) / max(len(transforms[-2]), 1), 1.0)
+            need = max(need, int(len(frontier) * len(W) * growth ** (depth - layer)))
+        if need > TILING_MAX_CANDIDATES:
+            gib = need * 9 * 8 / 2 ** 30
+            raise ValueError(
+                f"depth {depth} of the {{{p},{q}}} tiling is too large: its last layer needs about {need:,} candidate "
+                f"tiles (~{gib:.1f} GiB; at most {TILING_MAX_CANDIDATES:,}); use a smaller depth")
         cand = np.einsum("fij,wjk->fwik", frontier, W).reshape(-1, 3, 3)
         centres = cand[:, :, 2]                                # L applied to the apex
         known = cKDTree(np.concatenate([T[:, :, 2] for T in transforms]))

@@ -11,7 +11,7 @@ from pathlib import Path
 import click
 
 from ..coordinates import KINDS
-from ..io import read_points
+from ..io import output_transaction, read_points, same_file
 
 __all__ = ["CliError", "HyperbaryGroup", "check_output_path", "load_points", "kind_option", "progress",
            "refuse_ignored"]
@@ -24,33 +24,79 @@ class CliError(click.ClickException):
 
 
 class HyperbaryGroup(click.Group):
-    """A click group that turns the library's errors into one line, never a traceback."""
+    """A click group that turns the library's errors into one line, never a traceback.
+
+    Every command runs in one :func:`hyperbary.io.output_transaction`: its
+    outputs are written to temporary files and renamed into place only when
+    the whole command succeeded, so a failing command leaves every existing
+    file as it was.  Usage errors are one line too.
+    """
 
     def invoke(self, ctx):
         try:
-            return super().invoke(ctx)
+            done = None
+            with output_transaction():
+                try:
+                    return super().invoke(ctx)
+                except click.exceptions.Exit as exc:   # a chosen exit status (some items failed): keep
+                    done = exc
+            raise done
         except (click.ClickException, click.exceptions.Exit, click.Abort):
             raise
         except (ValueError, TypeError, OSError, KeyError, RuntimeError, ImportError) as exc:
             msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
             raise CliError(msg) from None
 
+    def main(self, args=None, prog_name=None, complete_var=None, standalone_mode=True, **extra):
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode, **extra)
+        try:
+            # non-standalone click returns ctx.exit()'s status instead of raising it
+            rv = super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        except click.UsageError as exc:
+            where = exc.ctx.command_path if exc.ctx is not None else (prog_name or "hyperbary")
+            msg = " ".join(exc.format_message().split())
+            click.echo(f"Error: {msg} (see {where} --help)", err=True)
+            sys.exit(exc.exit_code)
+        except click.ClickException as exc:
+            exc.show()
+            sys.exit(exc.exit_code)
+        except click.exceptions.Exit as exc:
+            sys.exit(exc.exit_code)
+        except (click.Abort, EOFError, KeyboardInterrupt):
+            click.echo("Aborted!", err=True)
+            sys.exit(1)
+        sys.exit(rv if isinstance(rv, int) and not isinstance(rv, bool) else 0)
+
 
 def _same_file(a, b):
-    try:
-        return os.path.samefile(a, b)      # hard links and symlinks too, not just equal paths
-    except OSError:
-        return False
+    return same_file(a, b)         # hard links and symlinks too, not just equal paths
 
 
 def check_output_path(out, *inputs):
-    """Refuse an output path that is one of the input files; create its folder."""
+    """Refuse an output path that is one of the input files (or a folder); create its folder.
+
+    Inputs are compared with ``os.path.samefile`` (a hard link or symlink to
+    an input is that input) and by resolved path (an input that does not
+    exist yet cannot be overwritten either)."""
     out = Path(out)
     for inp in inputs:
-        if inp is not None and out.exists() and _same_file(out, inp):
+        if inp is None:
+            continue
+        if (out.exists() and _same_file(out, inp)) or out.resolve() == Path(inp).resolve():
             raise CliError(f"output {out} is an input file; refusing to overwrite it")
-    if out.parent and not out.parent.exists():
-        out.parent.mkdir(parents=True, exist_ok=True)
+    if out.is_dir():
+        raise CliError(f"output {out} is a folder; give a file name")
+    parent = out.parent
+    if parent.exists() and not parent.is_dir():
+        raise CliError(f"output {out}: {parent} is a file, not a folder")
+    if not parent.exists():
+        for up in parent.parents:
+            if up.exists():
+                if not up.is_dir():
+                    raise CliError(f"output {out}: {up} is a file, not a folder")
+                break
+        parent.mkdir(parents=True, exist_ok=True)       # an empty folder: nothing is lost
     return out
 
 

@@ -25,6 +25,7 @@ import numpy as np
 from .._backends import deform_kernels
 from .._tolerances import DEFORM_CHAIN
 from .._validate import as_float_array, check_choice, check_int, one_minus_norm2
+from ..io.atomic import atomic_output, same_file
 from ..io.images import PNG_DTYPES, read_image, write_png
 from .cage import CageDeformation
 from .inverse import InverseReport, InverseStatus, NotInvertibleWarning, newton_options, residual_from_z2
@@ -386,6 +387,10 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
     """
     tile = check_int(tile, "tile", minimum=16)
     outside = check_choice(outside, "outside", OUTSIDE_CHOICES)
+    backing = image if isinstance(image, (str, Path)) else getattr(image, "filename", None)   # a np.memmap's file
+    if backing is not None and (same_file(backing, out_path) or Path(backing).resolve() == Path(out_path).resolve()):
+        raise ValueError(f"out_path {str(out_path)!r} is the input image; refusing to overwrite it "
+                         f"(the input is read while the output is written)")
     src = _open_input(image)
     f = _deformation(source, target, kind, model)
     H, W = src.shape[:2]
@@ -434,15 +439,16 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
                 band = None                  # one band alive at a time, not two
 
     if suffix == ".png":
-        write_png(out_path, bands(), out_shape, src.dtype)
+        write_png(out_path, bands(), out_shape, src.dtype)         # atomic: renamed when complete
     else:
-        mm = np.lib.format.open_memmap(out_path, mode="w+", dtype=src.dtype, shape=out_shape)
-        try:
-            for r0, c0, blk in tiles():
-                mm[r0:r0 + blk.shape[0], c0:c0 + blk.shape[1]] = blk
-            mm.flush()
-        finally:
-            del mm
+        with atomic_output(out_path) as tmp:                       # renamed into place when complete
+            mm = np.lib.format.open_memmap(tmp, mode="w+", dtype=src.dtype, shape=out_shape)
+            try:
+                for r0, c0, blk in tiles():
+                    mm[r0:r0 + blk.shape[0], c0:c0 + blk.shape[1]] = blk
+                mm.flush()
+            finally:
+                del mm
     if counts["not_invertible"]:
         warnings.warn(NotInvertibleWarning(
             f"{counts['not_invertible']} pixel(s) inside the target cage could not be inverted and were "

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .._tolerances import PNG_ROWS_PER_PACK
+from .atomic import atomic_output
 
 __all__ = ["read_image", "write_png", "PNG_DTYPES"]
 
@@ -186,5 +187,5 @@ def write_png(path, bands, shape, dtype, compression=6):
         if n != H:
             raise ValueError(f"bands: {n} rows for a PNG of {H}")
 
-    with open(path, "wb") as f:
+    with atomic_output(path) as tmp, open(tmp, "wb") as f:       # never a half-written PNG
         writer.write_packed(f, rows())

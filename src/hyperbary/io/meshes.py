@@ -24,6 +24,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import as_float_array
+from .atomic import atomic_output
+
 __all__ = ["MESH_SUFFIXES", "read_mesh", "write_obj"]
 
 #: File suffixes :func:`read_mesh` reads.
@@ -264,14 +267,15 @@ def write_obj(path, V, F, UV=None):
     3
     """
     path = Path(path)
-    V = np.asarray(V, dtype=np.float64)
-    F = np.asarray(F, dtype=np.int64)
+    V = as_float_array(V, "V", finite=False)
     if V.ndim != 2 or V.shape[1] not in (2, 3):
         raise ValueError(f"V must have shape (n, 3); got {V.shape}")
+    if not np.isfinite(V).all():
+        raise ValueError(f"V has {int((~np.isfinite(V).all(axis=1)).sum())} row(s) with NaN or infinite "
+                         f"positions; an OBJ 'v' line needs finite numbers")
     if V.shape[1] == 2:
         V = np.column_stack([V, np.zeros(len(V))])
-    if F.ndim != 2 or F.shape[1] != 3:
-        raise ValueError(f"F must have shape (m, 3); got {F.shape}")
+    F = _face_indices(F, len(V))
     parts = ["# written by hyperbary\n", _rows(V, "v %.17g %.17g %.17g")]
     if UV is None:
         parts.append(_rows(F + 1, "f %d %d %d"))
@@ -286,8 +290,28 @@ def write_obj(path, V, F, UV=None):
         parts.append(_rows(UV[has], "vt %.17g %.17g"))
         cols = np.stack([F + 1, vt_index[F]], axis=-1).reshape(len(F), 6)
         parts.append(_rows(cols, "f %d/%d %d/%d %d/%d"))
-    path.write_text("".join(parts))
+    text = "".join(parts)
+    with atomic_output(path) as tmp:           # never a half-written file
+        tmp.write_text(text)
     return path
+
+
+def _face_indices(F, n):
+    """``F`` as (m, 3) int64 indices into ``n`` vertices; integers only (no truncated floats)."""
+    if isinstance(F, (str, bytes)) or F is None:
+        raise TypeError(f"F must be an array of integer vertex indices; got {type(F).__name__}")
+    a = np.asarray(F)
+    if a.dtype == bool or not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+        raise TypeError(f"F must be an array of integer vertex indices; got dtype {a.dtype}")
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"F must have shape (m, 3); got {a.shape}")
+    if np.issubdtype(a.dtype, np.floating):
+        if not (np.isfinite(a).all() and (a == np.round(a)).all()):
+            raise ValueError("F must hold whole-number vertex indices; got fractional or non-finite values")
+    a = a.astype(np.int64)
+    if a.size and (a.min() < 0 or a.max() >= n):
+        raise ValueError(f"F must index the {n} vertices (0 <= index < {n}); got indices from {a.min()} to {a.max()}")
+    return a
 
 
 def _rows(A, fmt):

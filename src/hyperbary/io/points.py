@@ -15,6 +15,7 @@ import numpy as np
 
 from .._validate import as_float_array, as_model_points, check_choice
 from ..models import convert
+from .atomic import atomic_output
 
 __all__ = ["POINT_SUFFIXES", "CURVE_MODELS", "read_points", "write_points", "read_curve", "write_curve"]
 
@@ -117,14 +118,16 @@ def write_points(path, arr, key="points", **meta):
     suffix = _suffix(path, "output")
     path = Path(path)
     arr = np.asarray(arr)
-    if suffix == ".npy":
-        with open(path, "wb") as fh:        # np.save(path) would append .npy to other names
-            np.save(fh, arr)
-    elif suffix == ".csv":
-        np.savetxt(path, np.atleast_2d(arr).reshape(-1, arr.shape[-1]), delimiter=",", fmt="%.17g")
-    else:
-        payload = dict(meta, shape=list(arr.shape), **{key: np.where(np.isnan(arr), None, arr).tolist()})
-        path.write_text(json.dumps(payload))
+    if suffix == ".json":
+        payload = json.dumps(dict(meta, shape=list(arr.shape), **{key: np.where(np.isnan(arr), None, arr).tolist()}))
+    with atomic_output(path) as tmp:        # never a half-written file
+        if suffix == ".npy":
+            with open(tmp, "wb") as fh:        # np.save(path) would append .npy to other names
+                np.save(fh, arr)
+        elif suffix == ".csv":
+            np.savetxt(tmp, np.atleast_2d(arr).reshape(-1, arr.shape[-1]), delimiter=",", fmt="%.17g")
+        else:
+            tmp.write_text(payload)
     return path
 
 
@@ -183,4 +186,6 @@ def write_curve(path, curve, model="poincare"):
     d = 2 if model == "poincare" else 3
     pts = as_float_array(curve, "curve", last_dim=d, ndim=2)
     as_model_points(pts, "curve", model)
-    Path(path).write_text(json.dumps({"model": model, "points": pts.tolist()}))
+    text = json.dumps({"model": model, "points": pts.tolist()})
+    with atomic_output(path) as tmp:
+        tmp.write_text(text)

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from .._optional import require
+from ..io.atomic import atomic_output
 
 __all__ = ["figure_frames", "check_animation_path", "write_animation"]
 
@@ -57,15 +58,19 @@ def write_animation(images, path, fps=20, hold_last=0, colors=64):
     images = list(images) + [images[-1]] * int(hold_last)
     if kind == "gif":
         pal = [im.convert("RGB").convert("P", palette=Image.Palette.ADAPTIVE, colors=colors) for im in images]
-        pal[0].save(path, save_all=True, append_images=pal[1:], duration=int(round(1000 / fps)),
-                    loop=0, optimize=False, disposal=2)
+        with atomic_output(path) as tmp:            # never a half-written animation
+            pal[0].save(tmp, format="GIF", save_all=True, append_images=pal[1:], duration=int(round(1000 / fps)),
+                        loop=0, optimize=False, disposal=2)
         return path
     imageio_ffmpeg = require("imageio_ffmpeg", "video", purpose="MP4 output (or write a .gif)")
     w, h = images[0].size
     w2, h2 = w - w % 2, h - h % 2
-    writer = imageio_ffmpeg.write_frames(str(path), (w2, h2), fps=fps, macro_block_size=1)
-    writer.send(None)
-    for im in images:
-        writer.send(np.ascontiguousarray(np.asarray(im.convert("RGB"))[:h2, :w2]))
-    writer.close()
+    with atomic_output(path) as tmp:
+        writer = imageio_ffmpeg.write_frames(str(tmp), (w2, h2), fps=fps, macro_block_size=1)
+        writer.send(None)
+        try:
+            for im in images:
+                writer.send(np.ascontiguousarray(np.asarray(im.convert("RGB"))[:h2, :w2]))
+        finally:
+            writer.close()
     return path

@@ -7,6 +7,8 @@ or switches the caller's backend; ``fig.savefig`` gives tight figures.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
@@ -83,7 +85,10 @@ def geodesic_edges(polygons, n=24, closed=True):
 
 def save_figure(fig, path, dpi=120):
     """Save ``fig`` (tight bounding box) to ``path``; return the path."""
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
+    from ..io.atomic import atomic_output
+
+    with atomic_output(path) as tmp:              # never a half-written picture
+        fig.savefig(tmp, dpi=dpi, bbox_inches="tight", format=Path(path).suffix[1:].lower() or None)
     return path
 
 
