@@ -61,6 +61,7 @@ from .isometries import disk_translate
 from .models import disk_distance, lorentz_inner, to_disk
 from .planar import (
     KINDS,
+    close_pairs,
     check_planar_polygon,
     check_polygon_shape,
     check_simple_and_convex,
@@ -123,16 +124,21 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
     ...
     ValueError: polygon has repeated vertices (0 and 2)
     """
+    check_model(model, "model", ("hyperboloid", "poincare", "klein"))
     d = DIM[model]
     P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")
     check_polygon_shape(P, name)
     P = as_model_points(P, name, model)
     Z, S = to_disk(P, model)
-    dist = disk_distance(Z[:, None], S[:, None], Z[None], S[None])
-    np.fill_diagonal(dist, np.inf)
-    if dist.min() <= REPEATED_VERTEX_TOL:
-        i, j = np.unravel_index(np.argmin(dist), dist.shape)
-        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    # hyperbolic distance <= tol needs |Z_i - Z_j| <= sinh(tol / 2) sqrt(S_i S_j) <= sinh(tol / 2) max S:
+    # a k-d tree finds those candidate pairs in O(n log n), the exact distance decides
+    i, j = close_pairs(Z, 2.0 * np.sinh(REPEATED_VERTEX_TOL / 2.0) * float(S.max()))
+    if len(i):
+        dist = disk_distance(Z[i], S[i], Z[j], S[j])
+        hit = dist <= REPEATED_VERTEX_TOL
+        if hit.any():
+            k = np.flatnonzero(hit)[np.argmin(dist[hit])]
+            raise ValueError(f"{name} has repeated vertices ({min(i[k], j[k])} and {max(i[k], j[k])})")
     check_simple_and_convex(centred_klein(Z, S), name, convex)
     return Z, S
 
@@ -442,7 +448,8 @@ def closed_form_coordinates(points, polygon, kind="mean_value"):
     (``lambda_i = omega_i / sum_j cosh(theta_j) omega_j``), as an independent
     reference for :func:`barycentric_coordinates` (which is accurate near the
     rim, where these formulas lose digits).  Points strictly inside the
-    polygon (Wachspress and discrete harmonic: a convex polygon).
+    polygon (Wachspress and discrete harmonic: a convex polygon); NaN where
+    :func:`barycentric_coordinates` gives NaN (outside, for those two).
 
     Examples
     --------
@@ -474,5 +481,9 @@ def closed_form_coordinates(points, polygon, kind="mean_value"):
                 omega = (np.roll(cot_g, 1, axis=-1) + cot_d) / np.sinh(theta) ** 2
             else:
                 omega = (np.roll(cot_d / cosh_t, 1, axis=-1) + cot_g / np.roll(cosh_t, -1, axis=-1)) / cosh_t
-        return omega / (cosh_t * omega).sum(axis=-1, keepdims=True)
+        lam = omega / (cosh_t * omega).sum(axis=-1, keepdims=True)
+    # NaN exactly where the main API is (outside for Wachspress / discrete harmonic, and
+    # where mean value extrapolation has no digits): a reference, not a second opinion
+    lam[np.isnan(barycentric_coordinates(v[..., 0, :], V, kind, "hyperboloid")).any(axis=-1)] = np.nan
+    return lam
 

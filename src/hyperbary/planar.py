@@ -86,7 +86,7 @@ def polygon_signed_area(polygon):
     >>> float(polygon_signed_area([[0, 0], [1, 0], [0, 1]]))
     0.5
     """
-    P = np.asarray(polygon, dtype=np.float64)
+    P = as_float_array(polygon, "polygon", last_dim=2, min_ndim=2, shape_desc="(..., n, 2)")
     Q = np.roll(P, -1, axis=-2)
     return 0.5 * (P[..., 0] * Q[..., 1] - P[..., 1] * Q[..., 0]).sum(axis=-1)
 
@@ -142,7 +142,7 @@ def polygon_self_intersections(polygon, closed=True):
     >>> polygon_self_intersections(bowtie)
     array([[0, 2]])
     """
-    P = np.asarray(polygon, dtype=np.float64)
+    P = as_float_array(polygon, "polygon", last_dim=2, ndim=2, shape_desc="(n, 2)")
     n = len(P)
     ne = n if closed else n - 1
     A, B = P[:ne], np.roll(P, -1, axis=0)[:ne]
@@ -208,13 +208,23 @@ def check_planar_polygon(polygon, name="polygon", convex=False):
     P = as_float_array(polygon, name, last_dim=2, ndim=2, shape_desc="(n, 2)")
     check_polygon_shape(P, name)
     diam = np.ptp(P, axis=0).max()
-    dd = np.hypot(*(P[:, None, :] - P[None, :, :]).transpose(2, 0, 1))
-    np.fill_diagonal(dd, np.inf)
-    if diam == 0 or dd.min() <= REPEATED_VERTEX_TOL * diam:
-        i, j = np.unravel_index(np.argmin(dd), dd.shape)
-        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    i, j = close_pairs(P, REPEATED_VERTEX_TOL * diam)
+    if diam == 0 or len(i):
+        if diam == 0:
+            i, j = np.array([0]), np.array([1])
+        k = np.argmin(np.hypot(*(P[i] - P[j]).T))
+        raise ValueError(f"{name} has repeated vertices ({min(i[k], j[k])} and {max(i[k], j[k])})")
     check_simple_and_convex(P, name, convex)
     return P
+
+
+def close_pairs(P, radius):
+    """Pairs ``(i, j)``, ``i < j``, of points of ``P (n, 2)`` at most ``radius`` apart
+    (Euclidean), found with a k-d tree in O(n log n) (the repeated-vertex checks)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(P).query_pairs(float(radius), output_type="ndarray")
+    return pairs[:, 0], pairs[:, 1]
 
 
 def check_polygon_shape(P, name):

@@ -62,6 +62,8 @@ def read_mesh(path):
     ((3, 3), [[0, 1, 2]])
     """
     path = Path(path)
+    if path.is_dir():
+        raise IsADirectoryError(f"mesh file {path} is a folder, not a file")
     if not path.is_file():
         raise FileNotFoundError(f"mesh file {path} does not exist")
     suffix = path.suffix.lower()
@@ -77,8 +79,8 @@ def read_mesh(path):
 # ASCII whitespace, as bytes.split() sees it
 _SPACE = np.zeros(256, dtype=bool)
 _SPACE[[9, 10, 11, 12, 13, 32]] = True
-_V_LINES = re.compile(rb"^v ([^\n]*)", re.M)
-_F_LINES = re.compile(rb"^f ([^\n]*)", re.M)
+_V_LINES = re.compile(rb"^[ \t]*v[ \t]([^\n]*)", re.M)       # "v" then any blank (a tab too)
+_F_LINES = re.compile(rb"^[ \t]*f[ \t]([^\n]*)", re.M)
 _SLASH_TAILS = re.compile(rb"/[^ \t\r\n\x0b\x0c]*")
 _COMMENTS = re.compile(rb"#[^\n]*")
 

@@ -25,6 +25,9 @@ def _check_radius(radius):
 def _arc_fractions(V, loop):
     """Fraction of the boundary's length at each loop vertex, starting at 0."""
     P = V[loop]
+    size = float(np.abs(P - P[0]).max(initial=0.0))
+    if size > 0 and np.isfinite(size):
+        P = (P - P[0]) / size                 # fractions are scale-invariant: no overflow at 1e160
     seg = np.linalg.norm(np.roll(P, -1, axis=0) - P, axis=1)
     total = seg.sum()
     if not total > 0.0:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._tolerances import PARAM_DEGENERATE_AREA_TOL
-from .._validate import one_minus_norm2
+from .._validate import as_float_array, one_minus_norm2
 from ..mesh import validated_disk_mesh
 from ..models import distance, from_disk, to_disk
 from .boundary import DEFAULT_RADIUS, loop_positions
@@ -160,7 +160,7 @@ def quality_of(mesh, UV, boundary=None, radius=DEFAULT_RADIUS, sides=None):
     0
     """
     V, F = mesh.V, mesh.F
-    UV = np.asarray(UV, dtype=np.float64)
+    UV = as_float_array(UV, "UV", finite=False)
     if UV.shape != (mesh.n, 2):
         raise ValueError(f"UV must have shape ({mesh.n}, 2); got {UV.shape}")
     used = np.unique(F)

@@ -19,7 +19,12 @@ WEIGHT_KINDS = ("paper", "mean_value", "uniform", "cotan")
 def _corner_geometry(V, F, with_angle=False):
     """Per corner (f, c) at vertex F[f, c]: the angle (if asked, else None),
     tan of half the angle, the cotangent, and the lengths to the next and the
-    previous vertex, each of shape (m, 3)."""
+    previous vertex, each of shape (m, 3).  The weights are scale-invariant: ``V`` is
+    centred and scaled to unit size first, so that squares of huge (1e160) or tiny
+    coordinates neither overflow nor underflow."""
+    c = V.mean(axis=0) if len(V) else np.zeros(V.shape[1:])
+    size = float(np.abs(V - c).max(initial=0.0))
+    V = (V - c) / size if size > 0 and np.isfinite(size) else V
     P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     d = np.stack([P1 - P0, P2 - P1, P0 - P2], axis=1)         # edge c runs F[c] -> F[c+1]
     L = np.sqrt(np.einsum("fci,fci->fc", d, d))
@@ -239,4 +244,10 @@ def matrix_entries(mesh, weights):
     interior = np.zeros(n, dtype=bool)
     interior[mesh.interior] = True
     keep = interior[W.row] & (W.row != W.col) & (W.data != 0.0)
-    return W.row[keep].astype(np.int64), W.col[keep].astype(np.int64), W.data[keep]
+    i, j, w = W.row[keep].astype(np.int64), W.col[keep].astype(np.int64), W.data[keep]
+    # an interior vertex without weights would be put at 0 without a word
+    empty = mesh.interior[np.bincount(i, minlength=n)[mesh.interior] == 0]
+    if len(empty):
+        raise ValueError(f"weights: {len(empty)} interior vertex(es) have no nonzero off-diagonal weight "
+                         f"(first: vertex {empty[0]}); each needs weights to its neighbours")
+    return i, j, w
