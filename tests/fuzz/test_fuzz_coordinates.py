@@ -161,3 +161,33 @@ def test_deform_follows_the_coordinates_guard(P, data):
         with hb.use_backend(backend):
             got = f(X)
         assert np.isnan(got[np.isnan(c).any(axis=1)]).all(), (P.tolist(), X.tolist(), backend)
+
+
+@fuzz(30)
+@given(convex_polygons(max_n=6), st.sampled_from(hb.KINDS), st.sampled_from(["poincare", "euclidean", "klein"]),
+       st.integers(0, 5), st.floats(0.0, 1.0))
+def test_torch_gradients_finite_at_vertices_and_edges(P, kind, model, i, t):
+    """At a vertex and on an edge every family's PyTorch gradient is finite (the masked
+    branches of where() stay finite), with respect to the points and to the polygon."""
+    torch = pytest.importorskip("torch", reason="PyTorch is an optional array library")
+    i %= len(P)
+    q = (1 - t) * P[i] + t * P[(i + 1) % len(P)] if model == "euclidean" else hb.geodesic(P[i], P[(i + 1) % len(P)], t)
+    Q = np.vstack([P, q[None]])
+    if model == "klein":
+        P, Q = hb.convert(P, "poincare", "klein"), hb.convert(Q, "poincare", "klein")
+    X = torch.tensor(Q, requires_grad=True)
+    Pt = torch.tensor(P, requires_grad=True)
+    c = hb.barycentric_coordinates(X, Pt, kind, model)
+    assert torch.isfinite(c).all()
+    (c ** 2).sum().backward()
+    assert torch.isfinite(X.grad).all() and torch.isfinite(Pt.grad).all()
+
+
+def test_torch_complex_refused_and_blocks_agree():
+    torch = pytest.importorskip("torch", reason="PyTorch is an optional array library")
+    P = 0.5 * np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0]])
+    with pytest.raises(TypeError, match="real"):
+        hb.mean_value_coordinates(torch.tensor([[0.1 + 0j, 0.0]]), torch.tensor(P))
+    X = np.random.default_rng(5).uniform(-0.3, 0.3, (20000, 2))       # several blocks
+    got = hb.mean_value_coordinates(torch.tensor(X), torch.tensor(P)).numpy()
+    np.testing.assert_allclose(got, hb.mean_value_coordinates(X, P), atol=1e-13)

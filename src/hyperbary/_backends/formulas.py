@@ -230,7 +230,15 @@ def _terms(d, xp):
     before the weights' (NumPy: measurably faster)."""
     dx, dy = d[..., 0], d[..., 1]
     dxn, dyn = _roll(dx, -1, xp), _roll(dy, -1, xp)
-    return xp.sqrt(dx * dx + dy * dy), dx * dyn - dy * dxn, dx * dxn + dy * dyn
+    r2 = dx * dx + dy * dy
+    if xp is np:
+        r = np.sqrt(r2)
+    else:
+        # sqrt's derivative is infinite at 0 (a query at a vertex): take the root of a
+        # positive stand-in there, so that autograd through where() stays finite
+        pos = r2 > 0.0
+        r = xp.where(pos, xp.sqrt(xp.where(pos, r2, xp.ones_like(r2))), xp.zeros_like(r2))
+    return r, dx * dyn - dy * dxn, dx * dxn + dy * dyn
 
 
 def offset_rounding(Z, u, s, c, xp=np, eps_scale=1.0):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._tolerances import BLOCK_ELEMS
 from .._validate import DIM, check_finite, check_in_model
 from .formulas import (gnomonic, offset_rounding, one_minus_norm2, planar_offset_rounding, planar_weights,
                        scale_from_hat, to_disk)
@@ -110,6 +111,9 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
         X = xp.asarray(np.asarray(points, dtype=np.float64), device=dev)
     if P is None:
         P = xp.asarray(np.asarray(polygon, dtype=np.float64), device=dev)
+    for a, nm in ((X, "points"), (P, "polygon")):
+        if xp.isdtype(a.dtype, "complex floating"):
+            raise TypeError(f"{nm} must be real; got complex dtype {a.dtype}")   # as NumPy: never a silent cast
     dtype = xp.result_type(X, P)
     if not xp.isdtype(dtype, "real floating"):
         dtype = xp.float64
@@ -128,16 +132,25 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     eps_scale = float(np.finfo(np.float32).eps / np.finfo(np.float64).eps) if dtype == xp.float32 else 1.0
     lead = tuple(X.shape[:-1])
     Xf = xp.reshape(X, (-1, d))
-    if model == "euclidean":
-        delta = planar_offset_rounding(P[None, ...], Xf[:, None, :], xp, eps_scale)
-        return xp.reshape(planar_weights(P[None, ...] - Xf[:, None, :], kind, xp, eps_scale, delta),
-                          lead + (P.shape[0],))
-    u, s = to_disk(Xf, model, xp)
-    Z, S = to_disk(P, model, xp)
-    k, c = gnomonic(Z[None, ...], S[None, ...], u[:, None, :], s[:, None], xp)
-    delta = offset_rounding(Z[None, ...], u[:, None, :], s[:, None], c, xp, eps_scale)
-    lam = scale_from_hat(planar_weights(k, kind, xp, eps_scale, delta), c, s, S, model)
-    return xp.reshape(lam, lead + (P.shape[0],))
+    n = P.shape[0]
+    Z, S = (None, None) if model == "euclidean" else to_disk(P, model, xp)
+
+    def block(Xb):
+        if model == "euclidean":
+            delta = planar_offset_rounding(P[None, ...], Xb[:, None, :], xp, eps_scale)
+            return planar_weights(P[None, ...] - Xb[:, None, :], kind, xp, eps_scale, delta)
+        u, s = to_disk(Xb, model, xp)
+        k, c = gnomonic(Z[None, ...], S[None, ...], u[:, None, :], s[:, None], xp)
+        delta = offset_rounding(Z[None, ...], u[:, None, :], s[:, None], c, xp, eps_scale)
+        return scale_from_hat(planar_weights(k, kind, xp, eps_scale, delta), c, s, S, model)
+
+    # blocks of points, as on the NumPy path: the (rows, n) temporaries (and autograd's saved
+    # tensors) stay bounded per block instead of ~2 KB per point at once
+    m = Xf.shape[0]
+    rows = max(1, BLOCK_ELEMS // n)
+    parts = [block(Xf[lo:min(m, lo + rows), ...]) for lo in range(0, m, rows)] or [block(Xf)]
+    lam = parts[0] if len(parts) == 1 else xp.concat(parts, axis=0)
+    return xp.reshape(lam, lead + (n,))
 
 
 def reconstruct(coords, polygon):
