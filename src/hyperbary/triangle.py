@@ -19,6 +19,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._validate import as_float_array, as_model_points, check_choice, check_model, DIM
+from ._tolerances import VERTEX_TOL
+from .isometries import disk_translate
 from .models import disk_distance, from_disk, to_disk
 
 __all__ = ["triangle_coordinates"]
@@ -39,6 +41,17 @@ def _cramer(v, T):
     return v @ c.T / det
 
 
+def _cramer_klein(kv, K, area2, zv, zT):
+    """Eq. (3) solved in the Klein frame: with ``k = (x, y) / z`` the system
+    ``sum lambda_i v_i = v`` is the planar one ``sum kappa_i k_i = k``, ``sum kappa_i = 1``,
+    ``kappa_i = lambda_i z_i / z``; Cramer's rule on the offsets ``k_i - k`` (each cross
+    product of accurate differences)."""
+    d = K - kv[..., None, :]                                  # (..., 3, 2)
+    dn, dnn = np.roll(d, -1, axis=-2), np.roll(d, -2, axis=-2)
+    kappa = (dn[..., 0] * dnn[..., 1] - dn[..., 1] * dnn[..., 0]) / area2
+    return kappa * zv[..., None] / zT
+
+
 def _sinh(v, T):
     mu = np.stack([_dist(v, T[i]) for i in range(3)], axis=-1)   # three vertices, not points
     phi = np.empty(v.shape[:-1] + (3,))
@@ -50,7 +63,8 @@ def _sinh(v, T):
             q = line / (np.sign(line[..., 2]) * nrm)[..., None]
             eps = _dist(v, np.where(np.isfinite(q), q, v))
             phi[..., i] = np.sinh(eps) / np.sinh(eps + mu[..., i])
-    at_vertex = mu <= 1e-12
+    side = max(float(_dist(T[i], T[(i + 1) % 3])) for i in range(3))
+    at_vertex = mu <= VERTEX_TOL * side            # relative: a tiny triangle has tiny distances
     rows = at_vertex.any(axis=-1)
     phi[rows] = at_vertex[rows].astype(float)
     return phi
@@ -117,16 +131,29 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid")
     X = as_model_points(points, "points", model)
     u, s = to_disk(X, model)
     Z, S = to_disk(T, model)
-    v = from_disk(u, s, "hyperboloid")
-    Th = from_disk(Z, S, "hyperboloid")
-    if abs(np.linalg.det(Th)) <= 1e-12 * np.abs(Th).max() ** 3 or np.any(_dist(Th, np.roll(Th, 1, 0)) <= 1e-12):
+    # every expression is invariant under isometries (the coordinates of eq. 9 are linear):
+    # evaluate them in the frame where the triangle's first vertex is the apex, where a small
+    # or thin triangle is not a difference of large nearly parallel vectors
+    w, sw = disk_translate(u, s, Z[0], S[0])
+    W, SW = disk_translate(Z, S, Z[0], S[0])
+    v = from_disk(w, sw, "hyperboloid")
+    Th = from_disk(W, SW, "hyperboloid")
+    K, kv = 2.0 * W / (2.0 - SW)[:, None], 2.0 * w / (2.0 - sw)[..., None]       # the Klein frame
+    e1, e2 = K[1] - K[0], K[2] - K[0]
+    area2 = e1[0] * e2[1] - e1[1] * e2[0]
+    size2 = max(float(e1 @ e1), float(e2 @ e2), float((K[2] - K[1]) @ (K[2] - K[1])))
+    # scale-relative: a triangle of circumradius 5e-8 is small, not degenerate
+    if not abs(area2) > 1e-12 * size2 or np.any(_dist(Th, np.roll(Th, 1, 0)) <= 1e-14):
         raise ValueError("triangle is degenerate (collinear or repeated vertices)")
-    lam = _cramer(v, Th)
+    lam = _cramer_klein(kv, K, area2, v[..., 2], Th[:, 2])
     if method != "cramer":
         if np.any(lam < -1e-12):
             raise ValueError(f"points must lie in the triangle for method={method!r} "
                              f"({int(np.count_nonzero((lam < -1e-12).any(-1)))} outside); use method='cramer'")
-        lam = _sinh(v, Th) if method == "sinh" else _area_method(v, Th)
+        # (L'Huilier's sqrt of a near-zero product on an edge is better fed the original frame's
+        # distances, which keep an edge point's zero area exactly)
+        lam = _sinh(v, Th) if method == "sinh" else _area_method(from_disk(u, s, "hyperboloid"),
+                                                                 from_disk(Z, S, "hyperboloid"))
     if model == "poincare":
         return lam * s[..., None] / S
     if model == "klein":
