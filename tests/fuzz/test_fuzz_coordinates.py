@@ -3,8 +3,11 @@
 scale and in every model, with the same NaN pattern on every path; points on an
 edge or at a vertex within the rounding of the inputs get the boundary values."""
 
-import numpy as np
 import pytest
+
+pytest.importorskip("hypothesis", reason="hypothesis is part of the [test] extra")
+
+import numpy as np
 from hypothesis import event, given, strategies as st
 
 import hyperbary as hb

@@ -2,8 +2,11 @@
 rim inputs are refused by every entry point with a ValueError/TypeError (never a NaN
 that slipped past a comparison), and no result comes back on or past the rim."""
 
-import numpy as np
 import pytest
+
+pytest.importorskip("hypothesis", reason="hypothesis is part of the [test] extra")
+
+import numpy as np
 from hypothesis import assume, given, strategies as st
 
 import hyperbary as hb

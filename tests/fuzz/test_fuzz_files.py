@@ -3,10 +3,13 @@ refuses its input (ValueError/TypeError) or writes a file that reads back exactl
 failing writer or command leaves every existing file byte for byte as it was and no
 temporary file behind; no output ever replaces an input (equal path, hard link)."""
 
+import pytest
+
+pytest.importorskip("hypothesis", reason="hypothesis is part of the [test] extra")
+
 import os
 
 import numpy as np
-import pytest
 from click.testing import CliRunner
 from hypothesis import given, strategies as st
 

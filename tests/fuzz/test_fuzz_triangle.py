@@ -2,6 +2,10 @@
 in the disk agree with barycentric_coordinates (the query-frame evaluation, 1e-15) in
 every method, and a small triangle is not called degenerate."""
 
+import pytest
+
+pytest.importorskip("hypothesis", reason="hypothesis is part of the [test] extra")
+
 import numpy as np
 from hypothesis import given, strategies as st
 
