@@ -62,10 +62,17 @@ On an edge the 1-D coordinates are the sin weights ``sin(d(v, v_2)) / sin(c)``,
 
 Outside the polygon, mean value coordinates extrapolate (they are defined for
 every point off the boundary, and may be negative); Wachspress and discrete
-harmonic coordinates are NaN there.  Far outside (in practice: queries within
-~1e-8 of the rim, ~18 units or more from the polygon) the mean value weights
-cancel beyond float64's resolution; those coordinates are NaN rather than
-digits of noise.
+harmonic coordinates are NaN there.  Far outside the mean value weights
+cancel; every query's coordinates come with a first-order bound on their
+rounding error, and where it exceeds ``MVC_ERROR_TOL`` (1e-8) of the
+coordinates' size they are NaN rather than digits of noise: a number returned
+is right to about that, at every scale and in every model (NaN happens near
+the rim far from the polygon, or for tiny polygons seen from far away).
+
+Points on an edge or at a vertex within the rounding of the inputs (``eps |u|``
+in the disk) get the boundary values (1-D coordinates, Lagrange vector) in
+every family; Wachspress and discrete harmonic decide inside/outside from the
+signs of the cross products beyond their rounding, without a cancelling sum.
 """
 
 from __future__ import annotations
@@ -75,7 +82,7 @@ from functools import partial
 import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
-from ._backends.formulas import gnomonic, scale_from_hat
+from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
 from ._backends.formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._tolerances import SPHERE_HEMISPHERE_TOL
@@ -94,6 +101,7 @@ from .models import disk_distance, lorentz_inner, to_disk
 from .models import sphere_distance
 from .planar import (
     KINDS,
+    close_pairs,
     check_planar_polygon,
     check_polygon_shape,
     check_simple_and_convex,
@@ -159,16 +167,21 @@ def check_polygon(polygon, model="poincare", convex=False, name="polygon"):
     """
     if model == SPHERE_MODEL:
         return _check_sphere(polygon, convex, name)
+    check_model(model, "model", ("hyperboloid", "poincare", "klein"))
     d = DIM[model]
     P = as_float_array(polygon, name, last_dim=d, ndim=2, shape_desc=f"(n, {d})")
     check_polygon_shape(P, name)
     P = as_model_points(P, name, model)
     Z, S = to_disk(P, model)
-    dist = disk_distance(Z[:, None], S[:, None], Z[None], S[None])
-    np.fill_diagonal(dist, np.inf)
-    if dist.min() <= REPEATED_VERTEX_TOL:
-        i, j = np.unravel_index(np.argmin(dist), dist.shape)
-        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
+    # hyperbolic distance <= tol needs |Z_i - Z_j| <= sinh(tol / 2) sqrt(S_i S_j) <= sinh(tol / 2) max S:
+    # a k-d tree finds those candidate pairs in O(n log n), the exact distance decides
+    i, j = close_pairs(Z, 2.0 * np.sinh(REPEATED_VERTEX_TOL / 2.0) * float(S.max()))
+    if len(i):
+        dist = disk_distance(Z[i], S[i], Z[j], S[j])
+        hit = dist <= REPEATED_VERTEX_TOL
+        if hit.any():
+            k = np.flatnonzero(hit)[np.argmin(dist[hit])]
+            raise ValueError(f"{name} has repeated vertices ({min(i[k], j[k])} and {max(i[k], j[k])})")
     check_simple_and_convex(centred_klein(Z, S), name, convex)
     return Z, S
 
@@ -282,7 +295,10 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
                 continue
             u, s = to_disk(xb, model)
             k, c = gnomonic(Z[None], S[None], u[:, None], s[:, None])
-            lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+            if _kind is None:
+                lam_hat = planar_fn(np.zeros((hi - lo, 2)), k)
+            else:       # the built-in families also know the rounding of the inputs in the frame
+                lam_hat = planar_weights(k, _kind, delta=offset_rounding(Z[None], u[:, None], s[:, None], c))
             out[lo:hi] = scale_from_hat(lam_hat, c, s, S, model)
         return out.reshape(lead + (n,))
 
@@ -614,7 +630,8 @@ def closed_form_coordinates(points, polygon, kind="mean_value"):
     (``lambda_i = omega_i / sum_j cosh(theta_j) omega_j``), as an independent
     reference for :func:`barycentric_coordinates` away from the boundary.
     Points strictly inside the polygon (Wachspress and discrete harmonic: a
-    convex polygon).
+    convex polygon); NaN where :func:`barycentric_coordinates` gives NaN
+    (outside, for those two).
 
     It is not accurate near the polygon's vertices and edges, nor near the
     rim, where :func:`barycentric_coordinates` is: the angles and
@@ -664,5 +681,9 @@ def closed_form_coordinates(points, polygon, kind="mean_value"):
                 omega = (np.roll(cot_g, 1, axis=-1) + cot_d) / np.sinh(theta) ** 2
             else:
                 omega = (np.roll(cot_d / cosh_t, 1, axis=-1) + cot_g / np.roll(cosh_t, -1, axis=-1)) / cosh_t
-        return omega / (cosh_t * omega).sum(axis=-1, keepdims=True)
+        lam = omega / (cosh_t * omega).sum(axis=-1, keepdims=True)
+    # NaN exactly where the main API is (outside for Wachspress / discrete harmonic, and
+    # where mean value extrapolation has no digits): a reference, not a second opinion
+    lam[np.isnan(barycentric_coordinates(v[..., 0, :], V, kind, "hyperboloid")).any(axis=-1)] = np.nan
+    return lam
 

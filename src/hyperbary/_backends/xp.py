@@ -15,8 +15,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._tolerances import BLOCK_ELEMS
 from .._validate import DIM, check_finite, check_in_model
-from .formulas import gnomonic, one_minus_norm2, planar_weights, scale_from_hat, to_disk
+from .formulas import (gnomonic, offset_rounding, one_minus_norm2, planar_offset_rounding, planar_weights,
+                       scale_from_hat, to_disk)
 from .formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "device", "coordinates",
@@ -110,6 +112,9 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
         X = xp.asarray(np.asarray(points, dtype=np.float64), device=dev)
     if P is None:
         P = xp.asarray(np.asarray(polygon, dtype=np.float64), device=dev)
+    for a, nm in ((X, "points"), (P, "polygon")):
+        if xp.isdtype(a.dtype, "complex floating"):
+            raise TypeError(f"{nm} must be real; got complex dtype {a.dtype}")   # as NumPy: never a silent cast
     dtype = xp.result_type(X, P)
     if not xp.isdtype(dtype, "real floating"):
         dtype = xp.float64
@@ -128,27 +133,38 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
     eps_scale = float(np.finfo(np.float32).eps / np.finfo(np.float64).eps) if dtype == xp.float32 else 1.0
     lead = tuple(X.shape[:-1])
     Xf = xp.reshape(X, (-1, d))
-    if model == "euclidean":
-        return xp.reshape(planar_weights(P[None, ...] - Xf[:, None, :], kind, xp, eps_scale),
-                          lead + (P.shape[0],))
-    if model == "sphere" and kind == "mean_value":
-        t, dot, nv2 = sphere_tangent(P[None, ...], Xf[:, None, :], xp)
-        return xp.reshape(sphere_mean_value(t, dot, nv2, xp, eps_scale), lead + (P.shape[0],))
-    if model == "sphere" and kind == "wachspress":
-        m = xp.asarray(centre, dtype=dtype, device=dev)
-        k, scale, seen = sphere_chart_offsets(P[None, ...], Xf[:, None, :], m, xp)
-        lam = planar_weights(k, kind, xp, eps_scale) * scale
-        return xp.reshape(xp.where(seen, lam, xp.full_like(lam, float("nan"))), lead + (P.shape[0],))
-    if model == "sphere":
-        k, q, visible = sphere_gnomonic(P[None, ...], Xf[:, None, :], xp)
-        lam = planar_weights(k, kind, xp, eps_scale) * q
-        seen = xp.all(visible, axis=-1, keepdims=True)
-        return xp.reshape(xp.where(seen, lam, xp.full_like(lam, float("nan"))), lead + (P.shape[0],))
-    u, s = to_disk(Xf, model, xp)
-    Z, S = to_disk(P, model, xp)
-    k, c = gnomonic(Z[None, ...], S[None, ...], u[:, None, :], s[:, None], xp)
-    lam = scale_from_hat(planar_weights(k, kind, xp, eps_scale), c, s, S, model)
-    return xp.reshape(lam, lead + (P.shape[0],))
+    n = P.shape[0]
+    Z, S = (None, None) if model in ("euclidean", "sphere") else to_disk(P, model, xp)
+
+    def block(Xb):
+        if model == "euclidean":
+            delta = planar_offset_rounding(P[None, ...], Xb[:, None, :], xp, eps_scale)
+            return planar_weights(P[None, ...] - Xb[:, None, :], kind, xp, eps_scale, delta)
+        if model == "sphere" and kind == "mean_value":
+            t, dot, nv2 = sphere_tangent(P[None, ...], Xb[:, None, :], xp)
+            return sphere_mean_value(t, dot, nv2, xp, eps_scale)
+        if model == "sphere" and kind == "wachspress":
+            mc = xp.asarray(centre, dtype=dtype, device=dev)
+            k, scale, seen = sphere_chart_offsets(P[None, ...], Xb[:, None, :], mc, xp)
+            lam = planar_weights(k, kind, xp, eps_scale) * scale
+            return xp.where(seen, lam, xp.full_like(lam, float("nan")))
+        if model == "sphere":
+            k, q, visible = sphere_gnomonic(P[None, ...], Xb[:, None, :], xp)
+            lam = planar_weights(k, kind, xp, eps_scale) * q
+            seen = xp.all(visible, axis=-1, keepdims=True)
+            return xp.where(seen, lam, xp.full_like(lam, float("nan")))
+        u, s = to_disk(Xb, model, xp)
+        k, c = gnomonic(Z[None, ...], S[None, ...], u[:, None, :], s[:, None], xp)
+        delta = offset_rounding(Z[None, ...], u[:, None, :], s[:, None], c, xp, eps_scale)
+        return scale_from_hat(planar_weights(k, kind, xp, eps_scale, delta), c, s, S, model)
+
+    # blocks of points, as on the NumPy path: the (rows, n) temporaries (and autograd's saved
+    # tensors) stay bounded per block instead of ~2 KB per point at once
+    m = Xf.shape[0]
+    rows = max(1, BLOCK_ELEMS // n)
+    parts = [block(Xf[lo:min(m, lo + rows), ...]) for lo in range(0, m, rows)] or [block(Xf)]
+    lam = parts[0] if len(parts) == 1 else xp.concat(parts, axis=0)
+    return xp.reshape(lam, lead + (n,))
 
 
 def reconstruct(coords, polygon):
