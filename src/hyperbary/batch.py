@@ -204,7 +204,8 @@ def _surface_task(V, F, topology, options, report, obj_path, png_base, name):
         raise RuntimeError(f"the metric did not converge (angle error {U.angle_error:.2e})")
     outputs = [write_obj(obj_path, V, U.faces, U.uv, faces_uv=U.faces_uv)]
     group = Path(obj_path).with_suffix(".json")
-    group.write_text(json.dumps(uniformization_summary(U)))
+    with atomic_output(group) as tmp:
+        tmp.write_text(json.dumps(uniformization_summary(U)))
     outputs.append(group)
     if png_base is not None:
         from .plot import save_figure, textured_surface_figure, universal_cover_figure

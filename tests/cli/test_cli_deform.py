@@ -36,3 +36,11 @@ def test_draw_cage_keeps_dtype_and_channels():
         b = draw_cage(a.copy(), Q)
         assert b.dtype == dtype and b.shape == shape
         assert np.any(b != a)
+
+
+def test_jpeg_output_is_composited_on_white(tmp_path):
+    # JPEG holds no alpha: the transparent default is flattened onto white, not refused
+    r = CliRunner().invoke(cli, ["deform", "--size", "64", "-o", str(tmp_path / "d.jpg")])
+    assert r.exit_code == 0, r.output
+    a = np.asarray(Image.open(tmp_path / "d.jpg").convert("RGB"), dtype=float)
+    assert a.shape == (64, 64, 3) and a[0, 0].min() > 240 and a.std() > 20

@@ -12,6 +12,7 @@ from ..deform import (DEFORM_MODELS, OUTSIDE_CHOICES, NotInvertibleWarning, disk
                       pixels_from_disk, warp_image, warp_image_to_file)
 from ..data import checkerboard_image, example_cages
 from ..geodesics import geodesic_polyline
+from ..io import atomic_output
 from ..io.images import read_image, write_png
 from ..plot import geodesic_edges, write_animation
 from ._common import CliError, check_output_path, kind_option, load_points, progress, refuse_ignored
@@ -33,7 +34,13 @@ def _write_image(path, arr):
 
     if arr.dtype != np.uint8:
         raise CliError(f"output {path}: only PNG holds {arr.dtype} pixels; write a .png")
-    Image.fromarray(arr[:, :, 0] if arr.ndim == 3 and arr.shape[2] == 1 else arr).save(path)
+    fmt = Image.registered_extensions().get(Path(path).suffix.lower())
+    im = Image.fromarray(arr[:, :, 0] if arr.ndim == 3 and arr.shape[2] == 1 else arr)
+    if fmt == "JPEG" and im.mode in ("LA", "RGBA"):       # JPEG has no alpha: composite on white
+        flat = Image.new("RGBA" if im.mode == "RGBA" else "LA", im.size, "white")
+        im = Image.alpha_composite(flat.convert("RGBA"), im.convert("RGBA")).convert("RGB")
+    with atomic_output(path) as tmp:
+        im.save(tmp, format=fmt)
     return path
 
 

@@ -10,6 +10,7 @@ import click
 import numpy as np
 
 from ..batch import uniformization_summary
+from ..io import atomic_output
 from ..io.meshes import read_mesh, write_obj
 from ..surface import genus_surface, uniformize, universal_cover
 from ._common import CliError, check_output_path, picture_pair, progress
@@ -62,7 +63,8 @@ def uniformize_command(mesh, output, png, cover_depth):
             click.echo(f"note: the metric needed {U.flips} Delaunay flips; the OBJ's faces are its "
                        "triangulation (same vertices)", err=True)
         write_obj(out, V, U.faces, U.uv, faces_uv=U.faces_uv)
-        js.write_text(json.dumps(uniformization_summary(U), indent=1))
+        with atomic_output(js) as tmp:
+            tmp.write_text(json.dumps(uniformization_summary(U), indent=1))
         written = [out, js]
         bar.update()
         if pngs:
