@@ -326,8 +326,8 @@ def test_tiled_warp_memory_is_bounded(tmp_path):
 
 
 def test_tiled_warp_memory_without_numba_is_as_documented(tmp_path):
-    """The NumPy backend's peak (warp_image_to_file's docstring): about 550 bytes per tile
-    pixel plus ~16 MiB of coordinate blocks, measured 21 MiB at tile 128; bounded by that
+    """The NumPy backend's peak (warp_image_to_file's docstring): about 480 bytes per tile
+    pixel plus ~26 MiB of coordinate blocks, measured 33 MiB at tile 128; bounded by that
     whatever the image's size."""
     N, tile = 512, 128
     img = ((np.arange(N, dtype=np.uint16)[None, :, None] * 7 + np.arange(N)[:, None, None] * 3
@@ -339,7 +339,7 @@ def test_tiled_warp_memory_without_numba_is_as_documented(tmp_path):
                                        full_output=True)
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
-    assert peak < 600 * tile ** 2 + 3 * np.prod(rep["max_window"]) + 16 * 2 ** 20, peak
+    assert peak < 600 * tile ** 2 + 3 * np.prod(rep["max_window"]) + 28 * 2 ** 20, peak
     np.testing.assert_array_equal(np.load(tmp_path / "out.npy"), hb.warp_image(img, P8, Q8))
 
 

@@ -352,10 +352,10 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
       16.5 MiB for a 4096 x 4096 RGB image to PNG with tiles of 512.
     * ``"numpy"`` (no numba, or ``HYPERBARY_BACKEND=numpy``): the Newton
       inversion of a block works on whole-block temporaries, about
-      ``550 tile^2`` bytes plus about 16 MiB of coordinate blocks; measured
-      on the same input: 21 MiB at tile 128, 48 MiB at 256, 144 MiB at 512
-      (575 bytes per tile pixel).  Without numba, pass a smaller ``tile``
-      (256 keeps the peak under 50 MiB).
+      ``480 tile^2`` bytes plus about 26 MiB of coordinate blocks (with the
+      mean value coordinates' error bound); measured on a 768 x 768 RGB input:
+      33 MiB at tile 128, 55 MiB at 256.  Without numba, pass a smaller
+      ``tile`` (256 keeps the peak near 55 MiB).
 
     The output pixels are those of :func:`warp_image` on the same input,
     exactly.
@@ -377,7 +377,7 @@ def warp_image_to_file(image, out_path, source, target=None, kind=None, model=No
         As in :func:`warp_image` (a cage pair or a :class:`CageDeformation`).
     tile : int
         Side of the blocks (>= 16); the peak memory grows as ``tile^2``
-        (see above: about 30 bytes per tile pixel with numba, 550 without).
+        (see above: about 30 bytes per tile pixel with numba, about 480 plus 26 MiB without).
     full_output : bool
         Also return a summary dict: pixels inverted, not invertible,
         outside, and the largest preimage window read ``(rows, cols)``.
