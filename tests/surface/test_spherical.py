@@ -124,6 +124,10 @@ def test_bunny():
     assert q["metric_flipped"] == 0 and q["metric_angle_error"] < 1e-8
     assert q["metric_cross_ratio_error"] < 1e-8
     assert q["flipped"] <= 1
+    # and every triangle of F that comes out flipped is one the intrinsic Delaunay flips
+    # replaced (its long edge is not an edge of the metric): none of the metric's own
+    assert q["flipped"] == q["flipped_off_metric"]
+    assert 0 < q["faces_off_metric"] < len(F)
 
 
 def test_refusals():

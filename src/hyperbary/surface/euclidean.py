@@ -39,9 +39,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from .._backends import get_backend, numba_module
+from .._tolerances import METRIC_PCG_REFACTOR_FRACTION, METRIC_PCG_RTOL
+# the inexact Newton of the hyperbolic metric (factorization by the shared solvers, CG
+# preconditioned by the last one, the fixed cost model): one implementation for both
+from .metric import _Factor, _pcg, _solver
 
 
 __all__ = ["EuclideanMetric", "euclidean_metric", "euclidean_triangle_angles", "half_edge_twins", "dual_tree",
@@ -494,6 +497,8 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
         fixed_mask[F[0, 0]] = True            # the scale gauge
     free = np.flatnonzero(used & ~fixed_mask)
     tri = _Triangulation(F.copy(), lam, n)
+    which = _solver(len(free))
+    factor = None
     history = []
     it = 0
     err = np.inf
@@ -524,10 +529,26 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
         weak = diag <= 1e-14 * max(diag.max(), 1e-300)
         if weak.any():
             H = H + sp.diags(np.where(weak, max(diag.mean(), 1.0), 0.0), format="csc")
-        try:
-            sol = spla.splu(H, permc_spec="COLAMD").solve(-g[free])
-        except RuntimeError:          # singular: steepest descent
-            sol = -g[free]
+        rhs = -g[free]
+        sol, cg_iters, budget = None, 0, 0
+        if factor is not None and factor.cg_budget() >= 2:
+            # Inexact Newton: the last factorization preconditions CG on the new
+            # Hessian; eta ~ err keeps the convergence quadratic, ~ tol / err
+            # suffices for the last step.
+            budget = factor.cg_budget()
+            eta = min(METRIC_PCG_RTOL, 0.1 * max(err, tol / err))
+            sol, cg_iters = _pcg(H, rhs, factor, eta, budget)
+        refactored = sol is None
+        stale = not refactored and cg_iters > METRIC_PCG_REFACTOR_FRACTION * budget
+        if refactored:
+            if factor is not None:
+                factor.release()
+            try:
+                factor = _Factor(H, which)
+                sol = factor.solve(rhs)
+            except RuntimeError:      # singular: steepest descent
+                factor = None
+                sol = rhs
         d = np.zeros(n)
         d[free] = sol
         big = np.abs(d).max()
@@ -538,6 +559,7 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
             d = np.zeros(n)
             d[free] = -g[free]
             slope = float(g @ d)
+            stale = True              # not a Newton step: factor the next Hessian anew
         quadratic = err <= QUADRATIC_REGIME_ERR
         e0 = None if quadratic else _energy(tri, u, theta, lt, ang, fixed_mask)
         step = 1.0
@@ -561,10 +583,16 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
             curv = de - slope * step
             shrink = -0.5 * slope * step / curv if curv > 0 else 0.5
             step *= min(0.5, max(0.1, shrink))
-        history.append(dict(angle_error=err, step=step if ok else 0.0, flips=nflip))
+        history.append(dict(angle_error=err, step=step if ok else 0.0, flips=nflip,
+                            factored=refactored, cg=cg_iters))
         if not ok:
             break
+        if (step < 1.0 or stale) and factor is not None:
+            factor.release()          # the next Hessian differs too much from the factored one
+            factor = None
         u = u1
+    if factor is not None:
+        factor.release()
     return EuclideanMetric(faces=tri.faces, log_lengths=lt, log_scale=u, angles=ang, iterations=it,
                            angle_error=err, converged=converged, flips=tri.flips, history=tuple(history))
 

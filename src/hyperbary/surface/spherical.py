@@ -82,7 +82,12 @@ class SphericalUniformization:
     angle_error : float
         Max ``|angle sum - 2 pi|`` of the flat metric at the interior vertices.
     quality : dict
-        ``spherical_quality`` of the result.
+        ``spherical_quality`` of the result on F; ``metric_flipped`` and
+        ``metric_angle_error``, the same measures on the triangulation the
+        metric lives on (intrinsically flipped); ``faces_off_metric``, the
+        triangles of F the flips replaced, and ``flipped_off_metric``, the
+        flipped triangles of F among them (an obtuse sliver whose long edge
+        was flipped can come out flipped on F, the metric's triangles not).
     timings : dict
         Seconds per stage.
     """
@@ -350,6 +355,26 @@ def _infinity_scores(Va, Fa):
     return score
 
 
+def _star_irregularity(Va, Fa):
+    """Per vertex v: the coefficient of variation of the lengths of the edges of its link
+    (0 for a regular star).
+
+    The order in which vertices are tried as the point at infinity.  Measured on bunny.off
+    subdivided twice (56k vertices): the three most regular stars each converge at the first
+    try in 5 Newton iterations and one round, where two of the three smallest
+    ``_infinity_scores`` (link variation 0.3 - 0.5) fail (Newton gives up after one step).
+    """
+    n = len(Va)
+    deg = np.bincount(Fa.ravel(), minlength=n).astype(np.float64)
+    s1, s2 = np.zeros(n), np.zeros(n)
+    for k in range(3):              # the link edge of corner k is the edge opposite it
+        e = np.linalg.norm(Va[Fa[:, (k + 1) % 3]] - Va[Fa[:, (k + 2) % 3]], axis=1)
+        s1 += np.bincount(Fa[:, k], weights=e, minlength=n)
+        s2 += np.bincount(Fa[:, k], weights=e * e, minlength=n)
+    mean = s1 / deg
+    return np.sqrt(np.maximum(s2 / deg - mean * mean, 0.0)) / mean
+
+
 def _flip_into_star(Fc, lamc, tw, h):
     """Flip the edge of half-edge h (a disk face's edge to the star of the vertex at
     infinity) with Ptolemy: the disk face's third vertex joins the star.  In place."""
@@ -450,7 +475,7 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
         A closed, connected, consistently oriented manifold mesh of genus 0.
     infinity : int, optional
         The vertex whose star is removed.  Default: of the
-        ``INFINITY_CANDIDATES`` vertices with the smallest ``_infinity_scores``,
+        ``INFINITY_CANDIDATES`` vertices with the most regular stars (``_star_irregularity``),
         the first for which the metric converges.
     tol : float
         Angle-sum tolerance of the flat metric (radians).
@@ -479,7 +504,7 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     n, m = len(Va), len(Fa)
     deg = np.bincount(Fa.ravel(), minlength=n)
     if infinity is None:
-        candidates = np.argsort(_infinity_scores(Va, Fa), kind="stable")[:INFINITY_CANDIDATES].tolist()
+        candidates = np.argsort(_star_irregularity(Va, Fa), kind="stable")[:INFINITY_CANDIDATES].tolist()
     else:
         if isinstance(infinity, bool) or not isinstance(infinity, (int, np.integer)) or not 0 <= infinity < n:
             raise ValueError(f"infinity must be a vertex index in [0, {n}); got {infinity!r}")
@@ -529,6 +554,19 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     G = Fc
     area_g, ang_g = _spherical_triangles(P, G)
     quality["metric_flipped"] = int((area_g <= 0).sum())
+    # F's triangles that the intrinsic Delaunay flips replaced: the metric (so the layout)
+    # says nothing of their orientation, and an obtuse sliver among them can come out
+    # flipped (bunny.off's F[6890], 145 degrees) while every triangle the metric lives on
+    # is positive.
+    n3 = np.int64(n)
+
+    def face_keys(G):
+        r = np.sort(G, axis=1).astype(np.int64)
+        return (r[:, 0] * n3 + r[:, 1]) * n3 + r[:, 2]
+    off_metric = ~np.isin(face_keys(Fa), face_keys(G))
+    area_f = _spherical_triangles(P, Fa)[0]
+    quality["flipped_off_metric"] = int(((area_f <= 0) & off_metric).sum())
+    quality["faces_off_metric"] = int(off_metric.sum())
     quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
                                                  - 2 * math.pi).max())
     quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
