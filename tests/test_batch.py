@@ -13,7 +13,8 @@ from hyperbary.batch import SUMMARY_FIELDS, mesh_paths, output_names, parameteri
 from hyperbary.param import parameterization_quality, parameterize
 
 GOOD = ["bump-domain.obj", "lilium.obj"]
-BAD = {"bunny.off": "no hyperbolic metric"}
+# a sphere (bunny.off) is uniformized now: the failing mesh is a Moebius strip
+BAD = {"strip.obj": "not consistently oriented"}
 
 
 @pytest.fixture(scope="module")
@@ -34,11 +35,15 @@ def client(cluster):
 
 @pytest.fixture
 def folder(meshes_dir, tmp_path):
-    """Links to two good shared meshes and one bad one (closed)."""
+    """Links to two good shared meshes and one bad one (a Moebius strip: non-orientable)."""
+    from hyperbary.io.meshes import write_obj
+    from hyperbary.surface.examples import mobius_strip
+
     d = tmp_path / "meshes"
     d.mkdir()
-    for name in GOOD + ["bunny.off"]:
+    for name in GOOD:
         (d / name).symlink_to(meshes_dir / name)
+    write_obj(d / "strip.obj", *mobius_strip())
     (d / "notes.txt").write_text("not a mesh\n")
     return d
 
@@ -51,7 +56,7 @@ def vt_lines(path):
 def test_batch_on_a_local_cluster(folder, tmp_path, client):
     out = tmp_path / "out"
     rows = parameterize_batch(folder, out, client=client, boundary="square")
-    assert [r["mesh"] for r in rows] == ["bump-domain.obj", "bunny.off", "lilium.obj"]
+    assert [r["mesh"] for r in rows] == ["bump-domain.obj", "lilium.obj", "strip.obj"]
     assert all(set(r) == set(SUMMARY_FIELDS) for r in rows)
     by = {r["mesh"]: r for r in rows}
     for name in GOOD:
@@ -69,25 +74,25 @@ def test_batch_on_a_local_cluster(folder, tmp_path, client):
         assert r["conformal_distortion_median"] == pytest.approx(q.conformal_distortion[1], rel=1e-9)
         assert r["area_distortion_median"] == pytest.approx(q.area_distortion[1], rel=1e-9)
         assert r["seconds"] > 0
-    bad = by["bunny.off"]
-    assert bad["status"] == "error" and "closed" in bad["error"] and bad["error"].startswith("ValueError")
+    bad = by["strip.obj"]
+    assert bad["status"] == "error" and BAD["strip.obj"] in bad["error"] and bad["error"].startswith("ValueError")
     assert bad["flipped"] is None and bad["output"] == ""
     assert sorted(p.name for p in out.iterdir()) == ["bump-domain-hyperbolic.obj", "lilium-hyperbolic.obj",
                                                     "summary.csv", "summary.json"]
     with open(out / "summary.csv") as f:
         table = list(csv.DictReader(f))
     assert [t["mesh"] for t in table] == [r["mesh"] for r in rows]
-    assert [t["status"] for t in table] == ["ok", "error", "ok"]
-    assert json.loads((out / "summary.json").read_text())[1]["error"] == bad["error"]
+    assert [t["status"] for t in table] == ["ok", "ok", "error"]
+    assert json.loads((out / "summary.json").read_text())[2]["error"] == bad["error"]
     text = summary_table(rows)
     assert text.splitlines()[0].split()[:5] == ["mesh", "kind", "vertices", "faces", "flipped"]
-    assert "error: ValueError: the mesh is a sphere" in text
+    assert "error: ValueError: the faces are not consistently oriented" in text
 
 
-def test_batch_pictures_and_explicit_paths(meshes_dir, tmp_path, client):
-    paths = [meshes_dir / "bump-domain.obj", meshes_dir / "bunny.off"]
+def test_batch_pictures_and_explicit_paths(meshes_dir, folder, tmp_path, client):
+    paths = [meshes_dir / "bump-domain.obj", folder / "strip.obj"]
     rows = parameterize_batch(paths, tmp_path, client=client, png=True, solver="superlu")
-    assert [r["status"] for r in rows] == ["ok", "error"] and BAD["bunny.off"] in rows[1]["error"]
+    assert [r["status"] for r in rows] == ["ok", "error"] and BAD["strip.obj"] in rows[1]["error"]
     assert rows[0]["solver"] == "superlu"
     for name in ("bump-domain-hyperbolic.png", "bump-domain-hyperbolic-surface.png"):
         assert (tmp_path / name).stat().st_size > 10_000
@@ -110,8 +115,8 @@ def test_batch_refusals(folder, tmp_path, client):
     with pytest.raises(ValueError, match="overwrite an input"):
         parameterize_batch(folder, folder, client=client)
     assert output_names([folder / "a.obj", folder / "a.off", folder / "b.ply"]) == ["a_obj", "a_off", "b"]
-    assert [p.name for p in mesh_paths(folder)] == ["bump-domain.obj", "bunny.off", "lilium-hyperbolic.obj",
-                                                    "lilium.obj"]
+    assert [p.name for p in mesh_paths(folder)] == ["bump-domain.obj", "lilium-hyperbolic.obj", "lilium.obj",
+                                                    "strip.obj"]
 
 
 def test_batch_starts_its_own_local_cluster(data_dir, tmp_path):
@@ -130,9 +135,9 @@ def test_cli_param_batch(folder, tmp_path, cluster):
     res = runner.invoke(cli, ["param-batch", str(folder), "-o", str(out), "--scheduler", cluster.scheduler_address])
     assert res.exit_code == 1, res.output                    # one mesh failed: non-zero, summary written
     assert "2 of 3 mesh(es) parameterized, 1 failed" in res.output and "Traceback" not in res.output
-    assert "bunny.off" in res.output and "closed" in res.output
+    assert "strip.obj" in res.output and "oriented" in res.output
     assert (out / "summary.csv").exists() and (out / "lilium-hyperbolic.obj").exists()
-    (folder / "bunny.off").unlink()
+    (folder / "strip.obj").unlink()
     res = runner.invoke(cli, ["param-batch", str(folder), "-o", str(out), "--scheduler", cluster.scheduler_address,
                               "--boundary", "polygon", "--sides", "5"])
     assert res.exit_code == 0, res.output
@@ -144,15 +149,17 @@ def test_cli_param_batch(folder, tmp_path, cluster):
 
 
 def test_mixed_folder_routed_by_topology(data_dir, tmp_path, client):
-    """A disk goes to parameterize, a pair of pants to uniformize, a torus is refused; one row each."""
+    """A disk goes to parameterize; a pair of pants, a torus and a sphere to uniformize (hyperbolic,
+    flat, spherical); one row each."""
     from hyperbary.io.meshes import write_obj
-    from hyperbary.surface.examples import torus
+    from hyperbary.surface.examples import sphere, torus
 
     d = tmp_path / "mixed"
     d.mkdir()
     (d / "pants.off").symlink_to(data_dir / "halftunnel.off")
     (d / "cup.obj").symlink_to(data_dir / "lilium.obj")
     write_obj(d / "donut.obj", *torus())
+    write_obj(d / "ball.obj", *sphere(200))
     rows = parameterize_batch(d, tmp_path / "out", client=client)
     by = {r["mesh"]: r for r in rows}
     assert by["cup.obj"]["status"] == "ok" and by["cup.obj"]["kind"].startswith("disk")
@@ -169,4 +176,27 @@ def test_mixed_folder_routed_by_topology(data_dir, tmp_path, client):
     # the OBJ has one vt per corner of the fundamental domain (seams: more vt than v)
     obj = (tmp_path / "out" / "pants-hyperbolic.obj").read_text()
     assert obj.count("\nvt ") > obj.count("\nv ")
-    assert by["donut.obj"]["status"] == "error" and "torus" in by["donut.obj"]["error"]
+    donut = by["donut.obj"]
+    assert donut["status"] == "ok", donut["error"]
+    assert donut["kind"].startswith("genus 1, 0 boundary loops") and "euclidean" in donut["kind"]
+    flat = json.loads((tmp_path / "out" / "donut-hyperbolic.json").read_text())
+    assert flat["geometry"] == "euclidean" and flat["euler_characteristic"] == 0
+    lat = np.array(flat["lattice"])
+    assert abs(abs(np.linalg.det(lat)) - 1) < 1e-9 and abs(lat[0, 1]) < 1e-12 and lat[0, 0] > 0
+    tau = complex(*flat["modulus"])
+    assert tau.imag > 0 and abs(tau) >= 1 - 1e-12 and abs(tau.real) <= 0.5 + 1e-12
+    for G in np.array(flat["generators"]):      # translations: identity linear part
+        np.testing.assert_allclose(G[:2, :2], np.eye(2), atol=1e-12)
+    obj = (tmp_path / "out" / "donut-hyperbolic.obj").read_text()
+    assert obj.count("\nvt ") > obj.count("\nv ")      # seams: more vt than v
+    ball = by["ball.obj"]
+    assert ball["status"] == "ok", ball["error"]
+    assert ball["flipped"] == 0
+    assert "spherical" in ball["kind"]
+    sph = json.loads((tmp_path / "out" / "ball-hyperbolic.json").read_text())
+    P = np.array(sph["positions"])
+    assert sph["geometry"] == "spherical" and P.shape == (200, 3)
+    assert np.abs(np.linalg.norm(P, axis=1) - 1).max() < 1e-12
+    assert np.linalg.norm(P.mean(axis=0)) < 1e-6
+    uv = vt_lines(tmp_path / "out" / "ball-hyperbolic.obj")
+    assert uv.shape == (200, 2) and uv.min() >= 0 and uv.max() <= 1

@@ -2,9 +2,11 @@
 
 Every mesh is one task, sent by its topology (:func:`mesh_kind`): a disk is
 laid out in the Poincare disk (:class:`hyperbary.param.TutteSolver`, measured
-by :func:`hyperbary.param.parameterization_quality`), a surface of negative
-Euler characteristic is uniformized (:func:`hyperbary.surface.uniformize`,
-its group written beside it as ``STEM-hyperbolic.json``).  Each writes
+by :func:`hyperbary.param.parameterization_quality`), any other surface is
+uniformized (:func:`hyperbary.surface.uniformize`: a closed genus-0 mesh on
+the sphere, genus 1 on a flat torus, chi < 0 in the hyperbolic plane; its
+group, lattice or positions on S^2 written beside it as
+``STEM-hyperbolic.json``, the name kept for every geometry).  Each writes
 ``OUTDIR/STEM-hyperbolic.obj`` (positions and ``vt``) and, if asked, two
 pictures.  A mesh that fails (not a disk, unreadable, ...) gives a summary row
 with its error and does not stop the others.  The summary is written as
@@ -37,7 +39,8 @@ from .mesh import DiskMesh, checked_vertices, mesh_topology
 from .param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
 
 __all__ = ["MESH_JOBS", "SUMMARY_FIELDS", "check_batch_options", "disk_job", "mesh_kind", "mesh_paths",
-           "output_names", "parameterize_batch", "summary_table", "uniformization_summary"]
+           "output_names", "parameterize_batch", "summary_table", "uniformization_summary",
+           "write_uniformization_obj"]
 
 #: Columns of the summary rows, in order.
 SUMMARY_FIELDS = ("mesh", "kind", "vertices", "faces", "boundary_vertices", "flipped", "degenerate",
@@ -157,52 +160,86 @@ def _disk_task(V, F, topology, options, report, obj_path, png_base, name):
 
 
 def _surface_task(V, F, topology, options, report, obj_path, png_base, name):
-    """A surface of negative Euler characteristic: :func:`hyperbary.surface.uniformize`, then the
-    OBJ (``vt`` per corner, seams as separate indices), the group as JSON and the pictures."""
+    """A surface other than a disk: :func:`hyperbary.surface.uniformize` (the sphere for genus
+    0, a flat torus for genus 1, the hyperbolic plane for chi < 0), then the OBJ, its
+    summary as JSON (:func:`uniformization_summary`) and the pictures."""
     from .surface import uniformize
 
     report(vertices=int(topology.referenced.sum()), faces=int(len(F)),
            boundary_vertices=int(sum(len(b) for b in topology.boundary_loops)))
     U = uniformize(V, F)
     q = U.quality
-    report(kind=f"genus {U.genus}, {len(U.boundary_loops)} boundary loops (uniformize)",
+    loops = len(getattr(U, "boundary_loops", ()))
+    report(kind=f"genus {U.genus}, {loops} boundary loops (uniformize, {U.geometry})",
            flipped=int(q["flipped"]), conformal_distortion_median=float(q["distortion_median"]))
     if not U.converged:
         raise RuntimeError(f"the metric did not converge (angle error {U.angle_error:.2e})")
-    outputs = [write_obj(obj_path, V, U.faces, U.uv, faces_uv=U.faces_uv)]
+    outputs = [write_uniformization_obj(obj_path, V, F, U)]
     group = Path(obj_path).with_suffix(".json")
     group.write_text(json.dumps(uniformization_summary(U)))
     outputs.append(group)
     if png_base is not None:
-        from .plot import save_figure, textured_surface_figure, universal_cover_figure
+        from .plot import (save_figure, sphere_checkerboard_figure, textured_surface_figure, torus_checkerboard_figure,
+                           torus_lattice_figure, universal_cover_figure)
 
         base = Path(png_base)
-        outputs.append(save_figure(universal_cover_figure(U, depth=2, title=f"{name}: universal cover"),
-                                   base.with_name(base.name + ".png")))
-        outputs.append(save_figure(textured_surface_figure(V, U, title=name),
-                                   base.with_name(base.name + "-surface.png")))
+        if U.geometry == "spherical":
+            first, second = sphere_checkerboard_figure(V, U, title=f"{name}: on the sphere"), None
+        elif U.geometry == "euclidean":
+            first = torus_lattice_figure(U, title=f"{name}: flat torus, tau = {U.modulus.real:.4f} + {U.modulus.imag:.4f} i")
+            second = torus_checkerboard_figure(V, F, U, title=name)
+        else:
+            first = universal_cover_figure(U, depth=2, title=f"{name}: universal cover")
+            second = textured_surface_figure(V, U, title=name)
+        outputs.append(save_figure(first, base.with_name(base.name + ".png")))
+        if second is not None:
+            outputs.append(save_figure(second, base.with_name(base.name + "-surface.png")))
     return outputs
 
 
-def uniformization_summary(U):
-    """The deck group and figures of a :class:`hyperbary.surface.Uniformization` as JSON-ready data.
+def write_uniformization_obj(path, V, F, U):
+    """The OBJ of a uniformization: hyperbolic and flat, one ``vt`` per corner of the
+    fundamental domain (seams as separate indices); spherical, one ``vt`` per vertex, its
+    (longitude, latitude) on S^2 scaled to [0, 1] (the positions themselves go to the JSON).
+    Returns the path."""
+    if U.geometry == "spherical":
+        P = U.positions
+        vt = np.stack([(np.arctan2(P[:, 1], P[:, 0]) + np.pi) / (2 * np.pi),
+                       np.arcsin(np.clip(P[:, 2], -1.0, 1.0)) / np.pi + 0.5], axis=1)
+        return write_obj(path, V, U.faces, vt)
+    faces = U.faces if U.geometry == "hyperbolic" else np.asarray(F)
+    return write_obj(path, V, faces, U.uv, faces_uv=U.faces_uv)
 
-    Lorentz matrices (3 x 3, preserving diag(1, 1, -1), hyperboloid time
-    coordinate last); generator ``k`` carries side ``side_b[k]`` of the cut
-    onto side ``side_a[k]``.
+
+def uniformization_summary(U):
+    """The figures of a uniformization (:func:`hyperbary.surface.uniformize`) as JSON-ready data.
+
+    Hyperbolic: the deck group as Lorentz matrices (3 x 3, preserving diag(1, 1, -1),
+    hyperboloid time coordinate last); generator ``k`` carries side ``side_b[k]`` of the cut
+    onto side ``side_a[k]``.  Euclidean: the two translations (3 x 3 homogeneous), the
+    lattice (rows omega_1, omega_2) and the modulus tau.  Spherical: the positions on S^2.
     """
     def mats(A):
         return None if A is None else np.asarray(A).tolist()
 
+    common = {"geometry": U.geometry, "genus": int(U.genus), "euler_characteristic": int(U.euler_characteristic),
+              "iterations": int(U.iterations), "angle_error": float(U.angle_error), "flips": int(U.flips),
+              "quality": {k: float(v) for k, v in U.quality.items()}}
+    if U.geometry == "spherical":
+        return {**common, "convention": "unit vectors, one per vertex, the vertices' centroid at the origin",
+                "infinity": int(U.infinity), "positions": mats(U.positions)}
+    if U.geometry == "euclidean":
+        tau = complex(U.modulus)
+        return {**common, "convention": "3x3 homogeneous translations of the plane; lattice rows omega_1, "
+                                        "omega_2 (area 1, omega_1 along +x); modulus tau = omega_2 / omega_1",
+                "generators": mats(U.generators), "lattice": mats(U.lattice), "modulus": [tau.real, tau.imag]}
     return {
+        **common,
         "convention": "3x3 Lorentz matrices preserving diag(1, 1, -1), hyperboloid time coordinate last; "
                       "generator k carries side_b[k] of the cut onto side_a[k]",
-        "genus": int(U.genus), "euler_characteristic": int(U.euler_characteristic),
         "boundary_loops": len(U.boundary_loops),
         "generators": mats(U.generators), "canonical_basis": mats(U.canonical_basis),
         "boundary_holonomies": mats(U.boundary_holonomies),
-        "iterations": int(U.iterations), "angle_error": float(U.angle_error), "flips": int(U.flips),
-        "quality": {k: float(v) for k, v in U.quality.items()},
     }
 
 

@@ -9,7 +9,8 @@ from PIL import Image
 from hyperbary.cli import cli
 from hyperbary.io.meshes import read_mesh, write_obj
 from hyperbary.surface import uniformize
-from hyperbary.surface.examples import disk, torus
+from hyperbary.surface.examples import annulus, disk, sphere, torus
+from hyperbary.surface.flat import torus_of_revolution, torus_of_revolution_modulus
 
 
 def run(*args):
@@ -54,10 +55,52 @@ def test_builtin_surface_runs_without_input(tmp_path, monkeypatch):
     assert (tmp_path / "genus2-uniformized.obj").is_file() and (tmp_path / "genus2-uniformized.json").is_file()
 
 
+def test_sphere_end_to_end(tmp_path):
+    V, F = sphere(300)
+    V = V * [1.0, 1.5, 0.7]                     # an ellipsoid: not already round
+    write_obj(tmp_path / "egg.obj", V, F)
+    out = tmp_path / "egg-s.obj"
+    r = run("uniformize", tmp_path / "egg.obj", "-o", out, "--png", tmp_path / "egg.png")
+    assert r.exit_code == 0, r.output
+    assert "geometry spherical" in r.output and "= 4 pi to" in r.output
+    assert "flipped triangles    0 of F" in r.output and "Newton iterations" in r.output
+    vt, fv, ft = obj_tables(out)
+    assert vt.shape == (len(V), 2) and np.array_equal(fv, F) and np.array_equal(ft, F)
+    assert vt.min() >= 0 and vt.max() <= 1
+    js = json.loads(out.with_suffix(".json").read_text())
+    P = np.array(js["positions"])
+    assert js["geometry"] == "spherical" and np.abs(np.linalg.norm(P, axis=1) - 1).max() < 1e-12
+    # vt is (longitude, latitude) of the positions, scaled to [0, 1]
+    np.testing.assert_allclose(np.sin(np.pi * (vt[:, 1] - 0.5)), P[:, 2], atol=1e-12)
+    np.testing.assert_allclose(np.angle(P[:, 0] + 1j * P[:, 1]), 2 * np.pi * vt[:, 0] - np.pi, atol=1e-9)
+    assert Image.open(tmp_path / "egg.png").size[0] > 300
+    assert not (tmp_path / "egg-surface.png").exists()
+
+
+def test_torus_end_to_end(tmp_path):
+    V, F = torus_of_revolution(48, 20, 1.0, 0.4)
+    write_obj(tmp_path / "donut.obj", V, F)
+    out = tmp_path / "donut-u.obj"
+    r = run("uniformize", tmp_path / "donut.obj", "-o", out, "--png", tmp_path / "donut.png")
+    assert r.exit_code == 0, r.output
+    assert "geometry euclidean" in r.output and "seam edges" in r.output and "tau = " in r.output
+    js = json.loads(out.with_suffix(".json").read_text())
+    tau = complex(*js["modulus"])
+    exact = complex(torus_of_revolution_modulus(1.0, 0.4))
+    assert abs(tau - exact) < 0.05 * abs(exact)         # a coarse mesh: within its discretisation error
+    U = uniformize(V, F)
+    vt, fv, ft = obj_tables(out)
+    assert np.array_equal(fv, F) and np.allclose(vt, U.uv, atol=1e-9) and np.array_equal(ft, U.faces_uv)
+    assert len(vt) > len(V)                              # seams: more vt than v
+    for name in ("donut.png", "donut-surface.png"):
+        assert Image.open(tmp_path / name).size[0] > 300
+
+
 def test_refusals_are_one_line_and_write_nothing(tmp_path):
     write_obj(tmp_path / "torus.obj", *torus())
     write_obj(tmp_path / "disk.obj", *disk())
-    for name, match in [("torus.obj", "torus"), ("disk.obj", "parameterize")]:
+    write_obj(tmp_path / "annulus.obj", *annulus())
+    for name, match in [("annulus.obj", "annulus"), ("disk.obj", "parameterize")]:
         out = tmp_path / f"{name}.out.obj"
         r = run("uniformize", tmp_path / name, "-o", out)
         assert r.exit_code == 2 and match in r.output, r.output

@@ -97,6 +97,29 @@ def test_inconsistent_orientation_is_detected_and_repaired():
 @pytest.mark.parametrize("mesh, message", [
     (sphere, "sphere .*no hyperbolic metric"),
     (torus, "torus .*flat"),
+])
+def test_hyperbolic_check_refuses_sphere_and_torus(mesh, message):
+    with pytest.raises(ValueError, match=message):
+        check_hyperbolic(surface_topology(*mesh()))
+
+
+def test_uniformize_sends_sphere_and_torus_to_their_geometries():
+    from hyperbary.surface.flat import FlatUniformization
+    from hyperbary.surface.spherical import SphericalUniformization
+
+    S = uniformize(*sphere(200))
+    assert isinstance(S, SphericalUniformization) and S.geometry == "spherical" and S.converged
+    assert np.abs(np.linalg.norm(S.positions, axis=1) - 1).max() < 1e-12
+    assert abs(S.quality["area"] - 4 * np.pi) < 1e-9
+    T = uniformize(*torus())
+    assert isinstance(T, FlatUniformization) and T.geometry == "euclidean" and T.converged
+    tau = complex(T.modulus)
+    assert tau.imag > 0 and abs(tau) >= 1 - 1e-12 and abs(tau.real) <= 0.5 + 1e-12
+    U = uniformize(*genus_surface(2, resolution=10))
+    assert U.geometry == "hyperbolic"
+
+
+@pytest.mark.parametrize("mesh, message", [
     (disk, "disk .*use hyperbary.parameterize"),
     (annulus, "annulus .*use parameterize"),
     (mobius_strip, "non-orientable"),

@@ -8,7 +8,9 @@ and returns its deck group (side pairings, a canonical basis or the boundary
 holonomies).  ``universal_cover`` tiles the disk with copies of the domain.
 ``uniformize_sphere`` (genus 0) and ``uniformize_torus`` (genus 1, with its
 lattice and modulus) cover the other closed surfaces, on the Euclidean
-discrete conformal metric of :mod:`~hyperbary.surface.euclidean`.
+discrete conformal metric of :mod:`~hyperbary.surface.euclidean`;
+``uniformize`` sends a closed genus-0 or genus-1 mesh to them (``.geometry``
+of every result: "spherical", "euclidean" or "hyperbolic").
 """
 
 from .topology import SurfaceTopology, check_hyperbolic, cut_graph, half_edges, orient_faces, surface_topology

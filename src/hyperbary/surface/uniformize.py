@@ -94,6 +94,9 @@ class Uniformization:
         ``commutator_error``.
     timings : dict
         Seconds per stage.
+    geometry : str
+        ``"hyperbolic"`` (beside ``"spherical"`` and ``"euclidean"`` of the
+        genus-0 and genus-1 results of :func:`uniformize`).
     """
 
     uv: np.ndarray
@@ -120,6 +123,7 @@ class Uniformization:
     timings: dict
     root_face: int = 0
     boundary_cycle: np.ndarray = field(default=None, repr=False)
+    geometry: str = "hyperbolic"
 
     def map_points(self, face, bary, model="poincare"):
         """Map points of the 3-D mesh into the disk.
@@ -298,19 +302,27 @@ def _from_metric(V, F, metric, chi, genus, timings):
 
 
 def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=None, flips="auto"):
-    """Uniformize a mesh with chi < 0: a fundamental domain in the Poincare disk and its group.
+    """Uniformize a surface on the sphere, a flat torus or the hyperbolic plane.
+
+    A closed genus-0 mesh goes onto the unit sphere
+    (:func:`~hyperbary.surface.spherical.uniformize_sphere`, its own
+    defaults), a closed genus-1 mesh onto a flat torus
+    (:func:`~hyperbary.surface.flat.uniformize_torus`, its own defaults);
+    a mesh with ``chi < 0`` gets a fundamental domain in the Poincare disk
+    and its group.  ``.geometry`` of the result says which.
 
     Parameters
     ----------
     V : array_like (n, 3)
     F : array_like (m, 3), int
-        A connected, orientable, consistently oriented manifold with
-        ``chi < 0``: closed of genus >= 2, or with boundary loops.
+        A connected, orientable, consistently oriented manifold, closed of
+        any genus or with boundary loops and ``chi < 0``.
     boundary : {"geodesic"}
         Boundary condition of the metric: boundary loops become geodesics
         (angle sum pi at boundary vertices).
     tol, max_iter, initial
-        Passed to :func:`hyperbary.surface.metric.hyperbolic_metric`.
+        Passed to :func:`hyperbary.surface.metric.hyperbolic_metric` (chi < 0
+        only).
     flips : {"auto", True, False}
         Intrinsic Delaunay flips of the metric: ``"auto"`` (default) only if
         plain Newton on F degenerates a triangle or does not converge, so
@@ -319,17 +331,18 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
 
     Returns
     -------
-    Uniformization
+    Uniformization, SphericalUniformization or FlatUniformization
+        ``geometry`` "hyperbolic", "spherical" or "euclidean".  For chi < 0,
         ``converged`` False (with a RuntimeWarning) when the metric solver
         stopped early; the layout is still returned.
 
     Raises
     ------
     ValueError
-        Naming what was found: a sphere ("no hyperbolic metric"), a torus
-        ("flat"), a disk or annulus ("use parameterize"), a non-orientable,
-        non-manifold or disconnected mesh, inconsistent orientation,
-        degenerate triangles, unreferenced vertices.
+        Naming what was found: a disk or annulus ("use parameterize"), another
+        surface with boundary and chi >= 0, a non-orientable, non-manifold or
+        disconnected mesh, inconsistent orientation, degenerate triangles,
+        unreferenced vertices.
 
     Examples
     --------
@@ -339,6 +352,9 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
     (2, 4, 0)
     >>> bool(abs(U.quality["area"] - 4 * np.pi) < 1e-8)
     True
+    >>> from hyperbary.surface.examples import sphere, torus
+    >>> uniformize(*sphere(200)).geometry, uniformize(*torus(24, 12)).geometry, U.geometry
+    ('spherical', 'euclidean', 'hyperbolic')
     """
     from .metric import hyperbolic_metric
 
@@ -347,7 +363,16 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
     timings = {}
     t = time.perf_counter()
     V = np.asarray(V, dtype=np.float64)
-    topo = check_hyperbolic(surface_topology(V, F))
+    topo = surface_topology(V, F)
+    if (topo.is_manifold and topo.n_components == 1 and topo.orientable and topo.consistently_oriented
+            and topo.n_boundary_loops == 0 and topo.euler_characteristic in (0, 2)):
+        # the closed surfaces of non-negative curvature: their own solvers check the rest
+        if topo.euler_characteristic == 2:
+            from .spherical import uniformize_sphere
+            return uniformize_sphere(V, F)
+        from .flat import uniformize_torus
+        return uniformize_torus(V, F)
+    topo = check_hyperbolic(topo)
     F = np.asarray(F, dtype=np.int64)
     timings["topology"] = time.perf_counter() - t
     t = time.perf_counter()
