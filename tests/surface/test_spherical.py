@@ -144,3 +144,18 @@ def test_refusals():
         uniformize_sphere(V, F.astype(float))
     with pytest.raises(ValueError, match="infinity"):
         uniformize_sphere(V, F, infinity=len(V))
+
+
+def test_star_irregularity_zero_on_regular_stars():
+    from hyperbary.surface.spherical import _star_irregularity
+
+    # the octahedron: every star regular (four equal link edges)
+    V = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    F = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4], [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]])
+    assert np.abs(_star_irregularity(V, F)).max() < 1e-15
+    # lifting one pole: the equator vertices' links (through the poles) become irregular
+    # (two edges sqrt 5, two sqrt 2), the poles' links (the equator square) stay regular
+    W = V.copy()
+    W[4, 2] = 2.0
+    s = _star_irregularity(W, F)
+    assert s[4] < 1e-15 and s[5] < 1e-15 and (s[:4] > 0.1).all()
