@@ -1,4 +1,5 @@
-"""The one timing helper of the benchmarks: best wall and CPU time of repeated runs.
+"""The one timing helper of the benchmarks (best wall and CPU time of repeated runs), and the
+baselines several benchmarks share.
 
 Each benchmark prints its figures as ratios against a baseline timed by the
 same helper in the same process, so machine speed cancels out.
@@ -9,7 +10,10 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-__all__ = ["Timing", "best_of", "ratio"]
+import numpy as np
+import scipy.sparse as sp
+
+__all__ = ["Timing", "best_of", "ratio", "cotan_laplacian"]
 
 
 @dataclass(frozen=True)
@@ -45,3 +49,16 @@ def ratio(a, b):
     a = a.wall if isinstance(a, Timing) else a
     b = b.wall if isinstance(b, Timing) else b
     return a / b
+
+
+def cotan_laplacian(V, F):
+    """Positive semi-definite cotan Laplacian (n, n): the baseline system of the surface benchmarks."""
+    rows, cols, vals = [], [], []
+    for k in range(3):                      # three corners, each vectorized over the faces
+        i, j, o = F[:, (k + 1) % 3], F[:, (k + 2) % 3], F[:, k]
+        a, b = V[i] - V[o], V[j] - V[o]
+        cot = np.einsum("ij,ij->i", a, b) / np.linalg.norm(np.cross(a, b), axis=1)
+        rows += [i, j, i, j]
+        cols += [j, i, i, j]
+        vals += [-0.5 * cot, -0.5 * cot, 0.5 * cot, 0.5 * cot]
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(len(V),) * 2)

@@ -15,22 +15,11 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import spsolve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _timing import best_of, ratio  # noqa: E402
+from _timing import best_of, cotan_laplacian, ratio  # noqa: E402
 
 MESH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "meshes" / "bunny.off"
 
 
-def cotan_laplacian(V, F):
-    """Positive semi-definite cotan Laplacian (n, n)."""
-    rows, cols, vals = [], [], []
-    for k in range(3):                      # three corners, each vectorized over the faces
-        i, j, o = F[:, (k + 1) % 3], F[:, (k + 2) % 3], F[:, k]
-        a, b = V[i] - V[o], V[j] - V[o]
-        cot = np.einsum("ij,ij->i", a, b) / np.linalg.norm(np.cross(a, b), axis=1)
-        rows += [i, j, i, j]
-        cols += [j, i, i, j]
-        vals += [-0.5 * cot, -0.5 * cot, 0.5 * cot, 0.5 * cot]
-    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(len(V),) * 2)
 
 
 def baseline(V, F):
