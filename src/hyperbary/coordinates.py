@@ -208,6 +208,18 @@ def _raise_bad_points(bad, flat, model):
     raise RuntimeError("the compiled kernel and check_in_model disagree on the domain")  # pragma: no cover
 
 
+def _compiled_rows(flat, Z, S, kind, model, out):
+    """``out`` filled by the compiled kernel, block by block; it converts, checks and computes
+    in one pass and flags bad points, which raise here with the NumPy path's message."""
+    bad = np.zeros(4, dtype=np.int64)
+    for lo, hi in blocks(len(flat)):
+        _, flags = _kernels.coordinates_kernel(flat[lo:hi], Z, S, kind, model, out=out[lo:hi])
+        bad += np.bincount(flags, minlength=4)[:4]
+    if bad[1:].any():
+        _raise_bad_points(bad, flat, model)
+    return out
+
+
 def lift_planar(planar_fn, convex=False, *, _kind=None):
     """Lift a planar coordinate function to the hyperbolic plane (eq. 9).
 
@@ -277,14 +289,7 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         m, n = len(flat), len(Z)
         out = np.empty((m, n))
         if compiled:
-            # the kernel converts, checks and computes in one pass; it flags bad points
-            bad = np.zeros(4, dtype=np.int64)
-            for lo, hi in blocks(m):
-                _, flags = _kernels.coordinates_kernel(flat[lo:hi], Z, S, _kind, model, out=out[lo:hi])
-                bad += np.bincount(flags, minlength=4)[:4]
-            if bad[1:].any():
-                _raise_bad_points(bad, flat, model)
-            return out.reshape(lead + (n,))
+            return _compiled_rows(flat, Z, S, _kind, model, out).reshape(lead + (n,))
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays
         # O(rows * n) however many points are asked for
@@ -320,13 +325,7 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
     m, n = len(flat), len(V)
     out = np.empty((m, n))
     if compiled:
-        bad = np.zeros(4, dtype=np.int64)
-        for lo, hi in blocks(m):
-            _, flags = _kernels.coordinates_kernel(flat[lo:hi], V, centre, kind, SPHERE_MODEL, out=out[lo:hi])
-            bad += np.bincount(flags, minlength=4)[:4]
-        if bad[1:].any():
-            _raise_bad_points(bad, flat, SPHERE_MODEL)
-        return out.reshape(lead + (n,))
+        return _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out).reshape(lead + (n,))
     check_in_model(X, "points", SPHERE_MODEL)
     for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
         xb = flat[lo:hi].astype(np.float64, copy=False)
