@@ -44,7 +44,7 @@ from .._backends import get_backend, numba_module
 from .._tolerances import METRIC_PCG_REFACTOR_FRACTION, METRIC_PCG_RTOL
 # the inexact Newton of the hyperbolic metric (factorization by the shared solvers, CG
 # preconditioned by the last one, the fixed cost model): one implementation for both
-from .metric import _Factor, _pcg, _solver
+from .metric import _Factor, _flip_edge, _pcg, _solver
 
 
 __all__ = ["EuclideanMetric", "euclidean_metric", "euclidean_triangle_angles", "half_edge_twins", "dual_tree",
@@ -72,7 +72,7 @@ _FLIP_COMPILED = None      # the numba flip kernel, built on first use on the nu
 
 def _flip_compiled():
     """The compiled flip kernel, or None on the NumPy backend (:func:`hyperbary.set_backend`)."""
-    global _FLIP_COMPILED, _corner_angle, _opposite_angle, _has_edge
+    global _FLIP_COMPILED, _corner_angle, _opposite_angle, _has_edge, _flip_edge
     if get_backend() != "numba":
         return None
     if _FLIP_COMPILED is None:
@@ -81,6 +81,7 @@ def _flip_compiled():
         # the kernel calls these by their global names: bind the compiled versions first
         _corner_angle = nb.njit(cache=True, nogil=True, inline="always")(_corner_angle)
         _opposite_angle, _has_edge = jit(_opposite_angle), jit(_has_edge)
+        _flip_edge = nb.njit(cache=True, nogil=True, inline="always")(_flip_edge)
         _FLIP_COMPILED = jit(_flip_kernel)
     return _FLIP_COMPILED
 
@@ -316,46 +317,9 @@ def _flip_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen, to
         if flips >= max_flips:
             refused += 1
             break
-        p = 0.5 * (l_ki + l_lj)
-        q = 0.5 * (l_il + l_jk)
-        mx = p if p > q else q
-        l_kl = 2.0 * (mx + math.log(math.exp(p - mx) + math.exp(q - mx))) - l_ij
-        faces[f, 0] = vk
-        faces[f, 1] = vi
-        faces[f, 2] = vl
-        lam[f, 0] = l_il
-        lam[f, 1] = l_kl
-        lam[f, 2] = l_ki
-        faces[g, 0] = vl
-        faces[g, 1] = vj
-        faces[g, 2] = vk
-        lam[g, 0] = l_jk
-        lam[g, 1] = l_kl
-        lam[g, 2] = l_lj
-        twin[3 * f] = t_il
-        twin[3 * f + 1] = 3 * g + 1
-        twin[3 * f + 2] = t_ki
-        twin[3 * g] = t_jk
-        twin[3 * g + 1] = 3 * f + 1
-        twin[3 * g + 2] = t_lj
-        if t_il >= 0:
-            twin[t_il] = 3 * f
-        if t_ki >= 0:
-            twin[t_ki] = 3 * f + 2
-        if t_jk >= 0:
-            twin[t_jk] = 3 * g
-        if t_lj >= 0:
-            twin[t_lj] = 3 * g + 2
-        degree[vi] -= 1
-        degree[vj] -= 1
-        degree[vk] += 1
-        degree[vl] += 1
+        count = _flip_edge(faces, lam, twin, degree, queue, inqueue, head, count, f, g, vi, vj, vk, vl,
+                           l_ij, l_jk, l_ki, l_il, l_lj, t_jk, t_ki, t_il, t_lj)
         flips += 1
-        for hh in (3 * f, 3 * f + 2, 3 * g, 3 * g + 2):
-            if twin[hh] >= 0 and not inqueue[hh] and not inqueue[twin[hh]]:
-                inqueue[hh] = True
-                queue[(head + count) % m3] = hh
-                count += 1
     return flips, refused
 
 

@@ -98,7 +98,7 @@ def _compiled():
     """The metric's compiled kernels (a dict), or None on the NumPy backend (the one switch,
     :func:`hyperbary.set_backend`).  Built on first use, so importing hyperbary does not
     import numba."""
-    global _COMPILED, _angle_scalar, _beta_scalar, _has_edge, _lob_scalar
+    global _COMPILED, _angle_scalar, _beta_scalar, _has_edge, _lob_scalar, _flip_edge
     if get_backend() != "numba":
         return None
     if _COMPILED is None:
@@ -108,6 +108,7 @@ def _compiled():
         # the kernels call these by their global names: bind the compiled versions first
         _angle_scalar, _lob_scalar = inline(_angle_scalar), inline(_lob_scalar)
         _beta_scalar, _has_edge = jit(_beta_scalar), jit(_has_edge)
+        _flip_edge = inline(_flip_edge)
         _COMPILED = dict(lobachevsky=jit(_lobachevsky_kernel), delaunay=jit(_delaunay_kernel),
                          geometry=jit(_geometry_kernel), face_energy=jit(_face_energy_kernel))
     return _COMPILED
@@ -394,6 +395,58 @@ def _has_edge(faces, twin, f0, c0, target):
     return False
 
 
+def _flip_edge(faces, lam, twin, degree, queue, inqueue, head, count, f, g, vi, vj, vk, vl,
+               l_ij, l_jk, l_ki, l_il, l_lj, t_jk, t_ki, t_il, t_lj):
+    """Flip edge ij of faces f = (i, j, k) and g = (j, i, l) to kl, in place; return the queue's
+    new length.  Shared by the hyperbolic and the Euclidean Delaunay flips: Ptolemy's relation
+    has the same form in both log-length coordinates (lambda = 2 log sinh(l/2) here, 2 log l
+    there), and so has the rewrite of faces, twins and degrees."""
+    # Ptolemy, in logs: lambda_kl = 2 logaddexp((l_ki + l_lj)/2, (l_il + l_jk)/2) - l_ij.
+    p = 0.5 * (l_ki + l_lj)
+    q = 0.5 * (l_il + l_jk)
+    mx = p if p > q else q
+    l_kl = 2.0 * (mx + math.log(math.exp(p - mx) + math.exp(q - mx))) - l_ij
+    # f <- (k, i, l), g <- (l, j, k); see the module docstring for the half-edge convention.
+    faces[f, 0] = vk
+    faces[f, 1] = vi
+    faces[f, 2] = vl
+    lam[f, 0] = l_il
+    lam[f, 1] = l_kl
+    lam[f, 2] = l_ki
+    faces[g, 0] = vl
+    faces[g, 1] = vj
+    faces[g, 2] = vk
+    lam[g, 0] = l_jk
+    lam[g, 1] = l_kl
+    lam[g, 2] = l_lj
+    twin[3 * f] = t_il
+    twin[3 * f + 1] = 3 * g + 1
+    twin[3 * f + 2] = t_ki
+    twin[3 * g] = t_jk
+    twin[3 * g + 1] = 3 * f + 1
+    twin[3 * g + 2] = t_lj
+    if t_il >= 0:
+        twin[t_il] = 3 * f
+    if t_ki >= 0:
+        twin[t_ki] = 3 * f + 2
+    if t_jk >= 0:
+        twin[t_jk] = 3 * g
+    if t_lj >= 0:
+        twin[t_lj] = 3 * g + 2
+    degree[vi] -= 1
+    degree[vj] -= 1
+    degree[vk] += 1
+    degree[vl] += 1
+    # The quad's four sides may now fail the condition.
+    m3 = twin.shape[0]
+    for hh in (3 * f, 3 * f + 2, 3 * g, 3 * g + 2):
+        if twin[hh] >= 0 and not inqueue[hh] and not inqueue[twin[hh]]:
+            inqueue[hh] = True
+            queue[(head + count) % m3] = hh
+            count += 1
+    return count
+
+
 def _delaunay_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen, tol, max_flips):
     """Flip queued edges until every queued edge is Delaunay.
 
@@ -467,49 +520,9 @@ def _delaunay_kernel(faces, lam, twin, u, degree, boundary, queue, inqueue, qlen
         if flips >= max_flips:
             refused += 1
             break
-        # Ptolemy, in logs: lambda_kl = 2 logaddexp((l_ki + l_lj)/2, (l_il + l_jk)/2) - l_ij.
-        p = 0.5 * (l_ki + l_lj)
-        q = 0.5 * (l_il + l_jk)
-        mx = p if p > q else q
-        l_kl = 2.0 * (mx + math.log(math.exp(p - mx) + math.exp(q - mx))) - l_ij
-        # f <- (k, i, l), g <- (l, j, k); see the module docstring for the half-edge convention.
-        faces[f, 0] = vk
-        faces[f, 1] = vi
-        faces[f, 2] = vl
-        lam[f, 0] = l_il
-        lam[f, 1] = l_kl
-        lam[f, 2] = l_ki
-        faces[g, 0] = vl
-        faces[g, 1] = vj
-        faces[g, 2] = vk
-        lam[g, 0] = l_jk
-        lam[g, 1] = l_kl
-        lam[g, 2] = l_lj
-        twin[3 * f] = t_il
-        twin[3 * f + 1] = 3 * g + 1
-        twin[3 * f + 2] = t_ki
-        twin[3 * g] = t_jk
-        twin[3 * g + 1] = 3 * f + 1
-        twin[3 * g + 2] = t_lj
-        if t_il >= 0:
-            twin[t_il] = 3 * f
-        if t_ki >= 0:
-            twin[t_ki] = 3 * f + 2
-        if t_jk >= 0:
-            twin[t_jk] = 3 * g
-        if t_lj >= 0:
-            twin[t_lj] = 3 * g + 2
-        degree[vi] -= 1
-        degree[vj] -= 1
-        degree[vk] += 1
-        degree[vl] += 1
+        count = _flip_edge(faces, lam, twin, degree, queue, inqueue, head, count, f, g, vi, vj, vk, vl,
+                           l_ij, l_jk, l_ki, l_il, l_lj, t_jk, t_ki, t_il, t_lj)
         flips += 1
-        # The quad's four sides may now fail the condition.
-        for hh in (3 * f, 3 * f + 2, 3 * g, 3 * g + 2):
-            if twin[hh] >= 0 and not inqueue[hh] and not inqueue[twin[hh]]:
-                inqueue[hh] = True
-                queue[(head + count) % m3] = hh
-                count += 1
     return flips, refused
 
 
