@@ -53,7 +53,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._backends.formulas import sphere_frame
 from ._tolerances import MORPH_CLOSURE_TOL, MORPH_MAX_HALVINGS, MORPH_MAX_NEWTON_STEPS, MORPH_SMALL_DISTANCE
+from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import as_float_array, as_model_points, check_choice, check_int, check_real
 from ._validate import SPHERE_MODEL
 from .coordinates import KINDS, barycentric_coordinates, centred_klein, check_polygon, reconstruct
@@ -201,7 +203,10 @@ def intrinsic_description(curve, model="poincare"):
     Parameters
     ----------
     curve : array_like, shape (n, d)
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
+        On the sphere the angles are measured about the outward normal
+        (positive to the left seen from outside), and a simple
+        counter-clockwise polygon's turning angles sum to ``2 pi - area``.
 
     Returns
     -------
@@ -218,8 +223,10 @@ def intrinsic_description(curve, model="poincare"):
     >>> bool(np.isclose(turning.sum(), 2 * np.pi + area))
     True
     """
-    _check_morph_model(model)
-    _, z, s = _curve(curve, "curve", model)
+    _check_morph_model(model, sphere=True)
+    X, z, s = _curve(curve, "curve", model)
+    if model == SPHERE_MODEL:
+        return _sphere_intrinsic(X)
     return _intrinsic(z, s)
 
 
@@ -305,12 +312,7 @@ def _close_walk(lengths, turning, weights):
 def _intrinsic_frames(z0, s0, z1, s1, paper_frames, t, model):
     l0, k0 = _intrinsic(z0, s0)
     l1, k1 = _intrinsic(z1, s1)
-    w0, w1 = k0.sum(), k1.sum()
-    if np.sign(w0) != np.sign(w1):
-        raise ValueError(
-            "curve0 and curve1 have opposite orientations (total turning "
-            f"{w0:.3g} and {w1:.3g}); reverse one of them, e.g. with align_curves(curve0, curve1, "
-            "orientation='same'), before an intrinsic morph")
+    _check_same_orientation(k0.sum(), k1.sum())
     T = t[:, None]
     lengths = (1.0 - T) * l0 + T * l1
     turning = (1.0 - T) * k0 + T * k1
@@ -337,6 +339,169 @@ def _intrinsic_frames(z0, s0, z1, s1, paper_frames, t, model):
     ga, gb = _compose(*_compose(qa, qb, ra, rb), ia, ib)   # T_q o R(phi) o T_c^{-1}
     fa, fb = _compose(ga[:, None], gb[:, None], a, b)
     return _pair_points(fa, fb, model)
+
+
+# --------------------------------------------------------------------------
+# the sphere (curvature +1): charts, the intrinsic description, the walk by rotations
+
+def _sphere_chart(X, name, centre=None):
+    """Gnomonic chart ``(n, 2)`` of points ``X (n, 3)`` seen from ``centre`` (default: their
+    mean direction), great circles being its lines, and the centre; a ValueError naming
+    ``name`` when a point is not strictly within 90 degrees of the centre."""
+    m = X.sum(axis=0) if centre is None else np.asarray(centre, dtype=np.float64)
+    nm = np.linalg.norm(m)
+    a = X @ m / nm if nm > 0.0 else np.zeros(len(X))
+    if not a.min() > SPHERE_HEMISPHERE_TOL:
+        raise ValueError(f"{name} must lie inside an open hemisphere around "
+                         f"{'its mean direction' if centre is None else 'the centre given'} "
+                         "(every point less than 90 degrees from it); it does not")
+    m = m / nm
+    e1, e2 = sphere_frame(m)
+    return np.stack([X @ e1, X @ e2], axis=-1) / a[:, None], m
+
+
+def _sphere_intrinsic(X):
+    """Geodesic edge lengths and turning angles (..., n) of closed spherical polygons (..., n, 3).
+
+    Tangent directions from the exact differences (``w - <v, w> v = (w - v) - <v, w - v> v``
+    for unit ``v``), so that small curves keep their digits."""
+    Xn, Xp = np.roll(X, -1, axis=-2), np.roll(X, 1, axis=-2)
+    lengths = sphere_distance(X, Xn)
+    dn, dp = Xn - X, Xp - X
+    out = dn - (dn * X).sum(axis=-1, keepdims=True) * X
+    inc = -(dp - (dp * X).sum(axis=-1, keepdims=True) * X)
+    turning = np.arctan2((X * np.cross(inc, out)).sum(axis=-1), (inc * out).sum(axis=-1))
+    return lengths, turning
+
+
+def _quat_mul(p, q):
+    """Hamilton products of quaternions ``(..., 4)``, scalar first."""
+    pw, pv = p[..., :1], p[..., 1:]
+    qw, qv = q[..., :1], q[..., 1:]
+    return np.concatenate([pw * qw - (pv * qv).sum(axis=-1, keepdims=True),
+                           pw * qv + qw * pv + np.cross(pv, qv)], axis=-1)
+
+
+def _quat_rotate(q, v):
+    """The rotations of unit quaternions ``q (..., 4)`` applied to ``v (..., 3)``."""
+    w, u = q[..., :1], q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def _sphere_walk(lengths, turning):
+    """Prefix rotations (T, n, 4) of the walk ``Z(l_0) X(k_1) Z(l_1) X(k_2) ... Z(l_{n-1}) X(k_0)``.
+
+    The moving frame's columns are (position, heading, left): ``Z(l)`` walks
+    ``l`` along the great circle (a rotation about the left axis), ``X(k)``
+    turns the heading by ``k`` to the left (about the position).  The walk
+    starts at ``e_x`` heading along ``e_y``; entry ``k`` is the frame at vertex
+    ``k + 1`` (so entry ``n - 1`` should fix ``e_x``).  ``ceil(log2 n)``
+    vectorized doubling steps, as on H^2.
+    """
+    cz, sz = np.cos(0.5 * lengths), np.sin(0.5 * lengths)
+    k = 0.5 * np.roll(turning, -1, axis=-1)
+    cx, sx = np.cos(k), np.sin(k)
+    q = np.stack([cz * cx, cz * sx, sz * sx, sz * cx], axis=-1)     # Z(l) X(k), closed form
+    n = q.shape[-2]
+    step = 1
+    while step < n:
+        q[..., step:, :] = _quat_mul(q[..., :-step, :], q[..., step:, :])
+        step *= 2
+    return q
+
+
+_EX, _EZ = np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, 1.0])
+
+
+def _sphere_close_walk(lengths, turning, weights):
+    """Gauss-Newton on the edge lengths until the walk returns to ``e_x``.
+
+    ``d p_end / d l_j = w_j x p_end``, ``w_j`` the left axis at the start of
+    edge ``j``; each step is the least-norm solution (in ``sum_j dl_j^2 / w_j``)
+    of the closure linearised in the tangent plane at ``p_end`` (target: the
+    logarithm of ``e_x`` there), halved until the gap shrinks.  Vectorized
+    over the frames (T, n).
+    """
+    L = lengths.copy()
+    q = _sphere_walk(L, turning)
+    p = _quat_rotate(q[:, -1], _EX)
+    gap = sphere_distance(p, _EX)
+    for _ in range(MORPH_MAX_NEWTON_STEPS):
+        if np.all(gap <= MORPH_CLOSURE_TOL):
+            return L, q
+        F = np.concatenate([np.broadcast_to([1.0, 0.0, 0.0, 0.0], (len(L), 1, 4)), q[:, :-1]], axis=1)
+        w = _quat_rotate(F, np.broadcast_to(_EZ, F.shape[:-1] + (3,)))            # (T, n, 3)
+        J = np.cross(w, p[:, None, :])
+        e1, e2 = sphere_frame(p)
+        j1, j2 = (J * e1[:, None]).sum(axis=-1), (J * e2[:, None]).sum(axis=-1)     # (T, n)
+        g11 = (weights * j1 * j1).sum(axis=1)
+        g12 = (weights * j1 * j2).sum(axis=1)
+        g22 = (weights * j2 * j2).sum(axis=1)
+        det = g11 * g22 - g12 * g12
+        if np.any(~(det > 1e-300)):
+            raise RuntimeError("intrinsic morph: the closing step is singular (a frame degenerates "
+                               "to a great circle's arc); try method='paper' or other curves")
+        # the logarithm of e_x at p: the tangent direction towards e_x, of length the gap
+        d = _EX - p
+        tang = d - (d * p).sum(axis=-1, keepdims=True) * p
+        nt = np.linalg.norm(tang, axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            r = np.where(nt[:, None] > 0.0, tang * (gap / nt)[:, None], 0.0)
+        rx, ry = (r * e1).sum(axis=-1), (r * e2).sum(axis=-1)
+        y1 = (g22 * rx - g12 * ry) / det
+        y2 = (g11 * ry - g12 * rx) / det
+        step = weights * (j1 * y1[:, None] + j2 * y2[:, None])
+        frac = np.ones(len(L))
+        todo = gap > MORPH_CLOSURE_TOL
+        for _ in range(MORPH_MAX_HALVINGS):
+            Lc = L + frac[:, None] * step
+            qc = _sphere_walk(Lc[todo], turning[todo])
+            gc = sphere_distance(_quat_rotate(qc[:, -1], _EX), _EX)
+            ok = gc < gap[todo]
+            idx = np.flatnonzero(todo)
+            L[idx[ok]] = Lc[idx[ok]]
+            q[idx[ok]], gap[idx[ok]] = qc[ok], gc[ok]
+            todo[idx[ok]] = False
+            if not todo.any():
+                break
+            frac[todo] *= 0.5
+        if todo.any():
+            break
+        p = _quat_rotate(q[:, -1], _EX)
+    if np.all(gap <= MORPH_CLOSURE_TOL):
+        return L, q
+    raise RuntimeError(f"intrinsic morph: the walk did not close in {MORPH_MAX_NEWTON_STEPS} Gauss-Newton "
+                       "steps (the two curves are too different for intrinsic interpolation)")
+
+
+def _sphere_intrinsic_frames(X0, X1, paper_frames, t):
+    l0, k0 = _sphere_intrinsic(X0)
+    l1, k1 = _sphere_intrinsic(X1)
+    _check_same_orientation(k0.sum(), k1.sum())
+    T = t[:, None]
+    lengths = (1.0 - T) * l0 + T * l1
+    turning = (1.0 - T) * k0 + T * k1
+    _, q = _sphere_close_walk(lengths, turning, np.ones_like(lengths))
+    W = np.concatenate([np.broadcast_to(_EX, (len(t), 1, 3)),
+                        _quat_rotate(q[:, :-1], np.broadcast_to(_EX, q[:, :-1].shape[:-1] + (3,)))], axis=1)
+    # placement: the rotation fitting the walk best onto the paper's frame (Kabsch)
+    H = np.einsum("tni,tnj->tij", W, paper_frames)
+    U, _, Vt = np.linalg.svd(H)
+    det = np.sign(np.linalg.det(np.einsum("tij,tjk->tik", U, Vt)))
+    D = np.ones((len(t), 3))
+    D[:, 2] = np.where(det < 0, -1.0, 1.0)
+    R = np.einsum("tji,tj,tkj->tik", Vt, D, U)               # V diag(D) U^T
+    out = np.einsum("tij,tnj->tni", R, W)
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+
+
+def _check_same_orientation(w0, w1):
+    if np.sign(w0) != np.sign(w1):
+        raise ValueError(
+            "curve0 and curve1 have opposite orientations (total turning "
+            f"{w0:.3g} and {w1:.3g}); reverse one of them, e.g. with align_curves(curve0, curve1, "
+            "orientation='same'), before an intrinsic morph")
 
 
 # --------------------------------------------------------------------------
@@ -445,9 +610,6 @@ def morph_curves(curve0, curve1, cage, times, model="poincare", kind="mean_value
     _check_morph_model(model, sphere=True)
     check_choice(kind, "kind", KINDS)
     check_choice(method, "method", MORPH_METHODS)
-    if model == SPHERE_MODEL and method != "paper":
-        raise ValueError("method must be 'paper' for model='sphere' (the intrinsic morph is implemented "
-                         "on H^2 only); got method='intrinsic'")
     X0, z0, s0 = _curve(curve0, "curve0", model)
     X1, z1, s1 = _curve(curve1, "curve1", model)
     if X0.shape != X1.shape:
@@ -460,6 +622,8 @@ def morph_curves(curve0, curve1, cage, times, model="poincare", kind="mean_value
     frames = _paper_frames(X0, X1, cage, t, model, kind)
     if method == "paper":
         return frames
+    if model == SPHERE_MODEL:
+        return _sphere_intrinsic_frames(X0, X1, frames, t)
     return _intrinsic_frames(z0, s0, z1, s1, frames, t, model)
 
 
@@ -476,7 +640,9 @@ def resample_curve(curve, n, model="poincare"):
     ----------
     curve : array_like, shape (m, d)
     n : int, >= 3
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
+        On the sphere: by great-circle arc length (no edge may join
+        antipodal points).
 
     Returns
     -------
@@ -490,11 +656,11 @@ def resample_curve(curve, n, model="poincare"):
     >>> bool(np.allclose(d, d[0]))                   # the corners are samples: equal steps
     True
     """
-    _check_morph_model(model)
+    _check_morph_model(model, sphere=True)
     n = check_int(n, "n", minimum=3)
     X, z, s = _curve(curve, "curve", model, min_points=2)
     Xn = np.roll(X, -1, axis=0)
-    lengths = distance(X, Xn, model=model)
+    lengths = sphere_distance(X, Xn) if model == SPHERE_MODEL else distance(X, Xn, model=model)
     total = lengths.sum()
     if not total > 0.0:
         raise ValueError("curve has zero length (all its points coincide)")
@@ -516,7 +682,10 @@ def align_curves(curve0, curve1, model="poincare", orientation="any"):
     ----------
     curve0, curve1 : array_like, shape (n, d)
         Same number of points (resample first with :func:`resample_curve`).
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
+        On the sphere the distance is the great-circle one and the
+        orientation is read in the gnomonic chart of the curves' mean
+        direction (both curves must lie within 90 degrees of it).
     orientation : {"any", "same"}
         ``"same"`` keeps ``curve1``'s orientation the same as ``curve0``'s
         (reversing ``curve1`` first if needed), as the intrinsic morph needs.
@@ -536,7 +705,7 @@ def align_curves(curve0, curve1, model="poincare", orientation="any"):
     >>> bool(np.array_equal(back, c))
     True
     """
-    _check_morph_model(model)
+    _check_morph_model(model, sphere=True)
     check_choice(orientation, "orientation", ("any", "same"))
     X0, z0, s0 = _curve(curve0, "curve0", model)
     X1, z1, s1 = _curve(curve1, "curve1", model)
@@ -544,8 +713,11 @@ def align_curves(curve0, curve1, model="poincare", orientation="any"):
         raise ValueError(f"curve0 and curve1 must have the same number of points; got {len(X0)} and "
                          f"{len(X1)} (resample both with resample_curve first)")
     n = len(X0)
-    u0, u1 = _disk_points(z0), _disk_points(z1)
-    D = disk_distance(u0[:, None], s0[:, None], u1[None], s1[None])    # (n, n)
+    if model == SPHERE_MODEL:
+        D = sphere_distance(X0[:, None], X1[None])
+    else:
+        u0, u1 = _disk_points(z0), _disk_points(z1)
+        D = disk_distance(u0[:, None], s0[:, None], u1[None], s1[None])    # (n, n)
     i = np.arange(n)[:, None]
     sh = np.arange(n)[None]
     fwd_idx = (i + sh) % n                       # curve1'[i] = curve1[(i + s) % n]
@@ -553,8 +725,13 @@ def align_curves(curve0, curve1, model="poincare", orientation="any"):
     fwd = D[i, fwd_idx].sum(axis=0)
     rev = D[i, rev_idx].sum(axis=0)
     if orientation == "same":
-        a0 = polygon_signed_area(centred_klein(u0, s0))
-        a1 = polygon_signed_area(centred_klein(u1, s1))
+        if model == SPHERE_MODEL:
+            _, m = _sphere_chart(np.concatenate([X0, X1]), "curve0 and curve1")
+            a0 = polygon_signed_area(_sphere_chart(X0, "curve0", m)[0])
+            a1 = polygon_signed_area(_sphere_chart(X1, "curve1", m)[0])
+        else:
+            a0 = polygon_signed_area(centred_klein(u0, s0))
+            a1 = polygon_signed_area(centred_klein(u1, s1))
         if np.sign(a0) == np.sign(a1):
             rev = np.full(n, np.inf)
         else:
@@ -573,11 +750,14 @@ def self_intersections(curve, model="poincare"):
     straight edges of the Klein model (exact for geodesics), in a frame
     centred on the curve so that curves near the rim keep their digits.
     Touching edges and adjacent edges folding back count as crossings.
+    On the sphere: the straight edges of the gnomonic chart of the curve's
+    mean direction (exact for great circles; the curve must lie within 90
+    degrees of it).
 
     Parameters
     ----------
     curve : array_like, shape (n, d)
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
 
     Returns
     -------
@@ -589,8 +769,10 @@ def self_intersections(curve, model="poincare"):
     >>> self_intersections(bowtie)
     array([[0, 2]])
     """
-    _check_morph_model(model)
-    _, z, s = _curve(curve, "curve", model)
+    _check_morph_model(model, sphere=True)
+    X, z, s = _curve(curve, "curve", model)
+    if model == SPHERE_MODEL:
+        return polygon_self_intersections(_sphere_chart(X, "curve")[0])
     return polygon_self_intersections(centred_klein(_disk_points(z), s))
 
 
@@ -600,7 +782,7 @@ def self_intersecting_frames(frames, model="poincare"):
     Parameters
     ----------
     frames : array_like, shape (k, n, d)
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
 
     Returns
     -------
@@ -619,7 +801,7 @@ def self_intersecting_frames(frames, model="poincare"):
     >>> self_intersecting_frames(morph_curves(c0, c1, cage, t, method="intrinsic")).tolist()
     [False, False, False, False, False]
     """
-    _check_morph_model(model)
+    _check_morph_model(model, sphere=True)
     F = as_float_array(frames, "frames", last_dim=_DIM[model], ndim=3)
     out = np.zeros(len(F), dtype=bool)
     for k in range(len(F)):          # a loop over frames; each test is vectorized
@@ -643,7 +825,11 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
     sides : int >= 3, or "auto"
         ``"auto"``: the fewest sides of :data:`AUTO_CAGE_SIDES` that fit in the
         disk (curves near the rim need many sides).
-    model : {"poincare", "hyperboloid"}
+    model : {"poincare", "hyperboloid", "sphere"}
+        On the sphere the polygon is regular around the curves' mean
+        direction (they must lie within 90 degrees of it), in its gnomonic
+        chart, and ``margin`` is the fraction of the remaining angle to the
+        hemisphere's rim.
     margin : float in [0, 1)
         Fraction of the remaining Klein distance to the rim left between the
         farthest point and the cage.
@@ -671,11 +857,13 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
     >>> len(enclosing_cage([rim], sides="auto"))   # a circle of radius 0.85
     24
     """
-    _check_morph_model(model)
+    _check_morph_model(model, sphere=True)
     tries = AUTO_CAGE_SIDES if isinstance(sides, str) and sides == "auto" else (check_int(sides, "sides", minimum=3),)
     margin = check_real(margin, "margin", lo=0.0, hi=1.0, hi_open=True)
     if isinstance(curves, np.ndarray) and curves.ndim == 2:
         curves = [curves]
+    if model == SPHERE_MODEL:
+        return _sphere_cage(curves, tries[0] if len(tries) == 1 else AUTO_CAGE_SIDES[0], margin)
     pts = [convert(as_float_array(c, "curves", last_dim=_DIM[model], ndim=2), model, "klein") for c in curves]
     if not pts:
         raise ValueError("curves must hold at least one curve")
@@ -696,3 +884,21 @@ def enclosing_cage(curves, sides=8, model="poincare", margin=0.1):
                "the curves come too close to the rim: give a cage of your own"))
     va = 2.0 * np.pi * np.arange(sides) / sides
     return convert(circ * np.c_[np.cos(va), np.sin(va)], "klein", model)
+
+
+def _sphere_cage(curves, sides, margin):
+    """:func:`enclosing_cage` on the sphere: regular in the gnomonic chart of the mean direction."""
+    pts = [as_model_points(as_float_array(c, "curves", last_dim=3, ndim=2), "curves", SPHERE_MODEL)
+           for c in curves]
+    if not pts:
+        raise ValueError("curves must hold at least one curve")
+    k, m = _sphere_chart(np.concatenate(pts), "curves")
+    ang = 2.0 * np.pi * (np.arange(sides) + 0.5) / sides          # edge normals
+    reach = max(float((k @ np.c_[np.cos(ang), np.sin(ang)].T).max()), 0.0)
+    alpha = np.arctan(reach)
+    inr = np.tan(alpha + margin * (0.5 * np.pi - alpha))
+    circ = inr / np.cos(np.pi / sides)
+    va = 2.0 * np.pi * np.arange(sides) / sides
+    e1, e2 = sphere_frame(m)
+    v = m + circ * (np.cos(va)[:, None] * e1 + np.sin(va)[:, None] * e2)
+    return v / np.linalg.norm(v, axis=1, keepdims=True)
