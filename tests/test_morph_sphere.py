@@ -121,7 +121,7 @@ def test_small_curves_agree_with_the_planar_intrinsic_morph():
         K = chart(F) / eps
         errs.append(np.abs(K[..., 0] + 1j * K[..., 1] - ref).max())
     # the sphere's departure from the plane is O(eps^2): the error falls 100x per decade
-    assert errs[0] < 1e-3 and errs[1] < 1e-5 and errs[2] < 1e-7, errs
+    assert errs[0] < 5e-6 and errs[1] < 5e-8 and errs[2] < 5e-10, errs      # measured 1.9e-6, 1.9e-8, 1.9e-10
     assert 30 < errs[0] / errs[1] < 300, errs
 
 

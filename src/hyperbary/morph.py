@@ -37,6 +37,16 @@ input curves.  Interpolating the intrinsic description keeps the frames
 locally like the inputs, which removes most self-intersections (see
 ``benchmarks/bench_morph.py``); it does not guarantee none.
 
+On the sphere (``model="sphere"``, unit vectors of R^3, curves in an open
+hemisphere) the paper's method is the pointwise slerp, and the intrinsic one
+interpolates great-circle edge lengths and turning angles (about the outward
+normal); the walk is a product of rotations ``Z(l_0) X(k_1) Z(l_1) ...`` (unit
+quaternions, the same doubling scan), closed by least-norm Gauss-Newton steps
+on the edge lengths in the tangent plane at the walk's end
+(``d p_end / d l_j = w_j x p_end``, ``w_j`` the left axis at edge ``j``), and
+placed by the rotation that fits it best onto the slerp frame (Kabsch).  Small
+curves agree with the planar intrinsic morph to O(size^2).
+
 Helpers: :func:`resample_curve` (equal hyperbolic arc length),
 :func:`align_curves` (orientation and cyclic shift minimising the summed
 hyperbolic distance), :func:`self_intersections` and
@@ -45,8 +55,8 @@ segments in the Klein model), :func:`enclosing_cage`, built-in shapes
 (:func:`hyperbary.data.star_curve`, ``blob_curve``, ``glyph_curve``) and curve files
 (:func:`hyperbary.io.read_curve`, ``write_curve``).
 
-Models: ``"poincare"`` (points ``(n, 2)``) and ``"hyperboloid"`` (points
-``(n, 3)``, time coordinate last).
+Models: ``"poincare"`` (points ``(n, 2)``), ``"hyperboloid"`` (points
+``(n, 3)``, time coordinate last) and ``"sphere"`` (unit vectors ``(n, 3)``).
 """
 
 from __future__ import annotations
@@ -562,9 +572,10 @@ def morph_curves(curve0, curve1, cage, times, model="poincare", kind="mean_value
     model : {"poincare", "hyperboloid", "sphere"}
         Model of the curves, the cage and the result (hyperboloid: time
         coordinate last; sphere: unit vectors of R^3, curvature +1, the
-        paper's method only, with the sin weights
+        paper's method with the sin weights
         ``sin((1-t) theta_i) / sin(theta_i)``, ``sin(t theta_i) / sin(theta_i)``:
-        pointwise slerp).
+        pointwise slerp; the intrinsic one walks great circles, see the
+        module docstring).
     kind : {"mean_value", "wachspress", "discrete_harmonic"}
         The coordinate family of the paper's method.
     method : {"paper", "intrinsic"}
