@@ -11,14 +11,22 @@ import numpy as np
 from ..coordinates import barycentric_coordinates
 from ..data import DEMO_PENTAGON
 from ..io import POINT_SUFFIXES, write_points
-from ..models import MODELS
+from ..models import MODELS, SPHERE_MODEL
 from ._common import CliError, check_output_path, kind_option, load_points
 
-#: Models in which coordinates exist (the half-plane has none: see coordinates.py).
-COORDINATE_MODELS = tuple(m for m in MODELS if m != "halfplane")
+#: Models in which coordinates exist (the half-plane has none: see coordinates.py), and the sphere.
+COORDINATE_MODELS = tuple(m for m in MODELS if m != "halfplane") + (SPHERE_MODEL,)
 
 #: Points per side of the built-in grid of ``hyperbary coords``.
 BUILTIN_GRID = 5
+
+
+def gnomonic_lift(k):
+    """Points ``(..., 2)`` of the north pole's gnomonic chart as unit vectors ``(..., 3)``
+    (great circles are the chart's lines, so polygons stay geodesic polygons)."""
+    k = np.asarray(k, dtype=float)
+    v = np.concatenate([k, np.ones(k.shape[:-1] + (1,))], axis=-1)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 @click.command()
@@ -36,8 +44,11 @@ def coords(points, polygon, kind, model, output):
     POINTS (m, d) and POLYGON (n, d) are .npy, .csv (a header line is
     skipped) or .json files (a list of points, or {"points": ..., "model":
     ...}); the (m, n) coordinates are written to OUTPUT in the format of its
-    suffix, or printed as CSV with -o -.  Without POINTS and POLYGON, the
-    demo's pentagon and a 5 x 5 grid of points inside the disk.
+    suffix, or printed as CSV with -o -.  With --model sphere, points are
+    unit vectors (n, 3) and the polygon lies in an open hemisphere.  Without
+    POINTS and POLYGON, the demo's pentagon and a 5 x 5 grid of points inside
+    the disk (on the sphere: both seen through the gnomonic chart of the
+    north pole, (x, y) -> (x, y, 1) / |(x, y, 1)|).
     """
     if (points is None) != (polygon is None):
         raise CliError("give both POINTS and POLYGON, or neither (for the built-in pentagon and grid)")
@@ -52,6 +63,8 @@ def coords(points, polygon, kind, model, output):
         g = np.linspace(-0.5, 0.5, BUILTIN_GRID)
         X, mx = np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2), {}
         P, mp = DEMO_PENTAGON, {}
+        if model == SPHERE_MODEL:
+            X, P = gnomonic_lift(X), gnomonic_lift(P)
     else:
         X, mx = load_points(points, "POINTS")
         P, mp = load_points(polygon, "POLYGON")

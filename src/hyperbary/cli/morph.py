@@ -7,10 +7,15 @@ import numpy as np
 
 from ..data import glyph_curve
 from ..io import read_curve
+from ..models import SPHERE_MODEL
 from ..morph import (MORPH_METHODS, MORPH_MODELS, align_curves, enclosing_cage, morph_curves, resample_curve,
                      self_intersecting_frames)
 from ..plot import check_animation_path, morph_animation, morph_strip_figure, save_figure
-from ._common import CliError, check_output_path, kind_option
+from ._common import CliError, check_output_path, kind_option, load_points
+from .coords import gnomonic_lift
+
+#: The models of ``hyperbary morph``: the hyperbolic ones and the sphere.
+CLI_MORPH_MODELS = MORPH_MODELS + (SPHERE_MODEL,)
 
 
 #: The built-in curves of ``hyperbary morph``: two glyphs of the bundled DejaVu Sans font.
@@ -29,15 +34,18 @@ def morph_setup(source, target, model, vertices, cage=None, sides=None):
     (read from ``cage``, else regular with ``sides``, else fitted)."""
     if (source is None) != (target is None):
         raise CliError("give both --source and --target, or neither (for the built-in curves)")
-    if source is None:
+    if source is None and model == SPHERE_MODEL:     # the glyphs in the north pole's gnomonic chart
+        c0, c1 = (resample_curve(gnomonic_lift(glyph_curve(g, vertices, radius=0.45)), vertices, model=model)
+                  for g in MORPH_DEFAULT_GLYPHS)
+    elif source is None:
         c0 = glyph_curve(MORPH_DEFAULT_GLYPHS[0], vertices, radius=0.45, model=model)
         c1 = glyph_curve(MORPH_DEFAULT_GLYPHS[1], vertices, radius=0.45, model=model)
     else:
-        c0 = resample_curve(read_curve(source, model=model)[0], vertices, model=model)
-        c1 = resample_curve(read_curve(target, model=model)[0], vertices, model=model)
+        c0 = resample_curve(_read(source, "--source", model), vertices, model=model)
+        c1 = resample_curve(_read(target, "--target", model), vertices, model=model)
     c0, c1 = align_curves(c0, c1, model=model, orientation="same")
     if cage is not None:
-        return c0, c1, read_curve(cage, model=model)[0]
+        return c0, c1, _read(cage, "--cage", model)
     if sides is not None:
         return c0, c1, enclosing_cage([c0, c1], sides=sides, model=model)
     try:
@@ -46,16 +54,31 @@ def morph_setup(source, target, model, vertices, cage=None, sides=None):
         return c0, c1, enclosing_cage([c0, c1], sides="auto", model=model)
 
 
+def _read(path, name, model):
+    """A curve file in ``model``: converted between the hyperbolic models (read_curve); on the
+    sphere (unit vectors (n, 3)) a file naming another model is refused."""
+    if model != SPHERE_MODEL:
+        return read_curve(path, model=model)[0]
+    pts, meta = load_points(path, name)
+    if meta.get("model", SPHERE_MODEL) != SPHERE_MODEL:
+        raise CliError(f"{name} {path}: the file's points are {meta['model']!r} points; --model sphere "
+                       "needs unit vectors of R^3 (no map of the hyperbolic plane onto the sphere is an isometry)")
+    if pts.ndim != 2 or pts.shape[1] != 3:
+        raise CliError(f"{name} {path}: --model sphere needs points of shape (n, 3); got shape {pts.shape}")
+    return pts
+
+
 @click.command()
 @click.option("--source", type=click.Path(dir_okay=False),
-              help='Source curve: .json ({"model": "poincare"|"hyperboloid", "points": [[...], ...]}, or a list of '
-                   'Poincare points), .npy or .csv.')
+              help='Source curve: .json ({"model": "poincare"|"hyperboloid"|"sphere", "points": [[...], ...]}, '
+                   'or a list of Poincare points), .npy or .csv.')
 @click.option("--target", type=click.Path(dir_okay=False), help="Target curve, same format.")
 @click.option("--method", type=click.Choice(MORPH_METHODS), default=MORPH_METHODS[0], show_default=True,
               help="paper: interpolate coordinates w.r.t. the cage; intrinsic: interpolate edge lengths "
                    "and turning angles (fewer self-intersections).")
-@click.option("--model", type=click.Choice(MORPH_MODELS), default=MORPH_MODELS[0], show_default=True,
-              help="Model in which the morph is computed (poincare: linear, hyperboloid: sinh weights).")
+@click.option("--model", type=click.Choice(CLI_MORPH_MODELS), default=MORPH_MODELS[0], show_default=True,
+              help="Model in which the morph is computed (poincare: linear, hyperboloid: sinh weights, "
+                   "sphere: unit vectors (n, 3), sin weights; drawn in an orthographic view).")
 @kind_option(help="Coordinate family of the paper's method.")
 @click.option("--frames", type=click.IntRange(min=2, max=2000), default=48, show_default=True,
               help="Frames of the animation, from the source (t = 0) to the target (t = 1).")
@@ -75,6 +98,9 @@ def morph(source, target, method, model, kind, frames, vertices, fps, cage, side
     Without --source/--target, morphs two built-in glyph outlines.  Curves are
     resampled by hyperbolic arc length and aligned (cyclic shift, same
     orientation); frames that cross themselves are drawn in red and counted.
+    With --model sphere the curves are unit vectors (n, 3) in an open
+    hemisphere, resampled by great-circle arc length, and drawn in the
+    orthographic view centred on them (the rim is the horizon).
     """
     out = check_output_path(output, source, target, cage)
     still = out.suffix.lower() == ".png"

@@ -13,11 +13,12 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from .._backends.formulas import sphere_frame
 from ..geodesics import geodesic, geodesic_polyline
 from ..models import convert
 
 __all__ = ["new_figure", "disk_axes", "draw_geodesic_polygon", "geodesic_edges", "save_figure",
-           "as_disk", "closed_curve"]
+           "as_disk", "closed_curve", "SphereView"]
 
 
 def new_figure(figsize=(6.0, 6.0), **kw):
@@ -101,3 +102,43 @@ def as_disk(points, model):
 def closed_curve(curve):
     """The curve ``(n, d)`` with its first point repeated at the end (for drawing)."""
     return np.concatenate([curve, curve[:1]], axis=0)
+
+
+class SphereView:
+    """The orthographic view of the unit sphere from far along ``centre``: the visible
+    hemisphere fills the unit disk (its rim is the horizon), so sphere pictures are drawn
+    on the same :func:`disk_axes` as the hyperbolic ones.
+
+    Parameters
+    ----------
+    *points : array_like, each shape (..., 3)
+        Unit vectors; the view looks at their normalised mean direction.
+
+    Examples
+    --------
+    >>> view = SphereView([[0.0, 0.0, 1.0], [0.0, 0.6, 0.8]])
+    >>> view(view.centre).round(12) + 0.0
+    array([0., 0.])
+    >>> bool(np.isclose(np.hypot(*view([1.0, 0.0, 0.0])), 1.0))      # on the horizon
+    True
+    """
+
+    def __init__(self, *points):
+        m = sum(np.asarray(p, dtype=float).reshape(-1, 3).sum(axis=0) for p in points)
+        nm = np.linalg.norm(m)
+        self.centre = m / nm if nm > 0.0 else np.array([0.0, 0.0, 1.0])
+        self.e1, self.e2 = sphere_frame(self.centre)
+
+    def __call__(self, points):
+        """The view's ``(x, y)`` of unit vectors ``(..., 3)``: shape ``(..., 2)``."""
+        P = np.asarray(points, dtype=float)
+        return np.stack([P @ self.e1, P @ self.e2], axis=-1)
+
+    def edges(self, polygon, n=48, closed=True):
+        """The polyline ``(N, 2)`` along the great-circle edges of ``polygon (m, 3)``."""
+        P = np.asarray(polygon, dtype=float)
+        Q = np.roll(P, -1, axis=0)
+        if not closed:
+            P, Q = P[:-1], Q[:-1]
+        pts = geodesic(P[:, None], Q[:, None], np.linspace(0.0, 1.0, int(n))[None, :], model="sphere")
+        return self(pts.reshape(-1, 3))
