@@ -184,6 +184,73 @@ def flat_quality(V, F, uv, faces_uv):
                 distortion_max=float(dist.max()))
 
 
+def corner_rows(F, G, P, lattice, n, flips):
+    """The rows of ``uv`` of a flat layout with seams, and the seams' translation words.
+
+    Parameters
+    ----------
+    F : (m, 3) int
+        The mesh's faces.
+    G : (m', 3) int
+        The faces the metric lives on (F itself when ``flips == 0``).
+    P : (m', 3, 2) float
+        Per-corner positions of the layout of G.
+    lattice : (r, 2) float
+        The translations of the seams as rows (r = 2 on a torus, 1 on a cylinder).
+    n : int
+    flips : int
+        The metric's flips: when nonzero, the vertex positions of G's layout
+        place each face of F at the translates of its vertices nearest its
+        first corner.
+
+    Returns
+    -------
+    uv (k, 2), faces_uv (m, 3), vertex_of_uv (k,), seam_edges (s, 2), words (s, r), seam_mismatch
+        One row per (vertex, position) pair; F's edges whose two faces use
+        other rows are seams, moved onto their partner by ``words @ lattice``
+        (``seam_mismatch``: the largest residual of that).
+    """
+    m = len(F)
+    pinv = np.linalg.pinv(lattice)                    # (2, r): coefficients of a lattice vector
+    if flips == 0:
+        # F itself is the triangulation of the metric: corners share a row where the faces
+        # are glued across an uncut edge (the dual tree's), i.e. one row per vertex copy
+        Q = P
+    else:
+        # vertex positions from the layout of the flipped triangulation; each face of F at
+        # the translates of its vertices nearest its first corner
+        pv = np.zeros((n, 2))
+        pv[G.ravel()] = P.reshape(-1, 2)
+        Q = pv[F]
+        off = Q[:, :1] - Q
+        kcoef = np.rint(off.reshape(-1, 2) @ pinv).reshape(m, 3, -1)
+        Q = Q + kcoef @ lattice
+    # rows of uv: one per (vertex, position) pair, found by rounding to the layout's scale
+    e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+    area = 0.5 * abs(float((e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]).sum()))
+    key_scale = 1e-7 * math.sqrt(area / max(m, 1))
+    keys = np.concatenate([F.reshape(-1, 1).astype(np.float64), np.rint(Q.reshape(-1, 2) / key_scale)], axis=1)
+    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
+    uv = Q.reshape(-1, 2)[first]
+    faces_uv = inv.reshape(m, 3).astype(np.int64)
+    vertex_of_uv = F.reshape(-1)[first].astype(np.int64)
+    # seams of F: edges whose two faces use different rows; their translation words
+    twF = half_edge_twins(F, n)
+    hF = np.flatnonzero(twF > np.arange(3 * m))
+    fF, kF = hF // 3, hF % 3
+    gF, kkF = twF[hF] // 3, twF[hF] % 3
+    d1 = uv[faces_uv[fF, (kF + 1) % 3]] - uv[faces_uv[gF, (kkF + 2) % 3]]
+    d2 = uv[faces_uv[fF, (kF + 2) % 3]] - uv[faces_uv[gF, (kkF + 1) % 3]]
+    seam = (faces_uv[fF, (kF + 1) % 3] != faces_uv[gF, (kkF + 2) % 3]) | \
+           (faces_uv[fF, (kF + 2) % 3] != faces_uv[gF, (kkF + 1) % 3])
+    dd = 0.5 * (d1 + d2)[seam]
+    words = np.rint(dd @ pinv).astype(np.int64)
+    seam_mismatch = float(max(np.abs(d1[seam] - words @ lattice).max(initial=0.0),
+                              np.abs(d2[seam] - words @ lattice).max(initial=0.0)))
+    seam_edges = np.stack([F[fF, (kF + 1) % 3], F[fF, (kF + 2) % 3]], axis=1)[seam]
+    return uv, faces_uv, vertex_of_uv, seam_edges, words, seam_mismatch
+
+
 def _cut_and_layout(G, tw, log_lengths, n, m, weights):
     """Cut (``cut_graph``), layout across the dual tree, seam translations and the reduced basis."""
     cg = cut_graph(G, n, weights=weights)
@@ -275,42 +342,8 @@ def uniformize_torus(V, F, *, tol=1e-11, max_iter=100, flips=True):
     W1, W2 = w1 * s, w2 * s
     tau = W2 / W1
     lattice = np.array([[W1.real, W1.imag], [W2.real, W2.imag]])
-    B = np.array([[W1.real, W2.real], [W1.imag, W2.imag]])
-    if met.flips == 0:
-        # F itself is the triangulation of the metric: corners share a row where the faces
-        # are glued across an uncut edge (the dual tree's), i.e. one row per vertex copy
-        P = np.stack([zc.real, zc.imag], axis=-1)
-    else:
-        # vertex positions from the layout of the flipped triangulation; each face of F at
-        # the translates of its vertices nearest its first corner
-        pv = np.zeros((n, 2))
-        pv[G.ravel()] = np.stack([zc.real, zc.imag], axis=-1).reshape(-1, 2)
-        P = pv[Fa]
-        off = P[:, :1] - P
-        kcoef = np.rint(np.linalg.solve(B, off.reshape(-1, 2).T).T).reshape(m, 3, 2)
-        P = P + kcoef @ lattice
-    # rows of uv: one per (vertex, position) pair, found by rounding to the layout's scale
-    key_scale = 1e-7 * math.sqrt(1.0 / max(m, 1))
-    keys = np.concatenate([Fa.reshape(-1, 1).astype(np.float64),
-                           np.rint(P.reshape(-1, 2) / key_scale)], axis=1)
-    _, first, inv = np.unique(keys, axis=0, return_index=True, return_inverse=True)
-    uv = P.reshape(-1, 2)[first]
-    faces_uv = inv.reshape(m, 3).astype(np.int64)
-    vertex_of_uv = Fa.reshape(-1)[first].astype(np.int64)
-    # seams of F: edges whose two faces use different rows; their translation words
-    twF = half_edge_twins(Fa, n)
-    hF = np.flatnonzero(twF > np.arange(3 * m))
-    fF, kF = hF // 3, hF % 3
-    gF, kkF = twF[hF] // 3, twF[hF] % 3
-    d1 = uv[faces_uv[fF, (kF + 1) % 3]] - uv[faces_uv[gF, (kkF + 2) % 3]]
-    d2 = uv[faces_uv[fF, (kF + 2) % 3]] - uv[faces_uv[gF, (kkF + 1) % 3]]
-    seam = (faces_uv[fF, (kF + 1) % 3] != faces_uv[gF, (kkF + 2) % 3]) | \
-           (faces_uv[fF, (kF + 2) % 3] != faces_uv[gF, (kkF + 1) % 3])
-    dd = 0.5 * (d1 + d2)[seam]
-    words = np.rint(np.linalg.solve(B, dd.T).T).astype(np.int64)
-    seam_mismatch = float(max(np.abs(d1[seam] - words @ lattice).max(initial=0.0),
-                              np.abs(d2[seam] - words @ lattice).max(initial=0.0)))
-    seam_edges = np.stack([Fa[fF, (kF + 1) % 3], Fa[fF, (kF + 2) % 3]], axis=1)[seam]
+    uv, faces_uv, vertex_of_uv, seam_edges, words, seam_mismatch = corner_rows(
+        Fa, G, np.stack([zc.real, zc.imag], axis=-1), lattice, n, met.flips)
     gens = np.zeros((2, 3, 3))
     gens[:, 0, 0] = gens[:, 1, 1] = gens[:, 2, 2] = 1.0
     gens[:, :2, 2] = lattice
