@@ -318,3 +318,13 @@ SURFACE_COVER_MAX_COPIES = 20000
 #: are refused.
 SURFACE_BARY_NEGATIVE_TOL = 1e-12
 SURFACE_BARY_SUM_TOL = 1e-9
+
+# --------------------------------------------------------------------------
+# sext15: the annulus on its flat cylinder (surface/cylinder.py)
+
+#: Angle-sum tolerance of the cylinder's metric (radians).  The gauge vertex's
+#: angle sum is not a Newton unknown: by Gauss-Bonnet its error is minus the
+#: sum of the others' (and of the faces' rounding), which grows with the
+#: vertex count; 1e-14 at the free vertices keeps it, and the seam mismatch
+#: it causes, near 1e-12 up to ~25k vertices (1e-11: 1e-8 at 1.6k vertices).
+CYLINDER_ANGLE_TOL = 1e-14

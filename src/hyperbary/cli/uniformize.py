@@ -1,5 +1,5 @@
-"""``hyperbary uniformize``: a closed surface on the sphere (genus 0) or a flat torus (genus 1), a
-surface with chi < 0 laid out in the hyperbolic plane with its group."""
+"""``hyperbary uniformize``: a closed surface on the sphere (genus 0) or a flat torus (genus 1), an
+annulus on its flat cylinder, a surface with chi < 0 laid out in the hyperbolic plane with its group."""
 
 from __future__ import annotations
 
@@ -47,8 +47,9 @@ def uniformize_command(mesh, output, png, cover_depth):
 
     Without MESH, a built-in genus-2 surface.  Prints the figures of the result
     (iterations, angle and area errors, flipped triangles, distortion; the torus's tau,
-    lattice and seams; the hyperbolic generators, seam and commutator errors).  Disks
-    and annuli go to `hyperbary param`.
+    lattice and seams; the hyperbolic generators, seam and commutator errors).  An
+    annulus (genus 0, two boundary loops) goes onto its flat cylinder (its modulus,
+    height / circumference).  Disks go to `hyperbary param`.
     """
     stem = Path(mesh).stem if mesh else "genus2"
     out, js, pngs = _outputs(output, png, mesh, stem)
@@ -71,7 +72,8 @@ def uniformize_command(mesh, output, png, cover_depth):
                        "triangulation (same vertices)", err=True)
         write_uniformization_obj(out, V, F, U)
         with atomic_output(js) as tmp:
-            tmp.write_text(json.dumps(uniformization_summary(U), indent=1))
+            tmp.write_text(json.dumps(_cylinder_summary(U) if _is_cylinder(U) else uniformization_summary(U),
+                                      indent=1))
         written = [out, js]
         bar.update()
         if pngs:
@@ -82,7 +84,9 @@ def uniformize_command(mesh, output, png, cover_depth):
         click.echo(f"warning: {w.message}", err=True)
     click.echo(f"mesh                 {mesh or 'built-in genus-2 surface'}: {len(V)} vertices, {len(F)} faces, "
                f"{_kind(U)}, chi = {U.euler_characteristic}, geometry {U.geometry}")
-    {"spherical": _report_sphere, "euclidean": _report_torus, "hyperbolic": _report_hyperbolic}[U.geometry](U)
+    report = _report_cylinder if _is_cylinder(U) else \
+        {"spherical": _report_sphere, "euclidean": _report_torus, "hyperbolic": _report_hyperbolic}[U.geometry]
+    report(U)
     for p in written:
         click.echo(f"wrote {p}")
 
@@ -94,8 +98,15 @@ def _kind(U):
 
 def _pictures(V, F, U, stem, cover_depth, pngs):
     """The pictures of each geometry; returns the paths written."""
-    from ..plot import (save_figure, sphere_checkerboard_figure, textured_surface_figure, torus_checkerboard_figure,
-                        torus_lattice_figure, universal_cover_figure)
+    from ..plot import (cylinder_checkerboard_figure, cylinder_strip_figure, save_figure, sphere_checkerboard_figure,
+                        textured_surface_figure, torus_checkerboard_figure, torus_lattice_figure,
+                        universal_cover_figure)
+
+    if _is_cylinder(U):
+        return [save_figure(cylinder_strip_figure(U, title=f"{stem}: flat cylinder, fundamental domain and its "
+                                                  f"translates, modulus {U.modulus:.6f}"), pngs[0]),
+                save_figure(cylinder_checkerboard_figure(V, F, U, title=f"{stem}: flat checkerboard pulled back"),
+                            pngs[1])]
 
     if U.geometry == "spherical":
         return [save_figure(sphere_checkerboard_figure(V, U, title=f"{stem}: latitude/longitude checkerboard "
@@ -110,6 +121,33 @@ def _pictures(V, F, U, stem, cover_depth, pngs):
                                                f"{len(cover.matrices)} copies"), pngs[0]),
             save_figure(textured_surface_figure(V, U, title=f"{stem}: hyperbolic checkerboard "
                                                 "pulled back, seams in red"), pngs[1])]
+
+
+def _is_cylinder(U):
+    return U.geometry == "euclidean" and len(getattr(U, "boundary_loops", ())) == 2
+
+
+def _cylinder_summary(U):
+    """The JSON of an annulus's flat cylinder."""
+    common = uniformization_summary(U)
+    for k in ("generators", "lattice", "modulus", "convention"):
+        common.pop(k, None)
+    return {**common, "convention": "3x3 homogeneous translation of the plane by the circumference (1, 0); "
+                                    "the first boundary loop on y = 0, the second on y = modulus",
+            "generators": np.asarray(U.generators).tolist(), "modulus": float(U.modulus),
+            "boundary_loops": [b.tolist() for b in U.boundary_loops], "cut_path": U.cut_path.tolist()}
+
+
+def _report_cylinder(U):
+    q = U.quality
+    _metric_line(U)
+    click.echo(f"modulus              {U.modulus:.9g} (height / circumference, circumference 1)")
+    click.echo(f"seams                {len(U.seam_edges)} seam edges along the cut, matched by (1, 0) to "
+               f"{q['seam_mismatch']:.1e}")
+    click.echo(f"boundary             both loops straight to {q['boundary_straightness']:.1e}")
+    click.echo(f"layout angle error   {q['angle_error']:.1e} (2 pi inside, pi on the boundary)")
+    click.echo(f"flipped triangles    {q['flipped']}")
+    click.echo(f"conformal distortion median {q['distortion_median']:.4f}, max {q['distortion_max']:.3g}")
 
 
 def _metric_line(U):

@@ -14,10 +14,12 @@ Examples
 """
 
 from .animation import check_animation_path, figure_frames, write_animation
-from .base import as_disk, closed_curve, disk_axes, draw_geodesic_polygon, geodesic_edges, new_figure, save_figure
+from .base import (SphereView, as_disk, closed_curve, disk_axes, draw_geodesic_polygon, geodesic_edges, new_figure,
+                   save_figure)
 from .coordinates import VERTEX_COLOURS, coordinate_field_figure, disk_grid, models_figure
 from .deform import deformation_figure, show_disk_image
-from .geometries import sphere_checkerboard_figure, torus_checkerboard_figure, torus_lattice_figure
+from .geometries import (cylinder_checkerboard_figure, cylinder_strip_figure, sphere_checkerboard_figure,
+                         torus_checkerboard_figure, torus_lattice_figure)
 from .morph import morph_animation, morph_strip_figure
 from .param import draw_checkered_surface, draw_disk_mesh, hyperbolic_checkerboard, parameterization_figures
 from .surface import textured_surface_figure, universal_cover_figure
@@ -25,7 +27,7 @@ from .tiling import tiling_animation, tiling_figure
 
 __all__ = [
     "new_figure", "disk_axes", "draw_geodesic_polygon", "geodesic_edges", "save_figure", "as_disk",
-    "closed_curve",
+    "closed_curve", "SphereView",
     "figure_frames", "check_animation_path", "write_animation",
     "disk_grid", "coordinate_field_figure", "models_figure", "VERTEX_COLOURS",
     "draw_disk_mesh", "hyperbolic_checkerboard", "draw_checkered_surface", "parameterization_figures",
@@ -34,4 +36,5 @@ __all__ = [
     "tiling_figure", "tiling_animation",
     "universal_cover_figure", "textured_surface_figure",
     "sphere_checkerboard_figure", "torus_lattice_figure", "torus_checkerboard_figure",
+    "cylinder_strip_figure", "cylinder_checkerboard_figure",
 ]

@@ -8,7 +8,11 @@
   plane, and the lattice's fundamental parallelogram;
 * :func:`torus_checkerboard_figure`: the 3-D torus painted with a
   checkerboard of the flat torus (periodic in the lattice, so it closes up
-  across the seams).
+  across the seams);
+* :func:`cylinder_strip_figure` and :func:`cylinder_checkerboard_figure`: an
+  annulus's flat cylinder (the fundamental rectangle and its translates
+  tiling the strip ``0 <= y <= L``), and the 3-D annulus painted with its
+  square checkerboard.
 
 Meshes are drawn orthographically with the painter's algorithm, back faces
 culled and Lambert shading; each triangle is split into ``level**2``
@@ -24,7 +28,7 @@ from matplotlib.colors import to_rgb
 from .base import new_figure
 
 __all__ = ["sphere_checkerboard_figure", "torus_lattice_figure", "torus_checkerboard_figure",
-           "latlong_checker", "lattice_checker"]
+           "cylinder_strip_figure", "cylinder_checkerboard_figure", "latlong_checker", "lattice_checker"]
 
 COLOURS = ("#f3c24f", "#2c4f85")
 
@@ -78,12 +82,15 @@ def _view(elev, azim):
     return Rx @ Rz
 
 
-def _draw_mesh(ax, P, parity, elev, azim, colours=COLOURS):
-    """Sub-triangles P (k, 3, 3) with parities (k,), shaded, back faces culled."""
+def _draw_mesh(ax, P, parity, elev, azim, colours=COLOURS, two_sided=False):
+    """Sub-triangles P (k, 3, 3) with parities (k,), shaded, back faces culled (``two_sided``:
+    both sides drawn and lit alike, for surfaces with boundary)."""
     R = _view(elev, azim)
     Q = P @ R.T
     nrm = np.cross(Q[:, 1] - Q[:, 0], Q[:, 2] - Q[:, 0])
     nn = nrm / np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+    if two_sided:
+        nn = nn * np.where(nn[:, 2:] < 0, -1.0, 1.0)
     front = nn[:, 2] > 0
     light = np.array([0.3, 0.5, 0.81])
     shade = 0.35 + 0.65 * np.clip(nn @ light, 0, 1)
@@ -253,5 +260,99 @@ def torus_checkerboard_figure(V, F, T, cells=6, level=6, elev=-55.0, azim=25.0, 
     ax = fig.add_axes([0.01, 0.01, 0.98, 0.9])
     _draw_mesh(ax, mesh, parity, elev, azim)
     fig.suptitle(title or f"checkerboard of the flat torus pulled back ({nc[0]} x {nc[1]} square cells)",
+                 fontsize=10)
+    return fig
+
+
+def _cylinder_cells(C, cells):
+    """Cells per circumference: ``cells``, or (None) enough for 4 rows of square cells (8 to 64)."""
+    return int(cells) if cells is not None else int(min(64, max(8, np.ceil(4.0 / C.modulus))))
+
+
+def _cylinder_parity(UV, C, cells):
+    """Checker parity of layout points UV (..., 2): ``cells`` square cells per circumference."""
+    rows = max(1, int(round(cells * C.modulus)))
+    k0 = np.floor(UV[..., 0] * cells).astype(int)
+    k1 = np.floor(np.clip(UV[..., 1] / C.modulus, 0.0, 1.0 - 1e-12) * rows).astype(int)
+    return (k0 + k1) % 2, rows
+
+
+def cylinder_strip_figure(C, copies=1, cells=None, size=None, title=None, max_faces=20000):
+    """The flat cylinder of an annulus: the laid-out fundamental domain and its translates by
+    the circumference ``(1, 0)`` tiling the strip ``0 <= y <= modulus``.
+
+    The domain (bright; its boundary, the cut's two copies and the two
+    boundary loops, in black) and its translates ``k (1, 0)``, ``|k|`` <= copies
+    (pale) carry the mesh's edges and one checkerboard of square cells
+    (``cells`` per circumference; default: enough for 4 rows), continuing
+    across the seam; the period rectangle ``[0, 1] x [0, modulus]`` is drawn
+    in red.  ``size`` defaults to the strip's aspect.
+
+    Parameters
+    ----------
+    C : CylinderUniformization
+
+    Examples
+    --------
+    >>> from hyperbary.surface.cylinder import round_annulus, uniformize_annulus
+    >>> len(cylinder_strip_figure(uniformize_annulus(*round_annulus(5, 24))).axes)
+    1
+    """
+    P = C.uv[C.faces_uv]
+    L = float(C.modulus)
+    cells = _cylinder_cells(C, cells)
+    if size is None:
+        size = (11.0, float(np.clip(11.0 * 1.25 * L / (2 * copies + 1.1), 1.2, 9.0)) + 1.0)
+    fig = new_figure(size)
+    ax = fig.add_axes([0.02, 0.02, 0.96, 1.0 - 0.9 / size[1]])
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    sel = slice(None) if len(P) <= max_faces else slice(None, None, int(np.ceil(len(P) / max_faces)))
+    level = int(np.clip(np.sqrt(4 * max_faces / len(P)), 1, 6))       # sub-triangles: cell edges sharp
+    S = np.einsum("tkc,fcd->ftkd", _subdivision(level), P).reshape(-1, 3, 2)
+    parity, rows = _cylinder_parity(S.mean(axis=1), C, cells)
+    base = np.array([to_rgb(COLOURS[0]), to_rgb(COLOURS[1])])[parity]
+    edges = np.concatenate([P[sel][:, [0, 1]], P[sel][:, [1, 2]], P[sel][:, [2, 0]]])
+    bnd = C.uv[_layout_boundary(C.faces_uv)]
+    for k in range(-copies, copies + 1):                 # the translates along the strip
+        t = np.array([float(k), 0.0])
+        home = k == 0
+        col = base if home else 0.5 * base + 0.5
+        ax.add_collection(PolyCollection(S + t, facecolors=col, edgecolors=col, linewidths=0.1, zorder=1))
+        ax.add_collection(LineCollection(edges + t, colors=[(1, 1, 1, 0.55 if home else 0.4)],
+                                         linewidths=0.35 if home else 0.25, zorder=2))
+        ax.add_collection(LineCollection(bnd + t, colors="k" if home else "0.35",
+                                         linewidths=1.6 if home else 0.6, zorder=3))
+    ax.plot([0, 1, 1, 0, 0], [0, 0, L, L, 0], color="#d62728", lw=2.0, zorder=4)
+    xy = P.reshape(-1, 2)
+    ax.set_xlim(xy[:, 0].min() - copies - 0.05, xy[:, 0].max() + copies + 0.05)
+    ax.set_ylim(-0.08 * max(L, 0.2), L + 0.08 * max(L, 0.2))
+    fig.suptitle(title or (f"flat cylinder: fundamental domain (bright, seams and boundary in black) and its "
+                           f"translates by the circumference\nperiod rectangle 1 x {L:.5f} in red; modulus "
+                           f"(height / circumference) {L:.6f}; {cells} x {rows} square cells"), fontsize=10)
+    return fig
+
+
+def cylinder_checkerboard_figure(V, F, C, cells=None, level=6, elev=-55.0, azim=25.0, size=(8, 6), title=None):
+    """The 3-D annulus painted with the square checkerboard of its flat cylinder (both sides drawn;
+    ``cells`` per circumference, default as :func:`cylinder_strip_figure`).
+
+    Examples
+    --------
+    >>> from hyperbary.surface.cylinder import round_annulus, uniformize_annulus
+    >>> V, F = round_annulus(5, 24)
+    >>> len(cylinder_checkerboard_figure(V, F, uniformize_annulus(V, F), level=1).axes)
+    1
+    """
+    V = np.asarray(V, dtype=float)
+    cells = _cylinder_cells(C, cells)
+    B = _subdivision(level)
+    uv = np.einsum("tkc,fcd->ftkd", B, C.uv[C.faces_uv]).mean(axis=2)
+    parity, rows = _cylinder_parity(uv.reshape(-1, 2), C, cells)
+    mesh = np.einsum("tkc,fcd->ftkd", B, V[np.asarray(F)]).reshape(-1, 3, 3)
+    fig = new_figure(size)
+    ax = fig.add_axes([0.01, 0.01, 0.98, 0.9])
+    _draw_mesh(ax, mesh, parity, elev, azim, two_sided=True)
+    fig.suptitle(title or f"checkerboard of the flat cylinder pulled back ({cells} x {rows} square cells)",
                  fontsize=10)
     return fig

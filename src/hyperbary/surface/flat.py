@@ -160,11 +160,12 @@ def reduce_lattice(w1, w2):
     return a, b
 
 
-def flat_quality(V, F, uv, faces_uv):
+def flat_quality(V, F, uv, faces_uv, theta=None):
     """Angle sums, area, flips and conformal distortion measured on the layout.
 
     Returns a dict: ``angle_error`` (max over vertices |sum of corner angles
-    of the laid-out triangles - 2 pi|), ``area`` (of the layout),
+    of the laid-out triangles - theta|, theta 2 pi by default: (n,) targets
+    otherwise, pi on a geodesic boundary), ``area`` (of the layout),
     ``flipped`` (clockwise triangles), ``distortion_median`` / ``_max``.
     """
     P = uv[faces_uv]
@@ -179,7 +180,8 @@ def flat_quality(V, F, uv, faces_uv):
     sums = np.bincount(F.ravel(), weights=ang.ravel(), minlength=n)
     dist = conformal_distortion(V, F, P)
     del e
-    return dict(angle_error=float(np.abs(sums - 2 * math.pi).max()), area=float(0.5 * area2.sum()),
+    target = 2 * math.pi if theta is None else np.asarray(theta, dtype=np.float64)
+    return dict(angle_error=float(np.abs(sums - target).max()), area=float(0.5 * area2.sum()),
                 flipped=int((area2 <= 0).sum()), distortion_median=float(np.median(dist)),
                 distortion_max=float(dist.max()))
 

@@ -307,8 +307,10 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
     A closed genus-0 mesh goes onto the unit sphere
     (:func:`~hyperbary.surface.spherical.uniformize_sphere`, its own
     defaults), a closed genus-1 mesh onto a flat torus
-    (:func:`~hyperbary.surface.flat.uniformize_torus`, its own defaults);
-    a mesh with ``chi < 0`` gets a fundamental domain in the Poincare disk
+    (:func:`~hyperbary.surface.flat.uniformize_torus`, its own defaults),
+    an annulus (genus 0, two boundary loops) onto its flat cylinder
+    (:func:`~hyperbary.surface.cylinder.uniformize_annulus`, its own
+    defaults); a mesh with ``chi < 0`` gets a fundamental domain in the Poincare disk
     and its group.  ``.geometry`` of the result says which.
 
     Parameters
@@ -331,7 +333,7 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
 
     Returns
     -------
-    Uniformization, SphericalUniformization or FlatUniformization
+    Uniformization, SphericalUniformization, FlatUniformization or CylinderUniformization
         ``geometry`` "hyperbolic", "spherical" or "euclidean".  For chi < 0,
         ``converged`` False (with a RuntimeWarning) when the metric solver
         stopped early; the layout is still returned.
@@ -339,7 +341,7 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
     Raises
     ------
     ValueError
-        Naming what was found: a disk or annulus ("use parameterize"), another
+        Naming what was found: a disk ("use parameterize"), another
         surface with boundary and chi >= 0, a non-orientable, non-manifold or
         disconnected mesh, inconsistent orientation, degenerate triangles,
         unreferenced vertices.
@@ -372,6 +374,10 @@ def uniformize(V, F, *, boundary="geodesic", tol=1e-12, max_iter=200, initial=No
             return uniformize_sphere(V, F)
         from .flat import uniformize_torus
         return uniformize_torus(V, F)
+    if (topo.is_manifold and topo.n_components == 1 and topo.orientable and topo.consistently_oriented
+            and topo.n_boundary_loops == 2 and topo.euler_characteristic == 0):
+        from .cylinder import uniformize_annulus      # the annulus: its flat cylinder
+        return uniformize_annulus(V, F)
     topo = check_hyperbolic(topo)
     F = np.asarray(F, dtype=np.int64)
     timings["topology"] = time.perf_counter() - t
