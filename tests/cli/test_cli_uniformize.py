@@ -9,7 +9,8 @@ from PIL import Image
 from hyperbary.cli import cli
 from hyperbary.io.meshes import read_mesh, write_obj
 from hyperbary.surface import uniformize
-from hyperbary.surface.examples import annulus, disk, sphere, torus
+from hyperbary.surface.cylinder import round_annulus, round_annulus_modulus, uniformize_annulus
+from hyperbary.surface.examples import annulus, disk, mobius_strip, sphere, torus
 from hyperbary.surface.flat import torus_of_revolution, torus_of_revolution_modulus
 
 
@@ -99,8 +100,8 @@ def test_torus_end_to_end(tmp_path):
 def test_refusals_are_one_line_and_write_nothing(tmp_path):
     write_obj(tmp_path / "torus.obj", *torus())
     write_obj(tmp_path / "disk.obj", *disk())
-    write_obj(tmp_path / "annulus.obj", *annulus())
-    for name, match in [("annulus.obj", "annulus"), ("disk.obj", "parameterize")]:
+    write_obj(tmp_path / "mobius.obj", *mobius_strip())
+    for name, match in [("mobius.obj", "non-orientable"), ("disk.obj", "parameterize")]:
         out = tmp_path / f"{name}.out.obj"
         r = run("uniformize", tmp_path / name, "-o", out)
         assert r.exit_code == 2 and match in r.output, r.output
@@ -108,3 +109,28 @@ def test_refusals_are_one_line_and_write_nothing(tmp_path):
         assert not out.exists()
     r = run("uniformize", tmp_path / "torus.obj", "-o", tmp_path / "torus.obj")
     assert r.exit_code == 2 and "refusing to overwrite" in r.output
+
+
+def test_annulus_goes_onto_its_flat_cylinder(tmp_path):
+    V, F = round_annulus(9, 48, 0.5, 1.0)
+    write_obj(tmp_path / "ring.obj", V, F)
+    out = tmp_path / "ring-flat.obj"
+    r = run("uniformize", tmp_path / "ring.obj", "-o", out, "--png", tmp_path / "ring.png")
+    assert r.exit_code == 0, r.output
+    assert "genus 0 with 2 boundary loops" in r.output and "geometry euclidean" in r.output
+    C = uniformize_annulus(V, F)
+    assert f"modulus              {C.modulus:.9g}" in r.output
+    vt, fv, ft = obj_tables(out)
+    np.testing.assert_array_equal(fv, F)
+    np.testing.assert_allclose(vt, C.uv, atol=1e-12)
+    np.testing.assert_array_equal(ft, C.faces_uv)
+    js = json.loads(out.with_suffix(".json").read_text())
+    assert js["geometry"] == "euclidean" and js["genus"] == 0 and js["euler_characteristic"] == 0
+    assert js["modulus"] == C.modulus and abs(js["modulus"] - round_annulus_modulus(0.5, 1.0)) < 1e-3
+    np.testing.assert_array_equal(js["generators"], C.generators)
+    assert [len(b) for b in js["boundary_loops"]] == [48, 48]
+    for name in ("ring.png", "ring-surface.png"):
+        assert Image.open(tmp_path / name).size[0] > 300
+    # the annulus of the examples (linear rings) too
+    write_obj(tmp_path / "annulus.obj", *annulus())
+    assert run("uniformize", tmp_path / "annulus.obj", "-o", tmp_path / "a.obj").exit_code == 0

@@ -190,10 +190,12 @@ def _annulus_check(V, F):
         raise ValueError("V contains NaN or infinite values")
     topo = surface_topology(Va, F)
     Fa = np.asarray(F, dtype=np.int64)
-    if not topo.is_manifold or topo.n_components != 1 or not topo.orientable:
-        raise ValueError(f"expected an annulus (genus 0, two boundary loops); got a {topo.describe()}")
-    if topo.n_boundary_loops != 2 or topo.euler_characteristic != 0:
-        raise ValueError(f"expected an annulus (genus 0, two boundary loops); got an {topo.describe()}")
+    if topo.is_manifold and topo.orientable and topo.n_boundary_loops == 1 and topo.euler_characteristic == 1:
+        raise ValueError("expected an annulus (genus 0, two boundary loops); the mesh is a disk: use "
+                         "hyperbary.parameterize to map it into the Poincare disk")
+    if (not topo.is_manifold or topo.n_components != 1 or not topo.orientable or topo.n_boundary_loops != 2
+            or topo.euler_characteristic != 0):
+        raise ValueError(f"expected an annulus (genus 0, two boundary loops); the mesh is a {topo.describe()}")
     if not topo.consistently_oriented:
         raise ValueError("F is not consistently oriented; orient it first (hyperbary.surface.orient_faces)")
     if len(topo.unreferenced_vertices):
