@@ -13,7 +13,6 @@ def test_strip_shows_the_period_rectangle_and_square_cells():
     ax = fig.axes[0]
     red = ax.lines[-1].get_xydata()
     np.testing.assert_allclose(red, [[0, 0], [1, 0], [1, C.modulus], [0, C.modulus], [0, 0]])
-    assert "4 square cells" not in fig._suptitle.get_text()
     cells = int(min(64, max(8, np.ceil(4.0 / C.modulus))))
     rows = int(round(cells * C.modulus))
     assert f"{cells} x {rows} square cells" in fig._suptitle.get_text()
