@@ -121,13 +121,22 @@ def test_uniformize_sends_sphere_and_torus_to_their_geometries():
 
 @pytest.mark.parametrize("mesh, message", [
     (disk, "disk .*use hyperbary.parameterize"),
-    (annulus, "annulus .*use parameterize"),
     (mobius_strip, "non-orientable"),
 ])
 def test_refusals(mesh, message):
     V, F = mesh()
     with pytest.raises(ValueError, match=message):
         uniformize(V, F)
+
+
+def test_the_annulus_has_no_hyperbolic_metric_but_a_flat_cylinder():
+    from hyperbary.surface import CylinderUniformization
+
+    V, F = annulus()
+    with pytest.raises(ValueError, match="annulus .*flat"):
+        check_hyperbolic(surface_topology(V, F))
+    C = uniformize(V, F)
+    assert isinstance(C, CylinderUniformization) and C.geometry == "euclidean" and C.converged
 
 
 def test_refuses_non_manifold_edge_and_vertex():

@@ -9,8 +9,10 @@ holonomies).  ``universal_cover`` tiles the disk with copies of the domain.
 ``uniformize_sphere`` (genus 0) and ``uniformize_torus`` (genus 1, with its
 lattice and modulus) cover the other closed surfaces, on the Euclidean
 discrete conformal metric of :mod:`~hyperbary.surface.euclidean`;
-``uniformize`` sends a closed genus-0 or genus-1 mesh to them (``.geometry``
-of every result: "spherical", "euclidean" or "hyperbolic").
+``uniformize_annulus`` puts an annulus (genus 0, two boundary loops) on its
+flat cylinder, with its modulus; ``uniformize`` sends a closed genus-0 or
+genus-1 mesh and an annulus to them (``.geometry`` of every result:
+"spherical", "euclidean" or "hyperbolic").
 """
 
 from .topology import SurfaceTopology, check_hyperbolic, cut_graph, half_edges, orient_faces, surface_topology
@@ -21,6 +23,8 @@ from .examples import genus_surface
 from .euclidean import EuclideanMetric, euclidean_metric
 from .spherical import SphericalUniformization, uniformize_sphere
 from .flat import FlatUniformization, torus_of_revolution, torus_of_revolution_modulus, uniformize_torus
+from .cylinder import (CylinderUniformization, circular_cylinder, circular_cylinder_modulus, round_annulus,
+                       round_annulus_modulus, uniformize_annulus)
 
 __all__ = [
     "uniformize", "Uniformization", "universal_cover", "UniversalCover", "layout_quality",
@@ -30,4 +34,6 @@ __all__ = [
     "genus_surface",
     "uniformize_sphere", "SphericalUniformization", "uniformize_torus", "FlatUniformization",
     "euclidean_metric", "EuclideanMetric", "torus_of_revolution", "torus_of_revolution_modulus",
+    "uniformize_annulus", "CylinderUniformization", "round_annulus", "round_annulus_modulus",
+    "circular_cylinder", "circular_cylinder_modulus",
 ]
