@@ -39,7 +39,7 @@ from .io.meshes import MESH_SUFFIXES, read_mesh, write_obj
 from .mesh import DiskMesh, checked_vertices, mesh_topology
 from .param import BOUNDARY_KINDS, DEFAULT_RADIUS, METHODS, SOLVERS, WEIGHT_KINDS, TutteSolver, quality_of
 
-__all__ = ["MESH_JOBS", "SUMMARY_FIELDS", "check_batch_options", "disk_job", "mesh_kind", "mesh_paths",
+__all__ = ["MESH_JOBS", "SUMMARY_FIELDS", "check_batch_options", "disk_job", "is_cylinder", "mesh_kind", "mesh_paths",
            "output_names", "parameterize_batch", "summary_table", "uniformization_summary",
            "write_uniformization_obj"]
 
@@ -213,11 +213,15 @@ def _surface_task(V, F, topology, options, report, obj_path, png_base, name):
         tmp.write_text(json.dumps(uniformization_summary(U)))
     outputs.append(group)
     if png_base is not None:
-        from .plot import (save_figure, sphere_checkerboard_figure, textured_surface_figure, torus_checkerboard_figure,
-                           torus_lattice_figure, universal_cover_figure)
+        from .plot import (cylinder_checkerboard_figure, cylinder_strip_figure, save_figure, sphere_checkerboard_figure,
+                           textured_surface_figure, torus_checkerboard_figure, torus_lattice_figure,
+                           universal_cover_figure)
 
         base = Path(png_base)
-        if U.geometry == "spherical":
+        if is_cylinder(U):
+            first = cylinder_strip_figure(U, title=f"{name}: flat cylinder, modulus {U.modulus:.6f}")
+            second = cylinder_checkerboard_figure(V, F, U, title=name)
+        elif U.geometry == "spherical":
             first, second = sphere_checkerboard_figure(V, U, title=f"{name}: on the sphere"), None
         elif U.geometry == "euclidean":
             first = torus_lattice_figure(U, title=f"{name}: flat torus, tau = {U.modulus.real:.4f} + {U.modulus.imag:.4f} i")
@@ -245,13 +249,20 @@ def write_uniformization_obj(path, V, F, U):
     return write_obj(path, V, faces, U.uv, faces_uv=U.faces_uv)
 
 
+def is_cylinder(U):
+    """Whether a uniformization is an annulus's flat cylinder (``uniformize_annulus``)."""
+    return U.geometry == "euclidean" and len(getattr(U, "boundary_loops", ())) == 2
+
+
 def uniformization_summary(U):
     """The figures of a uniformization (:func:`hyperbary.surface.uniformize`) as JSON-ready data.
 
     Hyperbolic: the deck group as Lorentz matrices (3 x 3, preserving diag(1, 1, -1),
     hyperboloid time coordinate last); generator ``k`` carries side ``side_b[k]`` of the cut
     onto side ``side_a[k]``.  Euclidean: the two translations (3 x 3 homogeneous), the
-    lattice (rows omega_1, omega_2) and the modulus tau.  Spherical: the positions on S^2.
+    lattice (rows omega_1, omega_2) and the modulus tau; an annulus's cylinder: the
+    translation by the circumference, the modulus, the loops and the cut.  Spherical: the
+    positions on S^2.
     """
     def mats(A):
         return None if A is None else np.asarray(A).tolist()
@@ -262,6 +273,12 @@ def uniformization_summary(U):
     if U.geometry == "spherical":
         return {**common, "convention": "unit vectors, one per vertex, the vertices' centroid at the origin",
                 "infinity": int(U.infinity), "positions": mats(U.positions)}
+    if is_cylinder(U):
+        return {**common, "convention": "3x3 homogeneous translation of the plane by the circumference (1, 0); "
+                                        "the first boundary loop on y = 0, the second on y = modulus "
+                                        "(height / circumference)",
+                "generators": mats(U.generators), "modulus": float(U.modulus),
+                "boundary_loops": [b.tolist() for b in U.boundary_loops], "cut_path": U.cut_path.tolist()}
     if U.geometry == "euclidean":
         tau = complex(U.modulus)
         return {**common, "convention": "3x3 homogeneous translations of the plane; lattice rows omega_1, "

@@ -118,3 +118,20 @@ def test_refusals_name_what_the_mesh_is():
         uniformize_annulus(V, np.concatenate([F[:1, ::-1], F[1:]]))
     with pytest.raises(ValueError, match="parameterize"):
         uniformize(*disk())                                    # the disk keeps its refusal
+
+
+def test_the_batch_writes_an_annulus_cylinder(tmp_path):
+    import json
+
+    from hyperbary.batch import parameterize_batch
+    from hyperbary.io.meshes import write_obj
+
+    V, F = round_annulus(7, 36, 0.5, 1.0)
+    (tmp_path / "in").mkdir()
+    write_obj(tmp_path / "in" / "ring.obj", V, F)
+    (row,) = parameterize_batch(tmp_path / "in", tmp_path / "out")
+    assert row["status"] == "ok" and "euclidean" in row["kind"], row
+    js = json.loads(next((tmp_path / "out").glob("ring*.json")).read_text())
+    C = uniformize_annulus(V, F)
+    assert js["modulus"] == C.modulus and js["generators"] == C.generators.tolist()
+    assert js["boundary_loops"] == [b.tolist() for b in C.boundary_loops]

@@ -10,7 +10,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..batch import uniformization_summary, write_uniformization_obj
+from ..batch import is_cylinder, uniformization_summary, write_uniformization_obj
 from ..io import atomic_output
 from ..io.meshes import read_mesh
 from ..surface import genus_surface, uniformize, universal_cover
@@ -72,8 +72,7 @@ def uniformize_command(mesh, output, png, cover_depth):
                        "triangulation (same vertices)", err=True)
         write_uniformization_obj(out, V, F, U)
         with atomic_output(js) as tmp:
-            tmp.write_text(json.dumps(_cylinder_summary(U) if _is_cylinder(U) else uniformization_summary(U),
-                                      indent=1))
+            tmp.write_text(json.dumps(uniformization_summary(U), indent=1))
         written = [out, js]
         bar.update()
         if pngs:
@@ -84,7 +83,7 @@ def uniformize_command(mesh, output, png, cover_depth):
         click.echo(f"warning: {w.message}", err=True)
     click.echo(f"mesh                 {mesh or 'built-in genus-2 surface'}: {len(V)} vertices, {len(F)} faces, "
                f"{_kind(U)}, chi = {U.euler_characteristic}, geometry {U.geometry}")
-    report = _report_cylinder if _is_cylinder(U) else \
+    report = _report_cylinder if is_cylinder(U) else \
         {"spherical": _report_sphere, "euclidean": _report_torus, "hyperbolic": _report_hyperbolic}[U.geometry]
     report(U)
     for p in written:
@@ -102,7 +101,7 @@ def _pictures(V, F, U, stem, cover_depth, pngs):
                         textured_surface_figure, torus_checkerboard_figure, torus_lattice_figure,
                         universal_cover_figure)
 
-    if _is_cylinder(U):
+    if is_cylinder(U):
         return [save_figure(cylinder_strip_figure(U, title=f"{stem}: flat cylinder, fundamental domain and its "
                                                   f"translates, modulus {U.modulus:.6f}"), pngs[0]),
                 save_figure(cylinder_checkerboard_figure(V, F, U, title=f"{stem}: flat checkerboard pulled back"),
@@ -121,21 +120,6 @@ def _pictures(V, F, U, stem, cover_depth, pngs):
                                                f"{len(cover.matrices)} copies"), pngs[0]),
             save_figure(textured_surface_figure(V, U, title=f"{stem}: hyperbolic checkerboard "
                                                 "pulled back, seams in red"), pngs[1])]
-
-
-def _is_cylinder(U):
-    return U.geometry == "euclidean" and len(getattr(U, "boundary_loops", ())) == 2
-
-
-def _cylinder_summary(U):
-    """The JSON of an annulus's flat cylinder."""
-    common = uniformization_summary(U)
-    for k in ("generators", "lattice", "modulus", "convention"):
-        common.pop(k, None)
-    return {**common, "convention": "3x3 homogeneous translation of the plane by the circumference (1, 0); "
-                                    "the first boundary loop on y = 0, the second on y = modulus",
-            "generators": np.asarray(U.generators).tolist(), "modulus": float(U.modulus),
-            "boundary_loops": [b.tolist() for b in U.boundary_loops], "cut_path": U.cut_path.tolist()}
 
 
 def _report_cylinder(U):
