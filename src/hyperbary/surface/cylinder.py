@@ -107,7 +107,7 @@ def round_annulus_modulus(r0, r1):
     Examples
     --------
     >>> round(round_annulus_modulus(0.5, 1.0), 12)
-    0.110318490684
+    0.110317800076
     """
     if not (np.isfinite(r0) and np.isfinite(r1) and 0 < r0 < r1):
         raise ValueError(f"need 0 < r0 < r1; got r0={r0!r}, r1={r1!r}")
