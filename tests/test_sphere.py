@@ -508,8 +508,9 @@ def test_morph_on_the_sphere(kind):
     # the interpolated coordinates reconstruct the pointwise great-circle interpolation
     for k, s in enumerate(times):
         np.testing.assert_allclose(F[k], hb.geodesic(c0, c1, s, model="sphere"), atol=1e-15)
-    with pytest.raises(ValueError, match="method must be 'paper' for model='sphere'"):
-        hb.morph_curves(c0, c1, cage, times, model="sphere", method="intrinsic")
+    # the intrinsic method works on the sphere too (tests/test_morph_sphere.py)
+    intr = hb.morph_curves(c0, c1, cage, times, model="sphere", method="intrinsic")
+    np.testing.assert_allclose(intr[[0, -1]], F[[0, -1]], atol=1e-12)
     with pytest.raises(ValueError, match="curve1 must lie on the unit sphere"):
         hb.morph_curves(c0, 2 * c1, cage, times, model="sphere")
 

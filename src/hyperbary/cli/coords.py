@@ -48,7 +48,7 @@ def coords(points, polygon, kind, model, output):
     unit vectors (n, 3) and the polygon lies in an open hemisphere.  Without
     POINTS and POLYGON, the demo's pentagon and a 5 x 5 grid of points inside
     the disk (on the sphere: both seen through the gnomonic chart of the
-    north pole, (x, y) -> (x, y, 1) / |(x, y, 1)|).
+    north pole, the point (x, y) being the unit vector along (x, y, 1)).
     """
     if (points is None) != (polygon is None):
         raise CliError("give both POINTS and POLYGON, or neither (for the built-in pentagon and grid)")
