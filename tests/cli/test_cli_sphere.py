@@ -12,7 +12,7 @@ from PIL import Image
 import hyperbary as hb
 from hyperbary.cli import cli
 from hyperbary.cli.coords import gnomonic_lift
-from hyperbary.cli.deform import lift_view, sphere_checkerboard, warp_sphere
+from hyperbary.cli.deform import lift_view, sphere_checkerboard, sphere_example_cages, warp_sphere
 from hyperbary.data import blob_curve, example_cages, star_curve
 from hyperbary.deform import CageDeformation
 from hyperbary.morph import align_curves, enclosing_cage, morph_curves, resample_curve, self_intersecting_frames
@@ -106,19 +106,20 @@ def test_deform_sphere_identity_keeps_the_picture(tmp_path):
     np.testing.assert_array_equal(out, img)        # f = id: every pixel samples its own centre
 
 
-def test_deform_sphere_equals_the_inverse_map(tmp_path):
+@pytest.mark.parametrize("kind", ["mean_value", "wachspress", "discrete_harmonic"])
+def test_deform_sphere_equals_the_inverse_map(tmp_path, kind):
     size = 96
     img = sphere_checkerboard(size)
-    P, Q = (lift_view(c) for c in example_cages())
-    res = run("deform", "--model", "sphere", "--size", size, "--no-cages", "-o", tmp_path / "out.png")
+    P, Q = sphere_example_cages()
+    res = run("deform", "--model", "sphere", "--kind", kind, "--size", size, "--no-cages", "-o", tmp_path / "out.png")
     assert res.exit_code == 0 and "sphere" in res.output, res.output
     out = np.asarray(Image.open(tmp_path / "out.png"))
     assert out.shape == (size, size, 4)                        # transparent outside the target cage
-    np.testing.assert_array_equal(out, warp_sphere(img, P, Q, "mean_value", "transparent")[0])
+    np.testing.assert_array_equal(out, warp_sphere(img, P, Q, kind, "transparent")[0])
     # each opaque pixel has the input's colour, sampled bilinearly, where f^-1 sends its centre
     from scipy.ndimage import map_coordinates
 
-    f = CageDeformation(P, Q, model="sphere")
+    f = CageDeformation(P, Q, kind=kind, model="sphere")
     c = hb.deform.warp.pixel_centres(size, size)
     rows, cols = np.nonzero(out[..., 3] == 255)
     x = f.inverse(lift_view(c[rows, cols]))
@@ -131,7 +132,7 @@ def test_deform_sphere_equals_the_inverse_map(tmp_path):
 
 
 def test_deform_sphere_pixel_cages_and_gif(tmp_path):
-    P, Q = example_cages()
+    P, Q = (c[:, :2] for c in sphere_example_cages())        # their view: (x, y) of the unit vectors
     shape = (80, 80)
     for name, c in (("p", P), ("q", Q)):
         (tmp_path / f"{name}.json").write_text(json.dumps(

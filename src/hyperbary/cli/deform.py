@@ -26,6 +26,7 @@ from ..io import atomic_output
 from ..io.images import read_image, write_png
 from ..plot import geodesic_edges, write_animation
 from ._common import CliError, check_output_path, kind_option, load_points, progress, refuse_ignored
+from .coords import gnomonic_lift
 
 
 def _read_image(path):
@@ -94,6 +95,23 @@ def lift_view(u, name="points"):
                        "(the visible hemisphere of --model sphere)")
     r = np.sqrt(r2)
     return np.concatenate([u, np.sqrt((1.0 - r) * (1.0 + r))[..., None]], axis=-1)   # no cancellation near the rim
+
+
+def sphere_example_cages():
+    """The built-in cages of ``--model sphere``: a regular octagon 38.7 degrees around the pole of
+    the view and a target that pulls, pushes and twists its vertices as the disk's built-in pair
+    does, less far, so that it stays geodesically convex (every family takes it).
+
+    Returns
+    -------
+    source, target : ndarray, shape (8, 3)
+        Unit vectors on the visible hemisphere.
+    """
+    t = np.arange(8) * (np.pi / 4) + np.pi / 8
+    r = np.array([1.10, 0.90, 1.025, 0.89, 1.075, 0.95, 0.90, 1.01])
+    tq = t + 0.5 * np.array([0.20, -0.05, 0.15, 0.0, -0.20, 0.10, 0.0, -0.15])
+    return (gnomonic_lift(0.8 * np.c_[np.cos(t), np.sin(t)]),
+            gnomonic_lift(0.8 * r[:, None] * np.c_[np.cos(tq), np.sin(tq)]))
 
 
 def sphere_checkerboard(size):
@@ -244,8 +262,8 @@ def deform(image, source, target, kind, model, outside, cages, size, output, gif
     the image is the sphere seen from far along +z (the disk inscribed in
     the image is the visible hemisphere), cages are unit vectors (n, 3) in an
     open hemisphere or "units": "pixels"; without IMAGE a latitude/longitude
-    checkerboard, without cages the built-in octagons lifted onto the
-    visible hemisphere.
+    checkerboard, without cages a convex octagon pair on the visible
+    hemisphere.
     """
     stem = Path(image).stem if image else "picture"
     out = check_output_path(output if output is not None else f"{stem}-deformed.png", image, source, target)
@@ -333,7 +351,7 @@ def _deform_sphere(image, source, target, kind, outside, cages, size, out, gif_o
     """``deform --model sphere``: the orthographic view warped by the spherical cage deformation."""
     img = _read_image(image) if image else sphere_checkerboard(size)
     if source is None:
-        P, Q = (lift_view(c) for c in example_cages())
+        P, Q = sphere_example_cages()
     else:
         P = _load_cage(source, "--source", img.shape, SPHERE_MODEL)
         Q = _load_cage(target, "--target", img.shape, SPHERE_MODEL)
