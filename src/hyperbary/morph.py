@@ -385,11 +385,14 @@ def _sphere_intrinsic(X):
 
 
 def _quat_mul(p, q):
-    """Hamilton products of quaternions ``(..., 4)``, scalar first."""
-    pw, pv = p[..., :1], p[..., 1:]
-    qw, qv = q[..., :1], q[..., 1:]
-    return np.concatenate([pw * qw - (pv * qv).sum(axis=-1, keepdims=True),
-                           pw * qv + qw * pv + np.cross(pv, qv)], axis=-1)
+    """Hamilton products of quaternions ``(..., 4)``, scalar first (componentwise: no temporaries
+    of np.cross)."""
+    a0, a1, a2, a3 = p[..., 0], p[..., 1], p[..., 2], p[..., 3]
+    b0, b1, b2, b3 = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+                     a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+                     a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0], axis=-1)
 
 
 def _quat_rotate(q, v):
