@@ -76,8 +76,10 @@ from .morph import (
     self_intersections,
 )
 from .tiling import RegularTiling, animated_tiling, regular_polygon, regular_tiling, tiled_motif
-from .surface import (FlatUniformization, SphericalUniformization, Uniformization, UniversalCover, genus_surface,
-                      surface_topology, uniformize, uniformize_sphere, uniformize_torus, universal_cover)
+from .surface import (CylinderUniformization, FlatUniformization, SphericalUniformization, Uniformization,
+                      UniversalCover, circular_cylinder, circular_cylinder_modulus, genus_surface, round_annulus,
+                      round_annulus_modulus, surface_topology, uniformize, uniformize_annulus, uniformize_sphere,
+                      uniformize_torus, universal_cover)
 from .data import blob_curve, checkerboard_image, disk_surface, example_cages, glyph_curve, star_curve
 from .io import read_curve, read_image, read_points, write_curve, write_points
 
@@ -111,6 +113,8 @@ __all__ = [
     "Uniformization", "UniversalCover", "surface_topology", "uniformize", "universal_cover",
     # closed surfaces of genus 0 and 1
     "SphericalUniformization", "FlatUniformization", "uniformize_sphere", "uniformize_torus",
+    "CylinderUniformization", "uniformize_annulus", "round_annulus", "round_annulus_modulus",
+    "circular_cylinder", "circular_cylinder_modulus",
     # built-in data
     "blob_curve", "checkerboard_image", "disk_surface", "example_cages", "genus_surface", "glyph_curve",
     "star_curve",
