@@ -1,20 +1,33 @@
-"""Benchmark: hyperbolic parameterization vs libigl's harmonic map.
+"""Benchmark: hyperbolic parameterization, cold and against the solver's floor,
+and against libigl's harmonic map.
 
-For generated disk meshes (``hyperbary.param.disk_surface``) of about 1e4,
-1e5 and 1e6 vertices, time ``parameterize`` (circle boundary, mean value
-weights) with ``method="klein"`` and ``method="poincare"``, with each linear
-solver that is installed (``superlu`` always; ``pardiso`` and ``amg`` from
-``hyperbary[solvers]``; ``auto`` is the default choice), and
-``igl.harmonic(V, F, b, bc, 1)`` on the same mesh with the same boundary loop
-and boundary positions, in the same process, one after the other.  Each
-timing covers the whole call (mesh checks, weights, factorization, solve).
-The peak resident memory of each call is measured by resetting the kernel's
-high-water mark (``/proc/self/clear_refs``) before it, where Linux allows.
-Every result is compared with the SuperLU one (largest UV difference) and its
-flipped triangles are counted.
+**Cold call** (the default): for generated disk meshes (``disk_surface``) of
+about 1e4, 1e5 and 1e6 vertices, each in a fresh subprocess, the first
+``parameterize(V, F)`` call of the process (circle boundary, mean value
+weights, ``solver="auto"``): mesh checks, weights, assembly, the solver's
+library located and loaded, numba's import and cached kernels, factor, solve.
+The import of hyperbary itself is timed apart and not included; the mesh is
+built before.  The stages are timed by wrapping the functions ``parameterize``
+calls.  Then, in the same process, the **floor**: the same linear solver's
+``factor`` + ``solve`` (:func:`hyperbary.linalg.linear_solver`) on the same
+matrix and right-hand side, best of ``--floor-repeat``; the goal is cold /
+floor <= 1.3.  ``--shuffle`` renumbers the vertices and faces at random
+(no memory locality: the worst case of the mesh checks).
 
-Run:  python3 benchmarks/bench_param.py [--sizes 1e4 1e5 1e6] [--repeat 3]
-      [--solvers auto superlu pardiso amg] [--json out.json]
+**Solver table** (``--compare``): ``parameterize`` with ``method="klein"`` and
+``method="poincare"``, with each linear solver that is installed (``superlu``
+always; ``pardiso`` and ``amg`` from ``hyperbary[solvers]``; ``auto`` is the
+default choice), and ``igl.harmonic(V, F, b, bc, 1)`` on the same mesh with the
+same boundary loop and boundary positions, in the same process, one after the
+other.  Each timing covers the whole call (mesh checks, weights,
+factorization, solve), best of ``--repeat`` (warm).  The peak resident memory
+of each call is measured by resetting the kernel's high-water mark
+(``/proc/self/clear_refs``) before it, where Linux allows.  Every result is
+compared with the SuperLU one (largest UV difference) and its flipped
+triangles are counted.
+
+Run:  python3 benchmarks/bench_param.py [--sizes 1e4 1e5 1e6] [--shuffle] [--floor-repeat 2]
+      [--compare [--repeat 3] [--solvers auto superlu pardiso amg]] [--json out.json]
 """
 
 from __future__ import annotations
@@ -23,12 +36,26 @@ import argparse
 import gc
 import json
 import os
+import subprocess
+import sys
+import time
 
 import numpy as np
 
 from _timing import best_of
 
-from hyperbary import boundary_positions, disk_surface, parameterize, parameterization_quality
+_T0 = time.perf_counter()
+from hyperbary import boundary_positions, disk_surface, parameterize, parameterization_quality  # noqa: E402
+
+_IMPORT_S = time.perf_counter() - _T0
+
+#: The stages of a cold call: (label, module, attribute) of the functions timed.
+STAGES = (("validate", "hyperbary.param.tutte", "validated_disk_mesh"),
+          ("weights", "hyperbary.param.tutte", "weight_entries"),
+          ("assemble", "hyperbary.param.tutte", "_tutte_system"),
+          ("locate solver", "hyperbary.param.tutte", "resolve_solver"),
+          ("factor", "hyperbary.param.tutte", "linear_solver"),
+          ("boundary", "hyperbary.param.tutte", "loop_positions"))
 
 
 def _reset_peak():
@@ -67,17 +94,124 @@ def measure(fn, repeat):
     return best, peak, out
 
 
-def main(argv=None):
-    from hyperbary import available_solvers, boundary_loop
+def _mesh(size, shuffle):
+    V, F = disk_surface(int(size))
+    if shuffle:
+        rng = np.random.default_rng(0)
+        perm = rng.permutation(len(V))
+        Vs = np.empty_like(V)
+        Vs[perm] = V
+        V, F = Vs, perm[F][rng.permutation(len(F))]
+    return V, F
 
+
+def cold_child(size, shuffle, floor_repeat):
+    """One cold call in this (fresh) process, its stages, then the solver's floor: a dict."""
+    import importlib
+
+    from hyperbary import linalg
+
+    V, F = _mesh(size, shuffle)
+    times = {label: 0.0 for label, _, _ in STAGES}
+    times["solve"] = 0.0
+    seen = {}
+
+    def timed(label, fn):
+        def wrapper(*a, **k):
+            t = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                times[label] += time.perf_counter() - t
+        return wrapper
+
+    for label, mod, name in STAGES:
+        module = importlib.import_module(mod)
+        fn = getattr(module, name)
+        if name == "linear_solver":
+            def factor(name_, M, spd=False, _fn=fn):
+                seen["solver"], seen["M"], seen["spd"] = name_, M, spd
+                s = _fn(name_, M, spd=spd)
+                solve = s.solve
+
+                def solve_timed(b, x0=None):
+                    seen["b"] = b.copy()
+                    t = time.perf_counter()
+                    try:
+                        return solve(b, x0)
+                    finally:
+                        times["solve"] += time.perf_counter() - t
+                s.solve = solve_timed
+                return s
+            fn = factor
+        setattr(module, name, timed(label, fn))
+    gc.collect()
+    t = time.perf_counter()
+    parameterize(V, F)
+    total = time.perf_counter() - t
+    times["other"] = total - sum(times.values())
+    M, b = seen["M"], seen["b"]
+
+    def floor():
+        s = linalg.linear_solver(seen["solver"], M, spd=seen["spd"])
+        x = s.solve(b)
+        s.release()
+        return x
+
+    gc.collect()
+    fl = best_of(floor, floor_repeat)
+    return dict(n=len(V), faces=len(F), shuffled=bool(shuffle), solver=seen["solver"], import_s=_IMPORT_S,
+                cold_s=total, stages=times, floor_s=fl.wall, ratio=total / fl.wall, cpus=os.cpu_count(),
+                load=os.getloadavg()[0])
+
+
+def cold_table(sizes, shuffle, floor_repeat):
+    rows = []
+    labels = [label for label, _, _ in STAGES] + ["solve", "other"]
+    print(f"cold parameterize (first call in a fresh process; import of hyperbary excluded) vs the "
+          f"solver's factor + solve{' (shuffled meshes)' if shuffle else ''}")
+    print(f"{'n':>9} {'solver':>8} " + " ".join(f"{lab[:9]:>9}" for lab in labels)
+          + f" {'cold s':>8} {'floor s':>8} {'ratio':>6} {'import':>6} {'load':>5}", flush=True)
+    for size in sizes:
+        cmd = [sys.executable, os.path.abspath(__file__), "--child", str(size), "--floor-repeat", str(floor_repeat)]
+        if shuffle:
+            cmd.append("--shuffle")
+        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+        row = json.loads(out.strip().splitlines()[-1])
+        rows.append(row)
+        st = row["stages"]
+        print(f"{row['n']:>9} {row['solver']:>8} " + " ".join(f"{st[lab]:>9.3f}" for lab in labels)
+              + f" {row['cold_s']:>8.3f} {row['floor_s']:>8.3f} {row['ratio']:>6.2f} {row['import_s']:>6.2f}"
+              f" {row['load']:>5.1f}", flush=True)
+    return rows
+
+
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", nargs="+", type=float, default=[1e4, 1e5, 1e6])
-    ap.add_argument("--repeat", type=int, default=3, help="repeats below 5e5 vertices (1 above)")
+    ap.add_argument("--shuffle", action="store_true", help="renumber vertices and faces at random")
+    ap.add_argument("--floor-repeat", type=int, default=2, help="repeats of the solver's floor")
+    ap.add_argument("--compare", action="store_true", help="the solver table (warm) instead of the cold call")
+    ap.add_argument("--repeat", type=int, default=3, help="repeats below 5e5 vertices (1 above), --compare")
     ap.add_argument("--solvers", nargs="+", default=None,
-                    help="default: auto and every installed one (superlu, pardiso, amg)")
+                    help="--compare: default auto and every installed one (superlu, pardiso, amg)")
     ap.add_argument("--methods", nargs="+", default=["klein", "poincare"])
     ap.add_argument("--json", default=None)
+    ap.add_argument("--child", type=float, default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.child is not None:
+        print(json.dumps(cold_child(args.child, args.shuffle, args.floor_repeat)))
+        return None
+    rows = compare_table(args) if args.compare else cold_table(args.sizes, args.shuffle, args.floor_repeat)
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(rows, f, indent=1)
+    return rows
+
+
+def compare_table(args):
+    from hyperbary import available_solvers, boundary_loop
+
     solvers = args.solvers or ["auto", "superlu"] + [s for s in ("pardiso", "amg") if s in available_solvers()]
     if "superlu" in solvers:                      # the reference of the UV differences comes first
         solvers = ["superlu"] + [s for s in solvers if s != "superlu"]
@@ -91,7 +225,7 @@ def main(argv=None):
     print(f"{'n':>9} {'faces':>9} {'method':>8} {'solver':>8} {'time s':>8} {'igl s':>8} {'ratio':>6} "
           f"{'MiB':>6} {'igl MiB':>7} {'flips':>5} {'max |dUV|':>9}", flush=True)
     for size in args.sizes:
-        V, F = disk_surface(int(size))
+        V, F = _mesh(size, args.shuffle)
         rep = args.repeat if size < 5e5 else 1
         ti = mi = float("nan")
         if igl is not None:
@@ -120,9 +254,6 @@ def main(argv=None):
             del ref
         del V, F
         gc.collect()
-    if args.json:
-        with open(args.json, "w") as f:
-            json.dump(rows, f, indent=1)
     return rows
 
 

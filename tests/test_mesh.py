@@ -124,3 +124,81 @@ def test_findings_instead_of_refusals():
     t = mesh_topology(F4)
     assert t.nonmanifold_vertices.tolist() == [15] and t.fans[15] == 2
     assert t.n_components == 2 and t.boundary_loops is None and not t.is_manifold   # faces across edges
+
+
+# --------------------------------------------------------------------------
+# The compiled disk certificate (numba) against mesh_topology
+
+
+def _mutations(rng):
+    """Faces of small meshes near a disk, most of them not disks: faces dropped,
+    flipped or repeated, vertices merged, closed pieces added or glued at vertices."""
+    F0 = grid(6)
+    n0 = 36
+    tet = np.array([[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]])
+    torus = grid(5, True, True)
+    out = [(F0, n0), (grid(6, periodic_i=True), n0), (torus, 25), (torus[1:], 25)]
+    out.append((np.concatenate([F0, tet + n0]), n0 + 4))                       # a disk and a sphere
+    out.append((np.concatenate([torus[1:], tet + 25]), 29))                    # one-holed torus + sphere: chi 1
+    # a sphere glued to the disk at two interior vertices: chi 1, one boundary, two fans there
+    out.append((np.concatenate([F0, np.where(tet == 0, 14, np.where(tet == 1, 21, tet + n0))]), n0 + 4))
+    # two disks sharing one vertex (a bowtie): one boundary walk impossible
+    out.append((np.concatenate([F0, np.where(F0 == 0, 35, F0 + n0)]), 2 * n0))
+    for _ in range(60):
+        F = F0.copy()
+        kind = rng.integers(5)
+        if kind == 0:
+            F = np.delete(F, rng.choice(len(F), rng.integers(1, 6), replace=False), axis=0)
+        elif kind == 1:
+            k = rng.choice(len(F), rng.integers(1, 3), replace=False)
+            F[k] = F[k][:, ::-1]
+        elif kind == 2:
+            F = np.concatenate([F, F[rng.choice(len(F), 1)]])
+        elif kind == 3:
+            a, b = rng.choice(n0, 2, replace=False)
+            F = np.where(F == a, b, F)
+            F = F[(F[:, 0] != F[:, 1]) & (F[:, 1] != F[:, 2]) & (F[:, 2] != F[:, 0])]
+        else:
+            F = F[rng.permutation(len(F))]
+            perm = rng.permutation(n0)
+            F = perm[F]
+        out.append((F, n0))
+    return out
+
+
+def test_compiled_disk_certificate_agrees_with_mesh_topology():
+    pytest.importorskip("numba")
+    from hyperbary import use_backend
+    from hyperbary.mesh import DiskMesh, checked_faces
+
+    rng = np.random.default_rng(13)
+    verdicts = []
+    for F, n in _mutations(rng):
+        V = rng.normal(size=(n, 3))
+        t = mesh_topology(F, n)
+        with use_backend("numba"):
+            try:
+                mesh = validated_disk_mesh(V, F)
+                message = None
+            except ValueError as exc:
+                mesh, message = None, str(exc)
+        with use_backend("numpy"):
+            try:
+                ref = validated_disk_mesh(V, F)
+                ref_message = None
+            except ValueError as exc:
+                ref, ref_message = None, str(exc)
+        assert message == ref_message                          # the same verdict, the same words
+        assert (mesh is not None) == bool(t.is_disk)
+        verdicts.append(mesh is not None)
+        if mesh is not None:
+            assert isinstance(ref, DiskMesh)
+            for name in ("F", "loop", "interior", "unreferenced", "twin"):
+                assert np.array_equal(getattr(mesh, name), getattr(ref, name)), name
+            offsets, out = mesh.out_half_edges()
+            a = checked_faces(F, n).reshape(-1)
+            for v in range(n):                                 # the half-edges leaving each vertex
+                assert out[offsets[v]:offsets[v + 1]].tolist() == np.flatnonzero(a == v).tolist()
+            with use_backend("numba"):
+                assert np.array_equal(boundary_loop(F), ref.loop)
+    assert 5 < sum(verdicts) < len(verdicts) - 20                # both verdicts are exercised

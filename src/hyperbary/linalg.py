@@ -145,10 +145,11 @@ class PardisoSolver(LinearSolver):
             self._s.factorize(self._A)
             return self
         s = pypardiso.PyPardisoSolver(mtype=11)             # real, nonsymmetric
-        # our own parameters (iparm(1) = 1): METIS ordering, pivot perturbation
-        # 1e-13, scaling and matching on, and iterative refinement only where a
-        # pivot was perturbed (never, for an M-matrix)
-        for k, v in {1: 1, 2: 2, 8: 0, 10: 13, 11: 1, 13: 1}.items():
+        # our own parameters (iparm(1) = 1): METIS ordering, computed in parallel
+        # (iparm(2) = 3: 5.8 s -> 4.4 s of factor + solve at 1e6 vertices on 2
+        # cores), pivot perturbation 1e-13, scaling and matching on, and iterative
+        # refinement only where a pivot was perturbed (never, for an M-matrix)
+        for k, v in {1: 1, 2: 3, 8: 0, 10: 13, 11: 1, 13: 1}.items():
             s.iparm[k - 1] = v
         self._A = M.tocsr()
         self._A.sort_indices()
@@ -246,18 +247,44 @@ def _works(name):
         if name == "pardiso":
             import os
 
+            # pypardiso looks for libmkl_rt by a recursive glob of sys.prefix (over
+            # a second, twice: once at its import) unless told where it is by its
+            # own variable: look where pip and conda put it first
+            if "PYPARDISO_MKL_RT" not in os.environ:
+                found = _mkl_runtime()
+                if found:
+                    os.environ["PYPARDISO_MKL_RT"] = found
             import pypardiso
 
             s = pypardiso.PyPardisoSolver()                 # finds MKL's runtime or raises
-            # pypardiso looks for libmkl_rt by a recursive glob of sys.prefix
-            # (over a second) on every PyPardisoSolver(); tell it where it is
-            # through its own variable, unless the user already did
             os.environ.setdefault("PYPARDISO_MKL_RT", s.libmkl._name)
         elif name == "amg":
             import pyamg  # noqa: F401
     except Exception:  # ImportError, OSError of a broken MKL, ...
         return False
     return True
+
+
+def _mkl_runtime():
+    """The path of MKL's ``libmkl_rt`` in the usual places of this Python (None if
+    not there): ``sys.prefix/lib`` (pip's ``mkl`` wheel, conda) or the files of the
+    ``mkl`` distribution."""
+    import glob
+    import importlib.metadata
+    import os
+    import sys
+
+    for prefix in dict.fromkeys((sys.prefix, sys.base_prefix)):
+        for lib in ("lib", "Library/bin"):
+            hits = sorted(glob.glob(os.path.join(prefix, lib, "*mkl_rt*")), key=len)
+            if hits:
+                return hits[0]
+    try:
+        files = importlib.metadata.distribution("mkl").files or []
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    hits = sorted((str(f.locate()) for f in files if "mkl_rt" in f.name), key=len)
+    return hits[0] if hits else None
 
 
 def solver_installed(name):

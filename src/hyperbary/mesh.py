@@ -13,11 +13,13 @@ Half-edge ``h = 3 f + c`` runs from ``F[f, c]`` to ``F[f, (c + 1) % 3]``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
+
+from ._backends import mesh_kernels
 
 __all__ = [
     "DiskMesh",
@@ -516,10 +518,35 @@ class DiskMesh:
     interior: np.ndarray
     unreferenced: np.ndarray
     twin: np.ndarray
+    # (offsets, out) of out_half_edges(), when the check already built them
+    _by_vertex: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def n(self):
         return len(self.V)
+
+    def out_half_edges(self):
+        """The half-edges leaving each vertex: ``out[offsets[v]:offsets[v + 1]]``
+        are those leaving ``v``, in increasing order.
+
+        Returns
+        -------
+        offsets : ndarray, shape (n + 1,), int64
+        out : ndarray, shape (3 m,), int64
+
+        Examples
+        --------
+        >>> mesh = validated_disk_mesh([[0, 0], [1, 0], [0, 1], [1, 1]], [[0, 1, 2], [1, 3, 2]])
+        >>> offsets, out = mesh.out_half_edges()
+        >>> out[offsets[1]:offsets[2]].tolist()     # 1 -> 2 in face 0, 1 -> 3 in face 1
+        [1, 3]
+        """
+        if self._by_vertex is None:
+            a = self.F.reshape(-1)
+            offsets = np.zeros(self.n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(a, minlength=self.n), out=offsets[1:])
+            object.__setattr__(self, "_by_vertex", (offsets, np.argsort(a, kind="stable")))
+        return self._by_vertex
 
     @classmethod
     def from_topology(cls, V, topology):
@@ -560,6 +587,11 @@ def boundary_loop(F):
     >>> boundary_loop([[0, 1, 2], [0, 2, 3]]).tolist()
     [0, 1, 2, 3]
     """
+    if mesh_kernels.active() is not None:
+        F = checked_faces(F)
+        mesh = _certified_disk(np.zeros((int(F.max()) + 1, 3)), F)
+        if mesh is not None:
+            return mesh.loop
     return mesh_topology(F).raise_unless_disk().boundary_loops[0]
 
 
@@ -590,4 +622,26 @@ def validated_disk_mesh(V, F):
     [0, 1, 3, 2]
     """
     V = checked_vertices(V)
+    if mesh_kernels.active() is not None:
+        mesh = _certified_disk(V, checked_faces(F, len(V)))
+        if mesh is not None:
+            return mesh
     return DiskMesh.from_topology(V, mesh_topology(F, len(V)))
+
+
+def _certified_disk(V, F):
+    """The DiskMesh of checked ``V``, ``F`` from the compiled disk certificate, or
+    None (no numba, or not certified: :func:`mesh_topology` then says what is
+    wrong; both accept exactly the disks)."""
+    kernels = mesh_kernels.active()
+    if kernels is None:
+        return None
+    n = len(V)
+    ok, twin, loop, offsets, out = kernels.disk(F, n)
+    if not ok:
+        return None
+    counts = np.diff(offsets)
+    interior = counts > 0
+    interior[loop] = False
+    return DiskMesh(V=V, F=F, loop=loop, interior=np.flatnonzero(interior),
+                    unreferenced=np.flatnonzero(counts == 0), twin=twin, _by_vertex=(offsets, out))

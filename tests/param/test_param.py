@@ -660,3 +660,56 @@ def test_cli_param_solver_option_and_folder(data_dir, tmp_path):
     assert res.exit_code == 0 and "flipped triangles    0" in res.output
     res = runner.invoke(cli, ["param", str(data_dir), "-o", str(tmp_path / "x.obj")])
     assert res.exit_code == 2 and "param-batch" in res.output
+
+
+def test_compiled_weights_and_system_equal_numpy():
+    """The compiled mean value weights and the direct CSR assembly (numba) against
+    the NumPy statement, on a shuffled mesh (no locality in the indices)."""
+    pytest.importorskip("numba")
+    import scipy.sparse as sp
+
+    from hyperbary import use_backend
+    from hyperbary.mesh import validated_disk_mesh
+    from hyperbary.param import TutteSolver
+    from hyperbary.param.weights import weight_entries
+
+    rng = np.random.default_rng(5)
+    V, F = disk_surface(2000)
+    perm = rng.permutation(len(V))
+    Vs = np.empty_like(V)
+    Vs[perm] = V
+    V, F = Vs * 1e150, perm[F][rng.permutation(len(F))]      # huge coordinates: the unit frame
+    mats = {}
+    for backend in ("numba", "numpy"):
+        with use_backend(backend):
+            mesh = validated_disk_mesh(V, F)
+            i, j, w = weight_entries(mesh, "mean_value", 1e-3)
+            mats[backend] = sp.csr_matrix((w, (i, j)), shape=(mesh.n, mesh.n))
+            s = TutteSolver(V, F, solver="superlu")
+            mats[backend + "_M"], mats[backend + "_B"] = s._M, s._W_IB
+            mats[backend + "_UV"] = s.solve("circle")
+    assert abs(mats["numba"] - mats["numpy"]).max() < 1e-14
+    assert np.all(mats["numba"].data > 0)
+    for key in ("_M", "_B"):
+        A, B = mats["numba" + key], mats["numpy" + key]
+        assert A.has_sorted_indices and A.shape == B.shape
+        assert np.array_equal(A.indptr, B.indptr) and np.array_equal(A.indices, B.indices)
+        assert np.abs(A.data - B.data).max() < 1e-14
+    assert np.abs(mats["numba_UV"] - mats["numpy_UV"]).max() < 1e-12
+
+
+def test_compiled_weights_refuse_degenerate_faces_as_numpy():
+    pytest.importorskip("numba")
+    from hyperbary import use_backend
+    from hyperbary.param import tutte_weights
+
+    V, F = disk_surface(200)
+    V = V.copy()
+    V[F[3, 2]] = 0.5 * (V[F[3, 0]] + V[F[3, 1]])             # face 3 collapses onto an edge
+    V[F[3, 2]] = V[F[3, 0]]                                  # exactly: a zero cross product
+    msgs = []
+    for backend in ("numba", "numpy"):
+        with use_backend(backend), pytest.raises(ValueError, match="degenerate") as info:
+            tutte_weights(V, F, "mean_value")
+        msgs.append(str(info.value))
+    assert msgs[0] == msgs[1]

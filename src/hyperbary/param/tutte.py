@@ -34,6 +34,7 @@ import warnings
 import numpy as np
 import scipy.sparse as sp
 
+from .._backends import mesh_kernels
 from .._tolerances import PARAM_CONVEX_TOL, PARAM_RESIDUAL_TOL, PARAM_ROW_SUM_TOL, PARAM_T_RANGE, PARAM_WINDING_TOL
 from .._validate import check_choice, check_real, one_minus_norm2
 from ..mesh import DiskMesh, validated_disk_mesh
@@ -66,6 +67,29 @@ def _poincare_to_klein(u):
 
 def _klein_to_poincare(k):
     return to_disk(np.asarray(k, dtype=np.float64), "klein")[0]
+
+
+def _tutte_system(mesh, i, j, w):
+    """The system ``(I - W_II) x_I = W_IB x_B`` of the weights ``(i, j, w)`` (no
+    repeated ``(i, j)``): ``M`` (k, k) and ``W_IB`` (k, L) in CSR with sorted
+    indices, rows in the order of ``mesh.interior``, columns of ``W_IB`` in the
+    order of ``mesh.loop``; weights to unreferenced vertices are dropped."""
+    n, k, L = mesh.n, len(mesh.interior), len(mesh.loop)
+    pos = np.full(n, -1, dtype=np.int64)
+    pos[mesh.interior] = np.arange(k)
+    bpos = np.full(n, -1, dtype=np.int64)
+    bpos[mesh.loop] = np.arange(L)
+    kernels = mesh_kernels.active()
+    if kernels is not None:               # straight into CSR
+        mp, mi, md, bp, bi, bd = kernels.tutte_csr(k, i, j, w, pos, bpos)
+        return (sp.csr_matrix((md, mi, mp), shape=(k, k)), sp.csr_matrix((bd, bi, bp), shape=(k, L)))
+    ri, cj = pos[i], pos[j]
+    inner = cj >= 0
+    on_b = ~inner & (bpos[j] >= 0)                     # columns of unreferenced vertices: dropped
+    diag = np.arange(k)
+    M = sp.csr_matrix((np.r_[-w[inner], np.ones(k)], (np.r_[ri[inner], diag], np.r_[cj[inner], diag])),
+                      shape=(k, k))
+    return M, sp.csr_matrix((w[on_b], (ri[on_b], bpos[j[on_b]])), shape=(k, L))
 
 
 class TutteSolver:
@@ -182,19 +206,8 @@ class TutteSolver:
                 f"{self.negative_weights} of the {self.kind} weights are negative (obtuse angles): "
                 "no embedding is guaranteed; check the flipped triangles "
                 "(parameterization_quality)", UserWarning, stacklevel=2)
-        # the system (I - W_II) x_I = W_IB x_B, assembled from the entries
-        k, L = len(mesh.interior), len(self.loop)
-        pos = np.full(n, -1, dtype=np.int64)
-        pos[mesh.interior] = np.arange(k)
-        bpos = np.full(n, -1, dtype=np.int64)
-        bpos[self.loop] = np.arange(L)
-        ri, cj = pos[i], pos[j]
-        inner = cj >= 0
-        on_b = ~inner & (bpos[j] >= 0)                     # columns of unreferenced vertices: dropped
-        diag = np.arange(k)
-        self._M = sp.csr_matrix((np.r_[-w[inner], np.ones(k)], (np.r_[ri[inner], diag], np.r_[cj[inner], diag])),
-                                shape=(k, k))
-        self._W_IB = sp.csr_matrix((w[on_b], (ri[on_b], bpos[j[on_b]])), shape=(k, L))
+        self._M, self._W_IB = _tutte_system(mesh, i, j, w)
+        k = self._M.shape[0]
         self.linear_solver = None
         self._x_last = None
         self.solver = resolve_solver(self._requested_solver, k)
@@ -249,9 +262,11 @@ class TutteSolver:
                                    f"residual {res / scale if scale else res:.3g} > {PARAM_RESIDUAL_TOL:g})")
             self._x_last = XI
             if self.method == "klein":
-                if np.any(one_minus_norm2(XI) <= 0.0):
+                om = one_minus_norm2(XI)
+                if np.any(om <= 0.0):
                     raise ValueError("the Klein solution left the disk (weights or boundary invalid)")
-                XI = _klein_to_poincare(XI)
+                q = np.sqrt(om)                       # to_disk(XI, "klein"), its 1 - |k|^2 reused
+                XI = XI / (1.0 + q)[:, None]
             elif np.any(one_minus_norm2(XI) <= 0.0):
                 raise ValueError("the Poincare solution left the disk (weights or boundary invalid)")
             UV[self.mesh.interior] = XI

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from .._backends import mesh_kernels
 from .._tolerances import PARAM_T_RANGE
 from .._validate import check_choice, check_real
 from ..mesh import next_half_edges, validated_disk_mesh
@@ -16,15 +17,24 @@ __all__ = ["WEIGHT_KINDS", "matrix_entries", "normalized_entries", "tutte_weight
 WEIGHT_KINDS = ("paper", "mean_value", "uniform", "cotan")
 
 
+def _unit_frame(V):
+    """Centre and size by which the weights see ``V`` (scale-invariant weights:
+    ``(V - c) / size`` is of unit size, so that squares of huge (1e160) or tiny
+    coordinates neither overflow nor underflow); ``(0, 1)`` for a point cloud
+    without a size."""
+    c = V.mean(axis=0) if len(V) else np.zeros(V.shape[1:])
+    size = float(np.abs(V - c).max(initial=0.0))
+    if size > 0 and np.isfinite(size):
+        return c, size
+    return np.zeros(V.shape[1:]), 1.0
+
+
 def _corner_geometry(V, F, with_angle=False):
     """Per corner (f, c) at vertex F[f, c]: the angle (if asked, else None),
     tan of half the angle, the cotangent, and the lengths to the next and the
-    previous vertex, each of shape (m, 3).  The weights are scale-invariant: ``V`` is
-    centred and scaled to unit size first, so that squares of huge (1e160) or tiny
-    coordinates neither overflow nor underflow."""
-    c = V.mean(axis=0) if len(V) else np.zeros(V.shape[1:])
-    size = float(np.abs(V - c).max(initial=0.0))
-    V = (V - c) / size if size > 0 and np.isfinite(size) else V
+    previous vertex, each of shape (m, 3), of ``V`` in its :func:`_unit_frame`."""
+    c, size = _unit_frame(V)
+    V = (V - c) / size
     P0, P1, P2 = V[F[:, 0]], V[F[:, 1]], V[F[:, 2]]
     d = np.stack([P1 - P0, P2 - P1, P0 - P2], axis=1)         # edge c runs F[c] -> F[c+1]
     L = np.sqrt(np.einsum("fci,fci->fc", d, d))
@@ -132,8 +142,8 @@ def tutte_weights(V, F, kind="mean_value", t=1e-3):
 
 def weight_entries(mesh, kind, t):
     """The weights of a checked mesh as entries ``(i, j, w)``, one per
-    half-edge leaving an interior vertex; rows normalized to 1 except for
-    ``"paper"`` (< 1).
+    half-edge leaving an interior vertex (in an order that depends on the
+    backend); rows normalized to 1 except for ``"paper"`` (< 1).
 
     Parameters
     ----------
@@ -156,6 +166,14 @@ def weight_entries(mesh, kind, t):
     True
     """
     n = mesh.n
+    kernels = mesh_kernels.active()
+    if kind == "mean_value" and kernels is not None:
+        offsets, out = mesh.out_half_edges()
+        c, size = _unit_frame(mesh.V)
+        i, j, w, bad = kernels.mean_value((mesh.V - c) / size, mesh.F, mesh.twin, offsets, out,
+                                          mesh.interior)
+        if not bad:                       # else the NumPy path says what is wrong
+            return i, j, w
     he = _interior_half_edges(mesh)
     h, i, j, g = he
     if kind == "uniform":

@@ -1,0 +1,309 @@
+"""Compiled kernels of the mesh checks and of the Tutte system (numba), used when
+the backend is numba (:func:`hyperbary.set_backend`); ``None`` from :func:`active`
+otherwise, and the callers take their NumPy paths.
+
+* :func:`_py_disk` certifies that faces form a topological disk in a few passes
+  over the half-edges (no sort), returning the twins and the boundary loop; it
+  only says yes or no: the NumPy :func:`hyperbary.mesh.mesh_topology` says *what*
+  is wrong, with the same verdict (see the proof in :func:`_py_disk`).
+* :func:`_py_mean_value` computes Floater's mean value weights of the half-edges
+  leaving interior vertices in one pass (the formulas of
+  :func:`hyperbary.param.weights.weight_entries`).
+* :func:`_py_tutte_csr` assembles the Tutte matrix ``I - W_II`` and ``W_IB`` straight
+  into sorted CSR arrays.
+
+Each ``_py_*`` function is plain Python in numba's subset, compiled on first use
+(numba's on-disk cache after the first run).
+"""
+
+from __future__ import annotations
+
+from collections import namedtuple
+
+import numpy as np
+
+from . import get_backend, numba_module
+
+__all__ = ["MeshKernels", "active", "compiled"]
+
+
+def _py_disk(F, n):
+    """Whether the faces ``F`` (m, 3) (checked: indices in range(n), none repeated
+    within a face) form a topological disk, and its half-edge structure.
+
+    Returns ``(ok, twin, loop, offsets, out)``: ``twin`` (3m,) as in
+    :class:`hyperbary.mesh.DiskMesh`; ``loop`` the boundary loop from its smallest
+    vertex, the mesh on its left; ``offsets`` (n + 1,) and ``out`` (3m,): the
+    half-edges leaving each vertex ``v`` are ``out[offsets[v]:offsets[v + 1]]``,
+    in increasing order.  When ``ok`` is False the other values are meaningless.
+
+    The certificate: (a) no directed half-edge twice and no undirected edge
+    with two half-edges the same way or more than two (edge-manifold,
+    oriented); (b) at most one boundary half-edge leaves each vertex; (c) the
+    boundary half-edges form one cycle; (d) V - E + F = 1 over the referenced
+    vertices; (e) the faces are connected across edges.  A disk has all five.
+    Conversely, split every vertex into its fans: an oriented surface S with
+    sum(fans) vertices, connected by (e), whose boundary is the mesh's (by (b)
+    each vertex has at most one open fan), one loop by (c); so chi(S) =
+    1 - 2 g <= 1, while chi(S) = chi + sum(fans - 1) >= 1 by (d).  Hence
+    every vertex has one fan and g = 0: a disk.
+    """
+    m = F.shape[0]
+    H = 3 * m
+    offsets = np.zeros(n + 1, dtype=np.int64)
+    for f in range(m):
+        for c in range(3):
+            offsets[F[f, c] + 1] += 1
+    for v in range(n):
+        offsets[v + 1] += offsets[v]
+    fill = offsets[:n].copy()
+    out = np.empty(H, dtype=np.int64)
+    head = np.empty(H, dtype=np.int64)           # head of out[k], beside it: the scans read one run
+    for f in range(m):
+        for c in range(3):
+            v = F[f, c]
+            k = fill[v]
+            out[k] = 3 * f + c
+            head[k] = F[f, c + 1] if c < 2 else F[f, 0]
+            fill[v] = k + 1
+    twin = np.empty(H, dtype=np.int64)
+    bnext = np.full(n, -1, dtype=np.int64)
+    loop = np.empty(0, dtype=np.int64)
+    chunk = 4096
+    bad = 0
+    for ch in _prange((n + chunk - 1) // chunk):       # each vertex writes the twins of its own half-edges
+        for a in range(ch * chunk, min(n, (ch + 1) * chunk)):
+            for k in range(offsets[a], offsets[a + 1]):
+                b = head[k]
+                for q in range(k + 1, offsets[a + 1]):     # (a): a -> b twice
+                    if head[q] == b:
+                        bad += 1
+                t = -1
+                for q in range(offsets[b], offsets[b + 1]):
+                    if head[q] == a:
+                        if t >= 0:                         # (a): b -> a twice
+                            bad += 1
+                        t = out[q]
+                twin[out[k]] = t
+    if bad:
+        return False, twin, loop, offsets, out
+    nb = 0
+    for h in range(H):
+        if twin[h] < 0:
+            f = h // 3
+            c = h - 3 * f
+            a = F[f, c]
+            if bnext[a] >= 0:                              # (b)
+                return False, twin, loop, offsets, out
+            bnext[a] = F[f, c + 1] if c < 2 else F[f, 0]
+            nb += 1
+    nref = 0
+    for v in range(n):
+        if offsets[v + 1] > offsets[v]:
+            nref += 1
+    if nb == 0 or nref - (H + nb) // 2 + m != 1:       # (d), and not closed
+        return False, twin, loop, offsets, out
+    start = 0
+    while bnext[start] < 0:
+        start += 1
+    loop = np.empty(nb, dtype=np.int64)
+    v = start
+    for s in range(nb):                                # (c)
+        if v < 0 or (s > 0 and v == start):
+            return False, twin, loop, offsets, out
+        loop[s] = v
+        v = bnext[v]
+    if v != start:
+        return False, twin, loop, offsets, out
+    seen = np.zeros(m, dtype=np.bool_)                 # (e): depth-first over faces
+    stack = np.empty(m, dtype=np.int64)
+    stack[0] = 0
+    seen[0] = True
+    top = 1
+    count = 1
+    while top > 0:
+        top -= 1
+        f = stack[top]
+        for c in range(3):
+            t = twin[3 * f + c]
+            if t >= 0:
+                g = t // 3
+                if not seen[g]:
+                    seen[g] = True
+                    stack[top] = g
+                    top += 1
+                    count += 1
+    return count == m, twin, loop, offsets, out
+
+
+def _py_mean_value(U, F, twin, offsets, out, interior):
+    """Mean value weights ``(tan(a/2) + tan(b/2)) / |v_j - v_i|`` of the half-edges
+    leaving the interior vertices (``interior`` (k,), increasing), row by row,
+    each row normalised to 1.
+
+    ``U`` is ``V`` in the unit frame of
+    :func:`hyperbary.param.weights._corner_geometry`, whose arithmetic finds the
+    degenerate faces here too, so that both refuse the same meshes;
+    ``tan(a/2) = |e1 x e2| / (|e1| |e2| + e1 . e2)``.  Returns ``(i, j, w,
+    bad)``, the entries grouped by interior vertex, and ``bad`` True where a face
+    is degenerate or a row sums to <= 0 (the caller then lets the NumPy path
+    say which).
+    """
+    m = F.shape[0]
+    k = interior.shape[0]
+    start = np.empty(k + 1, dtype=np.int64)
+    start[0] = 0
+    for r in range(k):
+        v = interior[r]
+        start[r + 1] = start[r] + offsets[v + 1] - offsets[v]
+    nnz = start[k]
+    ii = np.empty(nnz, dtype=np.int64)
+    jj = np.empty(nnz, dtype=np.int64)
+    ww = np.empty(nnz, dtype=np.float64)
+    chunk = 4096
+    bad = 0
+    for ch in _prange((m + chunk - 1) // chunk):
+        for f in range(ch * chunk, min(m, (ch + 1) * chunk)):
+            p0, p1, p2 = F[f, 0], F[f, 1], F[f, 2]
+            ax = U[p1, 0] - U[p0, 0]
+            ay = U[p1, 1] - U[p0, 1]
+            az = U[p1, 2] - U[p0, 2]
+            bx = U[p2, 0] - U[p1, 0]
+            by = U[p2, 1] - U[p1, 1]
+            bz = U[p2, 2] - U[p1, 2]
+            nx = ay * bz - az * by
+            ny = az * bx - ax * bz
+            nz = ax * by - ay * bx
+            if not np.sqrt(nx * nx + ny * ny + nz * nz) > 0.0:
+                bad += 1
+    if bad:
+        return ii, jj, ww, True
+    for ch in _prange((k + chunk - 1) // chunk):
+        for r in range(ch * chunk, min(k, (ch + 1) * chunk)):
+            v = interior[r]
+            px, py, pz = U[v, 0], U[v, 1], U[v, 2]
+            e = start[r]
+            total = 0.0
+            for q in range(offsets[v], offsets[v + 1]):
+                h = out[q]
+                f = h // 3
+                c = h - 3 * f
+                b = F[f, c + 1] if c < 2 else F[f, 0]
+                o = F[f, c + 2] if c == 0 else F[f, c - 1]      # the third vertex of h's face
+                g = twin[h]
+                fg = g // 3
+                cg = g - 3 * fg
+                o2 = F[fg, cg + 2] if cg == 0 else F[fg, cg - 1]   # the third vertex of the twin's face
+                ux = U[b, 0] - px
+                uy = U[b, 1] - py
+                uz = U[b, 2] - pz
+                lu = np.sqrt(ux * ux + uy * uy + uz * uz)
+                t = 0.0
+                for side in range(2):
+                    w = o if side == 0 else o2
+                    sx = U[w, 0] - px
+                    sy = U[w, 1] - py
+                    sz = U[w, 2] - pz
+                    ls = np.sqrt(sx * sx + sy * sy + sz * sz)
+                    nx = uy * sz - uz * sy
+                    ny = uz * sx - ux * sz
+                    nz = ux * sy - uy * sx
+                    cr = np.sqrt(nx * nx + ny * ny + nz * nz)
+                    t += cr / (lu * ls + (ux * sx + uy * sy + uz * sz))
+                ii[e] = v
+                jj[e] = b
+                ww[e] = t / lu
+                total += t / lu
+                e += 1
+            if not total > 0.0:
+                bad += 1
+            for q in range(start[r], start[r + 1]):
+                ww[q] /= total
+    return ii, jj, ww, bad > 0
+
+
+def _py_tutte_csr(k, i, j, w, pos, bpos):
+    """The CSR arrays of ``M = I - W_II`` (k, k) and ``W_IB`` (k, L) from the
+    weights ``(i, j, w)`` (no repeated ``(i, j)``): ``pos`` (n,) is the row of
+    each interior vertex (-1 for the others), ``bpos`` (n,) the column of each
+    boundary vertex in ``W_IB`` (-1 for the others); entries in the columns of
+    vertices that are neither are dropped.  Columns sorted within each row."""
+    e = i.shape[0]
+    mp = np.zeros(k + 1, dtype=np.int64)
+    bp = np.zeros(k + 1, dtype=np.int64)
+    for q in range(e):
+        r = pos[i[q]]
+        if pos[j[q]] >= 0:
+            mp[r + 1] += 1
+        elif bpos[j[q]] >= 0:
+            bp[r + 1] += 1
+    for r in range(k):
+        mp[r + 1] += mp[r] + 1                         # + the diagonal
+        bp[r + 1] += bp[r]
+    mi = np.empty(mp[k], dtype=np.int32)
+    md = np.empty(mp[k], dtype=np.float64)
+    bi = np.empty(bp[k], dtype=np.int32)
+    bd = np.empty(bp[k], dtype=np.float64)
+    mf = mp[:k].copy()
+    bf = bp[:k].copy()
+    for r in range(k):
+        mi[mf[r]] = r
+        md[mf[r]] = 1.0
+        mf[r] += 1
+    for q in range(e):
+        r = pos[i[q]]
+        c = pos[j[q]]
+        if c >= 0:
+            p = mf[r]
+            mi[p] = c
+            md[p] = -w[q]
+            mf[r] = p + 1
+        elif bpos[j[q]] >= 0:
+            p = bf[r]
+            bi[p] = bpos[j[q]]
+            bd[p] = w[q]
+            bf[r] = p + 1
+    for which in range(2):                             # insertion sort: rows are short
+        ptr = mp if which == 0 else bp
+        idx = mi if which == 0 else bi
+        dat = md if which == 0 else bd
+        for r in _prange(k):
+            lo = ptr[r]
+            for p in range(lo + 1, ptr[r + 1]):
+                c = idx[p]
+                d = dat[p]
+                s = p - 1
+                while s >= lo and idx[s] > c:
+                    idx[s + 1] = idx[s]
+                    dat[s + 1] = dat[s]
+                    s -= 1
+                idx[s + 1] = c
+                dat[s + 1] = d
+    return mp, mi, md, bp, bi, bd
+
+
+MeshKernels = namedtuple("MeshKernels", "disk mean_value tutte_csr")
+_COMPILED = None
+_prange = range
+
+
+def compiled():
+    """The compiled kernels (a :class:`MeshKernels`), or None without numba."""
+    global _COMPILED, _prange
+    if _COMPILED is None:
+        numba = numba_module()
+        if numba is None:
+            _COMPILED = False
+        else:
+            _prange = numba.prange
+            opts = dict(cache=True, nogil=True, parallel=True)
+            _COMPILED = MeshKernels(numba.njit(**opts)(_py_disk), numba.njit(**opts)(_py_mean_value),
+                                    numba.njit(**opts)(_py_tutte_csr))
+    return _COMPILED or None
+
+
+def active():
+    """The compiled kernels when the backend switch says numba, else None."""
+    if get_backend() != "numba":
+        return None
+    return compiled()
