@@ -127,7 +127,9 @@ def cold_child(size, shuffle, floor_repeat):
 
     for label, mod, name in STAGES:
         module = importlib.import_module(mod)
-        fn = getattr(module, name)
+        fn = getattr(module, name, None)
+        if fn is None:                    # an older version without that stage: it counts as "other"
+            continue
         if name == "linear_solver":
             def factor(name_, M, spd=False, _fn=fn):
                 seen["solver"], seen["M"], seen["spd"] = name_, M, spd

@@ -166,8 +166,9 @@ def _mutations(rng):
     return out
 
 
-def test_compiled_disk_certificate_agrees_with_mesh_topology():
+def test_compiled_disk_certificate_agrees_with_mesh_topology(monkeypatch):
     pytest.importorskip("numba")
+    monkeypatch.setattr("hyperbary._tolerances.PARAM_COMPILED_MIN_FACES", 0)   # compiled for small meshes too
     from hyperbary import use_backend
     from hyperbary.mesh import DiskMesh, checked_faces
 
@@ -202,3 +203,16 @@ def test_compiled_disk_certificate_agrees_with_mesh_topology():
             with use_backend("numba"):
                 assert np.array_equal(boundary_loop(F), ref.loop)
     assert 5 < sum(verdicts) < len(verdicts) - 20                # both verdicts are exercised
+
+
+def test_compiled_path_only_for_large_meshes(monkeypatch):
+    """Small meshes take the NumPy path (numba's first call costs more than they do)."""
+    pytest.importorskip("numba")
+    from hyperbary import _tolerances, use_backend
+    from hyperbary._backends import mesh_kernels
+
+    with use_backend("numba"):
+        assert mesh_kernels.active(_tolerances.PARAM_COMPILED_MIN_FACES - 1) is None
+        assert mesh_kernels.active(_tolerances.PARAM_COMPILED_MIN_FACES) is not None
+    with use_backend("numpy"):
+        assert mesh_kernels.active(10 ** 9) is None

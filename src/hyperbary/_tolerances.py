@@ -318,3 +318,15 @@ SURFACE_COVER_MAX_COPIES = 20000
 #: are refused.
 SURFACE_BARY_NEGATIVE_TOL = 1e-12
 SURFACE_BARY_SUM_TOL = 1e-9
+
+# --------------------------------------------------------------------------
+# param13: parameterization at the solver's speed
+
+#: The mesh checks, the Tutte weights and the assembly of the Tutte system run
+#: compiled (numba) from this many faces on.  A process's first compiled call
+#: costs numba's import and code generator (~0.3 s on the 2-core reference
+#: machine, measured cold), more than the NumPy statement takes below ~1e5
+#: vertices; above, the compiled passes are 5-20x faster.  Fixed on the size
+#: alone, so that a mesh always takes the same path (the weights of the two
+#: differ in the last bits).
+PARAM_COMPILED_MIN_FACES = 200_000

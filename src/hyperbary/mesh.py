@@ -238,6 +238,20 @@ def permutation_cycles(succ):
 # --------------------------------------------------------------------------
 # Topology of any triangle mesh
 
+def _sorted_keys(keys, n):
+    """``(order, keys[order])`` with ``order`` sorting the edge keys (< n^2), ties by
+    index.  Where key and index fit in 63 bits, the sort is of the values with the
+    index in their low bits: NumPy sorts values (SIMD) about 4x faster than it
+    argsorts them."""
+    bits = max(int(len(keys) - 1).bit_length(), 1)
+    if int(n) ** 2 <= 1 << (63 - bits):
+        packed = (keys << bits) | np.arange(len(keys), dtype=np.int64)
+        packed.sort()
+        return packed & ((1 << bits) - 1), packed >> bits
+    order = np.argsort(keys, kind="stable")
+    return order, keys[order]
+
+
 def _edge_name(n, key):
     return f"({int(key // n)}, {int(key % n)})"
 
@@ -432,8 +446,7 @@ def mesh_topology(F, n=None):
     b = F[:, [1, 2, 0]].reshape(-1)
     # --- edges
     ukey = np.minimum(a, b) * n + np.maximum(a, b)
-    order = np.argsort(ukey)
-    sk = ukey[order]
+    order, sk = _sorted_keys(ukey, n)
     new = np.empty(len(sk), dtype=bool)
     new[0] = True
     np.not_equal(sk[1:], sk[:-1], out=new[1:])
@@ -587,7 +600,7 @@ def boundary_loop(F):
     >>> boundary_loop([[0, 1, 2], [0, 2, 3]]).tolist()
     [0, 1, 2, 3]
     """
-    if mesh_kernels.active() is not None:
+    if mesh_kernels.active(_length(F)) is not None:
         F = checked_faces(F)
         mesh = _certified_disk(np.zeros((int(F.max()) + 1, 3)), F)
         if mesh is not None:
@@ -622,18 +635,26 @@ def validated_disk_mesh(V, F):
     [0, 1, 3, 2]
     """
     V = checked_vertices(V)
-    if mesh_kernels.active() is not None:
+    if mesh_kernels.active(_length(F)) is not None:
         mesh = _certified_disk(V, checked_faces(F, len(V)))
         if mesh is not None:
             return mesh
     return DiskMesh.from_topology(V, mesh_topology(F, len(V)))
 
 
+def _length(F):
+    """``len(F)``, 0 for what has none (refused later by :func:`checked_faces`)."""
+    try:
+        return len(F)
+    except TypeError:
+        return 0
+
+
 def _certified_disk(V, F):
     """The DiskMesh of checked ``V``, ``F`` from the compiled disk certificate, or
     None (no numba, or not certified: :func:`mesh_topology` then says what is
     wrong; both accept exactly the disks)."""
-    kernels = mesh_kernels.active()
+    kernels = mesh_kernels.active(len(F))
     if kernels is None:
         return None
     n = len(V)

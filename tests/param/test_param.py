@@ -662,10 +662,11 @@ def test_cli_param_solver_option_and_folder(data_dir, tmp_path):
     assert res.exit_code == 2 and "param-batch" in res.output
 
 
-def test_compiled_weights_and_system_equal_numpy():
+def test_compiled_weights_and_system_equal_numpy(monkeypatch):
     """The compiled mean value weights and the direct CSR assembly (numba) against
     the NumPy statement, on a shuffled mesh (no locality in the indices)."""
     pytest.importorskip("numba")
+    monkeypatch.setattr("hyperbary._tolerances.PARAM_COMPILED_MIN_FACES", 0)
     import scipy.sparse as sp
 
     from hyperbary import use_backend
@@ -698,8 +699,9 @@ def test_compiled_weights_and_system_equal_numpy():
     assert np.abs(mats["numba_UV"] - mats["numpy_UV"]).max() < 1e-12
 
 
-def test_compiled_weights_refuse_degenerate_faces_as_numpy():
+def test_compiled_weights_refuse_degenerate_faces_as_numpy(monkeypatch):
     pytest.importorskip("numba")
+    monkeypatch.setattr("hyperbary._tolerances.PARAM_COMPILED_MIN_FACES", 0)
     from hyperbary import use_backend
     from hyperbary.param import tutte_weights
 

@@ -1,6 +1,7 @@
 """Compiled kernels of the mesh checks and of the Tutte system (numba), used when
-the backend is numba (:func:`hyperbary.set_backend`); ``None`` from :func:`active`
-otherwise, and the callers take their NumPy paths.
+the backend is numba (:func:`hyperbary.set_backend`) and the mesh is large
+(``PARAM_COMPILED_MIN_FACES``); ``None`` from :func:`active` otherwise, and the
+callers take their NumPy paths.
 
 * :func:`_py_disk` certifies that faces form a topological disk in a few passes
   over the half-edges (no sort), returning the twins and the boundary loop; it
@@ -22,6 +23,7 @@ from collections import namedtuple
 
 import numpy as np
 
+from .. import _tolerances
 from . import get_backend, numba_module
 
 __all__ = ["MeshKernels", "active", "compiled"]
@@ -302,8 +304,10 @@ def compiled():
     return _COMPILED or None
 
 
-def active():
-    """The compiled kernels when the backend switch says numba, else None."""
-    if get_backend() != "numba":
+def active(faces):
+    """The compiled kernels for a mesh of ``faces`` faces when the backend switch
+    says numba and the mesh has at least ``PARAM_COMPILED_MIN_FACES`` faces
+    (read at each call), else None."""
+    if faces < _tolerances.PARAM_COMPILED_MIN_FACES or get_backend() != "numba":
         return None
     return compiled()

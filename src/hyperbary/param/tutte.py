@@ -79,7 +79,7 @@ def _tutte_system(mesh, i, j, w):
     pos[mesh.interior] = np.arange(k)
     bpos = np.full(n, -1, dtype=np.int64)
     bpos[mesh.loop] = np.arange(L)
-    kernels = mesh_kernels.active()
+    kernels = mesh_kernels.active(len(mesh.F))
     if kernels is not None:               # straight into CSR
         mp, mi, md, bp, bi, bd = kernels.tutte_csr(k, i, j, w, pos, bpos)
         return (sp.csr_matrix((md, mi, mp), shape=(k, k)), sp.csr_matrix((bd, bi, bp), shape=(k, L)))

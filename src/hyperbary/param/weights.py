@@ -166,7 +166,7 @@ def weight_entries(mesh, kind, t):
     True
     """
     n = mesh.n
-    kernels = mesh_kernels.active()
+    kernels = mesh_kernels.active(len(mesh.F))
     if kind == "mean_value" and kernels is not None:
         offsets, out = mesh.out_half_edges()
         c, size = _unit_frame(mesh.V)
