@@ -11,7 +11,10 @@ built before.  The stages are timed by wrapping the functions ``parameterize``
 calls.  Then, in the same process, the **floor**: the same linear solver's
 ``factor`` + ``solve`` (:func:`hyperbary.linalg.linear_solver`) on the same
 matrix and right-hand side, best of ``--floor-repeat``; the goal is cold /
-floor <= 1.3.  ``--shuffle`` renumbers the vertices and faces at random
+floor <= 1.3.  On a loaded machine the factorization's own time varies by
+tens of percent from run to run, so the table also gives ``outside``, the
+cold call's time outside its factor and solve, and ``ratio2`` = (floor +
+outside) / floor, which that noise disturbs less.  ``--shuffle`` renumbers the vertices and faces at random
 (no memory locality: the worst case of the mesh checks).
 
 **Solver table** (``--compare``): ``parameterize`` with ``method="klein"`` and
@@ -162,9 +165,10 @@ def cold_child(size, shuffle, floor_repeat):
 
     gc.collect()
     fl = best_of(floor, floor_repeat)
+    overhead = total - times["factor"] - times["solve"]
     return dict(n=len(V), faces=len(F), shuffled=bool(shuffle), solver=seen["solver"], import_s=_IMPORT_S,
-                cold_s=total, stages=times, floor_s=fl.wall, ratio=total / fl.wall, cpus=os.cpu_count(),
-                load=os.getloadavg()[0])
+                cold_s=total, stages=times, floor_s=fl.wall, ratio=total / fl.wall, overhead_s=overhead,
+                overhead_ratio=(fl.wall + overhead) / fl.wall, cpus=os.cpu_count(), load=os.getloadavg()[0])
 
 
 def cold_table(sizes, shuffle, floor_repeat):
@@ -173,7 +177,8 @@ def cold_table(sizes, shuffle, floor_repeat):
     print(f"cold parameterize (first call in a fresh process; import of hyperbary excluded) vs the "
           f"solver's factor + solve{' (shuffled meshes)' if shuffle else ''}")
     print(f"{'n':>9} {'solver':>8} " + " ".join(f"{lab[:9]:>9}" for lab in labels)
-          + f" {'cold s':>8} {'floor s':>8} {'ratio':>6} {'import':>6} {'load':>5}", flush=True)
+          + f" {'cold s':>8} {'floor s':>8} {'ratio':>6} {'outside':>7} {'ratio2':>6} {'import':>6} {'load':>5}",
+          flush=True)
     for size in sizes:
         cmd = [sys.executable, os.path.abspath(__file__), "--child", str(size), "--floor-repeat", str(floor_repeat)]
         if shuffle:
@@ -183,8 +188,8 @@ def cold_table(sizes, shuffle, floor_repeat):
         rows.append(row)
         st = row["stages"]
         print(f"{row['n']:>9} {row['solver']:>8} " + " ".join(f"{st[lab]:>9.3f}" for lab in labels)
-              + f" {row['cold_s']:>8.3f} {row['floor_s']:>8.3f} {row['ratio']:>6.2f} {row['import_s']:>6.2f}"
-              f" {row['load']:>5.1f}", flush=True)
+              + f" {row['cold_s']:>8.3f} {row['floor_s']:>8.3f} {row['ratio']:>6.2f} {row['overhead_s']:>7.3f}"
+              f" {row['overhead_ratio']:>6.2f} {row['import_s']:>6.2f} {row['load']:>5.1f}", flush=True)
     return rows
 
 
