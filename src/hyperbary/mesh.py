@@ -13,11 +13,13 @@ Half-edge ``h = 3 f + c`` runs from ``F[f, c]`` to ``F[f, (c + 1) % 3]``.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
 from scipy.sparse import csgraph
+
+from ._backends import mesh_kernels
 
 __all__ = [
     "DiskMesh",
@@ -236,6 +238,20 @@ def permutation_cycles(succ):
 # --------------------------------------------------------------------------
 # Topology of any triangle mesh
 
+def _sorted_keys(keys, n):
+    """``(order, keys[order])`` with ``order`` sorting the edge keys (< n^2), ties by
+    index.  Where key and index fit in 63 bits, the sort is of the values with the
+    index in their low bits: NumPy sorts values (SIMD) about 4x faster than it
+    argsorts them."""
+    bits = max(int(len(keys) - 1).bit_length(), 1)
+    if int(n) ** 2 <= 1 << (63 - bits):
+        packed = (keys << bits) | np.arange(len(keys), dtype=np.int64)
+        packed.sort()
+        return packed & ((1 << bits) - 1), packed >> bits
+    order = np.argsort(keys, kind="stable")
+    return order, keys[order]
+
+
 def _edge_name(n, key):
     return f"({int(key // n)}, {int(key % n)})"
 
@@ -430,8 +446,7 @@ def mesh_topology(F, n=None):
     b = F[:, [1, 2, 0]].reshape(-1)
     # --- edges
     ukey = np.minimum(a, b) * n + np.maximum(a, b)
-    order = np.argsort(ukey)
-    sk = ukey[order]
+    order, sk = _sorted_keys(ukey, n)
     new = np.empty(len(sk), dtype=bool)
     new[0] = True
     np.not_equal(sk[1:], sk[:-1], out=new[1:])
@@ -516,10 +531,35 @@ class DiskMesh:
     interior: np.ndarray
     unreferenced: np.ndarray
     twin: np.ndarray
+    # (offsets, out) of out_half_edges(), when the check already built them
+    _by_vertex: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def n(self):
         return len(self.V)
+
+    def out_half_edges(self):
+        """The half-edges leaving each vertex: ``out[offsets[v]:offsets[v + 1]]``
+        are those leaving ``v``, in increasing order.
+
+        Returns
+        -------
+        offsets : ndarray, shape (n + 1,), int64
+        out : ndarray, shape (3 m,), int64
+
+        Examples
+        --------
+        >>> mesh = validated_disk_mesh([[0, 0], [1, 0], [0, 1], [1, 1]], [[0, 1, 2], [1, 3, 2]])
+        >>> offsets, out = mesh.out_half_edges()
+        >>> out[offsets[1]:offsets[2]].tolist()     # 1 -> 2 in face 0, 1 -> 3 in face 1
+        [1, 3]
+        """
+        if self._by_vertex is None:
+            a = self.F.reshape(-1)
+            offsets = np.zeros(self.n + 1, dtype=np.int64)
+            np.cumsum(np.bincount(a, minlength=self.n), out=offsets[1:])
+            object.__setattr__(self, "_by_vertex", (offsets, np.argsort(a, kind="stable")))
+        return self._by_vertex
 
     @classmethod
     def from_topology(cls, V, topology):
@@ -560,6 +600,11 @@ def boundary_loop(F):
     >>> boundary_loop([[0, 1, 2], [0, 2, 3]]).tolist()
     [0, 1, 2, 3]
     """
+    if mesh_kernels.active(_length(F)) is not None:
+        F = checked_faces(F)
+        mesh = _certified_disk(np.zeros((int(F.max()) + 1, 3)), F)
+        if mesh is not None:
+            return mesh.loop
     return mesh_topology(F).raise_unless_disk().boundary_loops[0]
 
 
@@ -590,4 +635,34 @@ def validated_disk_mesh(V, F):
     [0, 1, 3, 2]
     """
     V = checked_vertices(V)
+    if mesh_kernels.active(_length(F)) is not None:
+        mesh = _certified_disk(V, checked_faces(F, len(V)))
+        if mesh is not None:
+            return mesh
     return DiskMesh.from_topology(V, mesh_topology(F, len(V)))
+
+
+def _length(F):
+    """``len(F)``, 0 for what has none (refused later by :func:`checked_faces`)."""
+    try:
+        return len(F)
+    except TypeError:
+        return 0
+
+
+def _certified_disk(V, F):
+    """The DiskMesh of checked ``V``, ``F`` from the compiled disk certificate, or
+    None (no numba, or not certified: :func:`mesh_topology` then says what is
+    wrong; both accept exactly the disks)."""
+    kernels = mesh_kernels.active(len(F))
+    if kernels is None:
+        return None
+    n = len(V)
+    ok, twin, loop, offsets, out = kernels.disk(F, n)
+    if not ok:
+        return None
+    counts = np.diff(offsets)
+    interior = counts > 0
+    interior[loop] = False
+    return DiskMesh(V=V, F=F, loop=loop, interior=np.flatnonzero(interior),
+                    unreferenced=np.flatnonzero(counts == 0), twin=twin, _by_vertex=(offsets, out))
