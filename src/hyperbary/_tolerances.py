@@ -340,3 +340,20 @@ CYLINDER_ANGLE_TOL = 1e-14
 #: alone, so that a mesh always takes the same path (the weights of the two
 #: differ in the last bits).
 PARAM_COMPILED_MIN_FACES = 200_000
+
+
+# image warp: the inverse across pixels (warp13)
+#: Columns of an image inverted together as lanes (structure of arrays): each
+#: lane's start is extrapolated from the solutions of the rows above at the
+#: same column.  Strips start at multiples of this absolute column.
+DEFORM_LANES = 64
+
+#: Rows of a strip inverted in one task (the extrapolation restarts at each
+#: block); blocks start at multiples of this absolute row, so a tiled warp
+#: inverts every pixel exactly as the whole-image warp does.
+DEFORM_ROW_BLOCK = 256
+
+#: Newton steps of a lane with the inverse Jacobian taken from the solutions
+#: of the row above (differences); a lane not converged after them, or whose
+#: residual does not decrease, is solved by the scalar Newton's method.
+DEFORM_LANE_STEPS = 3

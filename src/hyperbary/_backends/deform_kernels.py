@@ -21,15 +21,25 @@ from enum import IntEnum
 import numpy as np
 
 from .._tolerances import (
-    DEFORM_CHAIN,
     DEFORM_EDGE_REL,
     DEFORM_FD_STEP,
-    DEFORM_JAC_EVERY,
     DEFORM_MAP_CHUNK,
+    DEFORM_LANE_STEPS,
+    DEFORM_LANES,
     DEFORM_NEWTON_CHUNK,
+    DEFORM_ROW_BLOCK,
+    FRAME_ROUNDING_UNITS,
+    INPUT_ROUNDING_UNITS,
+    MVC_ERROR_TOL,
+    ON_EDGE_TOL,
+    VERTEX_TOL,
 )
 from . import KIND_CODE, MODEL_CODE, get_backend
 from . import kernels as _kernels
+from .formulas import EPS64, SPLIT64
+
+_EPSF = FRAME_ROUNDING_UNITS * EPS64      # as the core's kernels (hyperbary._backends.kernels)
+_EPSI = INPUT_ROUNDING_UNITS * EPS64
 
 __all__ = ["DeformCage", "NewtonOptions", "InverseStatus", "make_cage", "compiled", "active"]
 
@@ -89,6 +99,7 @@ _nb_om2 = _kernels.one_minus_norm2
 _nb_weights = _kernels.point_weights
 _nb_weights_jac = _kernels.point_weights_jac
 _nb_point = _nb_z2 = _nb_point_jac = _nb_fd_jac = _nb_solve = _nb_in_poly = _nb_scratch = None
+_nb_lanes_scratch = _nb_lanes_point = _nb_scalar_pixel = None
 _prange = range
 
 
@@ -328,10 +339,14 @@ def _py_in_poly(px, py, K):
     return inside or edge
 
 
-#: Columns of an image row inverted as one chain (each pixel's Newton start
-#: predicted from its left neighbour's solution); chains start at multiples
-#: of this absolute column, so a tiled warp inverts every pixel exactly as
-#: the whole-image warp does.
+def _py_scalar_pixel(yx, yy, sx, sy_, fwd, bwd, opts, scr):
+    """One pixel by the scalar Newton's method from (sx, sy_), then (if that fails) from
+    the backward map's value; :func:`_py_solve`'s tuple."""
+    out = _nb_solve(yx, yy, sx, sy_, fwd, opts, scr, False, _NO_GUESS)
+    if out[6] != _CONVERGED:
+        bx, by = _nb_point(yx, yy, bwd, scr)
+        out = _nb_solve(yx, yy, bx, by, fwd, opts, scr, False, _NO_GUESS)
+    return out
 
 
 def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, it, status):
@@ -340,125 +355,407 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
     ``fwd`` is the map's :class:`DeformCage`, ``bwd`` the backward map's (the
     starts), ``opts`` :class:`NewtonOptions`, ``KQ`` the Klein images of Q;
     ``box`` is ``(xmin, xmax, ymin, ymax)`` of a box containing Q (pixels
-    outside it are outside Q).  Pixels outside the disk or Q get status OUTSIDE; the others are
-    solved by :func:`_py_solve`, the first pixel of a chain (and any pixel
-    whose predicted start fails) from the backward map, the next ones from
-    the previous pixel's solution plus its Jacobian's inverse applied to the
-    step in y (error O(pixel^2)), so that one Newton step usually converges.
+    outside it are outside Q).  Pixels outside the disk or Q get status OUTSIDE.
+
+    The picture is cut into strips of DEFORM_LANES columns and blocks of
+    DEFORM_ROW_BLOCK rows (at absolute multiples: a pixel's result does not
+    depend on the block asked for); a task walks down a strip's block row by
+    row, the columns as lanes.  A lane whose column has two or more solutions
+    in the rows just above starts from their polynomial extrapolation
+    (cubic from four: within ~h^4) and takes Newton steps with the inverse
+    Jacobian of differences of the row above (error ~h, so each step gains
+    ~3 digits): f evaluated for all such lanes at once
+    (:func:`_py_lanes_point`), the converged ones dropped after each step.
+    The others (the first rows, a special case of the coordinates, no
+    decrease) are solved by :func:`_py_solve`, as the pointwise inverse.
+    Convergence is always :func:`_py_solve`'s test: ``sinh^2(d(f(x), y) / 2)
+    <= z2tol`` with f evaluated by the same operations.
     """
     n = fwd.A.shape[0]
-    nr = r1 - r0
-    cs = (c0 // DEFORM_CHAIN) * DEFORM_CHAIN
-    nch = (c1 - cs + DEFORM_CHAIN - 1) // DEFORM_CHAIN
-    ntask = nr * nch
+    L = DEFORM_LANES
+    RB = DEFORM_ROW_BLOCK
+    z2tol = opts[0]
+    maxit = opts[2]
+    rbs = (r0 // RB) * RB
+    nrb = (r1 - rbs + RB - 1) // RB
+    css = (c0 // L) * L
+    nst = (c1 - css + L - 1) // L
+    ntask = nrb * nst
+    dcol = 2.0 / W
+    drow = -2.0 / H
     for tk in _prange(ntask):
         scr = _nb_scratch(n)
-        task = (tk * stride) % ntask          # interleaved, so both halves of the picture share the threads
-        ri = task // nch
-        row = r0 + ri
-        yy = 1.0 - (2.0 * row + 1.0) / H
-        chain = False
-        px = py = pfx = pfy = i00 = i01 = i10 = i11 = 0.0
-        ax = ay = bx = by = 0.0
-        # the solutions at the three columns before the last (p: the last), nx of all four known
-        p1x = p1y = p2x = p2y = p3x = p3y = p4x = p4y = 0.0
-        nx = 0
-        # the last three Jacobians computed in the chain, at columns col1 > col2 > col3 (-1: none)
-        a00 = a01 = a10 = a11 = b00 = b01 = b10 = b11 = e00 = e01 = e10 = e11 = 0.0
-        col1 = col2 = col3 = -1
-        lo = cs + (task % nch) * DEFORM_CHAIN
-        rowin = yy >= box[2] and yy <= box[3]
-        for col in range(lo, min(c1, lo + DEFORM_CHAIN)):
-            yx = (2.0 * col + 1.0) / W - 1.0
-            inside = False
-            sy = 0.0
-            if rowin and yx >= box[0] and yx <= box[1]:
-                sy = _nb_om2(yx, yy)
-            if sy > 0.0:
-                q = 2.0 - sy
-                inside = _nb_in_poly(2.0 * yx / q, 2.0 * yy / q, KQ)
-            if not inside:
-                chain = False
-                if col >= c0:
-                    x[ri, col - c0, 0] = np.nan
-                    x[ri, col - c0, 1] = np.nan
-                    z2[ri, col - c0] = np.nan
-                    it[ri, col - c0] = 0
-                    status[ri, col - c0] = _OUTSIDE
-                continue
-            st = _BAD_START
-            if chain:
-                # first-order prediction plus the last prediction's error (~ x'' h^2 / 2, slowly varying)
-                ex, ey = yx - pfx, yy - pfy
-                bx = px + i00 * ex + i01 * ey
-                by = py + i10 * ex + i11 * ey
-                if nx >= 4:
-                    # the cubic through the last four solutions: within ~h^4 x^(4) (measured at
-                    # 2048^2: median 5e-11, under the tolerance for 70% of the pixels, which then
-                    # need no Newton step; the first-order start below is within ~h^3)
-                    qx = 4.0 * (p1x + p3x) - 6.0 * p2x - p4x
-                    qy = 4.0 * (p1y + p3y) - 6.0 * p2y - p4y
+        ls = _nb_lanes_scratch(n, L)
+        task = (tk * stride) % ntask
+        rb = rbs + (task // nst) * RB
+        cs = css + (task % nst) * L
+        nl = min(W, cs + L) - cs
+        hx = np.zeros((4, L))                 # the (refined) solutions of the last rows, 0: the latest
+        hy = np.zeros((4, L))
+        nh = np.zeros(L, dtype=np.int64)      # how many of those rows are known, consecutively
+        ins = np.zeros(L, dtype=np.bool_)
+        done = np.zeros(L, dtype=np.bool_)
+        sol = np.zeros((4, L))                # this row: x, refined x
+        g = np.zeros((4, L))                  # this row: each lane's inverse Jacobian
+        res = np.zeros(L)
+        nit = np.zeros(L, dtype=np.int64)
+        sts = np.zeros(L, dtype=np.int64)
+        qx = np.empty(L)
+        qy = np.empty(L)
+        px = np.empty(L)
+        py = np.empty(L)
+        fx = np.empty(L)
+        fy = np.empty(L)
+        zb = np.empty(L)
+        bad = np.zeros(L, dtype=np.bool_)
+        idx = np.empty(L, dtype=np.int64)
+        for row in range(rb, min(r1, rb + RB)):
+            yy = 1.0 - (2.0 * row + 1.0) / H
+            rowin = yy >= box[2] and yy <= box[3]
+            m = 0
+            for l in range(nl):
+                yx = (2.0 * (cs + l) + 1.0) / W - 1.0
+                inside = False
+                if rowin and yx >= box[0] and yx <= box[1]:
+                    sy = _nb_om2(yx, yy)
+                    if sy > 0.0:
+                        q = 2.0 - sy
+                        inside = _nb_in_poly(2.0 * yx / q, 2.0 * yy / q, KQ)
+                ins[l] = inside
+                done[l] = False
+                sts[l] = _OUTSIDE
+                if not inside or nh[l] < 2:
+                    continue
+                lv = l > 0 and nh[l - 1] >= 1
+                rv = l + 1 < nl and nh[l + 1] >= 1
+                if lv and rv:
+                    g00 = (hx[0, l + 1] - hx[0, l - 1]) / (2.0 * dcol)
+                    g10 = (hy[0, l + 1] - hy[0, l - 1]) / (2.0 * dcol)
+                elif rv:
+                    g00 = (hx[0, l + 1] - hx[0, l]) / dcol
+                    g10 = (hy[0, l + 1] - hy[0, l]) / dcol
+                elif lv:
+                    g00 = (hx[0, l] - hx[0, l - 1]) / dcol
+                    g10 = (hy[0, l] - hy[0, l - 1]) / dcol
                 else:
-                    qx = bx + ax
-                    qy = by + ay
-                reuse = col2 >= 0 and col - col1 < DEFORM_JAC_EVERY
-                g00 = g01 = g10 = g11 = 0.0
-                if reuse and col3 >= 0:               # quadratic extrapolation of the last three
-                    w1 = (col - col2) * (col - col3) / ((col1 - col2) * (col1 - col3))
-                    w2 = (col - col1) * (col - col3) / ((col2 - col1) * (col2 - col3))
-                    w3 = (col - col1) * (col - col2) / ((col3 - col1) * (col3 - col2))
-                    g00 = w1 * a00 + w2 * b00 + w3 * e00
-                    g01 = w1 * a01 + w2 * b01 + w3 * e01
-                    g10 = w1 * a10 + w2 * b10 + w3 * e10
-                    g11 = w1 * a11 + w2 * b11 + w3 * e11
-                elif reuse:                           # linear extrapolation of the last two
-                    t = (col - col1) / (col1 - col2)
-                    g00 = a00 + t * (a00 - b00)
-                    g01 = a01 + t * (a01 - b01)
-                    g10 = a10 + t * (a10 - b10)
-                    g11 = a11 + t * (a11 - b11)
-                out = _nb_solve(yx, yy, qx, qy, fwd, opts, scr, reuse, (g00, g01, g10, g11))
-                st = out[6]
-            if st != _CONVERGED:                           # a chain (re)starts from the backward map
-                chain = False
-                sx, sy_ = _nb_point(yx, yy, bwd, scr)
-                out = _nb_solve(yx, yy, sx, sy_, fwd, opts, scr, False, _NO_GUESS)
-                st = out[6]
-            xx, xy, fx, fy, zz, nit, st, j00, j01, j10, j11, computed = out
-            det = j00 * j11 - j01 * j10
-            newchain = st == _CONVERGED and np.isfinite(det) and det != 0.0
-            if newchain:
-                # for the cubic's history, the solution refined by the Newton step that its last
-                # residual gives (no evaluation): one accepted without a step is only within the
-                # tolerance, and the cubic would amplify that error eightfold
-                rx, ry = yx - fx, yy - fy
-                p4x, p4y, p3x, p3y, p2x, p2y = p3x, p3y, p2x, p2y, p1x, p1y
-                p1x = xx + (j11 * rx - j01 * ry) / det
-                p1y = xy + (j00 * ry - j10 * rx) / det
-                if chain:
-                    ax, ay = xx - bx, xy - by            # the first-order prediction's error, for the next one
-                    nx = min(nx + 1, 4)
+                    continue
+                g[0, l] = g00
+                g[1, l] = (hx[0, l] - hx[1, l]) / drow
+                g[2, l] = g10
+                g[3, l] = (hy[0, l] - hy[1, l]) / drow
+                k = nh[l]
+                if k >= 4:                    # the cubic through the last four rows' solutions
+                    sx = 4.0 * (hx[0, l] + hx[2, l]) - 6.0 * hx[1, l] - hx[3, l]
+                    sy_ = 4.0 * (hy[0, l] + hy[2, l]) - 6.0 * hy[1, l] - hy[3, l]
+                elif k == 3:
+                    sx = 3.0 * (hx[0, l] - hx[1, l]) + hx[2, l]
+                    sy_ = 3.0 * (hy[0, l] - hy[1, l]) + hy[2, l]
                 else:
-                    ax = ay = 0.0
-                    nx = 1
-                if computed:
-                    if not chain:
-                        col2 = col3 = -1
-                    else:
-                        e00, e01, e10, e11, col3 = b00, b01, b10, b11, col2
-                        b00, b01, b10, b11, col2 = a00, a01, a10, a11, col1
-                    a00, a01, a10, a11, col1 = j00, j01, j10, j11, col
-                px, py, pfx, pfy = xx, xy, fx, fy
-                i00, i01, i10, i11 = j11 / det, -j01 / det, -j10 / det, j00 / det
-            chain = newchain
-            if not chain:
-                col1 = col2 = col3 = -1
-            if col >= c0:
-                x[ri, col - c0, 0] = xx if st == _CONVERGED else np.nan
-                x[ri, col - c0, 1] = xy if st == _CONVERGED else np.nan
-                z2[ri, col - c0] = zz
-                it[ri, col - c0] = nit
-                status[ri, col - c0] = st
+                    sx = 2.0 * hx[0, l] - hx[1, l]
+                    sy_ = 2.0 * hy[0, l] - hy[1, l]
+                idx[m] = l
+                px[m] = sx
+                py[m] = sy_
+                zb[m] = np.inf
+                m += 1
+            # the lanes, stepping together: px, py the current iterates
+            step = 0
+            while m > 0:
+                for k in range(m):
+                    qx[k] = px[k]
+                    qy[k] = py[k]
+                _nb_lanes_point(m, qx, qy, fwd, ls, fx, fy, bad)
+                mm = 0
+                for k in range(m):
+                    l = idx[k]
+                    yx = (2.0 * (cs + l) + 1.0) / W - 1.0
+                    zz = np.inf
+                    if not bad[k]:
+                        zz = _nb_z2(fx[k], fy[k], yx, yy, _nb_om2(yx, yy))
+                    if not zz < zb[k]:        # no decrease (or bad): the scalar path, from the last iterate
+                        continue
+                    rx, ry = yx - fx[k], yy - fy[k]
+                    nx_ = qx[k] + (g[0, l] * rx + g[1, l] * ry)
+                    ny_ = qy[k] + (g[2, l] * rx + g[3, l] * ry)
+                    if zz <= z2tol:
+                        done[l] = True
+                        sol[0, l] = qx[k]
+                        sol[1, l] = qy[k]
+                        sol[2, l] = nx_             # refined by the step its residual gives (no evaluation)
+                        sol[3, l] = ny_
+                        res[l] = zz
+                        nit[l] = step
+                        sts[l] = _CONVERGED
+                        continue
+                    if step >= DEFORM_LANE_STEPS or step >= maxit or not (_nb_om2(nx_, ny_) > 0.0):
+                        continue
+                    idx[mm] = l
+                    px[mm] = nx_
+                    py[mm] = ny_
+                    zb[mm] = zz
+                    mm += 1
+                m = mm
+                step += 1
+            # the rest, left to right: the scalar Newton's method
+            for l in range(nl):
+                if not ins[l] or done[l]:
+                    continue
+                yx = (2.0 * (cs + l) + 1.0) / W - 1.0
+                if nh[l] >= 1:
+                    sx, sy_ = hx[0, l], hy[0, l]
+                elif l > 0 and sts[l - 1] == _CONVERGED:     # the left neighbour's, a first-order step
+                    sx = sol[2, l - 1] + g[0, l - 1] * dcol
+                    sy_ = sol[3, l - 1] + g[2, l - 1] * dcol
+                else:
+                    sx, sy_ = _nb_point(yx, yy, bwd, scr)
+                out = _nb_scalar_pixel(yx, yy, sx, sy_, fwd, bwd, opts, scr)
+                xx, xy, ffx, ffy, zz, ni, st, j00, j01, j10, j11, computed = out
+                det = j00 * j11 - j01 * j10
+                sts[l] = st
+                res[l] = zz
+                nit[l] = ni
+                sol[0, l] = xx
+                sol[1, l] = xy
+                if st == _CONVERGED and np.isfinite(det) and det != 0.0:
+                    g[0, l] = j11 / det
+                    g[1, l] = -j01 / det
+                    g[2, l] = -j10 / det
+                    g[3, l] = j00 / det
+                    rx, ry = yx - ffx, yy - ffy
+                    sol[2, l] = xx + (g[0, l] * rx + g[1, l] * ry)
+                    sol[3, l] = xy + (g[2, l] * rx + g[3, l] * ry)
+                    done[l] = True
+            # the history, and the output
+            for l in range(nl):
+                if done[l]:
+                    for k in range(3, 0, -1):
+                        hx[k, l] = hx[k - 1, l]
+                        hy[k, l] = hy[k - 1, l]
+                    hx[0, l] = sol[2, l]
+                    hy[0, l] = sol[3, l]
+                    nh[l] = min(nh[l] + 1, 4)
+                else:
+                    nh[l] = 0
+                col = cs + l
+                if row < r0 or col < c0 or col >= c1:
+                    continue
+                i = row - r0
+                j = col - c0
+                st = sts[l]
+                if not ins[l]:
+                    x[i, j, 0] = np.nan
+                    x[i, j, 1] = np.nan
+                    z2[i, j] = np.nan
+                    it[i, j] = 0
+                    status[i, j] = _OUTSIDE
+                    continue
+                x[i, j, 0] = sol[0, l] if st == _CONVERGED else np.nan
+                x[i, j, 1] = sol[1, l] if st == _CONVERGED else np.nan
+                z2[i, j] = res[l]
+                it[i, j] = nit[l]
+                status[i, j] = st
+
+
+def _py_lanes_scratch(n, L):
+    """The work arrays of :func:`_py_lanes_point` for ``L`` lanes and a cage of ``n`` vertices."""
+    return (np.empty((n, L)), np.empty((n, L)), np.empty((n, L)), np.empty((n, L)),
+            np.empty((n, L)), np.empty((n, L)), np.empty((n, L)), np.empty((n, L)),
+            np.empty((8, L)), np.zeros((5, L), dtype=np.bool_))
+
+
+def _py_lanes_point(m, ux, uy, cage, ls, fx, fy, bad):
+    """f at the points ``(ux[l], uy[l])``, l < m, as lanes: the operations of
+    :func:`_py_point` (and of the core's per-query kernel it calls), in the same
+    order, one vertex at a time for all lanes (branch-free inner loops, which
+    LLVM vectorises).
+
+    ``bad[l]`` is set where the scalar kernel takes another branch (a vertex or
+    edge case, NaN coordinates, the hyperboloid normalisation undefined):
+    ``fx``, ``fy`` are then meaningless and the caller evaluates that point by
+    the scalar kernel.  Elsewhere they are bit for bit :func:`_py_point`'s.
+    """
+    A, SA, B, SB, G, kind, model = cage
+    kx, ky, cc, r, X, D, T, w, v, fl = ls
+    n = A.shape[0]
+    si, rmax, nu, tot, atot, acc, bz, N2 = v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]
+    special, pos, neg, beyond, nanw = fl[0], fl[1], fl[2], fl[3], fl[4]
+    for l in range(m):
+        x = ux[l]
+        y = uy[l]
+        ax, ay = abs(x), abs(y)               # one_minus_norm2, inline
+        big, small = max(ax, ay), min(ax, ay)
+        pb = big * big
+        c = SPLIT64 * big
+        hi = c - (c - big)
+        lo = big - hi
+        eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
+        ps = small * small
+        c = SPLIT64 * small
+        hi = c - (c - small)
+        lo = small - hi
+        es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
+        si[l] = ((1.0 - pb) - ps) - (eb + es)
+        nu[l] = np.sqrt(x * x + y * y)
+        rmax[l] = 0.0
+        tot[l] = 0.0
+        atot[l] = 0.0
+        N2[l] = 0.0
+        special[l] = False
+        pos[l] = False
+        neg[l] = False
+        beyond[l] = False
+        acc[l] = 0.0                          # the number of blurred vertices
+    for j in range(n):
+        zx = A[j, 0]
+        zy = A[j, 1]
+        Sj = SA[j]
+        nz = np.sqrt(zx * zx + zy * zy)
+        for l in range(m):
+            x = ux[l]
+            y = uy[l]
+            s = si[l]
+            dx = zx - x
+            dy = zy - y
+            dd = dx * dx + dy * dy
+            c = 1.0 / ((dd + Sj * s) + dd)
+            cc[j, l] = c
+            re = s - (x * dx + y * dy)
+            im = y * dx - x * dy
+            g = 2.0 * c
+            a = (dx * re + dy * im) * g
+            b = (dy * re - dx * im) * g
+            kx[j, l] = a
+            ky[j, l] = b
+            T[j, l] = (2.0 * _EPSI) * (nu[l] / s + nz * (s * c))
+            rj = np.sqrt(a * a + b * b)
+            r[j, l] = rj
+            rmax[l] = max(rmax[l], rj)
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        for l in range(m):
+            Xj = kx[j, l] * ky[jn, l] - ky[j, l] * kx[jn, l]
+            Dj = kx[j, l] * kx[jn, l] + ky[j, l] * ky[jn, l]
+            X[j, l] = Xj
+            D[j, l] = Dj
+            rj = r[j, l]
+            rn = r[jn, l]
+            Tj = T[j, l]
+            ex = _EPSF * (rj * rn) + Tj * rn + T[jn, l] * rj
+            blur = rj <= 2.0 * Tj
+            acc[l] += 1.0 if blur else 0.0
+            aX = abs(Xj)
+            special[l] |= (rj <= VERTEX_TOL * rmax[l]) | blur | (
+                ((aX <= ON_EDGE_TOL * (rj + rn) * rmax[l]) | (aX <= ex)) & (Dj < 0.0))
+            far = aX > ex
+            pos[l] |= far & (Xj > 0.0)
+            neg[l] |= far & (Xj < 0.0)
+            beyond[l] |= (aX <= ex) & (Dj >= 0.0)
+    for l in range(m):
+        b = (acc[l] >= 2.0) | special[l]
+        if kind != 0:
+            b |= (pos[l] & neg[l]) | beyond[l]
+        bad[l] = b
+    if kind == 0:
+        for j in range(n):
+            jn = j + 1 if j + 1 < n else 0
+            for l in range(m):
+                rr = r[j, l] * r[jn, l]
+                Dj = D[j, l]
+                Xj = X[j, l]
+                p = Dj >= 0.0
+                T[j, l] = (Xj if p else rr - Dj) / (rr + Dj if p else Xj)
+        for j in range(n):
+            jp = j - 1 if j > 0 else n - 1
+            for l in range(m):
+                wj = (T[jp, l] + T[j, l]) / r[j, l]
+                w[j, l] = wj
+                tot[l] += wj
+                atot[l] += abs(wj)
+        # _mvc_error_bound, lane by lane (acc: its sum)
+        for l in range(m):
+            acc[l] = 0.0
+            bz[l] = atot[l] / abs(tot[l])     # L of the bound
+        for j in range(n):
+            jn = j + 1 if j + 1 < n else 0
+            for l in range(m):
+                t0 = tot[l]
+                aW = abs(t0)
+                Lb = bz[l]
+                lj = w[j, l] / t0
+                ljn = w[jn, l] / t0
+                ir = 1.0 / r[j, l]
+                irn = 1.0 / r[jn, l]
+                bb = ir + irn
+                rest = max(Lb - abs(lj) - abs(ljn), 0.0)
+                Gj = (abs(ir - lj * bb) + abs(irn - ljn * bb) + bb * rest) / aW
+                t = T[j, l]
+                acc[l] += ((0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)) * Gj
+        for l in range(m):
+            Lb = bz[l]
+            bound = acc[l] / Lb + (n + 2.0) * EPS64 * Lb
+            if not abs(tot[l]) > 0.0:
+                bound = np.inf
+            bad[l] |= not (bound <= MVC_ERROR_TOL)
+    else:
+        for j in range(n):
+            jp = j - 1 if j > 0 else n - 1
+            jn = j + 1 if j + 1 < n else 0
+            for l in range(m):
+                if kind == 1:
+                    ex, ey = kx[jn, l] - kx[j, l], ky[jn, l] - ky[j, l]
+                    px, py = kx[j, l] - kx[jp, l], ky[j, l] - ky[jp, l]
+                    wj = (px * ey - py * ex) / (X[jp, l] * X[j, l])
+                else:
+                    rp = r[jp, l]
+                    rn = r[jn, l]
+                    wj = (rp * rp - D[jp, l]) / X[jp, l] + (rn * rn - D[j, l]) / X[j, l]
+                w[j, l] = wj
+                tot[l] += wj
+    for j in range(n):
+        for l in range(m):
+            w[j, l] = w[j, l] / tot[l]
+    for l in range(m):
+        fx[l] = 0.0
+        fy[l] = 0.0
+        bz[l] = 0.0
+    if model == _POINCARE:
+        for i in range(n):
+            b0 = B[i, 0]
+            b1 = B[i, 1]
+            for l in range(m):
+                s = si[l]
+                phi = w[i, l] * ((s * s) * cc[i, l])
+                fx[l] += phi * b0
+                fy[l] += phi * b1
+        return
+    for i in range(n):
+        b0 = B[i, 0]
+        b1 = B[i, 1]
+        Si = SA[i]
+        Sb = SB[i]
+        for l in range(m):
+            lam = w[i, l] * ((Si * si[l]) * cc[i, l])
+            w[i, l] = lam
+            c = lam / Sb
+            fx[l] += 2.0 * c * b0
+            fy[l] += 2.0 * c * b1
+            bz[l] += c * (2.0 - Sb)
+    for i in range(n):
+        for l in range(m):
+            acc[l] = 0.0
+        for j in range(n):
+            gij = G[i, j]
+            for l in range(m):
+                acc[l] += gij * w[j, l]
+        for l in range(m):
+            N2[l] += w[i, l] * acc[l]
+    for l in range(m):
+        q = N2[l]
+        z = bz[l]
+        bad[l] |= not (q > 0.0 and z > 0.0)
+        t = 1.0 / (np.sqrt(q) + z)
+        fx[l] = fx[l] * t
+        fy[l] = fy[l] * t
 
 
 def _py_batch(x, cage, f):
@@ -536,13 +833,14 @@ def _py_in_polygon(k, K, out):
 
 
 
-Kernels = namedtuple("Kernels", "batch newton in_polygon warp_grid sample point point_jac")
+Kernels = namedtuple("Kernels", "batch newton in_polygon warp_grid sample point point_jac "
+                     "lanes_scratch lanes_point")
 _COMPILED = None
 
 
 def _build():
     global _nb_point, _nb_z2, _nb_point_jac, _nb_fd_jac, _nb_solve, _nb_in_poly, _nb_scratch, _prange
-    global _nb_om2, _nb_weights, _nb_weights_jac
+    global _nb_om2, _nb_weights, _nb_weights_jac, _nb_lanes_scratch, _nb_lanes_point, _nb_scalar_pixel
     import numba
 
     # the coordinate kernels are compiled lazily too (by compiled() below): bind their compiled versions
@@ -559,12 +857,15 @@ def _build():
     _nb_fd_jac = numba.njit(**opts)(_py_fd_jac)
     _nb_solve = numba.njit(**opts)(_py_solve)
     _nb_in_poly = numba.njit(**opts)(_py_in_poly)
+    _nb_lanes_scratch = numba.njit(**opts)(_py_lanes_scratch)
+    _nb_lanes_point = numba.njit(**opts)(_py_lanes_point)
+    _nb_scalar_pixel = numba.njit(**opts)(_py_scalar_pixel)
     return Kernels(numba.njit(parallel=True, **opts)(_py_batch),
                    numba.njit(parallel=True, **opts)(_py_newton),
                    numba.njit(parallel=True, **opts)(_py_in_polygon),
                    numba.njit(parallel=True, **opts)(_py_warp_grid),
                    numba.njit(parallel=True, **opts)(_py_sample),
-                   _nb_point, _nb_point_jac)
+                   _nb_point, _nb_point_jac, _nb_lanes_scratch, _nb_lanes_point)
 
 
 def compiled():

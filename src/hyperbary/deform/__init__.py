@@ -42,10 +42,10 @@ The inverse needs ``f`` and its Jacobian at every pixel.  With numba
 installed (the ``[fast]`` extra) and chosen (:func:`hyperbary.set_backend`)
 a compiled, multi-threaded kernel evaluates
 them, the Jacobian analytically (forward-mode derivatives through the
-per-query kernel); for an image it walks each row in chains of
-``DEFORM_CHAIN`` pixels, predicting each pixel's preimage from its left
-neighbour's (error ~h^3 in the pixel size h), so that one Newton step,
-checked by the full convergence test, usually suffices.  Without numba a
+per-query kernel); for an image it walks down strips of ``DEFORM_LANES``
+columns as vector lanes, predicting each pixel's preimage from the rows above
+(error ~h^4 in the pixel size h), so that at most one Newton step, checked by
+the full convergence test, usually suffices.  Without numba a
 NumPy version of the same formulas (Jacobian by differences) does it
 (slower, same results to the inverse's tolerance).  Both follow the core's rim-accurate evaluation
 (Moebius translation of the cage to the query, planar coordinates of the

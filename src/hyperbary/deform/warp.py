@@ -8,10 +8,12 @@ is stretched onto the square).  Pixel coordinates, where used (cages drawn
 on a picture), are ``(col, row)`` of those centres, as in image editors:
 :func:`disk_from_pixels` and :func:`pixels_from_disk` convert.
 
-With numba the pixels are inverted by one compiled kernel that walks each row
-in chains of ``DEFORM_CHAIN`` pixels, predicting each pixel's preimage from
-its left neighbour's (error ~h^3 in the pixel size h), so that one Newton
-step, checked by the full convergence test, usually suffices; without numba
+With numba the pixels are inverted by one compiled kernel that walks down
+strips of ``DEFORM_LANES`` columns, the columns as vector lanes, predicting
+each pixel's preimage from the rows above (cubic extrapolation, error ~h^4 in
+the pixel size h) and stepping with the inverse Jacobian of their differences,
+so that at most one Newton step, checked by the full convergence test, usually
+suffices; without numba
 the pixels go through :meth:`CageDeformation.inverse_flat`.
 """
 
@@ -23,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from .._backends import deform_kernels
-from .._tolerances import DEFORM_CHAIN
+from .._tolerances import DEFORM_LANES, DEFORM_ROW_BLOCK
 from .._validate import as_float_array, check_choice, check_int, one_minus_norm2
 from ..io.atomic import atomic_output, same_file
 from ..io.images import PNG_DTYPES, read_image, write_png
@@ -234,8 +236,8 @@ def invert_block(f, H, W, r0, r1, c0, c1):
     Returns ``x (nr, nc, 2)`` (NaN where not inverted), ``status (nr, nc)``
     (:class:`InverseStatus`: OUTSIDE outside the disk or Q), iterations and
     ``sinh^2(residual / 2)``.  Each pixel's result depends on its position
-    only, not on the block (numba: chains start at absolute multiples of
-    ``DEFORM_CHAIN`` columns).
+    only, not on the block (numba: strips and row blocks start at absolute
+    multiples of ``DEFORM_LANES`` columns and ``DEFORM_ROW_BLOCK`` rows).
     """
     nr, nc = r1 - r0, c1 - c0
     kernels = deform_kernels.active()
@@ -245,8 +247,8 @@ def invert_block(f, H, W, r0, r1, c0, c1):
         it = np.empty((nr, nc), dtype=np.int8)
         status = np.empty((nr, nc), dtype=np.int8)
         if nr and nc:
-            cs = (c0 // DEFORM_CHAIN) * DEFORM_CHAIN
-            ntask = nr * ((c1 - cs + DEFORM_CHAIN - 1) // DEFORM_CHAIN)
+            rbs, css = (r0 // DEFORM_ROW_BLOCK) * DEFORM_ROW_BLOCK, (c0 // DEFORM_LANES) * DEFORM_LANES
+            ntask = -(-(r1 - rbs) // DEFORM_ROW_BLOCK) * -(-(c1 - css) // DEFORM_LANES)
             stride = next(p for p in _TASK_STRIDES if ntask % p)
             pc = f.prepared
             kernels.warp_grid(H, W, r0, r1, c0, c1, stride, pc.target_box, pc.klein_target,
