@@ -364,3 +364,66 @@ def test_cli_tile(tmp_path):
         warnings.simplefilter("error")
         r = CliRunner().invoke(cli, ["deform", "--tile", "64", "-o", str(tmp_path / "o.tif")])
     assert r.exit_code != 0 and ".npy or .png" in r.output
+
+
+# ---------------------------------------------------------------- the warp's lanes
+
+def _circle_cage(rng, n):
+    """n vertices in convex position (on a circle about 0, so hyperbolically convex too)."""
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    while np.max(np.diff(np.r_[t, t[0] + 2 * np.pi])) >= 0.9 * np.pi:
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    return rng.uniform(0.3, 0.9) * np.c_[np.cos(t), np.sin(t)]
+
+
+@pytest.mark.parametrize("model", MODELS)
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_lanes_map_is_the_scalar_kernel_bit_for_bit(rng, kind, model):
+    """The warp's lane evaluation of f (all lanes at once) gives, at every lane it does not
+    flag, exactly the scalar kernel's f (same operations, same order), and flags every lane
+    where the scalar kernel takes another branch (NaN, or a vertex/edge case): random points
+    inside the cage, at and near its vertices and on chords, n = 3..16."""
+    needs_numba()
+    kern = deform_kernels.compiled()
+    L, m = 64, 61
+    flagged = total = 0
+    for n in range(3, 17):
+        A = _circle_cage(rng, n)
+        B = A + rng.uniform(-0.05, 0.05, A.shape) * (1 - np.hypot(*A.T))[:, None]
+        cage = deform_kernels.make_cage(A, one_minus_norm2(A), B, one_minus_norm2(B), kind, model)
+        ls = kern.lanes_scratch(n, L)
+        scr = deform_kernels._py_scratch(n)
+        for trial in range(6):
+            # inside the cage: convex combinations in the Klein model, back to the Poincare disk
+            KA = 2 * A / (1 + (A ** 2).sum(axis=1))[:, None]
+            kq = rng.dirichlet(np.full(n, 0.5), m) @ KA
+            u = kq / (1 + np.sqrt(1 - (kq ** 2).sum(axis=1)))[:, None]
+            k = rng.integers(0, n, 12)
+            u[:12] = A[k] * (1 + rng.choice([0.0, 1e-14, 1e-9], 12)[:, None])     # at / near vertices
+            s = rng.uniform(0, 1, 8)[:, None]
+            u[12:20] = (1 - s) * A[k[:8]] + s * A[(k[:8] + 1) % n]                  # on Euclidean chords
+            ux, uy = u[:, 0].copy(), u[:, 1].copy()
+            fx, fy, bad = np.empty(L), np.empty(L), np.zeros(L, dtype=bool)
+            kern.lanes_point(m, ux, uy, cage, ls, fx, fy, bad)
+            ref = np.array([kern.point(p[0], p[1], cage, scr) for p in u])
+            good = ~bad[:m]
+            np.testing.assert_array_equal(fx[:m][good], ref[good, 0])
+            np.testing.assert_array_equal(fy[:m][good], ref[good, 1])
+            assert np.all(bad[:m][np.isnan(ref[:, 0])])
+            assert bad[:12][np.all(u[:12] == A[k], axis=1)].all()                  # exactly at a vertex
+            flagged += int(bad[20:m].sum())
+            total += m - 20
+    assert flagged < 0.2 * total                     # the random points are mostly ordinary lanes
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_lane_inverse_does_not_depend_on_the_block(model):
+    """The strips and row blocks sit at absolute positions: a block cut across them (rows and
+    columns not multiples of the strip and block sizes) gets the whole image's values exactly."""
+    needs_numba()
+    f = hb.CageDeformation(P8, Q8, model=model)
+    H = W = 700
+    whole = invert_block(f, H, W, 0, H, 0, W)
+    part = invert_block(f, H, W, 301, 517, 99, 411)
+    for a, b in zip(whole, part):
+        np.testing.assert_array_equal(a[301:517, 99:411], b)
