@@ -98,7 +98,7 @@ def test_map_jacobian_matches_differences(rng, kind, model):
 
 @pytest.mark.parametrize("model", MODELS)
 def test_chained_image_inverse_is_the_pointwise_inverse(model):
-    """The row chains (predicted starts) give each pixel the preimage that f.inverse gives, to the
+    """The lanes' predicted starts give each pixel the preimage that f.inverse gives, to the
     tolerance, and every converged pixel passed the convergence test."""
     needs_numba()
     H, W, r0, r1 = 1024, 1024, 400, 440          # a band of a 1024 x 1024 image
@@ -114,7 +114,8 @@ def test_chained_image_inverse_is_the_pointwise_inverse(model):
     assert (2 * np.arcsinh(np.sqrt(z2[ok]))).max() <= hb._tolerances.DEFORM_INVERSE_TOL
     assert hb.distance(f(x[ok]), y[ok]).max() < 1.5e-10
     np.testing.assert_allclose(x[ok], f.inverse(y[ok]), atol=1e-9)
-    assert np.mean(it[ok] == 1) > 0.75              # one Newton step for most pixels
+    assert np.mean(it[ok] <= 1) > 0.95              # at most one Newton step for nearly all pixels,
+    assert it[ok].mean() < 0.5                      # none for most (the start within the tolerance)
 
 
 def test_target_box_holds_the_target_cage(rng):

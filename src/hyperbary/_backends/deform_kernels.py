@@ -409,6 +409,9 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
         zb = np.empty(L)
         bad = np.zeros(L, dtype=np.bool_)
         idx = np.empty(L, dtype=np.int64)
+        # per lane: the last cubic prediction's error (0, 1), this row's start (2, 3), whether
+        # this row's lane converged from it (4)
+        ex_ = np.zeros((5, L))
         for row in range(rb, min(r1, rb + RB)):
             yy = 1.0 - (2.0 * row + 1.0) / H
             rowin = yy >= box[2] and yy <= box[3]
@@ -423,6 +426,7 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                         inside = _nb_in_poly(2.0 * yx / q, 2.0 * yy / q, KQ)
                 ins[l] = inside
                 done[l] = False
+                ex_[4, l] = 0.0
                 sts[l] = _OUTSIDE
                 if not inside or nh[l] < 2:
                     continue
@@ -447,6 +451,9 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                 if k >= 4:                    # the cubic through the last four rows' solutions
                     sx = 4.0 * (hx[0, l] + hx[2, l]) - 6.0 * hx[1, l] - hx[3, l]
                     sy_ = 4.0 * (hy[0, l] + hy[2, l]) - 6.0 * hy[1, l] - hy[3, l]
+                    if k >= 5:                # plus the cubic's error in the row above (~h^4, varying by ~h^5)
+                        sx += ex_[0, l]
+                        sy_ += ex_[1, l]
                 elif k == 3:
                     sx = 3.0 * (hx[0, l] - hx[1, l]) + hx[2, l]
                     sy_ = 3.0 * (hy[0, l] - hy[1, l]) + hy[2, l]
@@ -456,6 +463,8 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                 idx[m] = l
                 px[m] = sx
                 py[m] = sy_
+                ex_[2, l] = sx
+                ex_[3, l] = sy_
                 zb[m] = np.inf
                 m += 1
             # the lanes, stepping together: px, py the current iterates
@@ -483,6 +492,7 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                         sol[1, l] = qy[k]
                         sol[2, l] = nx_             # refined by the step its residual gives (no evaluation)
                         sol[3, l] = ny_
+                        ex_[4, l] = 1.0
                         res[l] = zz
                         nit[l] = step
                         sts[l] = _CONVERGED
@@ -533,7 +543,16 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                         hy[k, l] = hy[k - 1, l]
                     hx[0, l] = sol[2, l]
                     hy[0, l] = sol[3, l]
-                    nh[l] = min(nh[l] + 1, 4)
+                    if nh[l] >= 4 and ex_[4, l] > 0.0:
+                        if nh[l] == 4:            # the error of the plain cubic
+                            ex_[0, l] = sol[2, l] - ex_[2, l]
+                            ex_[1, l] = sol[3, l] - ex_[3, l]
+                        else:                     # of the corrected one: the cubic's is that plus the correction
+                            ex_[0, l] += sol[2, l] - ex_[2, l]
+                            ex_[1, l] += sol[3, l] - ex_[3, l]
+                        nh[l] = 5
+                    else:
+                        nh[l] = min(nh[l] + 1, 4)
                 else:
                     nh[l] = 0
                 col = cs + l
