@@ -16,7 +16,9 @@ Two floors, both timed in the same process as the warp, best of ``--repeat``:
   picture that is; ``--cage large`` covers most of the disk); the rest of its
   time is the inverse map, Newton's method per pixel.
 
-Besides the wall-clock ratio, ``cpu`` is the ratio of the process's CPU time
+The warp is timed as users call it (``warp_image(img, P, Q)``; the report of
+``full_output=True``, which converts every pixel's residual, is taken in a
+separate call).  Besides the wall-clock ratio, ``cpu`` is the ratio of the process's CPU time
 (all threads) for the warp to that of the (single-threaded) floor: the work
 done, which other programs on the machine disturb less than the wall clock.
 The load average is printed beside the figures.
@@ -82,15 +84,15 @@ def main():
         for name in backends:
             with hb.use_backend(name):
                 hb.warp_image(img[:64, :64], P, Q, model=model)           # compile outside the timing
-                rep = {}
 
                 def warp():
-                    rep["r"] = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
+                    hb.warp_image(img, P, Q, model=model)
 
                 w = best_of(warp, args.repeat if name == "numba" else 1)
 
                 dt, cpu = w.wall, w.cpu
-                R = rep["r"]
+                # the report (full_output) outside the timing: it converts every residual
+                R = hb.warp_image(img, P, Q, model=model, full_output=True)[1]
                 # the floor on the same coordinates: the warp's own preimages, same image, order, mode
                 X, st = invert_block(hb.CageDeformation(P, Q, model=model), N, N, 0, N, 0, N)[:2]
                 ok = st == 0
@@ -103,10 +105,11 @@ def main():
                 fs = best_of(floor_same, args.repeat).wall
                 inside = R.n_points - R.n_outside
                 its = np.bincount(R.iterations[R.converged])
+                mean_it = R.iterations[R.converged].mean()
                 print(f"{model:<12} {name:<8} {dt * 1e3:7.0f}ms {dt / base:6.2f}x {cpu / base_cpu:5.1f}x "
                       f"{pixels / dt / 1e6:7.2f} {fs * 1e3:8.1f} {dt / fs:5.1f}x  "
                       f"{inside} px in Q ({inside / pixels:.0%}), {R.n_failed} not invertible, iterations "
-                      f"{dict(enumerate(its.tolist()))}, max residual {R.max_residual:.1e}")
+                      f"{dict(enumerate(its.tolist()))} (mean {mean_it:.3f}), max residual {R.max_residual:.1e}")
 
 
 if __name__ == "__main__":

@@ -428,3 +428,17 @@ def test_lane_inverse_does_not_depend_on_the_block(model):
     part = invert_block(f, H, W, 301, 517, 99, 411)
     for a, b in zip(whole, part):
         np.testing.assert_array_equal(a[301:517, 99:411], b)
+
+
+def test_preimage_window_compiled_is_the_numpy_one(rng):
+    """The compiled extent of the preimages (one pass) gives NumPy's nanmin/nanmax window."""
+    needs_numba()
+    from hyperbary.deform.warp import preimage_window
+    for trial in range(20):
+        x = rng.uniform(-0.9, 0.9, (37, 53, 2))
+        x[rng.uniform(size=x.shape) < rng.uniform(0.0, 1.0)] = np.nan
+        if trial == 0:
+            x[:] = np.nan
+        got = preimage_window(x, 300, 200)
+        with hb.use_backend("numpy"):
+            assert preimage_window(x, 300, 200) == got

@@ -845,6 +845,28 @@ def _py_sample(win, wr0, wc0, H, W, x, status, out, C, integer, hi, add_alpha):
                 out[i, j, C] = hi
 
 
+def _py_extent(x, ext):
+    """Per row i of ``x (nr, nc, 2)``: ``ext[i] = (min x0, max x0, min x1, max x1)``, NaN
+    left out (inf, -inf where all are NaN)."""
+    nr, nc = x.shape[0], x.shape[1]
+    for i in _prange(nr):
+        lo0 = lo1 = np.inf
+        hi0 = hi1 = -np.inf
+        for j in range(nc):
+            a = x[i, j, 0]
+            b = x[i, j, 1]
+            if a == a:
+                lo0 = min(lo0, a)
+                hi0 = max(hi0, a)
+            if b == b:
+                lo1 = min(lo1, b)
+                hi1 = max(hi1, b)
+        ext[i, 0] = lo0
+        ext[i, 1] = hi0
+        ext[i, 2] = lo1
+        ext[i, 3] = hi1
+
+
 def _py_in_polygon(k, K, out):
     """Crossing-number test of planar points ``k`` against the polygon ``K``, boundary included."""
     for p in _prange(k.shape[0]):
@@ -853,7 +875,7 @@ def _py_in_polygon(k, K, out):
 
 
 Kernels = namedtuple("Kernels", "batch newton in_polygon warp_grid sample point point_jac "
-                     "lanes_scratch lanes_point")
+                     "lanes_scratch lanes_point extent")
 _COMPILED = None
 
 
@@ -884,7 +906,8 @@ def _build():
                    numba.njit(parallel=True, **opts)(_py_in_polygon),
                    numba.njit(parallel=True, **opts)(_py_warp_grid),
                    numba.njit(parallel=True, **opts)(_py_sample),
-                   _nb_point, _nb_point_jac, _nb_lanes_scratch, _nb_lanes_point)
+                   _nb_point, _nb_point_jac, _nb_lanes_scratch, _nb_lanes_point,
+                   numba.njit(parallel=True, **opts)(_py_extent))
 
 
 def compiled():

@@ -275,10 +275,16 @@ def preimage_window(x, H, W):
     From the extreme coordinates only (the pixel coordinates are monotone in
     them, and so is their rounding), without temporaries of the size of x.
     """
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)       # all-NaN
-        lo0, hi0 = np.nanmin(x[..., 0], initial=np.inf), np.nanmax(x[..., 0], initial=-np.inf)
-        lo1, hi1 = np.nanmin(x[..., 1], initial=np.inf), np.nanmax(x[..., 1], initial=-np.inf)
+    kernels = deform_kernels.active()
+    if kernels is not None and x.ndim == 3 and x.dtype == np.float64 and x.size:
+        ext = np.empty((x.shape[0], 4))
+        kernels.extent(x, ext)                                # one parallel pass, not four
+        lo0, hi0, lo1, hi1 = ext[:, 0].min(), ext[:, 1].max(), ext[:, 2].min(), ext[:, 3].max()
+    else:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)       # all-NaN
+            lo0, hi0 = np.nanmin(x[..., 0], initial=np.inf), np.nanmax(x[..., 0], initial=-np.inf)
+            lo1, hi1 = np.nanmin(x[..., 1], initial=np.inf), np.nanmax(x[..., 1], initial=-np.inf)
     if not lo0 <= hi0:
         return 0, 0, 0, 0
     rmin, rmax = ((1.0 - hi1) * H - 1.0) * 0.5, ((1.0 - lo1) * H - 1.0) * 0.5
