@@ -428,26 +428,25 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                 done[l] = False
                 ex_[4, l] = 0.0
                 sts[l] = _OUTSIDE
-                if not inside or nh[l] < 2:
+                if not inside or nh[l] < 1:
                     continue
+                # the inverse Jacobian: differences of the row above where its neighbours and the
+                # row before are known, else the one of the row above (nh >= 1: g holds it)
                 lv = l > 0 and nh[l - 1] >= 1
                 rv = l + 1 < nl and nh[l + 1] >= 1
-                if lv and rv:
-                    g00 = (hx[0, l + 1] - hx[0, l - 1]) / (2.0 * dcol)
-                    g10 = (hy[0, l + 1] - hy[0, l - 1]) / (2.0 * dcol)
-                elif rv:
-                    g00 = (hx[0, l + 1] - hx[0, l]) / dcol
-                    g10 = (hy[0, l + 1] - hy[0, l]) / dcol
-                elif lv:
-                    g00 = (hx[0, l] - hx[0, l - 1]) / dcol
-                    g10 = (hy[0, l] - hy[0, l - 1]) / dcol
-                else:
-                    continue
-                g[0, l] = g00
-                g[1, l] = (hx[0, l] - hx[1, l]) / drow
-                g[2, l] = g10
-                g[3, l] = (hy[0, l] - hy[1, l]) / drow
                 k = nh[l]
+                if k >= 2 and (lv or rv):
+                    if lv and rv:
+                        g[0, l] = (hx[0, l + 1] - hx[0, l - 1]) / (2.0 * dcol)
+                        g[2, l] = (hy[0, l + 1] - hy[0, l - 1]) / (2.0 * dcol)
+                    elif rv:
+                        g[0, l] = (hx[0, l + 1] - hx[0, l]) / dcol
+                        g[2, l] = (hy[0, l + 1] - hy[0, l]) / dcol
+                    else:
+                        g[0, l] = (hx[0, l] - hx[0, l - 1]) / dcol
+                        g[2, l] = (hy[0, l] - hy[0, l - 1]) / dcol
+                    g[1, l] = (hx[0, l] - hx[1, l]) / drow
+                    g[3, l] = (hy[0, l] - hy[1, l]) / drow
                 if k >= 4:                    # the cubic through the last four rows' solutions
                     sx = 4.0 * (hx[0, l] + hx[2, l]) - 6.0 * hx[1, l] - hx[3, l]
                     sy_ = 4.0 * (hy[0, l] + hy[2, l]) - 6.0 * hy[1, l] - hy[3, l]
@@ -457,9 +456,12 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                 elif k == 3:
                     sx = 3.0 * (hx[0, l] - hx[1, l]) + hx[2, l]
                     sy_ = 3.0 * (hy[0, l] - hy[1, l]) + hy[2, l]
-                else:
+                elif k == 2:
                     sx = 2.0 * hx[0, l] - hx[1, l]
                     sy_ = 2.0 * hy[0, l] - hy[1, l]
+                else:                         # one row known: its solution, a first-order step down
+                    sx = hx[0, l] + g[1, l] * drow
+                    sy_ = hy[0, l] + g[3, l] * drow
                 idx[m] = l
                 px[m] = sx
                 py[m] = sy_
