@@ -616,7 +616,7 @@ def _py_lanes_point(m, ux, uy, cage, ls, fx, fy, bad):
         lo = small - hi
         es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
         si[l] = ((1.0 - pb) - ps) - (eb + es)
-        nu[l] = np.sqrt(x * x + y * y)
+        nu[l] = np.sqrt(x * x + y * y) / si[l]        # |u| / si, the same for every vertex
         rmax[l] = 0.0
         tot[l] = 0.0
         atot[l] = 0.0
@@ -647,7 +647,7 @@ def _py_lanes_point(m, ux, uy, cage, ls, fx, fy, bad):
             b = (dy * re - dx * im) * g
             kx[j, l] = a
             ky[j, l] = b
-            T[j, l] = (2.0 * _EPSI) * (nu[l] / s + nz * (s * c))
+            T[j, l] = (2.0 * _EPSI) * (nu[l] + nz * (s * c))
             rj = np.sqrt(a * a + b * b)
             r[j, l] = rj
             rmax[l] = max(rmax[l], rj)
@@ -692,20 +692,24 @@ def _py_lanes_point(m, ux, uy, cage, ls, fx, fy, bad):
                 w[j, l] = wj
                 tot[l] += wj
                 atot[l] += abs(wj)
-        # _mvc_error_bound, lane by lane (acc: its sum)
+        # _mvc_error_bound, lane by lane (acc: its sum); the normalized weights w / tot and the
+        # 1 / r it takes twice each computed once (X: 1 / r, no longer needed)
+        for j in range(n):
+            for l in range(m):
+                w[j, l] = w[j, l] / tot[l]
+                X[j, l] = 1.0 / r[j, l]
         for l in range(m):
             acc[l] = 0.0
             bz[l] = atot[l] / abs(tot[l])     # L of the bound
         for j in range(n):
             jn = j + 1 if j + 1 < n else 0
             for l in range(m):
-                t0 = tot[l]
-                aW = abs(t0)
+                aW = abs(tot[l])
                 Lb = bz[l]
-                lj = w[j, l] / t0
-                ljn = w[jn, l] / t0
-                ir = 1.0 / r[j, l]
-                irn = 1.0 / r[jn, l]
+                lj = w[j, l]
+                ljn = w[jn, l]
+                ir = X[j, l]
+                irn = X[jn, l]
                 bb = ir + irn
                 rest = max(Lb - abs(lj) - abs(ljn), 0.0)
                 Gj = (abs(ir - lj * bb) + abs(irn - ljn * bb) + bb * rest) / aW
@@ -732,9 +736,9 @@ def _py_lanes_point(m, ux, uy, cage, ls, fx, fy, bad):
                     wj = (rp * rp - D[jp, l]) / X[jp, l] + (rn * rn - D[j, l]) / X[j, l]
                 w[j, l] = wj
                 tot[l] += wj
-    for j in range(n):
-        for l in range(m):
-            w[j, l] = w[j, l] / tot[l]
+        for j in range(n):
+            for l in range(m):
+                w[j, l] = w[j, l] / tot[l]
     for l in range(m):
         fx[l] = 0.0
         fy[l] = 0.0
