@@ -4,7 +4,10 @@ Each ``_py_*`` function is plain Python in numba's subset: :func:`compiled`
 compiles them on first use (cached on disk) after binding the compiled
 versions to the ``_nb_*`` names they call.  They compute what the NumPy path
 of :mod:`hyperbary.deform` computes (the map, Newton's method, the
-containment test, bilinear sampling), point by point.
+containment test, bilinear sampling), point by point; the image inverse
+evaluates f for many pixels at once (:func:`_py_lanes_point`, the same
+operations as the scalar :func:`_py_point` in lanes, held to it bit for bit
+by tests/deform/test_deform_scale.py).
 
 A cage enters every kernel as one :class:`DeformCage` (``f(u) = sum_i
 phi_i(u; A) b_i``), Newton's settings as one :class:`NewtonOptions`, and the
@@ -483,7 +486,7 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                     zz = np.inf
                     if not bad[k]:
                         zz = _nb_z2(fx[k], fy[k], yx, yy, _nb_om2(yx, yy))
-                    if not zz < zb[k]:        # no decrease (or bad): the scalar path, from the last iterate
+                    if not zz < zb[k]:        # no decrease (or a bad lane): the scalar path below
                         continue
                     rx, ry = yx - fx[k], yy - fy[k]
                     nx_ = qx[k] + (g[0, l] * rx + g[1, l] * ry)
