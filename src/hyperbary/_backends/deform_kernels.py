@@ -516,14 +516,21 @@ def _py_warp_grid(H, W, r0, r1, c0, c1, stride, box, KQ, fwd, bwd, opts, x, z2, 
                 if not ins[l] or done[l]:
                     continue
                 yx = (2.0 * (cs + l) + 1.0) / W - 1.0
+                left = l > 0 and sts[l - 1] == _CONVERGED and done[l - 1]
                 if nh[l] >= 1:
                     sx, sy_ = hx[0, l], hy[0, l]
-                elif l > 0 and sts[l - 1] == _CONVERGED:     # the left neighbour's, a first-order step
+                elif left:                    # the left neighbour's, a first-order step
                     sx = sol[2, l - 1] + g[0, l - 1] * dcol
                     sy_ = sol[3, l - 1] + g[2, l - 1] * dcol
                 else:
                     sx, sy_ = _nb_point(yx, yy, bwd, scr)
-                out = _nb_scalar_pixel(yx, yy, sx, sy_, fwd, bwd, opts, scr)
+                out = (0.0, 0.0, 0.0, 0.0, 0.0, 0, _BAD_START, 0.0, 0.0, 0.0, 0.0, False)
+                if left and nh[l] == 0:       # first with the left neighbour's Jacobian (kept while it gains)
+                    det = g[0, l - 1] * g[3, l - 1] - g[1, l - 1] * g[2, l - 1]
+                    guess = (g[3, l - 1] / det, -g[1, l - 1] / det, -g[2, l - 1] / det, g[0, l - 1] / det)
+                    out = _nb_solve(yx, yy, sx, sy_, fwd, opts, scr, True, guess)
+                if out[6] != _CONVERGED:
+                    out = _nb_scalar_pixel(yx, yy, sx, sy_, fwd, bwd, opts, scr)
                 xx, xy, ffx, ffy, zz, ni, st, j00, j01, j10, j11, computed = out
                 det = j00 * j11 - j01 * j10
                 sts[l] = st
