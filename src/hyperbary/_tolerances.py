@@ -328,3 +328,19 @@ SURFACE_BARY_SUM_TOL = 1e-9
 #: vertex count; 1e-14 at the free vertices keeps it, and the seam mismatch
 #: it causes, near 1e-12 up to ~25k vertices (1e-11: 1e-8 at 1.6k vertices).
 CYLINDER_ANGLE_TOL = 1e-14
+
+# --------------------------------------------------------------------------
+# dh15: discrete harmonic coordinates on the sphere beyond 90 degrees
+
+#: |<v, v_k>| at or below which the continuation of the sphere's discrete
+#: harmonic coordinates cancels the factor <v, v_k> symbolically (the limit at
+#: <v, v_k> = 0 exactly).  The cancellation is exact algebra, so this only
+#: picks which of two equal rational forms is evaluated; above it the plain
+#: form is as accurate (its 1 / <v, v_k> is a product, not a difference).
+SPHERE_DH_LIMIT_COS = 1e-8
+
+#: NaN where the normalisation sum of the continuation cancels below this
+#: share of its terms: the poles of the continuation, which lie INSIDE
+#: polygons wider than 90 degrees (curves where the sum of the cot weights of
+#: the signed gnomonic images vanishes).  As MVC_CANCELLATION_TOL.
+SPHERE_DH_CANCELLATION_TOL = 1e-13

@@ -55,7 +55,15 @@ polygon and near the boundary of polygons wider than 90 degrees.  There:
   polygon's own gnomonic chart
   (:func:`hyperbary._backends.formulas.sphere_chart_offsets`): equal to the
   construction where it is defined, and defined in the whole polygon;
-* discrete harmonic coordinates (and lifts of user functions) are NaN.
+* discrete harmonic coordinates are not projectively invariant (another chart
+  would change them); they are computed as the rational function of the
+  undivided tangent data that the construction is
+  (:func:`hyperbary._backends.formulas.sphere_discrete_harmonic`): equal to it
+  where it is defined, continued to the whole polygon, with its limit where a
+  vertex is exactly 90 degrees away.  The continuation has poles inside
+  polygons wider than 90 degrees (curves where its normalisation vanishes):
+  large coordinates near them, NaN where the normalisation cancels;
+* lifts of user functions are NaN.
 
 On an edge the 1-D coordinates are the sin weights ``sin(d(v, v_2)) / sin(c)``,
 ``sin(d(v, v_1)) / sin(c)``.
@@ -83,7 +91,8 @@ import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
 from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
-from ._backends.formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
+from ._backends.formulas import (sphere_chart_offsets, sphere_discrete_harmonic, sphere_gnomonic, sphere_mean_value,
+                                 sphere_tangent)
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import (
@@ -317,7 +326,9 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
     coordinates take the form of :func:`hyperbary._backends.formulas.sphere_mean_value`, defined
     beyond 90 degrees too; Wachspress coordinates are taken in the polygon's own gnomonic chart
     (:func:`hyperbary._backends.formulas.sphere_chart_offsets`: projective invariance), defined
-    in the whole polygon; the others need every vertex within 90 degrees (NaN elsewhere)."""
+    in the whole polygon; discrete harmonic coordinates take the rational continuation of
+    :func:`hyperbary._backends.formulas.sphere_discrete_harmonic`, defined beyond 90 degrees too
+    (NaN on its poles); a user's function needs every vertex within 90 degrees (NaN elsewhere)."""
     V, centre = _check_sphere(polygon, convex, "polygon")
     X = as_float_array(points, "points", last_dim=3, convert=False, finite=not compiled)
     lead = X.shape[:-1]
@@ -331,6 +342,9 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
         xb = flat[lo:hi].astype(np.float64, copy=False)
         if kind == "mean_value":
             out[lo:hi] = sphere_mean_value(*sphere_tangent(V[None], xb[:, None, :]))
+            continue
+        if kind == "discrete_harmonic":
+            out[lo:hi] = sphere_discrete_harmonic(*sphere_tangent(V[None], xb[:, None, :]))
             continue
         if kind == "wachspress":
             d, scale, seen = sphere_chart_offsets(V[None], xb[:, None, :], centre)

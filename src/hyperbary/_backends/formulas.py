@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .._tolerances import (FRAME_ROUNDING_UNITS, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
-                           ON_EDGE_TOL, VERTEX_TOL)
+                           ON_EDGE_TOL, SPHERE_DH_CANCELLATION_TOL, SPHERE_DH_LIMIT_COS, VERTEX_TOL)
 
 __all__ = ["one_minus_norm2", "to_disk", "gnomonic", "scale_from_hat", "planar_weights", "KINDS",
            "SPLIT64", "SPLIT32",
@@ -287,6 +287,35 @@ def _mvc_error_bound(t, w, r, rn, xp, eps):
     return xp.sum(et * G, axis=-1, keepdims=True) / L + (n + 2.0) * eps * L
 
 
+def _cases(r, X, D, delta, xp, eps_scale):
+    """The vertex and edge cases of :func:`planar_weights` (its conventions):
+    ``rn, EX, |X|, lost, at_vertex, on_edge, special``."""
+    eps = EPS64 * eps_scale
+    rn = _roll(r, -1, xp)
+    EX = (FRAME_ROUNDING_UNITS * eps) * (r * rn) + delta * rn + _roll(delta, -1, xp) * r
+    scale = xp.max(r, axis=-1, keepdims=True)
+    blur = r <= 2.0 * delta
+    # the inputs' rounding reaches two vertices: nothing about the query is resolved
+    lost = xp.sum(xp.astype(blur, xp.int32), axis=-1, keepdims=True) >= 2
+    at_vertex = ((r <= (VERTEX_TOL * eps_scale) * scale) | blur) & ~lost
+    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's
+    # size, or within the rounding of X
+    aX = xp.abs(X)
+    on_edge = ((aX <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) | (aX <= EX)) & (D < 0.0) & ~lost
+    special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
+    return rn, EX, aX, lost, at_vertex, on_edge, special
+
+
+def _outside(X, D, aX, EX, xp):
+    """Outside a convex polygon (rows, keepdims): two ``X_i`` of opposite signs beyond their
+    rounding ``EX``, or one within it while ``D_i >= 0`` (beyond a vertex on an edge's line)."""
+    definite = aX > EX
+    pos = xp.any(definite & (X > 0.0), axis=-1, keepdims=True)
+    neg = xp.any(definite & (X < 0.0), axis=-1, keepdims=True)
+    beyond = xp.any(~definite & (D >= 0.0), axis=-1, keepdims=True)
+    return (pos & neg) | beyond
+
+
 def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
     """Normalized planar coordinates of x from the offsets ``d = p_i - x``, shape (..., n, 2).
 
@@ -326,20 +355,9 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
     numpy = xp is np
     eps = EPS64 * eps_scale
     r, X, D = _terms(d, xp)
-    rn = _roll(r, -1, xp)
     if delta is None:
         delta = xp.zeros_like(r)
-    EX = (FRAME_ROUNDING_UNITS * eps) * (r * rn) + delta * rn + _roll(delta, -1, xp) * r
-    scale = xp.max(r, axis=-1, keepdims=True)
-    blur = r <= 2.0 * delta
-    # the inputs' rounding reaches two vertices: nothing about the query is resolved
-    lost = xp.sum(xp.astype(blur, xp.int32), axis=-1, keepdims=True) >= 2
-    at_vertex = ((r <= (VERTEX_TOL * eps_scale) * scale) | blur) & ~lost
-    # distance from x to the edge's line, |X| / |e| (|e| <= r + rn), against the frame's
-    # size, or within the rounding of X
-    aX = xp.abs(X)
-    on_edge = ((aX <= (ON_EDGE_TOL * eps_scale) * (r + rn) * scale) | (aX <= EX)) & (D < 0.0) & ~lost
-    special = xp.any(at_vertex | on_edge, axis=-1, keepdims=True)
+    rn, EX, aX, lost, at_vertex, on_edge, special = _cases(r, X, D, delta, xp, eps_scale)
     if numpy:
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             if kind == "mean_value":
@@ -366,11 +384,7 @@ def planar_weights(d, kind, xp=np, eps_scale=1.0, delta=None):
             # float32 (eps_scale > 1): the same share of its digits, half of them
             bad = (~(bound <= MVC_ERROR_TOL * eps_scale ** 0.5) & ~special) | lost
     else:
-        definite = aX > EX
-        pos = xp.any(definite & (X > 0.0), axis=-1, keepdims=True)
-        neg = xp.any(definite & (X < 0.0), axis=-1, keepdims=True)
-        beyond = xp.any(~definite & (D >= 0.0), axis=-1, keepdims=True)
-        bad = (((pos & neg) | beyond) & ~special) | lost
+        bad = (_outside(X, D, aX, EX, xp) & ~special) | lost
     if numpy:
         lam[bad[..., 0]] = np.nan
         sp = special[..., 0]
@@ -571,3 +585,111 @@ def sphere_chart_offsets(V, v, m, xp=np):
 
 
 __all__ += ["sphere_chart_offsets"]
+
+
+def sphere_discrete_harmonic(t, dot, nv2, xp=np, eps_scale=1.0):
+    """Spherical discrete harmonic coordinates from :func:`sphere_tangent`'s quantities,
+    defined beyond 90 degrees too (the rational continuation of eq. (9)).
+
+    With ``c_j = <v, v_j>``, ``s_j^2 = |t_j|^2``, ``X_j = t_j x t_{j+1}`` (=
+    ``det(v, v_j, v_{j+1})``) and ``P_j = t_j . t_{j+1}``, the gnomonic images
+    ``p_j = t_j / c_j`` give the planar weights ``w_i = a_{i-1} + b_i`` with the
+    cotangents (signed) of the triangle ``(0, p_j, p_{j+1})`` at its two vertices
+    other than 0::
+
+        a_j = (s_j^2 c_{j+1} / c_j - P_j) / X_j          (at p_j)
+        b_j = (s_{j+1}^2 c_j / c_{j+1} - P_j) / X_j      (at p_{j+1})
+
+    and ``lambda_i = w_i |v|^2 / (c_i sum_j w_j)``: where every ``c_j > 0``,
+    exactly the gnomonic construction (eq. (9) with cos for cosh); the same
+    rational function of ``t, c`` where some ``c_j <= 0``.  Where one ``|c_k|
+    <= SPHERE_DH_LIMIT_COS`` the weights and their sum are multiplied by
+    ``c_k``, cancelled symbolically, so ``c_k = 0`` gives the limit
+    (``lambda`` is then a combination of ``v_{k-1}, v_k, v_{k+1}`` only).
+    Where two ``c_j`` are 0 exactly the continuation has no limit (its value
+    depends on the direction of approach): NaN.  The continuation has poles
+    inside polygons wider than 90 degrees (curves where ``sum_j w_j = 0``):
+    NaN where that sum cancels below ``SPHERE_DH_CANCELLATION_TOL`` of its
+    terms.  Vertices, edges (the sin weights) and outside (NaN: the signs of
+    ``X_j``, i.e. of ``det(v, v_j, v_{j+1})``, against the polygon's
+    orientation, which excludes its antipode) follow :func:`planar_weights`'s
+    conventions on the ``t_j``.
+
+    Parameters
+    ----------
+    t : array, shape (..., n, 2)
+    dot : array, shape (..., n)
+    nv2 : array, shape (..., 1)
+
+    Returns
+    -------
+    array, shape (..., n)
+
+    Examples
+    --------
+    >>> P = np.array([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]])     # an octant: its vertices 90 degrees apart
+    >>> v = np.array([[0.0, 0.6, 0.8]])                          # on an edge: the sin weights
+    >>> sphere_discrete_harmonic(*sphere_tangent(P[None], v[:, None])).round(12) + 0.0
+    array([[0. , 0.6, 0.8]])
+    >>> t = np.arange(4) * np.pi / 2                             # a square of angular radius 1.2
+    >>> P = np.c_[np.sin(1.2) * np.cos(t), np.sin(1.2) * np.sin(t), np.full(4, np.cos(1.2))]
+    >>> v = np.array([[0.8, 0.0, 0.6]])                          # inside; <v, v_2> < 0
+    >>> lam = sphere_discrete_harmonic(*sphere_tangent(P[None], v[:, None]))
+    >>> lam.round(6) + 0.0
+    array([[ 1.309545, -0.052467,  0.451212, -0.052467]])
+    >>> bool(np.allclose(lam @ P, v, rtol=0, atol=1e-15))
+    True
+    """
+    numpy = xp is np
+    r, X, D = _terms(t, xp)
+    rn, EX, aX, lost, at_vertex, on_edge, special = _cases(r, X, D, xp.zeros_like(r), xp, eps_scale)
+    c = dot
+    # the signs of det(v, v_j, v_{j+1}) agree inside the polygon AND inside its antipode: the
+    # polygon's orientation, sum_j det(v_{j-1}, v_j, v_{j+1}) (no cancellation: one sign),
+    # tells them apart
+    tp, tn = xp.roll(t, 1, axis=-2), xp.roll(t, -1, axis=-2)
+    E = tp[..., 0] * tn[..., 1] - tp[..., 1] * tn[..., 0]
+    O = xp.sum(_roll(c, 1, xp) * X - c * E + _roll(c, -1, xp) * _roll(X, 1, xp), axis=-1, keepdims=True)
+    antipode = xp.any((aX > EX) & (X * O <= 0.0), axis=-1, keepdims=True)
+    bad = ((_outside(X, D, aX, EX, xp) | antipode) & ~special) | lost
+    one = xp.ones_like(r)
+    zero = xp.zeros_like(r)
+    small = xp.abs(c) <= SPHERE_DH_LIMIT_COS
+    nsmall = xp.sum(xp.astype(small, xp.int32), axis=-1, keepdims=True)
+    # two exact zeros: a point of indeterminacy of the continuation (no limit)
+    zeros = xp.sum(xp.astype(c == 0.0, xp.int32), axis=-1, keepdims=True)
+    bad = bad | ((zeros >= 2) & ~special)
+    small = small & (nsmall == 1)                  # several small but nonzero: the plain form
+    sigma = xp.where(nsmall == 1, xp.sum(xp.where(small, c, zero), axis=-1, keepdims=True),
+                     xp.ones_like(nv2))            # the cancelled factor c_k (1 where none)
+    cs = xp.where(small, one, c)                   # divisors (finite in the masked branches)
+    q = xp.where(small, one, sigma / cs)           # sigma / c_j, 1 at k
+    Xs = xp.where(special | (aX <= EX), one, X)    # X = 0 only on a special or outside row
+    r2 = r * r
+    r2n, cn, qn, csn = _roll(r2, -1, xp), _roll(c, -1, xp), _roll(q, -1, xp), _roll(cs, -1, xp)
+    sD = sigma * D
+    a = (r2 * cn * q - sD) / Xs                    # sigma a_j
+    b = (r2n * c * qn - sD) / Xs                   # sigma b_j
+    w = _roll(a, 1, xp) + b                        # sigma w_i
+    # at k itself w_k / c_k: its unscaled weight (no 1 / c_k in it; c_{k+-1} are not small)
+    wk = ((_roll(r2, 1, xp) * c / _roll(cs, 1, xp) - _roll(D, 1, xp)) / _roll(Xs, 1, xp)
+          + (r2n * c / csn - D) / Xs)
+    num = xp.where(small, wk, w / cs)
+    tot = xp.sum(w, axis=-1, keepdims=True)
+    ok = xp.abs(tot) > SPHERE_DH_CANCELLATION_TOL * xp.sum(xp.abs(w), axis=-1, keepdims=True)
+    bad = bad | (~ok & ~special)
+    # vertex and edge rows: the planar cases on t, normalised as mean value's (the sin weights)
+    mu = _boundary(at_vertex, on_edge, r, rn, xp)
+    mden = xp.sum(mu * c, axis=-1, keepdims=True)
+    bad = bad | (special & ~(mden > 0.0))         # the antipode of a vertex or of an edge
+    ones = xp.ones_like(tot)
+    if numpy:
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            lam = num * (nv2 / xp.where(ok, tot, ones))
+    else:
+        lam = num * (nv2 / xp.where(ok, tot, ones))
+    lam = xp.where(special, mu * (nv2 / xp.where(special, mden, ones)), lam)
+    return xp.where(bad, xp.full_like(lam, float("nan")), lam)
+
+
+__all__ += ["sphere_discrete_harmonic"]

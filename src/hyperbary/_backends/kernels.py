@@ -17,7 +17,8 @@ import numpy as np
 
 from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
 from .._tolerances import (FRAME_ROUNDING_UNITS, HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, KERNEL_BLOCK_ROWS,
-                           MVC_CANCELLATION_TOL, MVC_ERROR_TOL, ON_EDGE_TOL, SPHERE_TOL, VERTEX_TOL)
+                           MVC_CANCELLATION_TOL, MVC_ERROR_TOL, ON_EDGE_TOL, SPHERE_DH_CANCELLATION_TOL,
+                           SPHERE_DH_LIMIT_COS, SPHERE_TOL, VERTEX_TOL)
 from .formulas import EPS64, SPLIT64
 
 _EPSF = FRAME_ROUNDING_UNITS * EPS64      # rounding of the frame's offsets
@@ -437,6 +438,108 @@ def _boundary_py(r, X, D, rmax, w, n, delta):
             return
 
 
+def _sphere_discrete_harmonic_py(x, y, z, nv2, e1x, e1y, e1z, e2x, e2y, e2z, V, G, cc, r, X, D, T, w, out):
+    """Discrete harmonic coordinates of ``v = (x, y, z)`` (``|v|^2 = nv2``, the frame ``e1, e2`` at
+    it) w.r.t. ``V (n, 3)`` into ``out``: the scalar statement of
+    :func:`hyperbary._backends.formulas.sphere_discrete_harmonic` (the rational continuation
+    of the gnomonic construction, defined beyond 90 degrees; NaN outside, on its poles, and
+    where two ``<v, V_j>`` are 0 exactly).  ``G (n, 2)``, ``cc, r, X, D, T, w (n,)``: scratch."""
+    n = V.shape[0]
+    rmax = 0.0
+    nsmall = 0
+    nzero = 0
+    k = -1
+    for j in range(n):
+        dx, dy, dz = V[j, 0] - x, V[j, 1] - y, V[j, 2] - z
+        G[j, 0] = dx * e1x + dy * e1y + dz * e1z
+        G[j, 1] = dx * e2x + dy * e2y + dz * e2z
+        c = V[j, 0] * x + V[j, 1] * y + V[j, 2] * z
+        cc[j] = c
+        if abs(c) <= SPHERE_DH_LIMIT_COS:
+            nsmall += 1
+            k = j
+        if c == 0.0:
+            nzero += 1
+        r[j] = np.sqrt(G[j, 0] * G[j, 0] + G[j, 1] * G[j, 1])
+        rmax = max(rmax, r[j])
+        T[j] = 0.0
+    special = False
+    pos = False
+    neg = False
+    beyond = False
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        Xj = G[j, 0] * G[jn, 1] - G[j, 1] * G[jn, 0]
+        Dj = G[j, 0] * G[jn, 0] + G[j, 1] * G[jn, 1]
+        X[j] = Xj
+        D[j] = Dj
+        ex = _EPSF * (r[j] * r[jn])
+        special |= (r[j] <= VERTEX_TOL * rmax) or ((abs(Xj) <= ON_EDGE_TOL * (r[j] + r[jn]) * rmax or abs(Xj) <= ex)
+                                                  and Dj < 0.0)
+        if abs(Xj) > ex:
+            pos |= Xj > 0.0
+            neg |= Xj < 0.0
+        else:
+            beyond |= Dj >= 0.0
+    if special:
+        _boundary(r, X, D, rmax, w, n, T)
+        den = 0.0
+        for j in range(n):
+            den += w[j] * cc[j]
+        if not den > 0.0:                  # the antipode of a vertex or of an edge
+            for j in range(n):
+                out[j] = np.nan
+            return
+        for j in range(n):
+            out[j] = w[j] * (nv2 / den)
+        return
+    # the polygon's orientation (sum_j det(v_{j-1}, v_j, v_{j+1})): its antipode has the other sign
+    orient = 0.0
+    for j in range(n):
+        jp = j - 1 if j > 0 else n - 1
+        jn = j + 1 if j + 1 < n else 0
+        E = G[jp, 0] * G[jn, 1] - G[jp, 1] * G[jn, 0]
+        orient += cc[jp] * X[j] - cc[j] * E + cc[jn] * X[jp]
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        if abs(X[j]) > _EPSF * (r[j] * r[jn]) and not X[j] * orient > 0.0:
+            neg = pos = True
+    if (pos and neg) or beyond or nzero >= 2:
+        for j in range(n):
+            out[j] = np.nan
+        return
+    if nsmall != 1:
+        k = -1
+    sigma = cc[k] if k >= 0 else 1.0       # the factor c_k cancelled symbolically
+    tot = 0.0
+    atot = 0.0
+    for j in range(n):
+        # w (sigma w_j) from the cotangents at p_{j-1} and p_{j+1} of the triangles at the edges of j
+        jp = j - 1 if j > 0 else n - 1
+        jn = j + 1 if j + 1 < n else 0
+        qp = 1.0 if jp == k else sigma / cc[jp]
+        qn = 1.0 if jn == k else sigma / cc[jn]
+        wj = ((r[jp] * r[jp] * cc[j] * qp - sigma * D[jp]) / X[jp]
+              + (r[jn] * r[jn] * cc[j] * qn - sigma * D[j]) / X[j])
+        w[j] = wj
+        tot += wj
+        atot += abs(wj)
+    if not abs(tot) > SPHERE_DH_CANCELLATION_TOL * atot:
+        for j in range(n):
+            out[j] = np.nan
+        return
+    for j in range(n):
+        if j == k:
+            # w_k / c_k: its unscaled weight, which has no 1 / c_k in it
+            jp = j - 1 if j > 0 else n - 1
+            jn = j + 1 if j + 1 < n else 0
+            num = ((r[jp] * r[jp] * cc[j] / cc[jp] - D[jp]) / X[jp]
+                   + (r[jn] * r[jn] * cc[j] / cc[jn] - D[j]) / X[j])
+        else:
+            num = w[j] / cc[j]
+        out[j] = num * (nv2 / tot)
+
+
 def _sphere_row_py(v, V, m, kind, G, kx, ky, cc, r, X, D, T, w, out):
     """Coordinates of one point ``v (3,)`` of the sphere w.r.t. the polygon ``V (n, 3)`` (with
     its hemisphere centre ``m (3,)``) into ``out (n,)``; returns the flag (0, 1 non-finite,
@@ -449,7 +552,8 @@ def _sphere_row_py(v, V, m, kind, G, kx, ky, cc, r, X, D, T, w, out):
     NaN where a vertex is not in the open hemisphere centred at ``v``.  Mean value
     coordinates: :func:`hyperbary._backends.formulas.sphere_mean_value`'s form,
     from the undivided tangent images (defined beyond 90 degrees too); Wachspress
-    coordinates: in the chart of ``m`` (:func:`hyperbary._backends.formulas.sphere_chart_offsets`).
+    coordinates: in the chart of ``m`` (:func:`hyperbary._backends.formulas.sphere_chart_offsets`);
+    discrete harmonic coordinates: :func:`_sphere_discrete_harmonic_py` (defined beyond 90 degrees too).
     """
     n = V.shape[0]
     x, y, z = v[0], v[1], v[2]
@@ -523,6 +627,10 @@ def _sphere_row_py(v, V, m, kind, G, kx, ky, cc, r, X, D, T, w, out):
         for j in range(n):
             out[j] = w[j] * (nv2 / den)
         return 0
+    if kind == 2:
+        # discrete harmonic: the continuation beyond 90 degrees (formulas.sphere_discrete_harmonic)
+        _sphere_discrete_harmonic(x, y, z, nv2, e1x, e1y, e1z, e2x, e2y, e2z, V, G, cc, r, X, D, T, w, out)
+        return 0
     visible = True
     for j in range(n):
         dot = V[j, 0] * x + V[j, 1] * y + V[j, 2] * z
@@ -552,6 +660,7 @@ point_weights = _point_weights_py
 point_weights_jac = _point_weights_jac_py
 one_minus_norm2 = _one_minus_norm2_py
 _sphere_row = _sphere_row_py
+_sphere_discrete_harmonic = _sphere_discrete_harmonic_py
 _compiled = None
 
 
@@ -564,7 +673,8 @@ def _build(numba):
     point_weights = numba.njit(cache=True, nogil=True, inline="always")(_point_weights_py)
     point_weights_jac = numba.njit(cache=True, nogil=True)(_point_weights_jac_py)
     one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
-    global _sphere_row
+    global _sphere_row, _sphere_discrete_harmonic
+    _sphere_discrete_harmonic = numba.njit(cache=True, nogil=True, inline="always")(_sphere_discrete_harmonic_py)
     _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
     _compiled = numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
     _built = True

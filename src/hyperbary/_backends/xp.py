@@ -19,7 +19,8 @@ from .._tolerances import BLOCK_ELEMS
 from .._validate import DIM, check_finite, check_in_model
 from .formulas import (gnomonic, offset_rounding, one_minus_norm2, planar_offset_rounding, planar_weights,
                        scale_from_hat, to_disk)
-from .formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
+from .formulas import (sphere_chart_offsets, sphere_discrete_harmonic, sphere_gnomonic, sphere_mean_value,
+                       sphere_tangent)
 
 __all__ = ["namespace", "is_numpy", "is_dask", "to_numpy", "dask_map_points", "device", "coordinates",
            "reconstruct", "one_minus_norm2"]
@@ -143,6 +144,9 @@ def coordinates(points, polygon, kind, model, convex, check_polygon, check_plana
         if model == "sphere" and kind == "mean_value":
             t, dot, nv2 = sphere_tangent(P[None, ...], Xb[:, None, :], xp)
             return sphere_mean_value(t, dot, nv2, xp, eps_scale)
+        if model == "sphere" and kind == "discrete_harmonic":
+            t, dot, nv2 = sphere_tangent(P[None, ...], Xb[:, None, :], xp)
+            return sphere_discrete_harmonic(t, dot, nv2, xp, eps_scale)
         if model == "sphere" and kind == "wachspress":
             mc = xp.asarray(centre, dtype=dtype, device=dev)
             k, scale, seen = sphere_chart_offsets(P[None, ...], Xb[:, None, :], mc, xp)
