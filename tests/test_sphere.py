@@ -292,8 +292,8 @@ def test_mean_value_and_wachspress_inside_polygons_wider_than_90_degrees(size):
     rel = np.abs(lam - ref).max() / np.abs(ref).max()
     assert rel <= (1e-14 if size <= 1.5 else 1e-12), rel
     # Wachspress coordinates are projectively invariant: defined in the whole polygon (the
-    # homogeneous formula); discrete harmonic ones need the per-query gnomonic image, and are NaN
-    # exactly where a vertex is 90 degrees away or more
+    # homogeneous formula); discrete harmonic ones are not, and are the rational continuation of
+    # the per-query construction (tests/test_sphere_dh.py)
     wach = hb.wachspress_coordinates(X, P, model="sphere")
     assert np.isfinite(wach).all() and (wach > 0).all()
     np.testing.assert_allclose(hb.reconstruct(wach, P, model="sphere"), X, atol=1e-14)
@@ -301,7 +301,9 @@ def test_mean_value_and_wachspress_inside_polygons_wider_than_90_degrees(size):
     rel = np.abs(wach - ref).max() / np.abs(ref).max()
     assert rel <= (1e-14 if size <= 1.5 else 1e-12), rel
     dh = hb.discrete_harmonic_coordinates(X, P, model="sphere")
-    np.testing.assert_array_equal(np.isnan(dh).any(axis=1), (X @ P.T <= 0).any(axis=1))
+    assert np.isfinite(dh).all()
+    err = np.abs(hb.reconstruct(dh, P, model="sphere") - X).max(axis=1)
+    assert (err <= 1e-14 * (1 + np.abs(dh).sum(axis=1))).all()
 
 
 def _det(a, b, c):

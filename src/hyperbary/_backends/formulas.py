@@ -21,6 +21,8 @@ every path to the same results.
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 
 from .._tolerances import (FRAME_ROUNDING_UNITS, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
@@ -602,8 +604,8 @@ def sphere_discrete_harmonic(t, dot, nv2, xp=np, eps_scale=1.0):
 
     and ``lambda_i = w_i |v|^2 / (c_i sum_j w_j)``: where every ``c_j > 0``,
     exactly the gnomonic construction (eq. (9) with cos for cosh); the same
-    rational function of ``t, c`` where some ``c_j <= 0``.  Where one ``|c_k|
-    <= SPHERE_DH_LIMIT_COS`` the weights and their sum are multiplied by
+    rational function of ``t, c`` where some ``c_j <= 0``.  Where the smallest
+    ``|c_k| <= SPHERE_DH_LIMIT_COS`` the weights and their sum are multiplied by
     ``c_k``, cancelled symbolically, so ``c_k = 0`` gives the limit
     (``lambda`` is then a combination of ``v_{k-1}, v_k, v_{k+1}`` only).
     Where two ``c_j`` are 0 exactly the continuation has no limit (its value
@@ -654,41 +656,41 @@ def sphere_discrete_harmonic(t, dot, nv2, xp=np, eps_scale=1.0):
     bad = ((_outside(X, D, aX, EX, xp) | antipode) & ~special) | lost
     one = xp.ones_like(r)
     zero = xp.zeros_like(r)
-    small = xp.abs(c) <= SPHERE_DH_LIMIT_COS
-    nsmall = xp.sum(xp.astype(small, xp.int32), axis=-1, keepdims=True)
+    # the factor cancelled: the smallest |c_k|, where it is at most SPHERE_DH_LIMIT_COS (exact
+    # algebra either way: the threshold only picks the form evaluated)
+    ac = xp.abs(c)
+    idx = xp.arange(c.shape[-1], device=_device(c, xp))
+    small = (idx == xp.argmin(ac, axis=-1, keepdims=True)) & (ac <= SPHERE_DH_LIMIT_COS)
     # two exact zeros: a point of indeterminacy of the continuation (no limit)
     zeros = xp.sum(xp.astype(c == 0.0, xp.int32), axis=-1, keepdims=True)
     bad = bad | ((zeros >= 2) & ~special)
-    small = small & (nsmall == 1)                  # several small but nonzero: the plain form
-    sigma = xp.where(nsmall == 1, xp.sum(xp.where(small, c, zero), axis=-1, keepdims=True),
+    sigma = xp.where(xp.any(small, axis=-1, keepdims=True), xp.sum(xp.where(small, c, zero), axis=-1, keepdims=True),
                      xp.ones_like(nv2))            # the cancelled factor c_k (1 where none)
-    cs = xp.where(small, one, c)                   # divisors (finite in the masked branches)
+    cs = xp.where(small | (c == 0.0), one, c)      # divisors (finite in the masked branches)
     q = xp.where(small, one, sigma / cs)           # sigma / c_j, 1 at k
     Xs = xp.where(special | (aX <= EX), one, X)    # X = 0 only on a special or outside row
     r2 = r * r
     r2n, cn, qn, csn = _roll(r2, -1, xp), _roll(c, -1, xp), _roll(q, -1, xp), _roll(cs, -1, xp)
     sD = sigma * D
-    a = (r2 * cn * q - sD) / Xs                    # sigma a_j
-    b = (r2n * c * qn - sD) / Xs                   # sigma b_j
-    w = _roll(a, 1, xp) + b                        # sigma w_i
-    # at k itself w_k / c_k: its unscaled weight (no 1 / c_k in it; c_{k+-1} are not small)
-    wk = ((_roll(r2, 1, xp) * c / _roll(cs, 1, xp) - _roll(D, 1, xp)) / _roll(Xs, 1, xp)
-          + (r2n * c / csn - D) / Xs)
-    num = xp.where(small, wk, w / cs)
-    tot = xp.sum(w, axis=-1, keepdims=True)
-    ok = xp.abs(tot) > SPHERE_DH_CANCELLATION_TOL * xp.sum(xp.abs(w), axis=-1, keepdims=True)
-    bad = bad | (~ok & ~special)
-    # vertex and edge rows: the planar cases on t, normalised as mean value's (the sin weights)
-    mu = _boundary(at_vertex, on_edge, r, rn, xp)
-    mden = xp.sum(mu * c, axis=-1, keepdims=True)
-    bad = bad | (special & ~(mden > 0.0))         # the antipode of a vertex or of an edge
-    ones = xp.ones_like(tot)
-    if numpy:
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            lam = num * (nv2 / xp.where(ok, tot, ones))
-    else:
+    # (NumPy: the masked-out divisions of the rows that are NaN or special stay quiet)
+    with (np.errstate(divide="ignore", invalid="ignore", over="ignore") if numpy else contextlib.nullcontext()):
+        a = (r2 * cn * q - sD) / Xs                    # sigma a_j
+        b = (r2n * c * qn - sD) / Xs                   # sigma b_j
+        w = _roll(a, 1, xp) + b                        # sigma w_i
+        # at k itself w_k / c_k: its unscaled weight (no 1 / c_k in it; c_{k+-1} are not 0)
+        wk = ((_roll(r2, 1, xp) * c / _roll(cs, 1, xp) - _roll(D, 1, xp)) / _roll(Xs, 1, xp)
+              + (r2n * c / csn - D) / Xs)
+        num = xp.where(small, wk, w / cs)
+        tot = xp.sum(w, axis=-1, keepdims=True)
+        ok = xp.abs(tot) > SPHERE_DH_CANCELLATION_TOL * xp.sum(xp.abs(w), axis=-1, keepdims=True)
+        bad = bad | (~ok & ~special)
+        # vertex and edge rows: the planar cases on t, normalised as mean value's (the sin weights)
+        mu = _boundary(at_vertex, on_edge, r, rn, xp)
+        mden = xp.sum(mu * c, axis=-1, keepdims=True)
+        bad = bad | (special & ~(mden > 0.0))         # the antipode of a vertex or of an edge
+        ones = xp.ones_like(tot)
         lam = num * (nv2 / xp.where(ok, tot, ones))
-    lam = xp.where(special, mu * (nv2 / xp.where(special, mden, ones)), lam)
+        lam = xp.where(special, mu * (nv2 / xp.where(special & (mden > 0.0), mden, ones)), lam)
     return xp.where(bad, xp.full_like(lam, float("nan")), lam)
 
 

@@ -446,17 +446,17 @@ def _sphere_discrete_harmonic_py(x, y, z, nv2, e1x, e1y, e1z, e2x, e2y, e2z, V, 
     where two ``<v, V_j>`` are 0 exactly).  ``G (n, 2)``, ``cc, r, X, D, T, w (n,)``: scratch."""
     n = V.shape[0]
     rmax = 0.0
-    nsmall = 0
     nzero = 0
-    k = -1
+    k = -1          # the factor cancelled: the smallest |c_k|, where it is at most SPHERE_DH_LIMIT_COS
+    cmin = SPHERE_DH_LIMIT_COS
     for j in range(n):
         dx, dy, dz = V[j, 0] - x, V[j, 1] - y, V[j, 2] - z
         G[j, 0] = dx * e1x + dy * e1y + dz * e1z
         G[j, 1] = dx * e2x + dy * e2y + dz * e2z
         c = V[j, 0] * x + V[j, 1] * y + V[j, 2] * z
         cc[j] = c
-        if abs(c) <= SPHERE_DH_LIMIT_COS:
-            nsmall += 1
+        if abs(c) <= cmin and (k < 0 or abs(c) < cmin):
+            cmin = abs(c)
             k = j
         if c == 0.0:
             nzero += 1
@@ -508,8 +508,6 @@ def _sphere_discrete_harmonic_py(x, y, z, nv2, e1x, e1y, e1z, e2x, e2y, e2z, V, 
         for j in range(n):
             out[j] = np.nan
         return
-    if nsmall != 1:
-        k = -1
     sigma = cc[k] if k >= 0 else 1.0       # the factor c_k cancelled symbolically
     tot = 0.0
     atot = 0.0
