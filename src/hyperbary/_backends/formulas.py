@@ -677,19 +677,31 @@ def sphere_discrete_harmonic(t, dot, nv2, xp=np, eps_scale=1.0):
         a = (r2 * cn * q - sD) / Xs                    # sigma a_j
         b = (r2n * c * qn - sD) / Xs                   # sigma b_j
         w = _roll(a, 1, xp) + b                        # sigma w_i
+        num = w / cs
         # at k itself w_k / c_k: its unscaled weight (no 1 / c_k in it; c_{k+-1} are not 0)
-        wk = ((_roll(r2, 1, xp) * c / _roll(cs, 1, xp) - _roll(D, 1, xp)) / _roll(Xs, 1, xp)
-              + (r2n * c / csn - D) / Xs)
-        num = xp.where(small, wk, w / cs)
+        if not numpy or small.any():
+            wk = ((_roll(r2, 1, xp) * c / _roll(cs, 1, xp) - _roll(D, 1, xp)) / _roll(Xs, 1, xp)
+                  + (r2n * c / csn - D) / Xs)
+            num = xp.where(small, wk, num)
         tot = xp.sum(w, axis=-1, keepdims=True)
         ok = xp.abs(tot) > SPHERE_DH_CANCELLATION_TOL * xp.sum(xp.abs(w), axis=-1, keepdims=True)
         bad = bad | (~ok & ~special)
-        # vertex and edge rows: the planar cases on t, normalised as mean value's (the sin weights)
+        lam = num * (nv2 / xp.where(ok, tot, xp.ones_like(tot)))
+        if numpy:
+            # vertex and edge rows (few): the planar cases on t, normalised as mean value's (the
+            # sin weights), written in place
+            sp = special[..., 0]
+            if sp.any():
+                mu = _boundary(at_vertex[sp], on_edge[sp], r[sp], rn[sp], xp)
+                mden = xp.sum(mu * c[sp], axis=-1, keepdims=True)
+                lam[sp] = mu * (nv2[sp] / mden)
+                bad[sp] = ~(mden > 0.0)             # the antipode of a vertex or of an edge
+            lam[bad[..., 0]] = np.nan
+            return lam
         mu = _boundary(at_vertex, on_edge, r, rn, xp)
         mden = xp.sum(mu * c, axis=-1, keepdims=True)
-        bad = bad | (special & ~(mden > 0.0))         # the antipode of a vertex or of an edge
+        bad = bad | (special & ~(mden > 0.0))
         ones = xp.ones_like(tot)
-        lam = num * (nv2 / xp.where(ok, tot, ones))
         lam = xp.where(special, mu * (nv2 / xp.where(special & (mden > 0.0), mden, ones)), lam)
     return xp.where(bad, xp.full_like(lam, float("nan")), lam)
 
