@@ -25,85 +25,91 @@ below, a point at hyperbolic distance ``delta`` from an edge), its error is
 sliver's area rounds to 0 and the error is about ``delta`` itself), while
 ``"cramer"`` and ``"sinh"`` stay within 3e-16.  Near a vertex all three stay
 within 1e-15.  Use ``"cramer"`` (the default) for accuracy.
+
+Every expression is written once, per point and without branches, in
+:mod:`hyperbary._backends.triangle_kernels` (the sinh and cosh of each distance
+in closed form, no transcendental function per point); NumPy runs it on arrays,
+and with the numba backend (:func:`hyperbary.set_backend`) one compiled kernel
+runs it, model conversion and checks fused, on every core.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._validate import as_float_array, as_model_points, check_choice, check_model, DIM
+from ._backends import triangle_kernels as _tk
 from ._tolerances import VERTEX_TOL
-from .isometries import disk_translate
-from .models import disk_distance, from_disk, to_disk
+from ._validate import DIM, as_float_array, as_model_points, blocks, check_choice, check_in_model, check_model
+from .models import disk_distance
 
 __all__ = ["triangle_coordinates"]
 
 _METHODS = ("cramer", "sinh", "area")
 
 
-def _dist(a, b):
-    ua, sa = to_disk(a, "hyperboloid")
-    ub, sb = to_disk(b, "hyperboloid")
-    return disk_distance(ua, sa, ub, sb)
-
-
-def _cramer(v, T):
-    v1, v2, v3 = T
-    c = np.cross(np.stack([v2, v3, v1]), np.stack([v3, v1, v2]))   # rows: v2xv3, v3xv1, v1xv2
-    det = float(v1 @ c[0])
-    return v @ c.T / det
-
-
-def _cramer_klein(kv, K, area2, zv, zT):
-    """Eq. (3) solved in the Klein frame: with ``k = (x, y) / z`` the system
-    ``sum lambda_i v_i = v`` is the planar one ``sum kappa_i k_i = k``, ``sum kappa_i = 1``,
-    ``kappa_i = lambda_i z_i / z``; Cramer's rule on the offsets ``k_i - k`` (each cross
-    product of accurate differences)."""
-    d = K - kv[..., None, :]                                  # (..., 3, 2)
-    dn, dnn = np.roll(d, -1, axis=-2), np.roll(d, -2, axis=-2)
-    kappa = (dn[..., 0] * dnn[..., 1] - dn[..., 1] * dnn[..., 0]) / area2
-    return kappa * zv[..., None] / zT
-
-
-def _sinh(v, T):
-    mu = np.stack([_dist(v, T[i]) for i in range(3)], axis=-1)   # three vertices, not points
-    phi = np.empty(v.shape[:-1] + (3,))
-    for i in range(3):
-        a, b = T[(i + 1) % 3], T[(i + 2) % 3]
-        line = np.cross(np.cross(T[i], v), np.cross(a, b))        # cevian meets opposite edge
-        nrm = np.sqrt(np.maximum(-(line[..., 0] ** 2 + line[..., 1] ** 2 - line[..., 2] ** 2), 0.0))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            q = line / (np.sign(line[..., 2]) * nrm)[..., None]
-            eps = _dist(v, np.where(np.isfinite(q), q, v))
-            phi[..., i] = np.sinh(eps) / np.sinh(eps + mu[..., i])
-    side = max(float(_dist(T[i], T[(i + 1) % 3])) for i in range(3))
-    at_vertex = mu <= VERTEX_TOL * side            # relative: a tiny triangle has tiny distances
-    rows = at_vertex.any(axis=-1)
-    phi[rows] = at_vertex[rows].astype(float)
-    return phi
-
-
 def _area(a, b, c):
-    """Hyperbolic triangle area from its side lengths (L'Huilier)."""
+    """Hyperbolic triangle area from its side lengths (L'Huilier), with transcendental
+    functions: the reference for the algebraic form of the kernels (tests)."""
     s = 0.5 * (a + b + c)
     prod = np.tanh(s / 2) * np.tanh((s - a) / 2) * np.tanh((s - b) / 2) * np.tanh((s - c) / 2)
     return 4.0 * np.arctan(np.sqrt(np.maximum(prod, 0.0)))   # rounding can make prod slightly < 0
 
 
-def _area_method(v, T):
-    mu = [_dist(v, T[i]) for i in range(3)]
-    side = [_dist(T[(i + 1) % 3], T[(i + 2) % 3]) for i in range(3)]   # side opposite v_i
-    A = _area(*side)
-    phi = np.empty(v.shape[:-1] + (3,))
-    for i in range(3):
-        j, k = (i + 1) % 3, (i + 2) % 3
-        Ai = _area(side[i], mu[j], mu[k])
-        phi[..., i] = (np.sin(Ai / 2) * np.cosh(mu[j] / 2) * np.cosh(mu[k] / 2)
-                       / (np.sin(A / 2) * np.cosh(side[j] / 2) * np.cosh(side[k] / 2)))
-    return phi
+def _triangle_constants(T, model):
+    """The constants of the kernels' formulas for the validated model triangle ``T (3, d)``;
+    raises if it is degenerate."""
+    ux, uy, S = _tk.to_disk(T, model)
+    Z = np.stack([ux, uy], axis=-1)
+    # every expression is invariant under isometries (the coordinates of eq. 9 are linear):
+    # evaluate them in the frame where the triangle's first vertex is the apex, where a small
+    # or thin triangle is not a difference of large nearly parallel vectors
+    kx, ky, rk, zT = _tk.frame(ux, uy, S, Z[0, 0], Z[0, 1], S[0])
+    K = np.stack([kx, ky], axis=-1)
+    e1, e2 = K[1] - K[0], K[2] - K[0]
+    area2 = e1[0] * e2[1] - e1[1] * e2[0]
+    size2 = max(float(e1 @ e1), float(e2 @ e2), float((K[2] - K[1]) @ (K[2] - K[1])))
+    j, k = [1, 2, 0], [2, 0, 1]
+    sides = disk_distance(Z[j], S[j], Z[k], S[k])                   # side i: opposite vertex i
+    # scale-relative: a triangle of circumradius 5e-8 is small, not degenerate
+    if not abs(area2) > 1e-12 * size2 or np.any(sides <= 1e-14):
+        raise ValueError("triangle is degenerate (collinear or repeated vertices)")
+    g, h, e = _tk.half_functions(Z[j, 0], Z[j, 1], Z[k, 0], Z[k, 1], 1.0 / (S[j] * S[k]))
+    return _tk.constants(Z, S, K, area2, zT, h / e, g, np.sinh(VERTEX_TOL * float(sides.max())))
 
 
-def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid"):
+def _check_out(out, shape, points):
+    if not isinstance(out, np.ndarray):
+        raise TypeError(f"out must be a NumPy array; got {type(out).__name__}")
+    if out.dtype != np.float64:
+        raise TypeError(f"out must have dtype float64; got {out.dtype}")
+    if out.shape != shape:
+        raise ValueError(f"out must have shape {shape} (points.shape[:-1] + (3,)); got {out.shape}")
+    if not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError("out must be a writeable C-contiguous array")
+    if isinstance(points, np.ndarray) and np.may_share_memory(out, points):
+        raise ValueError("out must not overlap points")
+    return out
+
+
+def _numpy_rows(flat, C, method, model, out):
+    """The NumPy path: the kernels' formulas on blocks of points; returns the number of
+    points outside the triangle (Cramer coordinate < -OUTSIDE_TOL)."""
+    code = _tk.MODEL_ID[model]
+    outside = 0
+    for lo, hi in blocks(len(flat)):
+        ux, uy, s = _tk.to_disk(flat[lo:hi].astype(np.float64, copy=False), model)
+        kx, ky, rv, zv = _tk.frame(ux, uy, s, C.cx, C.cy, C.sc)
+        lam = _tk.cramer(kx, ky, zv, C)
+        if method != "cramer":
+            outside += int(np.count_nonzero((np.stack(lam, axis=-1) < -_tk.OUTSIDE_TOL).any(axis=-1)))
+            with np.errstate(divide="ignore", invalid="ignore"):     # at a vertex: replaced
+                lam = _tk.sinh_method(kx, ky, rv, C) if method == "sinh" else _tk.area_method(ux, uy, s, C)
+        for i, li in enumerate(_tk.rescale(*lam, s, code, C)):
+            out[lo:hi, i] = li
+    return outside
+
+
+def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid", *, out=None):
     """Barycentric coordinates of points in a geodesic triangle.
 
     Parameters
@@ -116,6 +122,11 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid")
     model : {"hyperboloid", "poincare", "klein"}
         Model of the inputs; the coordinates are that model's (Poincare:
         eq. 15; Klein: ``lambda_i z_i / z``).
+    out : ndarray, shape (..., 3), optional
+        Keyword only: a float64 C-contiguous array of shape
+        ``points.shape[:-1] + (3,)``, not overlapping ``points``, to write the
+        coordinates into (and return).  Its contents are unspecified when the
+        call raises.
 
     Returns
     -------
@@ -126,6 +137,8 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid")
     ValueError
         Bad shapes or domains, a degenerate triangle, or (``"sinh"``,
         ``"area"``) a point outside the triangle.
+    TypeError
+        ``out`` not a float64 NumPy array.
 
     Examples
     --------
@@ -135,6 +148,9 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid")
     >>> [bool(np.allclose(triangle_coordinates(v, T, m), triangle_coordinates(v, T)))
     ...  for m in ("sinh", "area")]
     [True, True]
+    >>> buf = np.empty(3)
+    >>> triangle_coordinates(v, T, out=buf) is buf
+    True
     """
     check_choice(method, "method", _METHODS)
     check_model(model, "model", ("hyperboloid", "poincare", "klein"))
@@ -142,34 +158,22 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid")
     if T.shape[0] != 3:
         raise ValueError(f"triangle must have shape (3, {DIM[model]}); got {T.shape}")
     T = as_model_points(T, "triangle", model)
-    X = as_model_points(points, "points", model)
-    u, s = to_disk(X, model)
-    Z, S = to_disk(T, model)
-    # every expression is invariant under isometries (the coordinates of eq. 9 are linear):
-    # evaluate them in the frame where the triangle's first vertex is the apex, where a small
-    # or thin triangle is not a difference of large nearly parallel vectors
-    w, sw = disk_translate(u, s, Z[0], S[0])
-    W, SW = disk_translate(Z, S, Z[0], S[0])
-    v = from_disk(w, sw, "hyperboloid")
-    Th = from_disk(W, SW, "hyperboloid")
-    K, kv = 2.0 * W / (2.0 - SW)[:, None], 2.0 * w / (2.0 - sw)[..., None]       # the Klein frame
-    e1, e2 = K[1] - K[0], K[2] - K[0]
-    area2 = e1[0] * e2[1] - e1[1] * e2[0]
-    size2 = max(float(e1 @ e1), float(e2 @ e2), float((K[2] - K[1]) @ (K[2] - K[1])))
-    # scale-relative: a triangle of circumradius 5e-8 is small, not degenerate
-    if not abs(area2) > 1e-12 * size2 or np.any(_dist(Th, np.roll(Th, 1, 0)) <= 1e-14):
-        raise ValueError("triangle is degenerate (collinear or repeated vertices)")
-    lam = _cramer_klein(kv, K, area2, v[..., 2], Th[:, 2])
-    if method != "cramer":
-        if np.any(lam < -1e-12):
-            raise ValueError(f"points must lie in the triangle for method={method!r} "
-                             f"({int(np.count_nonzero((lam < -1e-12).any(-1)))} outside); use method='cramer'")
-        # (L'Huilier's sqrt of a near-zero product on an edge is better fed the original frame's
-        # distances, which keep an edge point's zero area exactly)
-        lam = _sinh(v, Th) if method == "sinh" else _area_method(from_disk(u, s, "hyperboloid"),
-                                                                 from_disk(Z, S, "hyperboloid"))
-    if model == "poincare":
-        return lam * s[..., None] / S
-    if model == "klein":
-        return lam * ((2.0 - S) / S) * (s / (2.0 - s))[..., None]
-    return lam
+    C = _triangle_constants(T, model)
+    compiled = _tk.available()                # hyperbary.set_backend() decides
+    X = as_float_array(points, "points", last_dim=DIM[model], convert=False, finite=not compiled)
+    shape = X.shape[:-1] + (3,)
+    out = np.empty(shape) if out is None else _check_out(out, shape, points)
+    flat, rows = X.reshape(-1, X.shape[-1]), out.reshape(-1, 3)
+    if compiled:
+        bad_finite, bad_domain, outside = _tk.triangle_kernel(
+            np.ascontiguousarray(flat, dtype=np.float64), C, method, model, rows)
+        if bad_finite or bad_domain:      # the NumPy path's check raises its message
+            as_model_points(X, "points", model)
+            raise RuntimeError("the compiled kernel and check_in_model disagree on the domain")  # pragma: no cover
+    else:
+        check_in_model(X, "points", model)
+        outside = _numpy_rows(flat, C, method, model, rows)
+    if method != "cramer" and outside:
+        raise ValueError(f"points must lie in the triangle for method={method!r} "
+                         f"({outside} outside); use method='cramer'")
+    return out

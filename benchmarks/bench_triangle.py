@@ -1,0 +1,65 @@
+"""triangle_coordinates throughput: nanoseconds per point and the ratio to the floor of
+allocating and writing the (m, 3) output (``np.ones((m, 3))``), timed in the same process;
+with ``out=`` reused, the ratio to the floor of writing into an existing buffer (``buf.fill``).
+
+    python benchmarks/bench_triangle.py [--points 2000000] [--repeat 5]
+
+Every method ("cramer", "sinh", "area") x model (hyperboloid, poincare, klein) x backend
+that imports (``hyperbary.use_backend``); the goal of issue 13 is a ratio <= 3.
+"""
+
+import argparse
+import inspect
+import os
+
+import numpy as np
+
+import hyperbary as hb
+from _timing import best_of
+
+TK = np.array([[0.7, 0.05], [-0.3, 0.6], [-0.35, -0.55]])     # the Klein triangle of the tests
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--points", type=int, default=2_000_000)
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    m = args.points
+    rng = np.random.default_rng(0)
+    K = rng.dirichlet([1, 1, 1], m) @ TK                       # inside the triangle
+    has_out = "out" in inspect.signature(hb.triangle_coordinates).parameters
+    floor = best_of(lambda: np.ones((m, 3)), args.repeat, warmup=1).wall
+    buf = np.empty((m, 3))
+    floor_out = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
+    print(f"{m:.0e} points in a triangle; load {os.getloadavg()[0]:.2f}; floor np.ones((m, 3)): "
+          f"{floor / m * 1e9:.2f} ns/point; buf.fill: {floor_out / m * 1e9:.2f} ns/point")
+    if not has_out:
+        print("out= not available")
+    paths = []
+    for name in ("numpy", "numba"):
+        try:
+            with hb.use_backend(name):
+                paths.append(name)
+        except ImportError:
+            print(f"backend {name!r} is not installed")
+    head = f"{'method':<7} {'model':<12} {'backend':<7} {'ns/pt':>8} {'ratio':>6}"
+    print(head + (f" {'out= ns/pt':>10} {'ratio':>6}" if has_out else ""))
+    for model in ("hyperboloid", "poincare", "klein"):
+        X, T = hb.convert(K, "klein", model), hb.convert(TK, "klein", model)
+        for method in ("cramer", "sinh", "area"):
+            for name in paths:
+                with hb.use_backend(name):
+                    hb.triangle_coordinates(X[:10], T, method, model)          # compile outside the timing
+                    t = best_of(lambda: hb.triangle_coordinates(X, T, method, model), args.repeat).wall
+                    line = f"{method:<7} {model:<12} {name:<7} {t / m * 1e9:8.1f} {t / floor:6.2f}"
+                    if has_out:
+                        o = np.empty((m, 3))
+                        t2 = best_of(lambda: hb.triangle_coordinates(X, T, method, model, out=o), args.repeat).wall
+                        line += f" {t2 / m * 1e9:10.1f} {t2 / floor_out:6.2f}"
+                print(line)
+    print("ratio = time / floor (np.ones((m, 3)); with out=: buf.fill), same process; goal <= 3")
+
+
+if __name__ == "__main__":
+    main()

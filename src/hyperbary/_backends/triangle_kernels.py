@@ -1,0 +1,433 @@
+"""The formulas of :func:`hyperbary.triangle_coordinates`, stated once, per point, and run
+either by NumPy (on arrays: the reference path) or compiled by numba (the ``[fast]`` extra)
+into one fused parallel kernel: model conversion, domain checks, the Moebius frame,
+the method's arithmetic and the model's rescaling in one pass over the points.
+
+Each formula below is a function of scalars or arrays alike: it uses only arithmetic,
+``np.sqrt``, ``np.abs`` and :func:`_where` (``np.where`` for NumPy, a scalar select when
+compiled), with no branch on the data, so numba vectorises its loops.  :func:`_build`
+compiles copies of these very functions (their code, with the compiled ``_where``), so
+the compiled path and the NumPy path are one source; tests/test_triangle_kernels.py
+holds them to each other.
+
+numba is imported, and the kernel compiled (from numba's on-disk cache after the first
+run), on first use only, following :func:`hyperbary.get_backend` exactly as
+:mod:`hyperbary._backends.kernels` does: ``import hyperbary`` does not import numba.
+
+The methods (see :mod:`hyperbary.triangle` for their statements):
+
+* ``"cramer"``: eq. (3) in the Klein frame centred on the first vertex, from the
+  offsets ``d_i = K_i - k`` (each cross product of accurate differences).
+* ``"sinh"``: ``phi_i = sinh(eps_i) / sinh(eps_i + mu_i)``, the sum expanded by the
+  addition theorem, with the sinh and cosh of a Klein distance
+  ``cosh d(p, q) = (1 - p.q) / R``, ``sinh d(p, q) = sqrt(|p - q|^2 - (p x q)^2) / R``,
+  ``R = sqrt((1 - |p|^2)(1 - |q|^2))`` (their common factor cancels: no sqrt of
+  ``1 - |q|^2`` is taken).  The foot ``q_i`` of the cevian enters as ``k - q_i``, which
+  is ``d_i kappa_i / (1 - kappa_i)`` (``1 - kappa_i`` as the sum of the two others).
+* ``"area"``: Prop. 4.2 with the areas from L'Huilier's formula, every half-angle and
+  quarter-length function algebraic: ``h = sinh(d / 2) = |u - w| / sqrt(s_u s_w)`` in
+  the disk, ``cosh(d / 2) = sqrt(1 + h^2)``, ``tanh(d / 4) = h / (1 + cosh(d / 2))``,
+  the tanh of the half-perimeter terms by the addition theorem
+  ``tanh(x + y + z) = (X + Y + Z + XYZ) / (1 + XY + YZ + ZX)``, and
+  ``sin(A / 2) = 2 tan(A / 4) / (1 + tan(A / 4)^2)``.  The cancellation of ``s - a``
+  on a sliver stays (it is the method's), in the numerator of the addition theorem.
+"""
+
+from __future__ import annotations
+
+import types
+from collections import namedtuple
+
+import numpy as np
+
+from . import _choice_allows_numba, get_backend, numba_module
+from .._tolerances import HYPERBOLOID_TOL, KERNEL_BLOCK_ROWS
+from .formulas import SPLIT64
+
+__all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
+           "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL"]
+
+METHOD_ID = {"cramer": 0, "sinh": 1, "area": 2}
+MODEL_ID = {"hyperboloid": 1, "poincare": 2, "klein": 3}
+
+#: A point is outside the triangle (refused by "sinh" and "area") when one of its
+#: Cramer coordinates is below -OUTSIDE_TOL.
+OUTSIDE_TOL = 1e-12
+
+#: The triangle's constants (see :func:`constants`): a named tuple, whose fields numba
+#: reads as scalars (no memory, no aliasing with the arrays).
+Constants = namedtuple("Constants", [
+    "cx", "cy", "sc",                                   # first vertex (disk), 1 - |c|^2: the frame
+    "k0x", "k0y", "k1x", "k1y", "k2x", "k2y",           # the vertices' Klein images in the frame
+    "f0", "f1", "f2",                                   # 1 / (area2 z_i) (Cramer)
+    "is0", "is1", "is2",                                # 1 / S_i (Poincare rescaling)
+    "kf0", "kf1", "kf2",                                # (2 - S_i) / S_i (Klein rescaling)
+    "z0x", "z0y", "z1x", "z1y", "z2x", "z2y",           # the vertices in the disk
+    "s0", "s1", "s2",                                   # S_i = 1 - |Z_i|^2
+    "rk0", "rk1", "rk2",                                # sqrt(1 - |K_i|^2)
+    "thr",                                              # sinh of the vertex tolerance (sinh)
+    "ta0", "ta1", "ta2",                                # tanh(a_i / 4), a_i opposite v_i (area)
+    "ac0", "ac1", "ac2",                                # 1 / (sin(A / 2) cosh(b / 2) cosh(c / 2))
+])
+
+
+def _where(c, a, b):
+    return np.where(c, a, b)
+
+
+def _where_scalar(c, a, b):
+    return a if c else b
+
+
+# ---------------------------------------------------------------- the formulas, per point
+
+def one_minus_norm2(x, y):
+    """1 - x^2 - y^2 with exactly split squares (:func:`hyperbary._backends.formulas.one_minus_norm2`)."""
+    ax, ay = np.abs(x), np.abs(y)
+    big = _where(ax >= ay, ax, ay)
+    small = _where(ax >= ay, ay, ax)
+    pb = big * big
+    c = SPLIT64 * big
+    hi = c - (c - big)
+    lo = big - hi
+    eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
+    ps = small * small
+    c = SPLIT64 * small
+    hi = c - (c - small)
+    lo = small - hi
+    es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
+    return ((1.0 - pb) - ps) - (eb + es)
+
+
+def to_disk_hyperboloid(x, y, z):
+    zp1 = 1.0 + z
+    return x / zp1, y / zp1, 2.0 / zp1
+
+
+def to_disk_klein(x, y):
+    q = np.sqrt(one_minus_norm2(x, y))
+    q1 = 1.0 + q
+    return x / q1, y / q1, (2.0 * q) / q1
+
+
+def frame(ux, uy, s, cx, cy, sc):
+    """Klein image ``(kx, ky)`` of the Moebius translate ``w`` taking ``c`` to 0 of the disk
+    point ``u`` (:func:`hyperbary.isometries.disk_translate`), with ``sqrt(1 - |k|^2)`` and
+    the hyperboloid height ``z`` of ``w``: with ``m = |u - c|^2 + s sc = |1 - conj(c) u|^2``,
+    ``k = 2 (u - c) conj(1 - conj(c) u) / D``, ``sqrt(1 - |k|^2) = s sc / D``,
+    ``z = D / (s sc)``, ``D = m + |u - c|^2`` (sums of positive terms; one division)."""
+    dx = ux - cx
+    dy = uy - cy
+    dd = dx * dx + dy * dy
+    ssc = s * sc
+    D = (dd + ssc) + dd
+    re = sc - (cx * dx + cy * dy)
+    im = cy * dx - cx * dy
+    r = 1.0 / (D * ssc)
+    g = 2.0 * (ssc * r)
+    return (dx * re + dy * im) * g, (dy * re - dx * im) * g, (ssc * ssc) * r, (D * D) * r
+
+
+def cramer(kx, ky, zv, C):
+    """Eq. (3) in the Klein frame: the offsets ``d_i = K_i - k`` and ``lambda_i``."""
+    d0x, d0y = C.k0x - kx, C.k0y - ky
+    d1x, d1y = C.k1x - kx, C.k1y - ky
+    d2x, d2y = C.k2x - kx, C.k2y - ky
+    k0 = d1x * d2y - d1y * d2x
+    k1 = d2x * d0y - d2y * d0x
+    k2 = d0x * d1y - d0y * d1x
+    return k0 * (zv * C.f0), k1 * (zv * C.f1), k2 * (zv * C.f2)
+
+
+def _sinh_one(kx, ky, rv, dx, dy, t, rk):
+    """Numerator and denominator of ``sinh(eps) / sinh(eps + mu)`` for one vertex (offset
+    ``d``; ``t = kappa_i / (1 - kappa_i)``, so that ``k - q = t d``), and ``sinh(mu) R_mu``."""
+    pv = rv * rv
+    ex, ey = t * dx, t * dy
+    cr = kx * ey - ky * ex
+    se = np.sqrt(np.abs((ex * ex + ey * ey) - cr * cr))       # sinh(eps) R_eps
+    ce = pv + (kx * ex + ky * ey)                            # cosh(eps) R_eps
+    crm = kx * dy - ky * dx
+    sm = np.sqrt(np.abs((dx * dx + dy * dy) - crm * crm))     # sinh(mu) R_mu
+    cm = pv - (kx * dx + ky * dy)                            # cosh(mu) R_mu
+    return se * (rv * rk), se * cm + ce * sm, sm
+
+
+def sinh_method(kx, ky, rv, C):
+    """Prop. 4.1 (module docstring), the Lagrange vector at a vertex (within the
+    vertex tolerance of the triangle's longest side).  The three quotients of each
+    kind share one division (their denominators are products of bounded factors)."""
+    d0x, d0y = C.k0x - kx, C.k0y - ky
+    d1x, d1y = C.k1x - kx, C.k1y - ky
+    d2x, d2y = C.k2x - kx, C.k2y - ky
+    k0 = d1x * d2y - d1y * d2x               # the Cramer numerators: only their ratios enter
+    k1 = d2x * d0y - d2y * d0x
+    k2 = d0x * d1y - d0y * d1x
+    a0, a1, a2 = k1 + k2, k2 + k0, k0 + k1   # 1 - kappa_i, without cancellation near v_i
+    r = 1.0 / (a0 * (a1 * a2))
+    n0, e0, s0 = _sinh_one(kx, ky, rv, d0x, d0y, k0 * (a1 * a2) * r, C.rk0)
+    n1, e1, s1 = _sinh_one(kx, ky, rv, d1x, d1y, k1 * (a2 * a0) * r, C.rk1)
+    n2, e2, s2 = _sinh_one(kx, ky, rv, d2x, d2y, k2 * (a0 * a1) * r, C.rk2)
+    q = 1.0 / (e0 * (e1 * e2))
+    p0, p1, p2 = n0 * (e1 * e2) * q, n1 * (e2 * e0) * q, n2 * (e0 * e1) * q
+    v0 = s0 <= C.thr * (rv * C.rk0)
+    v1 = s1 <= C.thr * (rv * C.rk1)
+    v2 = s2 <= C.thr * (rv * C.rk2)
+    at = v0 | v1 | v2
+    return (_where(at, _where(v0, 1.0, 0.0), p0), _where(at, _where(v1, 1.0, 0.0), p1),
+            _where(at, _where(v2, 1.0, 0.0), p2))
+
+
+def half_functions(ux, uy, zx, zy, inv_ss):
+    """``cosh(d / 2)``, ``sinh(d / 2)`` and ``1 + cosh(d / 2)`` of the distance of two disk
+    points (``inv_ss``: the inverse of the product of their ``1 - |.|^2``); ``tanh(d / 4)``
+    is the quotient of the last two."""
+    dx = ux - zx
+    dy = uy - zy
+    h2 = (dx * dx + dy * dy) * inv_ss               # sinh(d / 2)^2
+    g = np.sqrt(1.0 + h2)
+    return g, np.sqrt(h2), 1.0 + g
+
+
+def _add3(x, y, z):
+    """Numerator and denominator of tanh(X + Y + Z) from the tanh x, y, z."""
+    return (x + y + z) + (x * y) * z, 1.0 + (x * y + y * z + z * x)
+
+
+def sin_half_area_parts(x, y, z):
+    """Numerator and denominator of ``sin(A / 2)`` of the triangle of sides ``a, b, c``
+    from ``tanh(a / 4)``, ... (L'Huilier; ``sin(A / 2) = 2 tan(A / 4) / (1 + tan(A / 4)^2)``)."""
+    n1, e1 = _add3(x, y, z)
+    n2, e2 = _add3(-x, y, z)
+    n3, e3 = _add3(x, -y, z)
+    n4, e4 = _add3(x, y, -z)
+    num = (n1 * n2) * (n3 * n4)
+    den = (e1 * e2) * (e3 * e4)
+    num = _where(num > 0.0, num, 0.0)          # rounding can make it slightly < 0
+    return 2.0 * np.sqrt(num * den), den + num
+
+
+def area_method(ux, uy, s, C):
+    """Prop. 4.2 (module docstring), in the frame of the inputs (an edge point's
+    distances keep its sliver's zero area there).  Quotients of each kind share one
+    division."""
+    inv_s = 1.0 / s
+    g0, h0, e0 = half_functions(ux, uy, C.z0x, C.z0y, inv_s * C.is0)
+    g1, h1, e1 = half_functions(ux, uy, C.z1x, C.z1y, inv_s * C.is1)
+    g2, h2, e2 = half_functions(ux, uy, C.z2x, C.z2y, inv_s * C.is2)
+    r = 1.0 / (e0 * (e1 * e2))
+    t0, t1, t2 = h0 * (e1 * e2) * r, h1 * (e2 * e0) * r, h2 * (e0 * e1) * r     # tanh(mu_i / 4)
+    a0, b0 = sin_half_area_parts(C.ta0, t1, t2)
+    a1, b1 = sin_half_area_parts(C.ta1, t2, t0)
+    a2, b2 = sin_half_area_parts(C.ta2, t0, t1)
+    q = 1.0 / (b0 * (b1 * b2))
+    return (a0 * (b1 * b2) * q * (g1 * g2) * C.ac0,
+            a1 * (b2 * b0) * q * (g2 * g0) * C.ac1,
+            a2 * (b0 * b1) * q * (g0 * g1) * C.ac2)
+
+
+def rescale(l0, l1, l2, s, model, C):
+    """The model's coordinates from the hyperboloid's (Poincare: eq. 15; Klein: ``lambda_i z_i / z``)."""
+    if model == 2:
+        return l0 * (s * C.is0), l1 * (s * C.is1), l2 * (s * C.is2)
+    if model == 3:
+        f = s / (2.0 - s)
+        return l0 * (f * C.kf0), l1 * (f * C.kf1), l2 * (f * C.kf2)
+    return l0, l1, l2
+
+
+def to_disk(X, model):
+    """``(ux, uy, s)`` of the model points ``X (..., d)`` (the formulas above, on arrays)."""
+    if model == "hyperboloid":
+        return to_disk_hyperboloid(X[..., 0], X[..., 1], X[..., 2])
+    if model == "klein":
+        return to_disk_klein(X[..., 0], X[..., 1])
+    return X[..., 0], X[..., 1], one_minus_norm2(X[..., 0], X[..., 1])
+
+
+def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
+    """The triangle's constants for the formulas above (one float64 vector).
+
+    ``Z, S``: the vertices in the disk and ``1 - |Z|^2``; ``K``: their Klein images in the
+    frame of the first vertex; ``area2`` the cross product of its edges; ``zT`` the
+    hyperboloid heights there; ``side_tanh4``, ``side_cosh2``: ``tanh(a_i / 4)`` and
+    ``cosh(a_i / 2)`` of the side opposite each vertex; ``vertex_sinh`` the sinh of the
+    vertex tolerance."""
+    a, b = sin_half_area_parts(side_tanh4[0], side_tanh4[1], side_tanh4[2])
+    sa = a / b
+    ac = 1.0 / (sa * np.roll(side_cosh2, -1) * np.roll(side_cosh2, -2))
+    vals = [Z[0, 0], Z[0, 1], S[0], *K.ravel(), *(1.0 / (area2 * zT)), *(1.0 / S), *((2.0 - S) / S),
+            *Z.ravel(), *S, *(1.0 / zT), vertex_sinh, *side_tanh4, *ac]
+    return Constants(*map(float, vals))
+
+
+# ---------------------------------------------------------------- the compiled kernel
+
+def _load_hyperboloid(pts, i):
+    """Point ``i`` of the flat array: its disk image, whether it is finite, in the domain."""
+    x, y, z = pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
+    good = (np.abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z)) & (z > 0.0)
+    ux, uy, s = to_disk_hyperboloid(x, y, z)
+    return ux, uy, s, fin, good
+
+
+def _load_klein(pts, i):
+    x, y = pts[2 * i], pts[2 * i + 1]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0)
+    q2 = one_minus_norm2(x, y)
+    good = q2 > 0.0
+    q = np.sqrt(_where(good, q2, 1.0))
+    q1 = 1.0 + q
+    return x / q1, y / q1, (2.0 * q) / q1, fin, good
+
+
+def _load_poincare(pts, i):
+    x, y = pts[2 * i], pts[2 * i + 1]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0)
+    s = one_minus_norm2(x, y)
+    return x, y, s, fin, s > 0.0
+
+
+def _outside(l0, l1, l2):
+    return (l0 < -OUTSIDE_TOL) | (l1 < -OUTSIDE_TOL) | (l2 < -OUTSIDE_TOL)
+
+
+def _method_cramer(ux, uy, s, C):
+    kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
+    l0, l1, l2 = cramer(kx, ky, zv, C)
+    return l0, l1, l2, False
+
+
+def _method_sinh(ux, uy, s, C):
+    kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
+    l0, l1, l2 = cramer(kx, ky, zv, C)
+    p0, p1, p2 = sinh_method(kx, ky, rv, C)
+    return p0, p1, p2, _outside(l0, l1, l2)
+
+
+def _method_area(ux, uy, s, C):
+    kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
+    l0, l1, l2 = cramer(kx, ky, zv, C)
+    p0, p1, p2 = area_method(ux, uy, s, C)
+    return p0, p1, p2, _outside(l0, l1, l2)
+
+
+def _rescale_hyperboloid(l0, l1, l2, s, C):
+    return rescale(l0, l1, l2, s, 1, C)
+
+
+def _rescale_poincare(l0, l1, l2, s, C):
+    return rescale(l0, l1, l2, s, 2, C)
+
+
+def _rescale_klein(l0, l1, l2, s, C):
+    return rescale(l0, l1, l2, s, 3, C)
+
+
+def _kernel_py(pts, C, out, counts):
+    """Coordinates of the raw model points ``pts (m d,)`` into ``out (3 m,)`` (flat: constant
+    strides), for the model and method bound to ``_load``, ``_method``, ``_rescale`` in the
+    globals of each compiled copy (so that its loop has no branch, and numba vectorises it).
+
+    ``counts[b]`` gets, for block ``b``: non-finite points, points outside the model's
+    domain (the hyperboloid's lower sheet included), points outside the triangle (Cramer
+    coordinate < -OUTSIDE_TOL, counted for "sinh" and "area").  The caller raises from them."""
+    m = out.shape[0] // 3
+    nb = (m + _BLOCK - 1) // _BLOCK
+    for b in _prange(nb):
+        lo = b * _BLOCK
+        hi = min(m, lo + _BLOCK)
+        f, d, o = _rows(pts[lo * _DIM:hi * _DIM], C, out[3 * lo:3 * hi])
+        counts[b, 0] = f
+        counts[b, 1] = d
+        counts[b, 2] = o
+
+
+def _rows_py(pts, C, out):
+    """The rows of one block of :func:`_kernel_py` and their three counts (a loop from 0 on
+    slices, which LLVM vectorises: indices it can prove non-negative need no wraparound)."""
+    bad_f = 0
+    bad_d = 0
+    bad_o = 0
+    for i in range(out.shape[0] // 3):
+        ux, uy, s, fin, good = _load(pts, i)
+        l0, l1, l2, outside = _method(ux, uy, s, C)
+        l0, l1, l2 = _rescale(l0, l1, l2, s, C)
+        bad_f += _where(fin, 0, 1)
+        bad_d += _where(good, 0, 1)
+        bad_o += _where(outside, 1, 0)
+        out[3 * i] = l0
+        out[3 * i + 1] = l1
+        out[3 * i + 2] = l2
+    return bad_f, bad_d, bad_o
+
+
+_BLOCK = KERNEL_BLOCK_ROWS * 8
+_prange = range
+_compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
+_numba_globals = None
+_built = False
+_FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame", "cramer", "_sinh_one",
+             "sinh_method", "half_functions", "_add3", "sin_half_area_parts", "area_method", "rescale",
+             "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
+             "_method_sinh", "_method_area", "_rescale_hyperboloid", "_rescale_poincare", "_rescale_klein")
+
+
+def compiled():
+    """Whether the kernel is compiled; compiles it on the first call where the backend
+    allows numba and numba imports."""
+    if not _built and _choice_allows_numba() and numba_module() is not None:
+        _build(numba_module())
+    return _built
+
+
+def available():
+    """Whether the compiled kernel is in use (numba installed and chosen)."""
+    return get_backend() == "numba" and compiled()
+
+
+def _build(numba):
+    """Compile copies of the formulas (their code, with the scalar ``_where``) and the kernel."""
+    global _numba_globals, _built
+    g = dict(globals())
+    g["_where"] = numba.njit(inline="always")(_where_scalar)
+    g["_prange"] = numba.prange
+    for name in _FORMULAS:
+        fn = globals()[name]
+        g[name] = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
+            types.FunctionType(fn.__code__, g, name, fn.__defaults__))
+    _numba_globals = g
+    _built = True
+
+
+def _kernel_for(method, model):
+    """The compiled kernel of one method and model (a copy of :func:`_kernel_py` with them
+    frozen; its own name, so that numba's cache keeps the copies apart)."""
+    key = (METHOD_ID[method], MODEL_ID[model])
+    if key not in _compiled:
+        numba = numba_module()
+        g = dict(_numba_globals, _DIM=3 if model == "hyperboloid" else 2, _load=_numba_globals["_load_" + model],
+                 _method=_numba_globals["_method_" + method], _rescale=_numba_globals["_rescale_" + model])
+        rows = types.FunctionType(_rows_py.__code__, g, f"_rows_{method}_{model}", None)
+        rows.__qualname__ = rows.__name__
+        g["_rows"] = numba.njit(cache=True, nogil=True, error_model="numpy")(rows)
+        kern = types.FunctionType(_kernel_py.__code__, g, f"_kernel_{method}_{model}", None)
+        kern.__qualname__ = kern.__name__
+        _compiled[key] = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(kern)
+    return _compiled[key]
+
+
+def triangle_kernel(points, C, method, model, out):
+    """Run the compiled kernel: ``out (m, 3)`` filled from the raw ``points (m, d)``;
+    returns the counts (non-finite, outside the domain, outside the triangle)."""
+    if not compiled():
+        raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
+                          "(and a backend other than 'numpy')")
+    m = points.shape[0]
+    counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 3), dtype=np.int64)
+    if m:
+        with np.errstate(all="ignore"):
+            _kernel_for(method, model)(points.reshape(-1), C, out.reshape(-1), counts)
+    return counts.sum(axis=0)
+
