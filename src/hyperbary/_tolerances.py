@@ -318,3 +318,10 @@ SURFACE_COVER_MAX_COPIES = 20000
 #: are refused.
 SURFACE_BARY_NEGATIVE_TOL = 1e-12
 SURFACE_BARY_SUM_TOL = 1e-9
+
+
+# --- tri13: triangle kernels and fast polygon checks (issue 13) ---
+
+#: :func:`hyperbary.planar.close_pairs` sweeps along one axis while it meets at most this
+#: many candidate pairs per point (else a k-d tree): the sweep's cost stays O(n log n).
+CLOSE_PAIRS_SWEEP_LIMIT = 16

@@ -391,17 +391,34 @@ def _check_sphere(polygon, convex, name):
     P = as_float_array(polygon, name, last_dim=3, ndim=2, shape_desc="(n, 3)")
     check_polygon_shape(P, name)
     P = as_model_points(P, name, SPHERE_MODEL)
-    dist = sphere_distance(P[:, None], P[None])
-    np.fill_diagonal(dist, np.inf)
-    if dist.min() <= REPEATED_VERTEX_TOL:
-        i, j = np.unravel_index(np.argmin(dist), dist.shape)
-        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
-    np.fill_diagonal(dist, -np.inf)
-    if dist.max() >= np.pi - REPEATED_VERTEX_TOL:
-        i, j = np.unravel_index(np.argmax(dist), dist.shape)
-        raise ValueError(f"{name} has antipodal vertices ({min(i, j)} and {max(i, j)}); "
-                         "a spherical polygon must lie in an open hemisphere")
-    centre = _hemisphere_centre(P / np.linalg.norm(P, axis=1)[:, None], name)
+    U = P / np.linalg.norm(P, axis=1)[:, None]
+    n = len(U)
+    # angle <= tol needs the chord of the unit directions <= tol: the candidate pairs of a
+    # sorted sweep (twice the radius, for rounding), the exact distance decides; antipodal
+    # pairs are the close pairs of U and -U
+    i, j = close_pairs(U, 2.0 * REPEATED_VERTEX_TOL)
+    dist = sphere_distance(P[i], P[j])
+    if len(i) and dist.min() <= REPEATED_VERTEX_TOL:
+        k = int(np.argmin(dist))
+        raise ValueError(f"{name} has repeated vertices ({i[k]} and {j[k]})")
+    # an antipodal pair (|u_i + u_j| <= tol) has <m, u_i> + <m, u_j> <= tol for every unit m:
+    # none when the mean direction sees every vertex well above that (the usual case)
+    m = U.sum(axis=0)
+    nm = float(np.linalg.norm(m))
+    if not (nm > 0.0 and float((U @ (m / nm)).min()) > 1e3 * REPEATED_VERTEX_TOL):
+        a, b = close_pairs(np.concatenate([U, -U]), 2.0 * REPEATED_VERTEX_TOL)
+        cross = (a < n) & (b >= n)
+        i, j = a[cross], b[cross] - n
+        i, j = np.minimum(i, j), np.maximum(i, j)
+        if len(i):
+            srt = np.lexsort((j, i))
+            i, j = i[srt], j[srt]
+            dist = sphere_distance(P[i], P[j])
+            if dist.max() >= np.pi - REPEATED_VERTEX_TOL:
+                k = int(np.argmax(dist))
+                raise ValueError(f"{name} has antipodal vertices ({i[k]} and {j[k]}); "
+                                 "a spherical polygon must lie in an open hemisphere")
+    centre = _hemisphere_centre(U, name)
     d, _, _ = sphere_gnomonic(P, centre[None])
     check_simple_and_convex(d, name, convex)
     return P, centre

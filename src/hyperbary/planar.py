@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._backends.formulas import KINDS, planar_offset_rounding, planar_weights
-from ._tolerances import BLOCK_ELEMS, CONVEXITY_TOL, REPEATED_VERTEX_TOL
+from ._tolerances import BLOCK_ELEMS, CLOSE_PAIRS_SWEEP_LIMIT, CONVEXITY_TOL, REPEATED_VERTEX_TOL
 from ._validate import as_float_array
 
 __all__ = [
@@ -148,6 +148,20 @@ def polygon_self_intersections(polygon, closed=True):
     A, B = P[:ne], np.roll(P, -1, axis=0)[:ne]
     i, j = _box_overlapping_pairs(A, B)
     adjacent = (j == i + 1) | (closed & (i == 0) & (j == ne - 1))
+    # adjacent edges share a vertex (their boxes always overlap): they intersect only if they
+    # fold back onto each other, a test of the shared vertex alone; the crossing tests below
+    # run on the other candidate pairs only (few: in a polygon of edges of similar lengths,
+    # about none)
+    ia, ja = i[adjacent], j[adjacent]
+    nxt = ja == ia + 1
+    ea = np.where(nxt[:, None], A[ia], B[ia])          # far end of edge i
+    eb = np.where(nxt[:, None], B[ja], A[ja])          # far end of edge j
+    sv = np.where(nxt[:, None], B[ia], A[ia])          # shared vertex
+    u, v = ea - sv, eb - sv
+    cr = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    dt = (u * v).sum(axis=1)
+    fold = (np.abs(cr) <= CONVEXITY_TOL * np.hypot(*u.T) * np.hypot(*v.T)) & (dt > 0)
+    i, j = i[~adjacent], j[~adjacent]
     a, b, c, d = A[i], B[i], A[j], B[j]
     o1, s1 = _orient(a, b, c)
     o2, s2 = _orient(a, b, d)
@@ -163,20 +177,10 @@ def polygon_self_intersections(polygon, closed=True):
 
     touch = (_on_segment(a, b, c, z1) | _on_segment(a, b, d, z2)
              | _on_segment(c, d, a, z3) | _on_segment(c, d, b, z4))
-    # adjacent edges share a vertex; they intersect only if they overlap
-    if np.any(adjacent):
-        # the far endpoints, seen from the shared vertex
-        ea = np.where((j == i + 1)[:, None], a, b)      # far end of edge i
-        eb = np.where((j == i + 1)[:, None], d, c)      # far end of edge j
-        sv = np.where((j == i + 1)[:, None], b, a)      # shared vertex
-        u, v = ea - sv, eb - sv
-        cr = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-        dt = (u * v).sum(axis=1)
-        fold = (np.abs(cr) <= CONVEXITY_TOL * np.hypot(*u.T) * np.hypot(*v.T)) & (dt > 0)
-        hit = np.where(adjacent, fold, proper | touch)
-    else:
-        hit = proper | touch
-    return np.stack([i[hit], j[hit]], axis=1)
+    hit = proper | touch
+    hi_, hj = np.concatenate([ia[fold], i[hit]]), np.concatenate([ja[fold], j[hit]])
+    srt = np.lexsort((hj, hi_))
+    return np.stack([hi_[srt], hj[srt]], axis=1)
 
 
 def is_convex_polygon(polygon, strict=True):
@@ -192,15 +196,19 @@ def is_convex_polygon(polygon, strict=True):
     False
     """
     P = np.asarray(polygon, dtype=np.float64)
+    return _convex_turns(P, strict) and len(polygon_self_intersections(P)) == 0
+
+
+def _convex_turns(P, strict=True):
+    """The turn test of :func:`is_convex_polygon`: every turn one way (and none flat when
+    ``strict``).  With no self-intersection, that is convexity."""
     prev, nxt = np.roll(P, 1, axis=0), np.roll(P, -1, axis=0)
     cr, sc = _orient(prev, P, nxt)
     flat = np.abs(cr) <= CONVEXITY_TOL * sc
     if strict and flat.any():
         return False
     sg = np.sign(cr[~flat])
-    if not (np.all(sg > 0) or np.all(sg < 0)):
-        return False
-    return len(polygon_self_intersections(P)) == 0
+    return bool(np.all(sg > 0) or np.all(sg < 0))
 
 
 def check_planar_polygon(polygon, name="polygon", convex=False):
@@ -219,12 +227,43 @@ def check_planar_polygon(polygon, name="polygon", convex=False):
 
 
 def close_pairs(P, radius):
-    """Pairs ``(i, j)``, ``i < j``, of points of ``P (n, 2)`` at most ``radius`` apart
-    (Euclidean), found with a k-d tree in O(n log n) (the repeated-vertex checks)."""
-    from scipy.spatial import cKDTree
+    """Pairs ``(i, j)``, ``i < j``, of points of ``P (n, k)`` at most ``radius`` apart
+    (Euclidean, ``|P_i - P_j|^2 <= radius^2``), sorted, in O(n log n): the repeated-vertex
+    checks.
 
-    pairs = cKDTree(P).query_pairs(float(radius), output_type="ndarray")
-    return pairs[:, 0], pairs[:, 1]
+    A sweep along one coordinate (sort, then ``searchsorted``; the coordinate where it meets
+    the fewest candidates) lists the pairs within ``radius`` along it, and the distance
+    decides; where that sweep would
+    meet more than ``CLOSE_PAIRS_SWEEP_LIMIT`` candidates per point (many points on one
+    line across it), a k-d tree finds the pairs instead."""
+    P = np.asarray(P, dtype=np.float64)
+    n = len(P)
+    r = float(radius)
+    if n < 2:
+        return np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp)
+    best = None
+    for axis in range(P.shape[1]):         # the axis that meets the fewest candidates
+        order = np.argsort(P[:, axis], kind="stable")
+        xs = P[order, axis]
+        counts = np.searchsorted(xs, xs + r, side="right") - np.arange(1, n + 1)
+        total = int(counts.sum())
+        if best is None or total < best[0]:
+            best = (total, order, counts)
+    total, order, counts = best
+    if total > CLOSE_PAIRS_SWEEP_LIMIT * n:
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(P).query_pairs(r, output_type="ndarray")
+        i, j = pairs[:, 0], pairs[:, 1]
+    else:
+        a = np.repeat(np.arange(n), counts)
+        b = a + 1 + (np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts))
+        ia, ib = order[a], order[b]
+        diff = P[ia] - P[ib]
+        keep = (diff * diff).sum(axis=1) <= r * r
+        i, j = np.minimum(ia, ib)[keep], np.maximum(ia, ib)[keep]
+    srt = np.lexsort((j, i))
+    return i[srt], j[srt]
 
 
 def check_polygon_shape(P, name):
@@ -238,7 +277,7 @@ def check_simple_and_convex(P2, name, convex):
     if len(hits):
         i, j = hits[0]
         raise ValueError(f"{name} is self-intersecting (edges {i} and {j} cross); a simple polygon is expected")
-    if convex and not is_convex_polygon(P2, strict=True):
+    if convex and not _convex_turns(P2, strict=True):       # simple: the turns decide
         raise ValueError(
             f"{name} must be strictly convex for this coordinate family "
             f"(geodesically convex, i.e. a convex polygon in the Klein model); use kind='mean_value' "
