@@ -1,18 +1,123 @@
-"""Coordinates throughput: nanoseconds per (point, vertex) pair, and the ratio to
-libigl's planar ``igl.mvc`` (C++) on the same points, run in the same process.
+"""Coordinates throughput against the machine's floor and against libigl and CGAL, in one run.
 
-    python benchmarks/bench_coordinates.py [--points 1000000] [--vertices 16]
+For n = 3, 4, 8, 16, 64 vertices (a regular n-gon, the same random points inside it for
+every code), every kind x model: nanoseconds per point and the ratio to
 
-libigl is the ``[bench]`` extra (``pip install -e .[bench]``); without it the
-ratios are left out.  Every backend that imports is timed (``hyperbary.use_backend``).
+(a) the floor of allocating and writing the same (m, n) output (``np.ones((m, n))``), and
+(b) with ``out=`` reused (where the function takes it), the floor of writing into an
+    existing buffer (``buf.fill(1.0)``),
+
+both timed in the same process; then the per-point fixed cost ``a`` of the least-squares
+fit ``t = a + b n`` (ns per point, ns per point-vertex pair).  The goal of issue 13 is a
+ratio <= 3 and ``a`` <= 10 ns.  Baselines on the same planar points: libigl's ``igl.mvc``
+(the ``[bench]`` extra) and CGAL 5.x ``Mean_value_coordinates_2`` (FAST policy), from a
+small C++ driver written here, compiled at run time with ``g++ -O3 -march=native`` (Debian's
+``libcgal-dev``, header-only); each is skipped with one line when absent.
+
+    python benchmarks/bench_coordinates.py [--points 400000] [--repeat 3] [--sizes 3 4 8 16 64]
 """
 
 import argparse
+import inspect
+import os
+import shutil
+import subprocess
+import tempfile
 
 import numpy as np
 
 import hyperbary as hb
 from _timing import best_of
+
+MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
+
+CGAL_DRIVER = r"""
+// Times CGAL's planar mean value coordinates on the points of a binary file:
+// int64 m, int64 n, m x 2 doubles (queries), n x 2 doubles (polygon, counter-clockwise).
+// Prints the best wall time of `repeat` passes over all queries (seconds) and writes the
+// coordinates of the last pass (m x n doubles) to the output file.
+#include <CGAL/Simple_cartesian.h>
+#include <CGAL/Barycentric_coordinates_2/Mean_value_coordinates_2.h>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <vector>
+
+using Kernel = CGAL::Simple_cartesian<double>;
+using Point = Kernel::Point_2;
+namespace BC = CGAL::Barycentric_coordinates;
+
+int main(int argc, char** argv) {
+  if (argc != 4) return 2;
+  std::FILE* f = std::fopen(argv[1], "rb");
+  if (!f) return 3;
+  std::int64_t m = 0, n = 0;
+  if (std::fread(&m, 8, 1, f) != 1 || std::fread(&n, 8, 1, f) != 1) return 4;
+  std::vector<double> q(2 * m), p(2 * n);
+  if (std::fread(q.data(), 8, 2 * m, f) != std::size_t(2 * m)) return 4;
+  if (std::fread(p.data(), 8, 2 * n, f) != std::size_t(2 * n)) return 4;
+  std::fclose(f);
+  std::vector<Point> polygon, queries;
+  for (std::int64_t j = 0; j < n; ++j) polygon.emplace_back(p[2 * j], p[2 * j + 1]);
+  for (std::int64_t i = 0; i < m; ++i) queries.emplace_back(q[2 * i], q[2 * i + 1]);
+  BC::Mean_value_coordinates_2<std::vector<Point>, Kernel> mvc(polygon, BC::Computation_policy_2::FAST);
+  std::vector<double> out(m * n);
+  double best = 1e300;
+  for (int r = 0; r < std::atoi(argv[2]); ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    for (std::int64_t i = 0; i < m; ++i) mvc(queries[i], out.data() + i * n);
+    double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (t < best) best = t;
+  }
+  std::FILE* g = std::fopen(argv[3], "wb");
+  std::fwrite(out.data(), 8, m * n, g);
+  std::fclose(g);
+  std::printf("%.9f\n", best);
+  return 0;
+}
+"""
+
+
+class Cgal:
+    """The C++ driver, compiled once per run into a temporary folder (None: skipped)."""
+
+    def __init__(self):
+        self.dir = None
+        self.exe = None
+        self.why = None
+        gxx = shutil.which("g++")
+        if gxx is None:
+            self.why = "g++ not found"
+            return
+        if not os.path.exists("/usr/include/CGAL/Barycentric_coordinates_2/Mean_value_coordinates_2.h"):
+            self.why = "CGAL headers not found (apt-get install libcgal-dev)"
+            return
+        self.dir = tempfile.mkdtemp(prefix="bench_cgal_")
+        src = os.path.join(self.dir, "mvc.cpp")
+        with open(src, "w") as fh:
+            fh.write(CGAL_DRIVER)
+        exe = os.path.join(self.dir, "mvc")
+        base = [gxx, "-O3", "-march=native", "-std=c++17", "-DNDEBUG", "-DCGAL_NDEBUG", src, "-o", exe]
+        for extra in ([], ["-lgmp", "-lmpfr"]):
+            res = subprocess.run(base + extra, capture_output=True, text=True)
+            if res.returncode == 0:
+                self.exe = exe
+                return
+        self.why = "the CGAL driver does not compile: " + res.stderr.strip().splitlines()[-1][:200]
+
+    def run(self, pts, poly, repeat):
+        """Best seconds over ``repeat`` passes, and the coordinates it computed."""
+        inp, outp = os.path.join(self.dir, "in.bin"), os.path.join(self.dir, "out.bin")
+        with open(inp, "wb") as fh:
+            np.array([len(pts), len(poly)], dtype=np.int64).tofile(fh)
+            np.ascontiguousarray(pts, dtype=np.float64).tofile(fh)
+            np.ascontiguousarray(poly, dtype=np.float64).tofile(fh)
+        res = subprocess.run([self.exe, inp, str(repeat), outp], capture_output=True, text=True, check=True)
+        return float(res.stdout.strip()), np.fromfile(outp).reshape(len(pts), len(poly))
+
+    def close(self):
+        if self.dir:
+            shutil.rmtree(self.dir, ignore_errors=True)
 
 
 def on_sphere(A):
@@ -21,52 +126,90 @@ def on_sphere(A):
     return S / np.linalg.norm(S, axis=1)[:, None]
 
 
+def inside_ngon(rng, m, n, radius=0.7):
+    """The regular n-gon of circumradius ``radius`` and m random points of its inscribed disk."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    poly = radius * np.c_[np.cos(t), np.sin(t)]
+    r = 0.95 * radius * np.cos(np.pi / n) * np.sqrt(rng.uniform(0, 1, m))
+    a = rng.uniform(0, 2 * np.pi, m)
+    return poly, np.c_[r * np.cos(a), r * np.sin(a)]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=1_000_000)
-    ap.add_argument("--vertices", type=int, default=16)
+    ap.add_argument("--points", type=int, default=400_000)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--sizes", type=int, nargs="*", default=[3, 4, 8, 16, 64])
+    ap.add_argument("--backend", default="auto", choices=("auto", "numba", "numpy"))
     args = ap.parse_args()
+    m = args.points
+    hb.set_backend(args.backend)
+    has_out = "out" in inspect.signature(hb.barycentric_coordinates).parameters
+    print(f"{m:.0e} points in a regular n-gon; backend {hb.get_backend()}; load {os.getloadavg()[0]:.2f}; "
+          f"best of {args.repeat}")
+    if not has_out:
+        print("out= not available (barycentric_coordinates takes no out=): column (b) left out")
     try:
         import igl
     except ImportError:
         igl = None
-        print("libigl is not installed (pip install -e '.[bench]'): no baseline, no ratios")
-
-    m, n = args.points, args.vertices
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    poly = 0.7 * np.c_[np.cos(t), np.sin(t)]
+        print("libigl: skipped (not installed: pip install libigl, the [bench] extra)")
+    cgal = Cgal()
+    if cgal.exe is None:
+        print(f"CGAL: skipped ({cgal.why})")
     rng = np.random.default_rng(0)
-    r = 0.6 * np.sqrt(rng.uniform(0, 1, m))
-    a = rng.uniform(0, 2 * np.pi, m)
-    pts = np.c_[r * np.cos(a), r * np.sin(a)]            # inside the polygon (also its Klein image)
-    pairs = m * n
-
-    base = best_of(lambda: igl.mvc(pts, poly), args.repeat).wall if igl is not None else np.nan
-    print(f"{m:.0e} points x {n}-gon; baseline igl.mvc (planar, C++): {base / pairs * 1e9:.1f} ns/pair")
-    paths = []
-    for name in ("numpy", "numba"):
-        try:
-            with hb.use_backend(name):
-                paths.append(name)
-        except ImportError:
-            print(f"backend {name!r} is not installed")
-    print(f"{'kind':<18} {'model':<12} " + " ".join(f"{p + ' ns/pair':>15} {'ratio':>6}" for p in paths))
-    for model in ("poincare", "hyperboloid", "klein", "euclidean", "sphere"):
-        if model == "sphere":
-            P, X = on_sphere(poly), on_sphere(pts)
-        else:
-            P = poly if model in ("euclidean", "poincare") else hb.convert(poly, "poincare", model)
-            X = pts if model in ("euclidean", "poincare") else hb.convert(pts, "poincare", model)
-        for kind in hb.KINDS:
-            cells = []
-            for name in paths:
-                with hb.use_backend(name):
-                    hb.barycentric_coordinates(X[:10], P, kind, model)      # compile outside the timing
-                    dt = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat).wall
-                cells.append(f"{dt / pairs * 1e9:15.1f} {dt / base:6.3f}")
-            print(f"{kind:<18} {model:<12} " + " ".join(cells))
-    print("ratio = time / time of igl.mvc on the same points (lower is faster)")
+    fits = {}
+    try:
+        for n in args.sizes:
+            poly, pts = inside_ngon(rng, m, n)
+            alloc = best_of(lambda: np.ones((m, n)), args.repeat, warmup=1).wall
+            buf = np.empty((m, n))
+            write = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
+            print(f"\nn = {n}: floor (a) np.ones((m, n)) {alloc / m * 1e9:.2f} ns/pt, "
+                  f"(b) buf.fill {write / m * 1e9:.2f} ns/pt")
+            head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6}"
+            print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else ""))
+            for model in MODELS:
+                if model == "sphere":
+                    P, X = on_sphere(poly), on_sphere(pts)
+                elif model in ("euclidean", "poincare"):
+                    P, X = poly, pts
+                else:
+                    P, X = hb.convert(poly, "poincare", model), hb.convert(pts, "poincare", model)
+                for kind in hb.KINDS:
+                    hb.barycentric_coordinates(X[:10], P, kind, model)           # compile outside the timing
+                    t = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat).wall
+                    line = f"  {kind:<18} {model:<12} {t / m * 1e9:8.1f} {t / alloc:6.2f}"
+                    if has_out:
+                        o = np.empty((m, n))
+                        t2 = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model, out=o),
+                                     args.repeat).wall
+                        line += f" {t2 / m * 1e9:10.1f} {t2 / write:6.2f}"
+                    print(line)
+                    fits.setdefault((kind, model), []).append((n, t / m * 1e9))
+            ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
+            if igl is not None:
+                ccw = np.ascontiguousarray(poly)
+                t = best_of(lambda: igl.mvc(pts, ccw), args.repeat, warmup=1)
+                err = np.abs(t.result - ref).max()
+                print(f"  {'igl.mvc (planar)':<31} {t.wall / m * 1e9:8.1f} {t.wall / alloc:6.2f}"
+                      f"   (max |igl - hyperbary euclidean| {err:.1e})")
+            if cgal.exe is not None:
+                sec, got = cgal.run(pts, poly, args.repeat)
+                err = np.abs(got - ref).max()
+                print(f"  {'CGAL MVC_2 FAST (planar)':<31} {sec / m * 1e9:8.1f} {sec / alloc:6.2f}"
+                      f" {'':>10} {sec / write:6.2f}   (one core, into a reused buffer; max |CGAL - hyperbary| "
+                      f"{err:.1e})")
+    finally:
+        cgal.close()
+    if len(args.sizes) >= 2:
+        print("\nleast-squares fit t = a + b n: a = fixed cost per point (ns), b = ns per point-vertex pair")
+        print(f"  {'kind':<18} {'model':<12} {'a':>8} {'b':>8}")
+        for (kind, model), pts_ in fits.items():
+            ns, ts = np.array(pts_).T
+            b, a = np.polyfit(ns, ts, 1)
+            print(f"  {kind:<18} {model:<12} {a:8.1f} {b:8.2f}")
+    print("\n(a) = time / np.ones((m, n)); (b) = time with out= / buf.fill; same process, same points; goal <= 3")
 
 
 if __name__ == "__main__":
