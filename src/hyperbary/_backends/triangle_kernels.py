@@ -23,7 +23,8 @@ The methods (see :mod:`hyperbary.triangle` for their statements):
   ``cosh d(p, q) = (1 - p.q) / R``, ``sinh d(p, q) = sqrt(|p - q|^2 - (p x q)^2) / R``,
   ``R = sqrt((1 - |p|^2)(1 - |q|^2))`` (their common factor cancels: no sqrt of
   ``1 - |q|^2`` is taken).  The foot ``q_i`` of the cevian enters as ``k - q_i``, which
-  is ``d_i kappa_i / (1 - kappa_i)`` (``1 - kappa_i`` as the sum of the two others).
+  is ``t_i d_i``, ``t_i = kappa_i / (1 - kappa_i)`` (``1 - kappa_i`` as the sum of the two
+  others), parallel to ``d_i``: so ``sinh(eps_i) R_eps = |t_i| sinh(mu_i) R_mu``.
 * ``"area"``: Prop. 4.2 with the areas from L'Huilier's formula, every half-angle and
   quarter-length function algebraic: ``h = sinh(d / 2) = |u - w| / sqrt(s_u s_w)`` in
   the disk, ``cosh(d / 2) = sqrt(1 + h^2)``, ``tanh(d / 4) = h / (1 + cosh(d / 2))``,
@@ -141,15 +142,14 @@ def cramer(kx, ky, zv, C):
 
 def _sinh_one(kx, ky, rv, dx, dy, t, rk):
     """Numerator and denominator of ``sinh(eps) / sinh(eps + mu)`` for one vertex (offset
-    ``d``; ``t = kappa_i / (1 - kappa_i)``, so that ``k - q = t d``), and ``sinh(mu) R_mu``."""
+    ``d``; ``t = kappa_i / (1 - kappa_i)``, so that ``k - q = t d``), and ``sinh(mu) R_mu``.
+    ``k - q`` is parallel to ``d``: ``sinh(eps) R_eps = |t| sinh(mu) R_mu``."""
     pv = rv * rv
-    ex, ey = t * dx, t * dy
-    cr = kx * ey - ky * ex
-    se = np.sqrt(np.abs((ex * ex + ey * ey) - cr * cr))       # sinh(eps) R_eps
-    ce = pv + (kx * ex + ky * ey)                            # cosh(eps) R_eps
     crm = kx * dy - ky * dx
     sm = np.sqrt(np.abs((dx * dx + dy * dy) - crm * crm))     # sinh(mu) R_mu
     cm = pv - (kx * dx + ky * dy)                            # cosh(mu) R_mu
+    se = np.abs(t) * sm                                      # sinh(eps) R_eps
+    ce = pv + t * (kx * dx + ky * dy)                        # cosh(eps) R_eps = 1 - k.q
     return se * (rv * rk), se * cm + ce * sm, sm
 
 
