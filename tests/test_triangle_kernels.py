@@ -123,3 +123,15 @@ def test_out_keyword(rng, backend):
             triangle_coordinates(P, T, out=P)
         np.testing.assert_array_equal(triangle_coordinates(np.zeros((0, 3)), T, out=np.empty((0, 3))),
                                       np.zeros((0, 3)))
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+def test_bad_points_are_named_before_a_degenerate_triangle(backend):
+    if backend == "numba":
+        pytest.importorskip("numba", reason="numba is the [fast] extra")
+    T = hb.convert(TK, "klein", "poincare")
+    with hb.use_backend(backend):
+        with pytest.raises(ValueError, match="points contains NaN"):
+            triangle_coordinates([[np.nan, 0.0]], T[[0, 0, 1]], model="poincare")
+        with pytest.raises(ValueError, match="degenerate"):
+            triangle_coordinates([[0.0, 0.0]], T[[0, 0, 1]], model="poincare")

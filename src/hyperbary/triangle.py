@@ -158,7 +158,11 @@ def triangle_coordinates(points, triangle, method="cramer", model="hyperboloid",
     if T.shape[0] != 3:
         raise ValueError(f"triangle must have shape (3, {DIM[model]}); got {T.shape}")
     T = as_model_points(T, "triangle", model)
-    C = _triangle_constants(T, model)
+    try:
+        C = _triangle_constants(T, model)
+    except ValueError:
+        as_model_points(points, "points", model)        # bad points are named first, as they were
+        raise
     compiled = _tk.available()                # hyperbary.set_backend() decides
     X = as_float_array(points, "points", last_dim=DIM[model], convert=False, finite=not compiled)
     shape = X.shape[:-1] + (3,)
