@@ -14,7 +14,7 @@ ratio <= 3 and ``a`` <= 10 ns.  Baselines on the same planar points: libigl's ``
 small C++ driver written here, compiled at run time with ``g++ -O3 -march=native`` (Debian's
 ``libcgal-dev``, header-only); each is skipped with one line when absent.
 
-    python benchmarks/bench_coordinates.py [--points 400000] [--repeat 3] [--sizes 3 4 8 16 64]
+    python benchmarks/bench_coordinates.py [--points 2000000] [--repeat 3] [--sizes 3 4 8 16 64]
 """
 
 import argparse
@@ -137,7 +137,7 @@ def inside_ngon(rng, m, n, radius=0.7):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=400_000)
+    ap.add_argument("--points", type=int, default=2_000_000)     # outputs past malloc's mmap threshold: fresh pages
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sizes", type=int, nargs="*", default=[3, 4, 8, 16, 64])
     ap.add_argument("--backend", default="auto", choices=("auto", "numba", "numpy"))
@@ -203,11 +203,12 @@ def main():
     finally:
         cgal.close()
     if len(args.sizes) >= 2:
-        print("\nleast-squares fit t = a + b n: a = fixed cost per point (ns), b = ns per point-vertex pair")
+        print("\nleast-squares fit t = a + b n (relative residuals): a = fixed cost per point (ns), "
+              "b = ns per point-vertex pair")
         print(f"  {'kind':<18} {'model':<12} {'a':>8} {'b':>8}")
         for (kind, model), pts_ in fits.items():
             ns, ts = np.array(pts_).T
-            b, a = np.polyfit(ns, ts, 1)
+            b, a = np.polyfit(ns, ts, 1, w=1.0 / ts)       # relative residuals: n = 64 does not drown n = 3
             print(f"  {kind:<18} {model:<12} {a:8.1f} {b:8.2f}")
     print("\n(a) = time / np.ones((m, n)); (b) = time with out= / buf.fill; same process, same points; goal <= 3")
 
