@@ -24,7 +24,9 @@ The methods (see :mod:`hyperbary.triangle` for their statements):
   ``R = sqrt((1 - |p|^2)(1 - |q|^2))`` (their common factor cancels: no sqrt of
   ``1 - |q|^2`` is taken).  The foot ``q_i`` of the cevian enters as ``k - q_i``, which
   is ``t_i d_i``, ``t_i = kappa_i / (1 - kappa_i)`` (``1 - kappa_i`` as the sum of the two
-  others), parallel to ``d_i``: so ``sinh(eps_i) R_eps = |t_i| sinh(mu_i) R_mu``.
+  others), parallel to ``d_i``: so ``sinh(eps_i) / sinh(mu_i) = |t_i| R_mu / R_eps``, and
+  ``phi_i = rho_i / (rho_i cosh(mu_i) + cosh(eps_i))`` with that ratio ``rho_i`` and the two
+  cosh from the Klein formula (no square root at all).
 * ``"area"``: Prop. 4.2 with the areas from L'Huilier's formula, every half-angle and
   quarter-length function algebraic: ``h = sinh(d / 2) = |u - w| / sqrt(s_u s_w)`` in
   the disk, ``cosh(d / 2) = sqrt(1 + h^2)``, ``tanh(d / 4) = h / (1 + cosh(d / 2))``,
@@ -142,15 +144,17 @@ def cramer(kx, ky, zv, C):
 
 def _sinh_one(kx, ky, rv, dx, dy, t, rk):
     """Numerator and denominator of ``sinh(eps) / sinh(eps + mu)`` for one vertex (offset
-    ``d``; ``t = kappa_i / (1 - kappa_i)``, so that ``k - q = t d``), and ``sinh(mu) R_mu``.
-    ``k - q`` is parallel to ``d``: ``sinh(eps) R_eps = |t| sinh(mu) R_mu``."""
+    ``d``; ``t = kappa_i / (1 - kappa_i)``, so that ``k - q = t d``), and
+    ``(sinh(mu) R_mu)^2`` (for the vertex test).  The quotient is
+    ``rho / (rho cosh(mu) + cosh(eps))`` with ``rho = sinh(eps) / sinh(mu) = |t| R_mu / R_eps``
+    (``k - q`` is parallel to ``d``), each cosh from the Klein formula; ``R_eps`` cancels."""
     pv = rv * rv
+    kd = kx * dx + ky * dy
+    cm = pv - kd                                             # cosh(mu) R_mu = 1 - k.K_i
+    ce = pv + t * kd                                         # cosh(eps) R_eps = 1 - k.q
+    at = np.abs(t)
     crm = kx * dy - ky * dx
-    sm = np.sqrt(np.abs((dx * dx + dy * dy) - crm * crm))     # sinh(mu) R_mu
-    cm = pv - (kx * dx + ky * dy)                            # cosh(mu) R_mu
-    se = np.abs(t) * sm                                      # sinh(eps) R_eps
-    ce = pv + t * (kx * dx + ky * dy)                        # cosh(eps) R_eps = 1 - k.q
-    return se * (rv * rk), se * cm + ce * sm, sm
+    return at * (rv * rk), at * cm + ce, (dx * dx + dy * dy) - crm * crm
 
 
 def sinh_method(kx, ky, rv, C):
@@ -170,9 +174,10 @@ def sinh_method(kx, ky, rv, C):
     n2, e2, s2 = _sinh_one(kx, ky, rv, d2x, d2y, k2 * (a0 * a1) * r, C.rk2)
     q = 1.0 / (e0 * (e1 * e2))
     p0, p1, p2 = n0 * (e1 * e2) * q, n1 * (e2 * e0) * q, n2 * (e0 * e1) * q
-    v0 = s0 <= C.thr * (rv * C.rk0)
-    v1 = s1 <= C.thr * (rv * C.rk1)
-    v2 = s2 <= C.thr * (rv * C.rk2)
+    thr = C.thr * rv
+    v0 = s0 <= (thr * C.rk0) * (thr * C.rk0)             # sinh(mu_i) <= sinh(tol), squared
+    v1 = s1 <= (thr * C.rk1) * (thr * C.rk1)
+    v2 = s2 <= (thr * C.rk2) * (thr * C.rk2)
     at = v0 | v1 | v2
     return (_where(at, _where(v0, 1.0, 0.0), p0), _where(at, _where(v1, 1.0, 0.0), p1),
             _where(at, _where(v2, 1.0, 0.0), p2))
