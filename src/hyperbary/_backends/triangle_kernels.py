@@ -153,8 +153,8 @@ def _sinh_one(kx, ky, rv, dx, dy, t, rk):
     cm = pv - kd                                             # cosh(mu) R_mu = 1 - k.K_i
     ce = pv + t * kd                                         # cosh(eps) R_eps = 1 - k.q
     at = np.abs(t)
-    crm = kx * dy - ky * dx
-    return at * (rv * rk), at * cm + ce, (dx * dx + dy * dy) - crm * crm
+    # |d|^2 - (k x d)^2 = |d|^2 (1 - |k|^2) + (k.d)^2: a sum of positive terms
+    return at * (rv * rk), at * cm + ce, (dx * dx + dy * dy) * pv + kd * kd
 
 
 def sinh_method(kx, ky, rv, C):
