@@ -1,7 +1,7 @@
 """Polygon checks: milliseconds per check (repeated vertices, simplicity, convexity,
 the domain) for n = 16 ... 4096 vertices, convex (a regular n-gon) and star-shaped
-non-convex, in every model, with the ratio to a floor (``np.diff`` of the same array,
-timed in the same process).  The goal of issue 13: below 1 ms for n <= 1024.
+non-convex, in every model, next to a floor (``np.diff`` of the same array, timed in
+the same process).  The goal of issue 13: below 1 ms for n <= 1024.
 
     python benchmarks/bench_checks.py [--repeat 7]
 """
@@ -33,8 +33,8 @@ def main():
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--sizes", type=int, nargs="*", default=[16, 64, 256, 1024, 4096])
     args = ap.parse_args()
-    print(f"load {os.getloadavg()[0]:.2f}; ms per check (best of {args.repeat}); "
-          "ratio to np.diff of the same array; goal < 1 ms for n <= 1024")
+    print(f"load {os.getloadavg()[0]:.2f}; ms per check (best of {args.repeat}); last column: the floor, "
+          "np.diff of the same array, in microseconds; goal < 1 ms for n <= 1024")
     models = ("poincare", "klein", "hyperboloid", "euclidean", "sphere")
     print(f"{'n':>5} {'shape':<7} " + " ".join(f"{m:>12}" for m in models) + f" {'floor us':>9}")
     for n in args.sizes:
@@ -52,7 +52,7 @@ def main():
                     X = hb.convert(P, "poincare", model) if model != "poincare" else P
                     fn = lambda: check_polygon(X, model, convex=not star)
                 t = best_of(fn, args.repeat, warmup=1).wall
-                cells.append(f"{t * 1e3:7.3f} ({t / floor:5.0f}x)"[:12].rjust(12) if False else f"{t * 1e3:12.3f}")
+                cells.append(f"{t * 1e3:12.3f}")
             print(f"{n:>5} {'star' if star else 'convex':<7} " + " ".join(cells) + f" {floor * 1e6:9.2f}")
 
 
