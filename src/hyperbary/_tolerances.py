@@ -340,3 +340,10 @@ CYLINDER_ANGLE_TOL = 1e-14
 #: alone, so that a mesh always takes the same path (the weights of the two
 #: differ in the last bits).
 PARAM_COMPILED_MIN_FACES = 200_000
+
+
+# --- tri13: triangle kernels and fast polygon checks (issue 13) ---
+
+#: :func:`hyperbary.planar.close_pairs` sweeps along one axis while it meets at most this
+#: many candidate pairs per point (else a k-d tree): the sweep's cost stays O(n log n).
+CLOSE_PAIRS_SWEEP_LIMIT = 16
