@@ -318,3 +318,23 @@ SURFACE_COVER_MAX_COPIES = 20000
 #: are refused.
 SURFACE_BARY_NEGATIVE_TOL = 1e-12
 SURFACE_BARY_SUM_TOL = 1e-9
+
+
+# genus 0: the untangling of F on the sphere (sfix15)
+# --------------------------------------------------------------------------
+# hyperbary.surface.spherical: where the exactly conformal positions invert a
+# triangle of F (the metric needed an intrinsic flip), a k-ring patch around
+# the inverted triangles is re-placed by a Floater mean-value (Tutte) map.
+
+#: Rings grown around the inverted triangles before the untangling gives up.
+SPHERE_UNTANGLE_MAX_RINGS = 8
+
+#: Untangle / re-centre passes (a re-centring can, in principle, invert a
+#: nearly degenerate triangle again; each pass starts from those).
+SPHERE_UNTANGLE_PASSES = 4
+
+#: A patch is re-placed in the gnomonic chart at its mean direction c only
+#: when every patch vertex p has <p, c> above this: the patch lies in the open
+#: hemisphere at c (where the gnomonic chart maps geodesics to lines), within
+#: about 84 degrees of c, so that the chart's coordinates stay below ~10.
+SPHERE_UNTANGLE_MIN_COS = 0.1

@@ -46,7 +46,11 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import spsolve
 
+from .._tolerances import SPHERE_UNTANGLE_MAX_RINGS, SPHERE_UNTANGLE_MIN_COS, SPHERE_UNTANGLE_PASSES
 from ..mesh import mesh_topology
 from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
 
@@ -104,6 +108,7 @@ class SphericalUniformization:
     angle_error: float
     quality: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    conformal_positions: np.ndarray | None = None
 
 
 def _check(V, F):
@@ -255,12 +260,19 @@ def conformal_distortion(V, F, W):
         return np.where(s[:, 1] > 0, s[:, 0] / s[:, 1], np.inf)
 
 
-def _spherical_triangles(P, F):
-    """Signed areas and corner angles of the geodesic triangles on unit vectors P[F]."""
+def _signed_areas(P, F):
+    """Signed areas of the geodesic triangles on unit vectors P[F] (Van Oosterom & Strackee
+    1983): positive where counterclockwise seen from outside."""
     A, B, C = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
     det = np.einsum("ij,ij->i", A, np.cross(B, C))
     den = 1.0 + np.einsum("ij,ij->i", A, B) + np.einsum("ij,ij->i", B, C) + np.einsum("ij,ij->i", C, A)
-    area = 2.0 * np.arctan2(det, den)          # Van Oosterom & Strackee 1983, signed
+    return 2.0 * np.arctan2(det, den)
+
+
+def _spherical_triangles(P, F):
+    """Signed areas and corner angles of the geodesic triangles on unit vectors P[F]."""
+    A, B, C = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+    area = _signed_areas(P, F)
 
     def corner(X, Y, Z):
         # angle at X between the great circles to Y and Z: atan2 form, no acos
@@ -465,7 +477,118 @@ def _metric_cross_ratio_error(met, P):
     return float(0.5 * np.abs(logcr(chord) - logcr(metric)).max())
 
 
-def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=True):
+def mean_value_weights(V, F, n):
+    """Floater's mean value weights of the triangles V[F], one per directed edge i -> j.
+
+    w_ij = (tan(a / 2) + tan(b / 2)) / ``|V_i - V_j|``, a and b the corner angles at i of the
+    two triangles on the edge (Floater, *Mean value coordinates*, CAGD 2003): positive for
+    any non-degenerate triangles, so a Tutte map with these weights and a convex boundary
+    is an embedding (Floater 2003, Tutte 1963), and it reproduces a planar patch exactly.
+
+    Parameters
+    ----------
+    V : (n, 3) float
+    F : (m, 3) int
+    n : int
+        Number of vertices (the size of the matrix).
+
+    Returns
+    -------
+    (n, n) scipy.sparse.csr_matrix; row i holds the weights of i's neighbours (zero rows
+    for vertices of no face in F).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]])
+    >>> F = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
+    >>> W = mean_value_weights(V, F, 5)
+    >>> np.round(W[0].toarray(), 6).tolist()   # tan(45 / 2) twice, over the length 1
+    [[0.0, 0.828427, 0.828427, 0.828427, 0.828427]]
+    """
+    rows, cols, vals = [], [], []
+    for k in range(3):
+        a, b, c = F[:, k], F[:, (k + 1) % 3], F[:, (k + 2) % 3]
+        eb, ec = V[b] - V[a], V[c] - V[a]
+        lb, lc = np.linalg.norm(eb, axis=1), np.linalg.norm(ec, axis=1)
+        dot = np.einsum("ij,ij->i", eb, ec)
+        cr = np.linalg.norm(np.cross(eb, ec), axis=1)
+        # tan(alpha / 2) = sin / (1 + cos) = (1 - cos) / sin: the form without cancellation
+        t = np.where(dot >= 0, cr / np.maximum(lb * lc + dot, 1e-300), (lb * lc - dot) / np.maximum(cr, 1e-300))
+        rows += [a, a]
+        cols += [b, c]
+        vals += [t / lb, t / lc]
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+
+def _tangent_frame(c):
+    """Unit vectors e1, e2 with (e1, e2, c) a right-handed orthonormal frame."""
+    a = np.zeros(3)
+    a[int(np.argmin(np.abs(c)))] = 1.0
+    e1 = np.cross(c, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(c, e1)
+
+
+def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_RINGS):
+    """Re-place the smallest k-ring patch around the faces ``bad`` so that no face of F is inverted.
+
+    The inner vertices (those of the bad faces, grown by k - 1 rings, with any region the
+    patch encloses) are re-placed by the Tutte map with Floater's mean value weights of the
+    3-D mesh, the patch's boundary vertices held; each connected group of inner vertices
+    in the gnomonic chart at the mean direction of the group and its neighbours, where
+    geodesic triangles are straight triangles (so a planar embedding is a spherical one,
+    orientation included).  k grows from 1 until no
+    face of F is inverted.  Returns (Q, inner mask, k, ok); Q is P where not ok.
+    """
+    n = len(P)
+    inner = np.zeros(n, dtype=bool)
+    inner[F[bad].ravel()] = True
+    for rings in range(1, max_rings + 1):
+        patch = (incidence.T @ inner.astype(np.float64)) > 0          # faces with an inner vertex
+        rest = np.flatnonzero(~patch)
+        # On a sphere a patch is a union of disks when the rest is connected: absorb the
+        # regions it encloses (all but the largest component of the rest).
+        ncomp, lab = connected_components(adjacency[rest][:, rest], directed=False)
+        if ncomp > 1:
+            patch[rest[lab != np.argmax(np.bincount(lab))]] = True
+            inner = (incidence @ (~patch).astype(np.float64)) == 0    # every face of the vertex in the patch
+            patch = (incidence.T @ inner.astype(np.float64)) > 0
+        W = mean_value_weights(V, F[patch], n)
+        # the Tutte system decouples into the connected groups of inner vertices (the
+        # boundary is held): one chart per group
+        iv = np.flatnonzero(inner)
+        ncomp, lab = connected_components(W[iv][:, iv], directed=False)
+        Q = P.copy()
+        ok = True
+        for comp in range(ncomp):                        # a few groups
+            Ii = iv[lab == comp]
+            Bi = np.setdiff1d(W[Ii].indices, iv)
+            verts = np.concatenate([Ii, Bi])
+            c = P[verts].sum(axis=0)
+            c /= np.linalg.norm(c)
+            if (P[verts] @ c).min() < SPHERE_UNTANGLE_MIN_COS:
+                ok = False                               # not local any more: give up
+                break
+            e1, e2 = _tangent_frame(c)
+            xb = (P[Bi] @ np.stack([e1, e2], axis=1)) / (P[Bi] @ c)[:, None]     # gnomonic chart
+            WI = W[Ii]
+            A = (sp.diags(np.asarray(WI.sum(axis=1)).ravel()) - WI[:, Ii]).tocsc()
+            x = np.asarray(spsolve(A, WI[:, Bi] @ xb)).reshape(-1, 2)
+            y = x[:, :1] * e1 + x[:, 1:] * e2 + c
+            Q[Ii] = y / np.linalg.norm(y, axis=1, keepdims=True)
+        if not ok:
+            break
+        if not (_signed_areas(Q, F) <= 0).any():
+            return Q, inner, rings, True
+        # grow one ring (and take in any face the re-placement inverted)
+        inner = inner.copy()
+        inner[F[patch].ravel()] = True
+        inner[F[_signed_areas(Q, F) <= 0].ravel()] = True
+    return P, np.zeros(n, dtype=bool), rings, False
+
+
+def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=True, untangle=True):
     """Map a closed genus-0 mesh discretely conformally onto S^2 (module docstring).
 
     Parameters
@@ -544,19 +667,19 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     P = P / np.linalg.norm(P, axis=1, keepdims=True)
     timings["sphere"] = time.perf_counter() - t
     t = time.perf_counter()
-    quality = spherical_quality(Va, Fa, P)
-    quality["centring_iterations"] = cit
-    quality["infinity_candidates_tried"] = tried
-    quality["star_rounds"] = rounds
-    quality["star_size"] = int((Fc == v).any(axis=1).sum())
-    quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, P)
+    # the measures of the metric, on the exactly conformal positions Pc (before any untangling)
+    Pc = P
+    quality = {}
+    quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, Pc)
     # the same measures on the triangulation the metric lives on (the flipped disk and the star)
     G = Fc
-    area_g, ang_g = _spherical_triangles(P, G)
+    area_g, ang_g = _spherical_triangles(Pc, G)
     quality["metric_flipped"] = int((area_g <= 0).sum())
+    quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
+                                                 - 2 * math.pi).max())
     # F's triangles that the intrinsic Delaunay flips replaced: the metric (so the layout)
     # says nothing of their orientation, and an obtuse sliver among them can come out
-    # flipped (bunny.off's F[6890], 145 degrees) while every triangle the metric lives on
+    # inverted (bunny.off's F[6890], 145 degrees) while every triangle the metric lives on
     # is positive.
     n3 = np.int64(n)
 
@@ -564,14 +687,55 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
         r = np.sort(G, axis=1).astype(np.int64)
         return (r[:, 0] * n3 + r[:, 1]) * n3 + r[:, 2]
     off_metric = ~np.isin(face_keys(Fa), face_keys(G))
-    area_f = _spherical_triangles(P, Fa)[0]
-    quality["flipped_off_metric"] = int(((area_f <= 0) & off_metric).sum())
-    quality["faces_off_metric"] = int(off_metric.sum())
-    quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
-                                                 - 2 * math.pi).max())
-    quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
+    bad = _signed_areas(Pc, Fa) <= 0
+    quality["flipped_conformal"] = int(bad.sum())
+    quality["flipped_conformal_off_metric"] = int((bad & off_metric).sum())
+    quality["distortion_median_conformal"] = float(np.median(conformal_distortion(Va, Fa, Pc)))
     timings["quality"] = time.perf_counter() - t
+    t = time.perf_counter()
+    moved = np.zeros(n, dtype=bool)
+    passes = nrings = 0
+    disp = recentre = 0.0
+    if untangle and bad.any():
+        adjacency = sp.csr_matrix((np.ones(3 * m), (np.repeat(np.arange(m), 3), half_edge_twins(Fa, n) // 3)),
+                                  shape=(m, m))
+        incidence = sp.csr_matrix((np.ones(3 * m), (Fa.ravel(), np.repeat(np.arange(m), 3))), shape=(n, m))
+        while bad.any() and passes < SPHERE_UNTANGLE_PASSES:
+            passes += 1
+            Q, inner, k, ok = _untangle(Va, Fa, P, bad, adjacency, incidence)
+            nrings = max(nrings, k)
+            if not ok:
+                break                  # the patch stopped being local: flipped > 0 says so
+            moved |= inner
+            disp = max(disp, float(np.linalg.norm(Q - P, axis=1).max()))
+            # centre again (a Moebius map close to the identity: the centroid moved by
+            # about (moved vertices / n) x displacement)
+            P, cit2, _ = mobius_centre(Q)
+            P = P / np.linalg.norm(P, axis=1, keepdims=True)
+            cit += cit2
+            recentre = max(recentre, float(np.linalg.norm(P - Q, axis=1).max()))
+            bad = _signed_areas(P, Fa) <= 0
+    timings["untangle"] = time.perf_counter() - t
+    t = time.perf_counter()
+    quality.update(spherical_quality(Va, Fa, P))
+    quality["flipped_off_metric"] = int(((_signed_areas(P, Fa) <= 0) & off_metric).sum())
+    quality["faces_off_metric"] = int(off_metric.sum())
+    quality["untangle_passes"] = passes
+    quality["untangle_rings"] = nrings
+    quality["untangle_moved"] = int(moved.sum())
+    quality["untangle_max_displacement"] = disp
+    quality["untangle_recentre_displacement"] = recentre
+    # how far the result departs from the conformal metric: the length cross-ratios of F's
+    # edges against those of Pc (Moebius-invariant, so 0 away from the moved vertices)
+    quality["untangle_cross_ratio_change"] = _cross_ratio_error(Pc, Fa, P) if passes else 0.0
+    quality["centring_iterations"] = cit
+    quality["infinity_candidates_tried"] = tried
+    quality["star_rounds"] = rounds
+    quality["star_size"] = int((Fc == v).any(axis=1).sum())
+    quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
+    timings["quality"] += time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     return SphericalUniformization(positions=P, faces=Fa, geometry="spherical", genus=0, euler_characteristic=2,
                                    infinity=v, converged=bool(met.converged), iterations=its,
-                                   flips=nflips, angle_error=met.angle_error, quality=quality, timings=timings)
+                                   flips=nflips, angle_error=met.angle_error, quality=quality, timings=timings,
+                                   conformal_positions=Pc)
