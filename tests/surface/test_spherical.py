@@ -4,9 +4,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import scipy.sparse as sp
+from scipy.sparse.linalg import spsolve
 
 from hyperbary.surface.examples import sphere, torus, disk
-from hyperbary.surface.spherical import mobius_centre, uniformize_sphere, ball_translate
+from hyperbary.surface.euclidean import euclidean_metric, half_edge_twins
+from hyperbary.surface.spherical import mean_value_weights, mobius_centre, uniformize_sphere, ball_translate
 
 BUNNY = Path(__file__).resolve().parents[3] / "shared" / "data" / "meshes" / "bunny.off"
 if not BUNNY.exists():
@@ -108,12 +111,18 @@ def test_mobius_centre_reaches_the_origin():
     assert len(i) > 150 and np.allclose(cr(X), cr(Y), rtol=1e-9)
 
 
-@pytest.mark.skipif(not BUNNY.exists(), reason="shared mesh bunny.off absent (/work/shared/data/meshes)")
-def test_bunny():
+@pytest.fixture(scope="module")
+def bunny_result():
+    if not BUNNY.exists():
+        pytest.skip("shared mesh bunny.off absent (/work/shared/data/meshes)")
     trimesh = pytest.importorskip("trimesh")
     m = trimesh.load(str(BUNNY), process=False)
     V, F = np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
-    S = uniformize_sphere(V, F)
+    return V, F, uniformize_sphere(V, F)
+
+
+def test_bunny(bunny_result):
+    V, F, S = bunny_result
     q = S.quality
     assert S.converged
     assert np.abs(np.linalg.norm(S.positions, axis=1) - 1).max() < 1e-12
@@ -128,6 +137,185 @@ def test_bunny():
     # replaced (its long edge is not an edge of the metric): none of the metric's own
     assert q["flipped"] == q["flipped_off_metric"]
     assert 0 < q["faces_off_metric"] < len(F)
+
+
+def outward(P, F):
+    """Per face, det(A, B - A, C - A) > 0: counterclockwise seen from outside."""
+    return np.einsum("ij,ij->i", P[F[:, 0]], np.cross(P[F[:, 1]] - P[F[:, 0]], P[F[:, 2]] - P[F[:, 0]])) > 0
+
+
+def angle_sums(P, F):
+    """Per vertex, the sum of the geodesic corner angles of F at it (acos of unit tangents:
+    an independent formula from the atan2 one of spherical_quality)."""
+    s = np.zeros(len(P))
+    for k in range(3):
+        X, Y, Z = P[F[:, k]], P[F[:, (k + 1) % 3]], P[F[:, (k + 2) % 3]]
+        ty = Y - np.einsum("ij,ij->i", X, Y)[:, None] * X
+        tz = Z - np.einsum("ij,ij->i", X, Z)[:, None] * X
+        c = np.einsum("ij,ij->i", ty, tz) / (np.linalg.norm(ty, axis=1) * np.linalg.norm(tz, axis=1))
+        s += np.bincount(F[:, k], weights=np.arccos(np.clip(c, -1, 1)), minlength=len(P))
+    return s
+
+
+def cross_ratio_change_away_from(P, Q, F, moved):
+    """Max |log cr(P) - log cr(Q)| over the edges of F whose quad avoids the moved vertices
+    (cr = l_il l_jk / (l_ki l_lj), invariant under Moebius maps)."""
+    tw = half_edge_twins(F, len(P))
+    h = np.arange(3 * len(F))
+    t = tw[h]
+    f, g = h // 3, t // 3
+    quad = np.concatenate([F[f], F[g]], axis=1)
+    keep = ~np.isin(quad, moved).any(axis=1)
+
+    def logcr(X):
+        ll = np.log(np.linalg.norm(X[F[:, [2, 0, 1]]] - X[F[:, [1, 2, 0]]], axis=2)).ravel()
+        nx, pv = 3 * f + (h % 3 + 1) % 3, 3 * f + (h % 3 + 2) % 3
+        tn, tp = 3 * g + (t % 3 + 1) % 3, 3 * g + (t % 3 + 2) % 3
+        return ll[nx] + ll[tn] - ll[pv] - ll[tp]
+    return float(np.abs(logcr(P) - logcr(Q))[keep].max()), int(keep.sum())
+
+
+def test_bunny_embeds_F(bunny_result):
+    """Issue 15: no flipped triangle of F on the sphere, angle sums 2 pi everywhere."""
+    V, F, S = bunny_result
+    P, q = S.positions, S.quality
+    # the exactly conformal positions invert the sliver F[6890]; the untangling re-places
+    # its three vertices (one ring) and nothing else
+    assert q["flipped_conformal"] == 1 and q["flipped_conformal_off_metric"] == 1
+    assert not outward(S.conformal_positions, F)[6890]
+    assert q["flipped"] == 0 and outward(P, F).all()
+    assert q["untangle_passes"] == 1 and q["untangle_rings"] == 1
+    assert sorted(S.untangled.tolist()) == sorted(F[6890].tolist()) and q["untangle_moved"] == 3
+    assert 0 < q["untangle_max_displacement"] < 0.02 and q["untangle_recentre_displacement"] < 1e-4
+    # on S^2, centred, one sheet
+    assert np.abs(np.linalg.norm(P, axis=1) - 1).max() < 1e-12
+    assert np.linalg.norm(P.mean(axis=0)) < 1e-12
+    assert q["angle_error"] < 1e-9 and np.abs(angle_sums(P, F) - 2 * np.pi).max() < 1e-9
+    assert abs(q["area"] - 4 * np.pi) < 1e-9
+    assert q["distortion_median"] <= 1.1
+    assert abs(q["distortion_median"] - q["distortion_median_conformal"]) < 1e-4
+    # away from the three moved vertices the result is the conformal map (up to the
+    # re-centring, a Moebius map): the length cross-ratios of F's edges are unchanged
+    change, edges = cross_ratio_change_away_from(P, S.conformal_positions, F, S.untangled)
+    assert change < 1e-8 and edges > 0.99 * 3 * len(F)
+    assert q["untangle_cross_ratio_change"] > 0.1        # ... and they are not near the sliver
+
+
+def hull_of_ellipsoid_points(n=100, axes=(1.0, 0.3, 3.0), seed=0):
+    """The convex hull of n random points of an ellipsoid, faces oriented outward: slivers
+    where the points fall close together, and a conformal factor that varies strongly
+    towards the long axis's ends."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(seed)
+    X = rng.standard_normal((n, 3))
+    X = X / np.linalg.norm(X, axis=1, keepdims=True) * axes
+    F = ConvexHull(X).simplices.copy()
+    inward = np.einsum("ij,ij->i", np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]),
+                       X[F].mean(axis=1)) < 0
+    F[inward] = F[inward][:, ::-1]
+    assert len(np.unique(F)) == n          # every point is a hull vertex (strictly convex)
+    return X, F
+
+
+@pytest.fixture(scope="module")
+def sliver_result():
+    V, F = hull_of_ellipsoid_points()
+    return V, F, uniformize_sphere(V, F)
+
+
+def test_constructed_mesh_needs_a_flip(sliver_result):
+    """No vertex scaling of the lengths of F is a flat metric with angle sums 2 pi on the
+    mesh minus the star of the vertex at infinity, with the link data that stereographic
+    projection forces: the extended convex energy (angles (pi, 0, 0) on violated triangles,
+    Bobenko, Pinkall, Springborn 2015) is minimised with a triangle degenerate, and its
+    minimiser is unique where a non-degenerate one exists (the Hessian is definite there).
+    So no per-vertex map of F onto S^2 is exactly conformal and embedded."""
+    V, F, S = sliver_result
+    v = S.infinity
+    star = (F == v).any(axis=1)
+    fixed = np.zeros(len(V), dtype=bool)
+    fixed[F[star].ravel()] = True
+    lam = 2 * np.log(np.linalg.norm(V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]], axis=2))
+    u0 = -2 * np.log(np.maximum(np.linalg.norm(V - V[v], axis=1), 1e-300))
+    met = euclidean_metric(F[~star], lam[~star], np.full(len(V), 2 * np.pi), fixed=fixed, initial=u0,
+                           flips=False, tol=1e-11, max_iter=200)
+    assert met.angle_error < 1e-9                      # at the minimiser ...
+    assert not met.converged                           # ... with a triangle degenerate:
+    assert (met.angles.max(axis=1) > np.pi - 1e-6).sum() >= 1
+    # and the discrete conformal map (intrinsic Delaunay flips) inverts triangles of F
+    q = S.quality
+    assert S.converged and q["metric_flipped"] == 0 and q["metric_angle_error"] < 1e-9
+    assert q["flipped_conformal"] >= 1 and q["flipped_conformal"] == q["flipped_conformal_off_metric"]
+    assert not outward(S.conformal_positions, F).all()
+
+
+def test_constructed_mesh_untangled(sliver_result):
+    V, F, S = sliver_result
+    P, q = S.positions, S.quality
+    assert q["flipped"] == 0 and outward(P, F).all()
+    assert q["untangle_passes"] >= 1 and 1 <= q["untangle_rings"] <= 2
+    assert 0 < q["untangle_moved"] == len(S.untangled) <= 12
+    assert np.abs(np.linalg.norm(P, axis=1) - 1).max() < 1e-12
+    assert np.linalg.norm(P.mean(axis=0)) < 1e-12
+    assert q["angle_error"] < 1e-9 and np.abs(angle_sums(P, F) - 2 * np.pi).max() < 1e-9
+    assert abs(q["area"] - 4 * np.pi) < 1e-9
+    change, _ = cross_ratio_change_away_from(P, S.conformal_positions, F, S.untangled)
+    assert change < 1e-8
+    # without the untangling: the conformal positions, flipped triangles and all
+    S0 = uniformize_sphere(V, F, untangle=False)
+    assert np.array_equal(S0.positions, S.conformal_positions)
+    assert S0.quality["flipped"] == q["flipped_conformal"] and len(S0.untangled) == 0
+
+
+def test_untangling_deterministic_and_invariant(sliver_result):
+    V, F, S = sliver_result
+    again = uniformize_sphere(V, F)
+    assert np.array_equal(again.positions, S.positions)
+    rng = np.random.default_rng(11)
+    Q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    if np.linalg.det(Q) < 0:
+        Q[:, 0] = -Q[:, 0]                 # a rotation: a reflection reverses the orientation
+    S2 = uniformize_sphere(0.37 * V @ Q.T + [2.0, 0.5, -1.0], F)
+    assert S2.infinity == S.infinity and np.array_equal(S2.untangled, S.untangled)
+    assert S2.quality["flipped"] == 0
+    assert procrustes_residual(S.positions, S2.positions) < 1e-8
+
+
+def test_no_flip_needed_is_untouched(blob_result):
+    V, F, S = blob_result
+    q = S.quality
+    assert q["flipped_conformal"] == 0 and q["untangle_moved"] == 0 and len(S.untangled) == 0
+    assert q["untangle_passes"] == 0 and q["untangle_cross_ratio_change"] == 0.0
+    assert S.positions is S.conformal_positions
+    assert np.array_equal(uniformize_sphere(V, F, untangle=False).positions, S.positions)
+
+
+def test_mean_value_weights_positive_and_reproduce_planar():
+    # a flat disk, jittered inside: the Tutte map with the boundary held at the mesh's own
+    # positions reproduces every interior vertex (mean value coordinates reproduce linear
+    # functions, Floater 2003)
+    V, F = disk(6, 20)
+    rng = np.random.default_rng(5)
+    n = len(V)
+    boundary = np.isclose(np.linalg.norm(V[:, :2], axis=1), 1.0)
+    V = V.copy()
+    V[~boundary, :2] += 0.02 * rng.standard_normal((int((~boundary).sum()), 2))
+    W = mean_value_weights(V, F, n)
+    assert (W.data > 0).all()
+    # symmetric support (an edge has a weight each way), the values themselves not symmetric
+    assert (abs((W != 0).astype(int) - (W.T != 0).astype(int))).sum() == 0
+    I, B = np.flatnonzero(~boundary), np.flatnonzero(boundary)
+    A = (sp.diags(np.asarray(W[I].sum(axis=1)).ravel()) - W[I][:, I]).tocsc()
+    x = spsolve(A, W[I][:, B] @ V[B, :2])
+    assert np.abs(x - V[I, :2]).max() < 1e-12
+    # and on a curved mesh: positive, scale- and rotation-invariant
+    X, G = blob(200)
+    W1 = mean_value_weights(X, G, len(X))
+    assert (W1.data > 0).all()
+    Q, _ = np.linalg.qr(rng.standard_normal((3, 3)))
+    W2 = mean_value_weights(2.5 * X @ Q.T, G, len(X))
+    assert abs(W1 - 2.5 * W2).max() < 1e-10 * abs(W1).max()
 
 
 def test_refusals():

@@ -109,6 +109,7 @@ class SphericalUniformization:
     quality: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
     conformal_positions: np.ndarray | None = None
+    untangled: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 def _check(V, F):
@@ -503,8 +504,8 @@ def mean_value_weights(V, F, n):
     >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]])
     >>> F = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
     >>> W = mean_value_weights(V, F, 5)
-    >>> np.round(W[0].toarray(), 6).tolist()   # tan(45 / 2) twice, over the length 1
-    [[0.0, 0.828427, 0.828427, 0.828427, 0.828427]]
+    >>> W[0].toarray().round(12).tolist()   # tan(90 deg / 2) = 1 from each side, length 1
+    [[0.0, 2.0, 2.0, 2.0, 2.0]]
     """
     rows, cols, vals = [], [], []
     for k in range(3):
@@ -738,4 +739,4 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     return SphericalUniformization(positions=P, faces=Fa, geometry="spherical", genus=0, euler_characteristic=2,
                                    infinity=v, converged=bool(met.converged), iterations=its,
                                    flips=nflips, angle_error=met.angle_error, quality=quality, timings=timings,
-                                   conformal_positions=Pc)
+                                   conformal_positions=Pc, untangled=np.flatnonzero(moved))
