@@ -175,6 +175,22 @@ def cross_ratio_change_away_from(P, Q, F, moved):
     return float(np.abs(logcr(P) - logcr(Q))[keep].max()), int(keep.sum())
 
 
+def degenerate_at_minimiser_on_F(V, F, v):
+    """The Dirichlet problem of the module docstring on F itself (no flips), vertex v at
+    infinity, solved on the extended convex energy: the number of degenerate triangles at
+    its minimiser (0 when F has an exact flat vertex scaling)."""
+    star = (F == v).any(axis=1)
+    fixed = np.zeros(len(V), dtype=bool)
+    fixed[F[star].ravel()] = True
+    lam = 2 * np.log(np.linalg.norm(V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]], axis=2))
+    u0 = -2 * np.log(np.maximum(np.linalg.norm(V - V[v], axis=1), 1e-300))
+    met = euclidean_metric(F[~star], lam[~star], np.full(len(V), 2 * np.pi), fixed=fixed, initial=u0,
+                           flips=False, tol=1e-11, max_iter=300)
+    assert met.angle_error < 1e-9                      # at the minimiser ...
+    assert met.converged == (met.angles.max(axis=1) < np.pi - 1e-6).all()
+    return int((met.angles.max(axis=1) > np.pi - 1e-6).sum())     # ... these degenerate
+
+
 def test_bunny_embeds_F(bunny_result):
     """Issue 15: no flipped triangle of F on the sphere, angle sums 2 pi everywhere."""
     V, F, S = bunny_result
@@ -199,6 +215,9 @@ def test_bunny_embeds_F(bunny_result):
     change, edges = cross_ratio_change_away_from(P, S.conformal_positions, F, S.untangled)
     assert change < 1e-8 and edges > 0.99 * 3 * len(F)
     assert q["untangle_cross_ratio_change"] > 0.1        # ... and they are not near the sliver
+    # no exactly conformal per-vertex embedding of F exists: the problem on F itself is
+    # solved only with triangles degenerate
+    assert degenerate_at_minimiser_on_F(V, F, S.infinity) >= 1
 
 
 def hull_of_ellipsoid_points(n=100, axes=(1.0, 0.3, 3.0), seed=0):
@@ -232,17 +251,7 @@ def test_constructed_mesh_needs_a_flip(sliver_result):
     minimiser is unique where a non-degenerate one exists (the Hessian is definite there).
     So no per-vertex map of F onto S^2 is exactly conformal and embedded."""
     V, F, S = sliver_result
-    v = S.infinity
-    star = (F == v).any(axis=1)
-    fixed = np.zeros(len(V), dtype=bool)
-    fixed[F[star].ravel()] = True
-    lam = 2 * np.log(np.linalg.norm(V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]], axis=2))
-    u0 = -2 * np.log(np.maximum(np.linalg.norm(V - V[v], axis=1), 1e-300))
-    met = euclidean_metric(F[~star], lam[~star], np.full(len(V), 2 * np.pi), fixed=fixed, initial=u0,
-                           flips=False, tol=1e-11, max_iter=200)
-    assert met.angle_error < 1e-9                      # at the minimiser ...
-    assert not met.converged                           # ... with a triangle degenerate:
-    assert (met.angles.max(axis=1) > np.pi - 1e-6).sum() >= 1
+    assert degenerate_at_minimiser_on_F(V, F, S.infinity) >= 1
     # and the discrete conformal map (intrinsic Delaunay flips) inverts triangles of F
     q = S.quality
     assert S.converged and q["metric_flipped"] == 0 and q["metric_angle_error"] < 1e-9

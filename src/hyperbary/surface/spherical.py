@@ -15,8 +15,8 @@ edges i-v are also vertex-scaled exactly when exp(u_i / 2) l_iv is the same
 for every neighbour i of v.  Hence (SSP 2008, section 5, "maps to the
 sphere"):
 
-1. remove the star of a vertex v (default: the vertex of largest valence,
-   whose star is the most nearly flat on typical meshes),
+1. remove the star of a vertex v (default: the most regular star that works,
+   ``_star_irregularity``),
 2. solve the flat metric on the remaining disk with angle sums 2 pi at the
    interior vertices and the Dirichlet condition u_i = -2 log l_iv on the
    link of v (a strictly convex problem: unique solution),
@@ -31,12 +31,44 @@ sphere"):
    centring of Springborn (and of Baden, Crane, Kazhdan, *Moebius
    registration*, SGP 2018), here with equal vertex weights.
 
-What is then exact (to rounding): every vertex on S^2; the chordal lengths
-of the result are a vertex scaling of the mesh's lengths on the
-triangulation the metric lives on (on F itself when no flip was needed: the
-length cross-ratio of every edge is that of V); the geodesic triangles on
-the positions tile S^2 once (signed area 4 pi, angle sums 2 pi, when no
-triangle is flipped).
+6. untangle F where the conformal positions invert a triangle of it (below).
+
+What is then exact (to rounding), on the conformal positions: every vertex
+on S^2; the chordal lengths are a vertex scaling of the mesh's lengths on
+the triangulation the metric lives on (on F itself when no flip was needed:
+the length cross-ratio of every edge is that of V); the geodesic triangles of
+that triangulation tile S^2 once (signed area 4 pi, angle sums 2 pi).
+
+Untangling F.  Where the metric needed intrinsic flips, a triangle of F
+whose edge was flipped away can come out inverted on the sphere (bunny.off's
+F[6890], a 145 degree sliver: its apex is pushed across its long edge).  No
+per-vertex map with F's own connectivity is then both exactly conformal and
+an embedding: the Dirichlet problem on F itself (no flips) has no solution
+(its extended convex energy, Bobenko, Pinkall, Springborn 2015, is
+minimised with a triangle degenerate: 4 of them on bunny.off; the tests
+check it).  So the result departs
+from the conformal positions, locally and by a stated amount:
+
+- the inner vertices are those of the inverted triangles (k = 1), grown by
+  one ring at a time (k = 2, 3, ...) until it works; the patch is their
+  faces, with any region it encloses (so it is a union of disks);
+- the inner vertices are re-placed by the Tutte map with Floater's mean value
+  weights of the 3-D mesh (positive, and exact on a planar patch), the
+  patch's boundary vertices held where the conformal map put them, in the
+  gnomonic chart of each connected group of inner vertices (geodesics are
+  straight lines there, so a planar embedding is a spherical one): an
+  embedding of the patch when its boundary is convex in that chart (Tutte
+  1963, Floater 2003), and checked on every triangle of F in any case;
+- the result is centred again (a Moebius map close to the identity), and
+  checked again (``SPHERE_UNTANGLE_PASSES`` passes at most).
+
+Every other vertex keeps its conformal position up to that Moebius map (the
+length cross-ratios of the edges away from the patch are unchanged).  On
+bunny.off: k = 1, the sliver's 3 vertices move by at most 0.006 (chordal;
+the median edge is ~0.05), the re-centring moves the rest by < 3e-6, the
+distortion median goes from 1.06467 to 1.06470 and its max from 8.2 (the
+inverted sliver) to 2.9.  Meshes that need no flip, or whose flips invert
+nothing, are untouched (bit-identical to ``untangle=False``).
 """
 
 from __future__ import annotations
@@ -86,14 +118,30 @@ class SphericalUniformization:
     angle_error : float
         Max ``|angle sum - 2 pi|`` of the flat metric at the interior vertices.
     quality : dict
-        ``spherical_quality`` of the result on F; ``metric_flipped`` and
-        ``metric_angle_error``, the same measures on the triangulation the
-        metric lives on (intrinsically flipped); ``faces_off_metric``, the
-        triangles of F the flips replaced, and ``flipped_off_metric``, the
-        flipped triangles of F among them (an obtuse sliver whose long edge
-        was flipped can come out flipped on F, the metric's triangles not).
+        ``spherical_quality`` of the result (``positions``) on F.  On the
+        conformal positions (``conformal_positions``): ``metric_flipped``,
+        ``metric_angle_error`` and ``metric_cross_ratio_error``, the same
+        measures on the triangulation the metric lives on (intrinsically
+        flipped); ``flipped_conformal``, the inverted triangles of F, and
+        ``flipped_conformal_off_metric``, those among the triangles the flips
+        replaced (all of them: an obtuse sliver whose long edge was flipped can
+        come out inverted on F, the metric's triangles not);
+        ``distortion_median_conformal``.  ``faces_off_metric``, the triangles of
+        F the flips replaced, and ``flipped_off_metric``, the flipped ones among
+        them in the result.  The untangling (module docstring):
+        ``untangle_passes``, ``untangle_rings`` (k), ``untangle_moved`` (vertices
+        re-placed), ``untangle_max_displacement`` (their largest chordal move,
+        before the re-centring), ``untangle_recentre_displacement`` (the largest
+        move of the re-centring), ``untangle_cross_ratio_change`` (max change of
+        the length cross-ratio of an edge of F against the conformal positions:
+        0 when nothing moved).
     timings : dict
         Seconds per stage.
+    conformal_positions : (n, 3) float64
+        The exactly conformal positions, centred, before the untangling (the
+        same array as ``positions`` when nothing was moved).
+    untangled : (k,) int64
+        The vertices the untangling re-placed (sorted; empty when none).
     """
 
     positions: np.ndarray
@@ -606,6 +654,10 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     max_iter : int
     flips : bool
         Intrinsic Delaunay flips in the flat metric (``euclidean_metric``).
+    untangle : bool
+        Re-place the vertices of the triangles of F that the conformal positions
+        invert, with the smallest ring around them (module docstring).  False:
+        the conformal positions as they are.
 
     Returns
     -------
