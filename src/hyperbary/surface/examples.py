@@ -14,7 +14,7 @@ from scipy.sparse import csgraph
 
 from .topology import orient_faces
 
-__all__ = ["genus_surface", "sphere", "torus", "disk", "annulus", "mobius_strip", "pants",
+__all__ = ["genus_surface", "sphere", "bumpy_sphere", "torus", "disk", "annulus", "mobius_strip", "pants",
            "octagon_surface", "disk_with_holes"]
 
 
@@ -66,6 +66,53 @@ def sphere(n=200):
     flip = np.einsum("ij,ij->i", nrm, V[F].mean(1)) < 0
     F[flip] = F[flip][:, ::-1]
     return V, F
+
+
+def bumpy_sphere(n=2000, seed=0, jitter=0.35, bumps=12, height=0.25):
+    """An irregular closed genus-0 surface: a jittered Fibonacci point set on the unit sphere
+    (its convex hull: irregular valences, no slivers by construction beyond the jitter's),
+    displaced radially by ``bumps`` Gaussian bumps of random centres, widths and signs.
+
+    Star-shaped, so embedded for ``height`` < 1; deterministic for a given ``seed``.
+
+    Parameters
+    ----------
+    n : int
+        Vertices.
+    seed : int
+    jitter : float
+        Tangential jitter of each Fibonacci point, in units of the mean spacing.
+    bumps : int
+    height : float
+        Largest relative radial displacement of a bump.
+
+    Returns
+    -------
+    V : (n, 3) float64
+    F : (2 n - 4, 3) int64, oriented outward
+
+    Examples
+    --------
+    >>> V, F = bumpy_sphere(500)
+    >>> V.shape, F.shape
+    ((500, 3), (996, 3))
+    """
+    rng = np.random.default_rng(seed)
+    X, _ = sphere(n)
+    spacing = np.sqrt(4 * np.pi / n)
+    X = X + jitter * spacing * rng.standard_normal((n, 3))
+    X /= np.linalg.norm(X, axis=1, keepdims=True)
+    F = ConvexHull(X).simplices.astype(np.int64)
+    nrm = np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]])
+    flip = np.einsum("ij,ij->i", nrm, X[F].mean(1)) < 0
+    F[flip] = F[flip][:, ::-1]
+    C = rng.standard_normal((bumps, 3))
+    C /= np.linalg.norm(C, axis=1, keepdims=True)
+    width = rng.uniform(0.2, 0.6, bumps)
+    amp = height * rng.uniform(-1.0, 1.0, bumps)
+    ang = np.arccos(np.clip(X @ C.T, -1.0, 1.0))                 # (n, bumps)
+    r = 1.0 + (amp * np.exp(-(ang / width) ** 2)).sum(axis=1)
+    return X * np.maximum(r, 0.2)[:, None], F
 
 
 def disk(nr=5, nt=16):

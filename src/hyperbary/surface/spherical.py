@@ -344,10 +344,15 @@ def spherical_quality(V, F, P):
     ``cross_ratio_error`` (max relative change of the length cross-ratio
     l_il l_jk / (l_ki l_lj) of the edges of F; 0 for an exact vertex scaling).
     """
+    return _quality(V, F, P)
+
+
+def _quality(V, F, P, dist=None):
+    """``spherical_quality``, with the distortion per face given where already computed."""
     area, ang = _spherical_triangles(P, F)
     n = len(P)
     sums = np.bincount(F.ravel(), weights=ang.ravel(), minlength=n)
-    dist = conformal_distortion(V, F, P)
+    dist = conformal_distortion(V, F, P) if dist is None else dist
     return dict(area=float(area.sum()), area_error=float(abs(area.sum() - 4 * math.pi)),
                 angle_error=float(np.abs(sums - 2 * math.pi).max()), flipped=int((area <= 0).sum()),
                 off_sphere=float(np.abs(np.linalg.norm(P, axis=1) - 1.0).max()),
@@ -749,7 +754,8 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     bad = _signed_areas(Pc, Fa) <= 0
     quality["flipped_conformal"] = int(bad.sum())
     quality["flipped_conformal_off_metric"] = int((bad & off_metric).sum())
-    quality["distortion_median_conformal"] = float(np.median(conformal_distortion(Va, Fa, Pc)))
+    dist_c = conformal_distortion(Va, Fa, Pc)
+    quality["distortion_median_conformal"] = float(np.median(dist_c))
     timings["quality"] = time.perf_counter() - t
     t = time.perf_counter()
     moved = np.zeros(n, dtype=bool)
@@ -776,7 +782,7 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
             bad = _signed_areas(P, Fa) <= 0
     timings["untangle"] = time.perf_counter() - t
     t = time.perf_counter()
-    quality.update(spherical_quality(Va, Fa, P))
+    quality.update(_quality(Va, Fa, P, dist=None if passes else dist_c))
     quality["flipped_off_metric"] = int(((_signed_areas(P, Fa) <= 0) & off_metric).sum())
     quality["faces_off_metric"] = int(off_metric.sum())
     quality["untangle_passes"] = passes
