@@ -380,13 +380,7 @@ def _cross_ratio_error(V, F, P):
 
 #: A candidate point at infinity is abandoned when Newton's angle error grows beyond this
 #: factor of its initial value (far from home; the next candidate usually converges).
-#: Newton with the line search on the convex energy converges from any start, so this only
-#: bounds the time lost on a bad candidate.  Measured on bunny.off refined by sqrt(3)
-#: subdivision twice (31k vertices): the error grows 2.1x, 3.5x and 3.5x in the first step
-#: from the three most regular valence-6 stars, 6.5x in the second, and each converges
-#: in 7 - 10 iterations; at 3.0 two of the three were abandoned (three times: every
-#: candidate of the sqrt(3)^3 mesh).
-GIVE_UP = 10.0
+GIVE_UP = 3.0
 
 #: Flips into the star are made only at a solution up to its degenerate link triangles
 #: (angle error below this); a round that ended farther away is a failed candidate.
