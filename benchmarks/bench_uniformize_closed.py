@@ -6,6 +6,7 @@ by ``_timing.best_of`` (best of ``--repeat``, wall and CPU).  Goal (issue 15): r
 Genus-0 meshes (``--sphere``, any of them, in turn):
 
 - ``bunny2``: bunny.off midpoint-subdivided twice (55 730 vertices);
+- ``bunny3``: bunny.off midpoint-subdivided three times (222 914 vertices);
 - ``bunny-sqrt3``: bunny.off refined by three sqrt(3) subdivisions (Kobbelt 2000: a vertex
   at each face's centroid, the old edges flipped; no smoothing, so every vertex lies on the
   bunny's faces): 94 043 vertices;
@@ -13,7 +14,7 @@ Genus-0 meshes (``--sphere``, any of them, in turn):
   the centroid of its loop, midpoint-subdivided once: 79 586 vertices;
 - ``blob``: ``examples.bumpy_sphere`` (a generated irregular genus-0 surface), ``--blob-n`` vertices.
 
-    python3 benchmarks/bench_uniformize_closed.py [--sphere bunny2 bunny-sqrt3 beetle blob]
+    python3 benchmarks/bench_uniformize_closed.py [--sphere bunny2 bunny3 bunny-sqrt3 beetle blob]
         [--torus NU NV] [--repeat 3]
 """
 
@@ -80,11 +81,11 @@ def genus0_mesh(name, blob_n):
         return f"bumpy_sphere({blob_n}) (generated)", bumpy_sphere(blob_n)
     if not DATA.exists():
         return None, None
-    if name == "bunny2":
+    if name in ("bunny2", "bunny3"):
         V, F = load("bunny.off")
-        for _ in range(2):
+        for _ in range(int(name[-1])):
             V, F = trimesh.remesh.subdivide(V, F)
-        return "bunny.off midpoint-subdivided twice", (V, F)
+        return f"bunny.off midpoint-subdivided {name[-1]} times", (V, F)
     if name == "bunny-sqrt3":
         V, F = load("bunny.off")
         for _ in range(3):
@@ -131,7 +132,7 @@ def main():
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--sphere", nargs="*", default=["bunny2", "bunny-sqrt3", "beetle"],
-                    choices=["bunny2", "bunny-sqrt3", "beetle", "blob"])
+                    choices=["bunny2", "bunny3", "bunny-sqrt3", "beetle", "blob"])
     ap.add_argument("--blob-n", type=int, default=72000)
     ap.add_argument("--torus", type=int, nargs=2, default=(384, 160))
     ap.add_argument("--no-torus", action="store_true")

@@ -356,3 +356,40 @@ def test_star_irregularity_zero_on_regular_stars():
     W[4, 2] = 2.0
     s = _star_irregularity(W, F)
     assert s[4] < 1e-15 and s[5] < 1e-15 and (s[:4] > 0.1).all()
+
+
+BEETLE = BUNNY.parent / "beetle.off"
+
+
+@pytest.mark.skipif(not BEETLE.exists(), reason="shared mesh beetle.off absent (/work/shared/data/meshes)")
+def test_capped_beetle_untangles_each_local_cluster():
+    """beetle.off with its 11 holes closed by fans: the conformal positions invert 6 faces,
+    5 of them fan triangles at the centre of the 512-edge hole's cap (a star spanning much
+    of the sphere: no local patch), one elsewhere; that one is untangled on its own, the
+    fan's stay (and are reported)."""
+    trimesh = pytest.importorskip("trimesh")
+    from hyperbary.mesh import mesh_topology
+
+    m = trimesh.load(str(BEETLE), process=False)
+    V, F = np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
+    directed = set(map(tuple, np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]]).tolist()))
+    Vs, Fs, n = [V], [F], len(V)
+    for loop in mesh_topology(F, len(V)).boundary_loops:
+        loop = np.asarray(loop)
+        if (int(loop[0]), int(loop[1])) in directed:
+            loop = loop[::-1]
+        Vs.append(V[loop].mean(axis=0)[None])
+        Fs.append(np.stack([loop, np.roll(loop, -1), np.full(len(loop), n)], axis=1))
+        n += 1
+    V, F = np.concatenate(Vs), np.concatenate(Fs)
+    S = uniformize_sphere(V, F)
+    q = S.quality
+    assert S.converged and q["flipped_conformal"] == 6
+    deg = np.bincount(F.ravel())
+    left = ~outward(S.positions, F)
+    assert q["flipped"] == left.sum() == 5 and (deg[F[left]].max(axis=1) == 512).all()
+    assert 0 < q["untangle_moved"] <= 12
+    change, _ = cross_ratio_change_away_from(S.positions, S.conformal_positions, F, S.untangled)
+    assert change < 1e-8
+    assert np.abs(np.linalg.norm(S.positions, axis=1) - 1).max() < 1e-12
+    assert np.linalg.norm(S.positions.mean(axis=0)) < 1e-12

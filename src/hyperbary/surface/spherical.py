@@ -59,8 +59,17 @@ from the conformal positions, locally and by a stated amount:
   straight lines there, so a planar embedding is a spherical one): an
   embedding of the patch when its boundary is convex in that chart (Tutte
   1963, Floater 2003), and checked on every triangle of F in any case;
+- a group that fits no such chart (a vertex with a star spanning much of the
+  sphere among it) holds that vertex instead; where all the inverted triangles
+  together cannot be untangled, each cluster of them (sharing vertices) is
+  tried on its own, and those that succeed are kept;
 - the result is centred again (a Moebius map close to the identity), and
   checked again (``SPHERE_UNTANGLE_PASSES`` passes at most).
+
+What stays inverted is reported (``quality["flipped"]``): on beetle.off with
+its holes capped by fans, the 5 fan triangles at the centre of the 512-edge
+hole's cap (a star over much of the sphere: no local patch), the sixth
+inverted triangle being untangled.
 
 Every other vertex keeps its conformal position up to that Moebius map (the
 length cross-ratios of the edges away from the patch are unchanged).  On
@@ -584,7 +593,7 @@ def _tangent_frame(c):
     return e1, np.cross(c, e1)
 
 
-def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_RINGS):
+def _untangle(V, F, P, bad, adjacency, incidence, ignore=None, max_rings=SPHERE_UNTANGLE_MAX_RINGS):
     """Re-place the smallest k-ring patch around the faces ``bad`` so that no face of F is inverted.
 
     The inner vertices (those of the bad faces, grown by k - 1 rings, with any region the
@@ -592,13 +601,28 @@ def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_
     3-D mesh, the patch's boundary vertices held; each connected group of inner vertices
     in the gnomonic chart at the mean direction of the group and its neighbours, where
     geodesic triangles are straight triangles (so a planar embedding is a spherical one,
-    orientation included).  k grows from 1 until no
-    face of F is inverted.  Returns (Q, inner mask, k, ok); Q is P where not ok.
+    orientation included).  A group that does not fit in such a chart (some vertex of it
+    or its neighbours farther than ``SPHERE_UNTANGLE_MIN_COS`` from the centre: a vertex
+    with a star spanning much of the sphere, such as the centre of a fan capping a hole)
+    has its inner vertex of widest star held instead, as long as every bad face keeps an
+    inner vertex.  k grows from 1 until no face of F is inverted.  Returns (Q, inner mask,
+    k, ok); Q is P where not ok.  Faces in ``ignore`` may stay inverted (other clusters,
+    untangled on their own).
     """
     n = len(P)
+    ignore = np.zeros(len(F), dtype=bool) if ignore is None else ignore
+    # per vertex, the cosine of the angle to its farthest neighbour (how wide its star is)
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    width = np.full(n, 1.0)
+    np.minimum.at(width, e[:, 0], np.einsum("ij,ij->i", P[e[:, 0]], P[e[:, 1]]))
+    held = np.zeros(n, dtype=bool)
     inner = np.zeros(n, dtype=bool)
     inner[F[bad].ravel()] = True
-    for rings in range(1, max_rings + 1):
+    rings = 1
+    while rings <= max_rings:
+        inner &= ~held
+        if not inner[F[bad]].any(axis=1).all():
+            break                                        # a bad face with all its vertices held
         patch = (incidence.T @ inner.astype(np.float64)) > 0          # faces with an inner vertex
         rest = np.flatnonzero(~patch)
         # On a sphere a patch is a union of disks when the rest is connected: absorb the
@@ -606,7 +630,7 @@ def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_
         ncomp, lab = connected_components(adjacency[rest][:, rest], directed=False)
         if ncomp > 1:
             patch[rest[lab != np.argmax(np.bincount(lab))]] = True
-            inner = (incidence @ (~patch).astype(np.float64)) == 0    # every face of the vertex in the patch
+            inner = ((incidence @ (~patch).astype(np.float64)) == 0) & ~held   # all its faces in the patch
             patch = (incidence.T @ inner.astype(np.float64)) > 0
         W = mean_value_weights(V, F[patch], n)
         # the Tutte system decouples into the connected groups of inner vertices (the
@@ -614,7 +638,7 @@ def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_
         iv = np.flatnonzero(inner)
         ncomp, lab = connected_components(W[iv][:, iv], directed=False)
         Q = P.copy()
-        ok = True
+        retry = False
         for comp in range(ncomp):                        # a few groups
             Ii = iv[lab == comp]
             Bi = np.setdiff1d(W[Ii].indices, iv)
@@ -622,7 +646,8 @@ def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_
             c = P[verts].sum(axis=0)
             c /= np.linalg.norm(c)
             if (P[verts] @ c).min() < SPHERE_UNTANGLE_MIN_COS:
-                ok = False                               # not local any more: give up
+                held[Ii[np.argmin(width[Ii])]] = True    # not local: hold its widest star
+                retry = True
                 break
             e1, e2 = _tangent_frame(c)
             xb = (P[Bi] @ np.stack([e1, e2], axis=1)) / (P[Bi] @ c)[:, None]     # gnomonic chart
@@ -631,15 +656,42 @@ def _untangle(V, F, P, bad, adjacency, incidence, max_rings=SPHERE_UNTANGLE_MAX_
             x = np.asarray(spsolve(A, WI[:, Bi] @ xb)).reshape(-1, 2)
             y = x[:, :1] * e1 + x[:, 1:] * e2 + c
             Q[Ii] = y / np.linalg.norm(y, axis=1, keepdims=True)
-        if not ok:
-            break
-        if not (_signed_areas(Q, F) <= 0).any():
+        if retry:
+            continue                                     # the same ring, one vertex more held
+        flipped = (_signed_areas(Q, F) <= 0) & ~ignore
+        if not flipped.any():
             return Q, inner, rings, True
         # grow one ring (and take in any face the re-placement inverted)
         inner = inner.copy()
         inner[F[patch].ravel()] = True
-        inner[F[_signed_areas(Q, F) <= 0].ravel()] = True
-    return P, np.zeros(n, dtype=bool), rings, False
+        inner[F[flipped].ravel()] = True
+        rings += 1
+    return P, np.zeros(n, dtype=bool), min(rings, max_rings), False
+
+
+def _untangle_clusters(V, F, P, bad, adjacency, incidence):
+    """``_untangle`` of all the inverted faces at once; where that fails, of each cluster of
+    them (faces sharing a vertex) on its own, keeping every cluster that succeeds.
+    Returns (Q, moved mask, largest k, all untangled)."""
+    Q, inner, k, ok = _untangle(V, F, P, bad, adjacency, incidence)
+    if ok:
+        return Q, inner, k, True
+    bf = np.flatnonzero(bad)
+    B = incidence[:, bf]
+    ncomp, lab = connected_components(B.T @ B, directed=False)
+    if ncomp == 1:
+        return P, inner, k, False
+    moved = np.zeros(len(P), dtype=bool)
+    kmax = k
+    Q = P
+    for comp in range(ncomp):                           # a few clusters
+        sub = np.zeros(len(F), dtype=bool)
+        sub[bf[lab == comp]] = True
+        Q2, inner, k, ok = _untangle(V, F, Q, sub, adjacency, incidence, ignore=bad & ~sub)
+        kmax = max(kmax, k)
+        if ok:
+            Q, moved = Q2, moved | inner
+    return Q, moved, kmax, False
 
 
 def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=True, untangle=True):
@@ -761,10 +813,10 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
         incidence = sp.csr_matrix((np.ones(3 * m), (Fa.ravel(), np.repeat(np.arange(m), 3))), shape=(n, m))
         while bad.any() and passes < SPHERE_UNTANGLE_PASSES:
             passes += 1
-            Q, inner, k, ok = _untangle(Va, Fa, P, bad, adjacency, incidence)
+            Q, inner, k, ok = _untangle_clusters(Va, Fa, P, bad, adjacency, incidence)
             nrings = max(nrings, k)
-            if not ok:
-                break                  # the patch stopped being local: flipped > 0 says so
+            if not inner.any():
+                break                  # no patch stayed local: flipped > 0 says so
             moved |= inner
             disp = max(disp, float(np.linalg.norm(Q - P, axis=1).max()))
             # centre again (a Moebius map close to the identity: the centroid moved by
