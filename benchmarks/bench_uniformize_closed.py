@@ -21,10 +21,12 @@ Measured 2026-12-15 (sfix15) on the shared 2-core machine under load 5 - 8 (wall
 inflated ~3 - 5x against CPU; the ratios are of figures taken in one process):
 bunny2 4.5x wall / 5.9x CPU (best of 3; 5 Newton iterations, first candidate, 0 flipped);
 bunny3 (222 914 vertices) 4.2x wall / 3.2x CPU (best of 1; 5 iterations, 0 flipped);
-blob (72 000 vertices) 2.7x wall / 2.6x CPU (best of 3; 4 iterations, 0 flipped);
+blob (72 000 vertices) 2.7x wall / 2.6x CPU (best of 3), 3.0x / 2.9x (best of 1); 4 iterations,
+0 flipped;
 bunny-sqrt3 does not converge (every candidate point at infinity gives up; past the give-up,
-the Hessian meets a zero pivot); beetle converges only after 6 candidates and 65 iterations
-(514 s before the untangling; its 5 fan triangles at the 512-gon cap stay inverted).
+the Hessian meets a zero pivot); beetle (79 586 vertices) 290x wall / 480x CPU (best of 1):
+it converges only at the 6th candidate, 63 Newton iterations in all; its conformal positions
+invert 3 faces, untangled (8 vertices moved, k = 1).
 """
 
 import argparse
