@@ -96,6 +96,7 @@ from ..mesh import mesh_topology
 from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
 
 __all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre", "ball_translate",
+           "mean_value_weights",
            "closed_surface_check",
            "conformal_distortion"]
 
