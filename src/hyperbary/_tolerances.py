@@ -347,3 +347,23 @@ PARAM_COMPILED_MIN_FACES = 200_000
 #: :func:`hyperbary.planar.close_pairs` sweeps along one axis while it meets at most this
 #: many candidate pairs per point (else a k-d tree): the sweep's cost stays O(n log n).
 CLOSE_PAIRS_SWEEP_LIMIT = 16
+
+
+# genus 0: the untangling of F on the sphere (sfix15)
+# --------------------------------------------------------------------------
+# hyperbary.surface.spherical: where the exactly conformal positions invert a
+# triangle of F (the metric needed an intrinsic flip), a k-ring patch around
+# the inverted triangles is re-placed by a Floater mean-value (Tutte) map.
+
+#: Rings grown around the inverted triangles before the untangling gives up.
+SPHERE_UNTANGLE_MAX_RINGS = 8
+
+#: Untangle / re-centre passes (a re-centring can, in principle, invert a
+#: nearly degenerate triangle again; each pass starts from those).
+SPHERE_UNTANGLE_PASSES = 4
+
+#: A patch is re-placed in the gnomonic chart at its mean direction c only
+#: when every patch vertex p has <p, c> above this: the patch lies in the open
+#: hemisphere at c (where the gnomonic chart maps geodesics to lines), within
+#: about 84 degrees of c, so that the chart's coordinates stay below ~10.
+SPHERE_UNTANGLE_MIN_COS = 0.1

@@ -15,8 +15,8 @@ edges i-v are also vertex-scaled exactly when exp(u_i / 2) l_iv is the same
 for every neighbour i of v.  Hence (SSP 2008, section 5, "maps to the
 sphere"):
 
-1. remove the star of a vertex v (default: the vertex of largest valence,
-   whose star is the most nearly flat on typical meshes),
+1. remove the star of a vertex v (default: the most regular star that works,
+   ``_star_irregularity``),
 2. solve the flat metric on the remaining disk with angle sums 2 pi at the
    interior vertices and the Dirichlet condition u_i = -2 log l_iv on the
    link of v (a strictly convex problem: unique solution),
@@ -31,12 +31,53 @@ sphere"):
    centring of Springborn (and of Baden, Crane, Kazhdan, *Moebius
    registration*, SGP 2018), here with equal vertex weights.
 
-What is then exact (to rounding): every vertex on S^2; the chordal lengths
-of the result are a vertex scaling of the mesh's lengths on the
-triangulation the metric lives on (on F itself when no flip was needed: the
-length cross-ratio of every edge is that of V); the geodesic triangles on
-the positions tile S^2 once (signed area 4 pi, angle sums 2 pi, when no
-triangle is flipped).
+6. untangle F where the conformal positions invert a triangle of it (below).
+
+What is then exact (to rounding), on the conformal positions: every vertex
+on S^2; the chordal lengths are a vertex scaling of the mesh's lengths on
+the triangulation the metric lives on (on F itself when no flip was needed:
+the length cross-ratio of every edge is that of V); the geodesic triangles of
+that triangulation tile S^2 once (signed area 4 pi, angle sums 2 pi).
+
+Untangling F.  Where the metric needed intrinsic flips, a triangle of F
+whose edge was flipped away can come out inverted on the sphere (bunny.off's
+F[6890], a 145 degree sliver: its apex is pushed across its long edge).  No
+per-vertex map with F's own connectivity is then both exactly conformal and
+an embedding: the Dirichlet problem on F itself (no flips) has no solution
+(its extended convex energy, Bobenko, Pinkall, Springborn 2015, is
+minimised with a triangle degenerate: 4 of them on bunny.off; the tests
+check it).  So the result departs
+from the conformal positions, locally and by a stated amount:
+
+- the inner vertices are those of the inverted triangles (k = 1), grown by
+  one ring at a time (k = 2, 3, ...) until it works; the patch is their
+  faces, with any region it encloses (so it is a union of disks);
+- the inner vertices are re-placed by the Tutte map with Floater's mean value
+  weights of the 3-D mesh (positive, and exact on a planar patch), the
+  patch's boundary vertices held where the conformal map put them, in the
+  gnomonic chart of each connected group of inner vertices (geodesics are
+  straight lines there, so a planar embedding is a spherical one): an
+  embedding of the patch when its boundary is convex in that chart (Tutte
+  1963, Floater 2003), and checked on every triangle of F in any case;
+- a group that fits no such chart (a vertex with a star spanning much of the
+  sphere among it) holds that vertex instead; where all the inverted triangles
+  together cannot be untangled, each cluster of them (sharing vertices) is
+  tried on its own, and those that succeed are kept;
+- the result is centred again (a Moebius map close to the identity), and
+  checked again (``SPHERE_UNTANGLE_PASSES`` passes at most).
+
+What stays inverted is reported (``quality["flipped"]``): on beetle.off with
+its holes capped by fans, the 5 fan triangles at the centre of the 512-edge
+hole's cap (a star over much of the sphere: no local patch), the sixth
+inverted triangle being untangled.
+
+Every other vertex keeps its conformal position up to that Moebius map (the
+length cross-ratios of the edges away from the patch are unchanged).  On
+bunny.off: k = 1, the sliver's 3 vertices move by at most 0.006 (chordal;
+the median edge is ~0.05), the re-centring moves the rest by < 3e-6, the
+distortion median goes from 1.06467 to 1.06470 and its max from 8.2 (the
+inverted sliver) to 2.9.  Meshes that need no flip, or whose flips invert
+nothing, are untouched (bit-identical to ``untangle=False``).
 """
 
 from __future__ import annotations
@@ -46,11 +87,16 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import spsolve
 
+from .._tolerances import SPHERE_UNTANGLE_MAX_RINGS, SPHERE_UNTANGLE_MIN_COS, SPHERE_UNTANGLE_PASSES
 from ..mesh import mesh_topology
 from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
 
 __all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre", "ball_translate",
+           "mean_value_weights",
            "closed_surface_check",
            "conformal_distortion"]
 
@@ -82,14 +128,30 @@ class SphericalUniformization:
     angle_error : float
         Max ``|angle sum - 2 pi|`` of the flat metric at the interior vertices.
     quality : dict
-        ``spherical_quality`` of the result on F; ``metric_flipped`` and
-        ``metric_angle_error``, the same measures on the triangulation the
-        metric lives on (intrinsically flipped); ``faces_off_metric``, the
-        triangles of F the flips replaced, and ``flipped_off_metric``, the
-        flipped triangles of F among them (an obtuse sliver whose long edge
-        was flipped can come out flipped on F, the metric's triangles not).
+        ``spherical_quality`` of the result (``positions``) on F.  On the
+        conformal positions (``conformal_positions``): ``metric_flipped``,
+        ``metric_angle_error`` and ``metric_cross_ratio_error``, the same
+        measures on the triangulation the metric lives on (intrinsically
+        flipped); ``flipped_conformal``, the inverted triangles of F, and
+        ``flipped_conformal_off_metric``, those among the triangles the flips
+        replaced (all of them: an obtuse sliver whose long edge was flipped can
+        come out inverted on F, the metric's triangles not);
+        ``distortion_median_conformal``.  ``faces_off_metric``, the triangles of
+        F the flips replaced, and ``flipped_off_metric``, the flipped ones among
+        them in the result.  The untangling (module docstring):
+        ``untangle_passes``, ``untangle_rings`` (k), ``untangle_moved`` (vertices
+        re-placed), ``untangle_max_displacement`` (their largest chordal move,
+        before the re-centring), ``untangle_recentre_displacement`` (the largest
+        move of the re-centring), ``untangle_cross_ratio_change`` (max change of
+        the length cross-ratio of an edge of F against the conformal positions:
+        0 when nothing moved).
     timings : dict
         Seconds per stage.
+    conformal_positions : (n, 3) float64
+        The exactly conformal positions, centred, before the untangling (the
+        same array as ``positions`` when nothing was moved).
+    untangled : (k,) int64
+        The vertices the untangling re-placed (sorted; empty when none).
     """
 
     positions: np.ndarray
@@ -104,6 +166,8 @@ class SphericalUniformization:
     angle_error: float
     quality: dict = field(default_factory=dict)
     timings: dict = field(default_factory=dict)
+    conformal_positions: np.ndarray | None = None
+    untangled: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 def _check(V, F):
@@ -255,12 +319,19 @@ def conformal_distortion(V, F, W):
         return np.where(s[:, 1] > 0, s[:, 0] / s[:, 1], np.inf)
 
 
-def _spherical_triangles(P, F):
-    """Signed areas and corner angles of the geodesic triangles on unit vectors P[F]."""
+def _signed_areas(P, F):
+    """Signed areas of the geodesic triangles on unit vectors P[F] (Van Oosterom & Strackee
+    1983): positive where counterclockwise seen from outside."""
     A, B, C = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
     det = np.einsum("ij,ij->i", A, np.cross(B, C))
     den = 1.0 + np.einsum("ij,ij->i", A, B) + np.einsum("ij,ij->i", B, C) + np.einsum("ij,ij->i", C, A)
-    area = 2.0 * np.arctan2(det, den)          # Van Oosterom & Strackee 1983, signed
+    return 2.0 * np.arctan2(det, den)
+
+
+def _spherical_triangles(P, F):
+    """Signed areas and corner angles of the geodesic triangles on unit vectors P[F]."""
+    A, B, C = P[F[:, 0]], P[F[:, 1]], P[F[:, 2]]
+    area = _signed_areas(P, F)
 
     def corner(X, Y, Z):
         # angle at X between the great circles to Y and Z: atan2 form, no acos
@@ -283,10 +354,15 @@ def spherical_quality(V, F, P):
     ``cross_ratio_error`` (max relative change of the length cross-ratio
     l_il l_jk / (l_ki l_lj) of the edges of F; 0 for an exact vertex scaling).
     """
+    return _quality(V, F, P)
+
+
+def _quality(V, F, P, dist=None):
+    """``spherical_quality``, with the distortion per face given where already computed."""
     area, ang = _spherical_triangles(P, F)
     n = len(P)
     sums = np.bincount(F.ravel(), weights=ang.ravel(), minlength=n)
-    dist = conformal_distortion(V, F, P)
+    dist = conformal_distortion(V, F, P) if dist is None else dist
     return dict(area=float(area.sum()), area_error=float(abs(area.sum() - 4 * math.pi)),
                 angle_error=float(np.abs(sums - 2 * math.pi).max()), flipped=int((area <= 0).sum()),
                 off_sphere=float(np.abs(np.linalg.norm(P, axis=1) - 1.0).max()),
@@ -465,7 +541,161 @@ def _metric_cross_ratio_error(met, P):
     return float(0.5 * np.abs(logcr(chord) - logcr(metric)).max())
 
 
-def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=True):
+def mean_value_weights(V, F, n):
+    """Floater's mean value weights of the triangles V[F], one per directed edge i -> j.
+
+    w_ij = (tan(a / 2) + tan(b / 2)) / ``|V_i - V_j|``, a and b the corner angles at i of the
+    two triangles on the edge (Floater, *Mean value coordinates*, CAGD 2003): positive for
+    any non-degenerate triangles, so a Tutte map with these weights and a convex boundary
+    is an embedding (Floater 2003, Tutte 1963), and it reproduces a planar patch exactly.
+
+    Parameters
+    ----------
+    V : (n, 3) float
+    F : (m, 3) int
+    n : int
+        Number of vertices (the size of the matrix).
+
+    Returns
+    -------
+    (n, n) scipy.sparse.csr_matrix; row i holds the weights of i's neighbours (zero rows
+    for vertices of no face in F).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> V = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]])
+    >>> F = np.array([[0, 1, 2], [0, 2, 3], [0, 3, 4], [0, 4, 1]])
+    >>> W = mean_value_weights(V, F, 5)
+    >>> W[0].toarray().round(12).tolist()   # tan(90 deg / 2) = 1 from each side, length 1
+    [[0.0, 2.0, 2.0, 2.0, 2.0]]
+    """
+    rows, cols, vals = [], [], []
+    for k in range(3):
+        a, b, c = F[:, k], F[:, (k + 1) % 3], F[:, (k + 2) % 3]
+        eb, ec = V[b] - V[a], V[c] - V[a]
+        lb, lc = np.linalg.norm(eb, axis=1), np.linalg.norm(ec, axis=1)
+        dot = np.einsum("ij,ij->i", eb, ec)
+        cr = np.linalg.norm(np.cross(eb, ec), axis=1)
+        # tan(alpha / 2) = sin / (1 + cos) = (1 - cos) / sin: the form without cancellation
+        t = np.where(dot >= 0, cr / np.maximum(lb * lc + dot, 1e-300), (lb * lc - dot) / np.maximum(cr, 1e-300))
+        rows += [a, a]
+        cols += [b, c]
+        vals += [t / lb, t / lc]
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n, n))
+
+
+def _tangent_frame(c):
+    """Unit vectors e1, e2 with (e1, e2, c) a right-handed orthonormal frame."""
+    a = np.zeros(3)
+    a[int(np.argmin(np.abs(c)))] = 1.0
+    e1 = np.cross(c, a)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(c, e1)
+
+
+def _untangle(V, F, P, bad, adjacency, incidence, ignore=None, max_rings=SPHERE_UNTANGLE_MAX_RINGS):
+    """Re-place the smallest k-ring patch around the faces ``bad`` so that no face of F is inverted.
+
+    The inner vertices (those of the bad faces, grown by k - 1 rings, with any region the
+    patch encloses) are re-placed by the Tutte map with Floater's mean value weights of the
+    3-D mesh, the patch's boundary vertices held; each connected group of inner vertices
+    in the gnomonic chart at the mean direction of the group and its neighbours, where
+    geodesic triangles are straight triangles (so a planar embedding is a spherical one,
+    orientation included).  A group that does not fit in such a chart (some vertex of it
+    or its neighbours farther than ``SPHERE_UNTANGLE_MIN_COS`` from the centre: a vertex
+    with a star spanning much of the sphere, such as the centre of a fan capping a hole)
+    has its inner vertex of widest star held instead, as long as every bad face keeps an
+    inner vertex.  k grows from 1 until no face of F is inverted.  Returns (Q, inner mask,
+    k, ok); Q is P where not ok.  Faces in ``ignore`` may stay inverted (other clusters,
+    untangled on their own).
+    """
+    n = len(P)
+    ignore = np.zeros(len(F), dtype=bool) if ignore is None else ignore
+    # per vertex, the cosine of the angle to its farthest neighbour (how wide its star is)
+    e = np.concatenate([F[:, [0, 1]], F[:, [1, 2]], F[:, [2, 0]]])
+    width = np.full(n, 1.0)
+    np.minimum.at(width, e[:, 0], np.einsum("ij,ij->i", P[e[:, 0]], P[e[:, 1]]))
+    held = np.zeros(n, dtype=bool)
+    inner = np.zeros(n, dtype=bool)
+    inner[F[bad].ravel()] = True
+    rings = 1
+    while rings <= max_rings:
+        inner &= ~held
+        if not inner[F[bad]].any(axis=1).all():
+            break                                        # a bad face with all its vertices held
+        patch = (incidence.T @ inner.astype(np.float64)) > 0          # faces with an inner vertex
+        rest = np.flatnonzero(~patch)
+        # On a sphere a patch is a union of disks when the rest is connected: absorb the
+        # regions it encloses (all but the largest component of the rest).
+        ncomp, lab = connected_components(adjacency[rest][:, rest], directed=False)
+        if ncomp > 1:
+            patch[rest[lab != np.argmax(np.bincount(lab))]] = True
+            inner = ((incidence @ (~patch).astype(np.float64)) == 0) & ~held   # all its faces in the patch
+            patch = (incidence.T @ inner.astype(np.float64)) > 0
+        W = mean_value_weights(V, F[patch], n)
+        # the Tutte system decouples into the connected groups of inner vertices (the
+        # boundary is held): one chart per group
+        iv = np.flatnonzero(inner)
+        ncomp, lab = connected_components(W[iv][:, iv], directed=False)
+        Q = P.copy()
+        retry = False
+        for comp in range(ncomp):                        # a few groups
+            Ii = iv[lab == comp]
+            Bi = np.setdiff1d(W[Ii].indices, iv)
+            verts = np.concatenate([Ii, Bi])
+            c = P[verts].sum(axis=0)
+            c /= np.linalg.norm(c)
+            if (P[verts] @ c).min() < SPHERE_UNTANGLE_MIN_COS:
+                held[Ii[np.argmin(width[Ii])]] = True    # not local: hold its widest star
+                retry = True
+                break
+            e1, e2 = _tangent_frame(c)
+            xb = (P[Bi] @ np.stack([e1, e2], axis=1)) / (P[Bi] @ c)[:, None]     # gnomonic chart
+            WI = W[Ii]
+            A = (sp.diags(np.asarray(WI.sum(axis=1)).ravel()) - WI[:, Ii]).tocsc()
+            x = np.asarray(spsolve(A, WI[:, Bi] @ xb)).reshape(-1, 2)
+            y = x[:, :1] * e1 + x[:, 1:] * e2 + c
+            Q[Ii] = y / np.linalg.norm(y, axis=1, keepdims=True)
+        if retry:
+            continue                                     # the same ring, one vertex more held
+        flipped = (_signed_areas(Q, F) <= 0) & ~ignore
+        if not flipped.any():
+            return Q, inner, rings, True
+        # grow one ring (and take in any face the re-placement inverted)
+        inner = inner.copy()
+        inner[F[patch].ravel()] = True
+        inner[F[flipped].ravel()] = True
+        rings += 1
+    return P, np.zeros(n, dtype=bool), min(rings, max_rings), False
+
+
+def _untangle_clusters(V, F, P, bad, adjacency, incidence):
+    """``_untangle`` of all the inverted faces at once; where that fails, of each cluster of
+    them (faces sharing a vertex) on its own, keeping every cluster that succeeds.
+    Returns (Q, moved mask, largest k, all untangled)."""
+    Q, inner, k, ok = _untangle(V, F, P, bad, adjacency, incidence)
+    if ok:
+        return Q, inner, k, True
+    bf = np.flatnonzero(bad)
+    B = incidence[:, bf]
+    ncomp, lab = connected_components(B.T @ B, directed=False)
+    if ncomp == 1:
+        return P, inner, k, False
+    moved = np.zeros(len(P), dtype=bool)
+    kmax = k
+    Q = P
+    for comp in range(ncomp):                           # a few clusters
+        sub = np.zeros(len(F), dtype=bool)
+        sub[bf[lab == comp]] = True
+        Q2, inner, k, ok = _untangle(V, F, Q, sub, adjacency, incidence, ignore=bad & ~sub)
+        kmax = max(kmax, k)
+        if ok:
+            Q, moved = Q2, moved | inner
+    return Q, moved, kmax, False
+
+
+def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=True, untangle=True):
     """Map a closed genus-0 mesh discretely conformally onto S^2 (module docstring).
 
     Parameters
@@ -482,6 +712,10 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     max_iter : int
     flips : bool
         Intrinsic Delaunay flips in the flat metric (``euclidean_metric``).
+    untangle : bool
+        Re-place the vertices of the triangles of F that the conformal positions
+        invert, with the smallest ring around them (module docstring).  False:
+        the conformal positions as they are.
 
     Returns
     -------
@@ -544,19 +778,19 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
     P = P / np.linalg.norm(P, axis=1, keepdims=True)
     timings["sphere"] = time.perf_counter() - t
     t = time.perf_counter()
-    quality = spherical_quality(Va, Fa, P)
-    quality["centring_iterations"] = cit
-    quality["infinity_candidates_tried"] = tried
-    quality["star_rounds"] = rounds
-    quality["star_size"] = int((Fc == v).any(axis=1).sum())
-    quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, P)
+    # the measures of the metric, on the exactly conformal positions Pc (before any untangling)
+    Pc = P
+    quality = {}
+    quality["metric_cross_ratio_error"] = _metric_cross_ratio_error(met, Pc)
     # the same measures on the triangulation the metric lives on (the flipped disk and the star)
     G = Fc
-    area_g, ang_g = _spherical_triangles(P, G)
+    area_g, ang_g = _spherical_triangles(Pc, G)
     quality["metric_flipped"] = int((area_g <= 0).sum())
+    quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
+                                                 - 2 * math.pi).max())
     # F's triangles that the intrinsic Delaunay flips replaced: the metric (so the layout)
     # says nothing of their orientation, and an obtuse sliver among them can come out
-    # flipped (bunny.off's F[6890], 145 degrees) while every triangle the metric lives on
+    # inverted (bunny.off's F[6890], 145 degrees) while every triangle the metric lives on
     # is positive.
     n3 = np.int64(n)
 
@@ -564,14 +798,56 @@ def uniformize_sphere(V, F, *, infinity=None, tol=1e-11, max_iter=100, flips=Tru
         r = np.sort(G, axis=1).astype(np.int64)
         return (r[:, 0] * n3 + r[:, 1]) * n3 + r[:, 2]
     off_metric = ~np.isin(face_keys(Fa), face_keys(G))
-    area_f = _spherical_triangles(P, Fa)[0]
-    quality["flipped_off_metric"] = int(((area_f <= 0) & off_metric).sum())
-    quality["faces_off_metric"] = int(off_metric.sum())
-    quality["metric_angle_error"] = float(np.abs(np.bincount(G.ravel(), weights=ang_g.ravel(), minlength=n)
-                                                 - 2 * math.pi).max())
-    quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
+    bad = _signed_areas(Pc, Fa) <= 0
+    quality["flipped_conformal"] = int(bad.sum())
+    quality["flipped_conformal_off_metric"] = int((bad & off_metric).sum())
+    dist_c = conformal_distortion(Va, Fa, Pc)
+    quality["distortion_median_conformal"] = float(np.median(dist_c))
     timings["quality"] = time.perf_counter() - t
+    t = time.perf_counter()
+    moved = np.zeros(n, dtype=bool)
+    passes = nrings = 0
+    disp = recentre = 0.0
+    if untangle and bad.any():
+        adjacency = sp.csr_matrix((np.ones(3 * m), (np.repeat(np.arange(m), 3), half_edge_twins(Fa, n) // 3)),
+                                  shape=(m, m))
+        incidence = sp.csr_matrix((np.ones(3 * m), (Fa.ravel(), np.repeat(np.arange(m), 3))), shape=(n, m))
+        while bad.any() and passes < SPHERE_UNTANGLE_PASSES:
+            passes += 1
+            Q, inner, k, ok = _untangle_clusters(Va, Fa, P, bad, adjacency, incidence)
+            nrings = max(nrings, k)
+            if not inner.any():
+                break                  # no patch stayed local: flipped > 0 says so
+            moved |= inner
+            disp = max(disp, float(np.linalg.norm(Q - P, axis=1).max()))
+            # centre again (a Moebius map close to the identity: the centroid moved by
+            # about (moved vertices / n) x displacement)
+            P, cit2, _ = mobius_centre(Q)
+            P = P / np.linalg.norm(P, axis=1, keepdims=True)
+            cit += cit2
+            recentre = max(recentre, float(np.linalg.norm(P - Q, axis=1).max()))
+            bad = _signed_areas(P, Fa) <= 0
+    timings["untangle"] = time.perf_counter() - t
+    t = time.perf_counter()
+    quality.update(_quality(Va, Fa, P, dist=None if passes else dist_c))
+    quality["flipped_off_metric"] = int(((_signed_areas(P, Fa) <= 0) & off_metric).sum())
+    quality["faces_off_metric"] = int(off_metric.sum())
+    quality["untangle_passes"] = passes
+    quality["untangle_rings"] = nrings
+    quality["untangle_moved"] = int(moved.sum())
+    quality["untangle_max_displacement"] = disp
+    quality["untangle_recentre_displacement"] = recentre
+    # how far the result departs from the conformal metric: the length cross-ratios of F's
+    # edges against those of Pc (Moebius-invariant, so 0 away from the moved vertices)
+    quality["untangle_cross_ratio_change"] = _cross_ratio_error(Pc, Fa, P) if passes else 0.0
+    quality["centring_iterations"] = cit
+    quality["infinity_candidates_tried"] = tried
+    quality["star_rounds"] = rounds
+    quality["star_size"] = int((Fc == v).any(axis=1).sum())
+    quality["centroid"] = float(np.linalg.norm(P.mean(axis=0)))
+    timings["quality"] += time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     return SphericalUniformization(positions=P, faces=Fa, geometry="spherical", genus=0, euler_characteristic=2,
                                    infinity=v, converged=bool(met.converged), iterations=its,
-                                   flips=nflips, angle_error=met.angle_error, quality=quality, timings=timings)
+                                   flips=nflips, angle_error=met.angle_error, quality=quality, timings=timings,
+                                   conformal_positions=Pc, untangled=np.flatnonzero(moved))
