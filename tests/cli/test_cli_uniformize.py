@@ -134,3 +134,25 @@ def test_annulus_goes_onto_its_flat_cylinder(tmp_path):
     # the annulus of the examples (linear rings) too
     write_obj(tmp_path / "annulus.obj", *annulus())
     assert run("uniformize", tmp_path / "annulus.obj", "-o", tmp_path / "a.obj").exit_code == 0
+
+
+def test_sphere_reports_the_untangled_vertices(tmp_path):
+    """A mesh whose exactly conformal positions invert triangles of F (the hull of seeded
+    ellipsoid points of tests/surface/test_spherical.py): the report says what was moved."""
+    from scipy.spatial import ConvexHull
+
+    rng = np.random.default_rng(0)
+    X = rng.standard_normal((100, 3))
+    X = X / np.linalg.norm(X, axis=1, keepdims=True) * [1.0, 0.3, 3.0]
+    F = ConvexHull(X).simplices.copy()
+    inward = np.einsum("ij,ij->i", np.cross(X[F[:, 1]] - X[F[:, 0]], X[F[:, 2]] - X[F[:, 0]]), X[F].mean(axis=1)) < 0
+    F[inward] = F[inward][:, ::-1]
+    write_obj(tmp_path / "hull.obj", X, F)
+    r = run("uniformize", tmp_path / "hull.obj", "-o", tmp_path / "hull-s.obj")
+    assert r.exit_code == 0, r.output
+    U = uniformize(X, F)
+    q = U.quality
+    assert q["flipped_conformal"] > 0 and q["flipped"] == 0          # the case this report is for
+    assert "flipped triangles    0 of F" in r.output
+    assert f"untangled            {q['untangle_moved']} vertices moved" in r.output
+    assert f"{q['flipped_conformal']} of F's triangles were inverted" in r.output

@@ -147,6 +147,11 @@ def _report_sphere(U):
     click.echo(f"area                 {q['area']:.12g} = 4 pi to {q['area_error']:.1e}")
     click.echo(f"flipped triangles    {q['flipped']} of F ({q['flipped_off_metric']} of them replaced by the "
                f"metric's flips), {q['metric_flipped']} of the metric's triangulation")
+    if q.get("untangle_moved"):
+        # the exactly conformal positions inverted some of F's triangles: say what was moved
+        click.echo(f"untangled            {q['untangle_moved']} vertices moved (k = {q['untangle_rings']} rings, "
+                   f"at most {q['untangle_max_displacement']:.1e}): {q['flipped_conformal']} of F's triangles "
+                   "were inverted by the conformal positions")
     click.echo(f"conformal distortion median {q['distortion_median']:.4f}, max {q['distortion_max']:.3g}")
 
 
