@@ -318,3 +318,13 @@ SURFACE_COVER_MAX_COPIES = 20000
 #: are refused.
 SURFACE_BARY_NEGATIVE_TOL = 1e-12
 SURFACE_BARY_SUM_TOL = 1e-9
+
+
+# coordinates at the machine's limit (issue 13, coords13)
+#: The compiled coordinate kernel: each parallel task takes KERNEL_CHUNK_ROWS
+#: rows (large enough that a task's start and scratch cost nothing per row),
+#: and runs them KERNEL_LANES at a time through the vectorised fast path
+#: (small enough that the lanes' scratch, (8, n, KERNEL_LANES) doubles, stays
+#: in cache for the usual n).
+KERNEL_CHUNK_ROWS = 1 << 14
+KERNEL_LANES = 64

@@ -212,9 +212,11 @@ def _compiled_rows(flat, Z, S, kind, model, out):
     """``out`` filled by the compiled kernel, block by block; it converts, checks and computes
     in one pass and flags bad points, which raise here with the NumPy path's message."""
     bad = np.zeros(4, dtype=np.int64)
-    for lo, hi in blocks(len(flat)):
-        _, flags = _kernels.coordinates_kernel(flat[lo:hi], Z, S, kind, model, out=out[lo:hi])
-        bad += np.bincount(flags, minlength=4)[:4]
+    if flat.dtype == np.float64 and flat.flags.c_contiguous:
+        bad += _kernels.coordinates_kernel(flat, Z, S, kind, model, out=out)[2]
+    else:       # converted block by block: the copies stay O(BLOCK_ROWS)
+        for lo, hi in blocks(len(flat)):
+            bad += _kernels.coordinates_kernel(flat[lo:hi], Z, S, kind, model, out=out[lo:hi])[2]
     if bad[1:].any():
         _raise_bad_points(bad, flat, model)
     return out

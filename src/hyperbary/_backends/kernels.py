@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
-from .._tolerances import (FRAME_ROUNDING_UNITS, HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, KERNEL_BLOCK_ROWS,
+from .._tolerances import (FRAME_ROUNDING_UNITS, HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, KERNEL_CHUNK_ROWS,
+                           KERNEL_LANES,
                            MVC_CANCELLATION_TOL, MVC_ERROR_TOL, ON_EDGE_TOL, SPHERE_TOL, VERTEX_TOL)
 from .formulas import EPS64, SPLIT64
 
@@ -321,13 +322,87 @@ def _point_weights_jac_py(ux, uy, si, Z, S, kind, kx, ky, cc, r, X, D, T, w, d):
     return 0
 
 
-def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
-    """Coordinates of raw model points ``pts (m, d)``; ``flags[i]`` is set to 1 for
-    a non-finite point, 2 for one outside the model's domain, 3 below the
-    hyperboloid's upper sheet (the caller raises)."""
+def _careful_row_py(pts, i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out):
+    """Coordinates of the raw model point ``pts[i]`` into ``out[i]`` by the scalar statement
+    of the formulas, every case handled; returns the flag (0; 1 non-finite, 2 outside the
+    model's domain, 3 below the hyperboloid's upper sheet: the row is NaN)."""
+    n = Z.shape[0]
+    if model == 4:
+        return _sphere_row(pts[i], Z, S, kind, G, kx, ky, cc, r, X, D, T, w, out[i])
+    flag = 0
+    si = 1.0
+    if model == 1:
+        x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
+        if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
+            flag = 1
+        elif z <= 0.0:
+            flag = 3
+        elif not abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z):   # NaN: off
+            flag = 2
+        zp1 = 1.0 + z
+        ux, uy, si = x / zp1, y / zp1, 2.0 / zp1
+    else:
+        x, y = pts[i, 0], pts[i, 1]
+        if not (np.isfinite(x) and np.isfinite(y)):
+            flag = 1
+        ux, uy = x, y
+        if model == 2:
+            si = one_minus_norm2(x, y)
+            if flag == 0 and not si > 0.0:
+                flag = 2
+        elif model == 3:
+            q2 = one_minus_norm2(x, y)
+            if flag == 0 and not q2 > 0.0:
+                flag = 2
+            q = np.sqrt(max(q2, 0.0))
+            ux, uy, si = x / (1.0 + q), y / (1.0 + q), 2.0 * q / (1.0 + q)
+    if flag:
+        for j in range(n):
+            out[i, j] = np.nan
+        return flag
+    if point_weights(ux, uy, si, Z, S, kind, model == 0, kx, ky, cc, r, X, D, T, w):
+        for j in range(n):
+            out[i, j] = np.nan
+        return 0
+    if model == 0:
+        for j in range(n):
+            out[i, j] = w[j]
+    elif model == 1:
+        for j in range(n):
+            out[i, j] = w[j] * ((S[j] * si) * cc[j])
+    elif model == 2:
+        s2 = si * si
+        for j in range(n):
+            out[i, j] = w[j] * (s2 * cc[j])
+    else:
+        s2 = si * si
+        for j in range(n):
+            out[i, j] = w[j] * (s2 * cc[j]) * ((2.0 - S[j]) / (2.0 - si))
+    return 0
+
+
+CAREFUL = 4     # flags bit: the row took the careful scalar path
+
+
+def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
+    """Coordinates of raw model points ``pts (m, d)`` into ``out (m, n)``.
+
+    ``flags[i]`` gets 1 for a non-finite point, 2 for one outside the model's
+    domain, 3 below the hyperboloid's upper sheet (the caller raises), plus
+    ``CAREFUL`` where the row took the careful scalar path; ``counts (chunks, 4)``
+    the number of rows with each of the flags 0..3, per chunk of KERNEL_CHUNK_ROWS
+    rows (one parallel task each).
+
+    With ``fast``, each block of KERNEL_LANES rows runs first through
+    :func:`_fast_block_py`, vectorised over the rows, which flags the rows it
+    cannot settle (bad input, vertex, edge, outside, a mean value error bound it
+    cannot prove small); only those are recomputed by :func:`_careful_row_py`.
+    The others come out bit for bit as the careful path computes them (the same
+    operations in the same order).
+    """
     m, n = pts.shape[0], Z.shape[0]
-    nblocks = (m + KERNEL_BLOCK_ROWS - 1) // KERNEL_BLOCK_ROWS
-    for b in _prange(nblocks):
+    nchunks = (m + KERNEL_CHUNK_ROWS - 1) // KERNEL_CHUNK_ROWS
+    for b in _prange(nchunks):
         kx = np.empty(n)
         ky = np.empty(n)
         cc = np.empty(n)
@@ -337,60 +412,425 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags):
         w = np.empty(n)
         T = np.empty(n)
         G = np.empty((n, 2))
-        for i in range(b * KERNEL_BLOCK_ROWS, min(m, (b + 1) * KERNEL_BLOCK_ROWS)):
-            if model == 4:
-                flags[i] = _sphere_row(pts[i], Z, S, kind, G, kx, ky, cc, r, X, D, T, w, out[i])
-                continue
-            flag = 0
-            si = 1.0
+        A = np.empty((_NLANE, KERNEL_LANES))
+        K = np.empty((_NVERT, n, KERNEL_LANES))
+        C = np.empty((3, KERNEL_LANES), dtype=np.uint8)
+        for k in range(4):
+            counts[b, k] = 0
+        for lo in range(b * KERNEL_CHUNK_ROWS, min(m, (b + 1) * KERNEL_CHUNK_ROWS), KERNEL_LANES):
+            hi = min(m, lo + KERNEL_LANES)
+            if fast:
+                _fast_block(pts, lo, hi, Z, S, kind, model, out, C, A, K)
+            else:
+                for i in range(hi - lo):
+                    C[0, i] = 1
+            for i in range(lo, hi):
+                if C[0, i - lo]:
+                    f = _careful_row(pts, i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
+                    flags[i] = f | CAREFUL
+                else:
+                    f = 0
+                    flags[i] = 0
+                counts[b, f] += 1
+
+
+_NLANE = 24     # rows of the lane scratch of _fast_block_py
+_NVERT = 8      # rows of its vertex scratch
+
+
+def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
+    """Coordinates of the rows ``lo:hi`` of ``pts`` (at most KERNEL_LANES), vectorised over the rows.
+
+    The same operations in the same order as :func:`_careful_row_py` (hence
+    :func:`_point_weights_py`, :func:`_sphere_row_py`) for each row, but laid
+    out as lanes (``A[q, i]`` per row, ``K[q, j, i]`` per row and vertex),
+    with branch-free inner loops over the rows: LLVM vectorises them.  Writes
+    ``out[lo:hi]`` and sets ``C[0, i]`` (the care flag) on every row it cannot
+    settle, which the caller recomputes with the careful path: bad input
+    (non-finite, outside the domain), the vertex and edge cases (the same
+    tests), Wachspress and discrete harmonic outside (the same sign tests),
+    the sphere's visibility and cancellation tests, and mean value rows whose
+    error bound a cheaper bound does not prove small
+    (:func:`_mvc_cheap_bound_note`).  Every other row's values are the
+    careful path's, bit for bit.
+    """
+    nb = hi - lo
+    n = Z.shape[0]
+    care = C[0]
+    pos = C[1]
+    neg = C[2]
+    ux = A[0]
+    uy = A[1]
+    si = A[2]
+    nu = A[3]
+    rmax = A[4]
+    tot = A[5]
+    atot = A[6]
+    esum = A[7]
+    rmin = A[8]
+    # ---- the query: its disk point (hyperbolic models) or its frame (the sphere)
+    if model == 4:
+        px = A[9]
+        py = A[10]
+        pz = A[11]
+        e1x = A[12]
+        e1y = A[13]
+        e1z = A[14]
+        e2x = A[15]
+        e2y = A[16]
+        e2z = A[17]
+        nvl = A[18]
+        nv2l = A[19]
+        al = A[20]
+        ve1l = A[21]
+        ve2l = A[22]
+        mx, my, mz = S[0], S[1], S[2]
+        sm = 1.0 if mz >= 0.0 else -1.0
+        am = -1.0 / (sm + mz)
+        bm = mx * my * am
+        f1x, f1y, f1z = 1.0 + sm * mx * mx * am, sm * bm, -sm * mx
+        f2x, f2y, f2z = bm, sm + my * my * am, -my
+        for i in range(nb):
+            x = pts[lo + i, 0]
+            y = pts[lo + i, 1]
+            z = pts[lo + i, 2]
+            nv2 = x * x + y * y + z * z
+            good = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0) & (abs(nv2 - 1.0) <= SPHERE_TOL)
+            nv = np.sqrt(nv2)
+            hx, hy, hz = x / nv, y / nv, z / nv
+            sign = 1.0 if hz >= 0.0 else -1.0
+            a = -1.0 / (sign + hz)
+            b = hx * hy * a
+            e1x[i] = 1.0 + sign * hx * hx * a
+            e1y[i] = sign * b
+            e1z[i] = -sign * hx
+            e2x[i] = b
+            e2y[i] = sign + hy * hy * a
+            e2z[i] = -hy
+            px[i] = x
+            py[i] = y
+            pz[i] = z
+            nvl[i] = nv
+            nv2l[i] = nv2
+            a = x * mx + y * my + z * mz
+            al[i] = a
+            ve1l[i] = x * f1x + y * f1y + z * f1z
+            ve2l[i] = x * f2x + y * f2y + z * f2z
+            if kind == 1:
+                good = good & (a > 0.0)
+            care[i] = not good
+            rmax[i] = 0.0
+        for j in range(n):
+            Vx, Vy, Vz = Z[j, 0], Z[j, 1], Z[j, 2]
+            ai = Vx * mx + Vy * my + Vz * mz
+            kxj = K[0, j]
+            kyj = K[1, j]
+            rj_ = K[2, j]
+            Tj = K[3, j]
+            ccj = K[6, j]
+            if kind == 0:
+                for i in range(nb):
+                    x = px[i]
+                    y = py[i]
+                    z = pz[i]
+                    dx, dy, dz = Vx - x, Vy - y, Vz - z
+                    gx = dx * e1x[i] + dy * e1y[i] + dz * e1z[i]
+                    gy = dx * e2x[i] + dy * e2y[i] + dz * e2z[i]
+                    ccj[i] = Vx * x + Vy * y + Vz * z
+                    kx_ = gx - 0.0
+                    ky_ = gy - 0.0
+                    kxj[i] = kx_
+                    kyj[i] = ky_
+                    Tj[i] = _EPSI * (0.0 + np.sqrt(gx * gx + gy * gy))
+                    rj = np.sqrt(kx_ * kx_ + ky_ * ky_)
+                    rj_[i] = rj
+                    rmax[i] = max(rmax[i], rj)
+            elif kind == 1:
+                for i in range(nb):
+                    x = px[i]
+                    y = py[i]
+                    z = pz[i]
+                    a = al[i]
+                    dx, dy, dz = Vx - x, Vy - y, Vz - z
+                    md = dx * mx + dy * my + dz * mz
+                    g = 1.0 / (a * ai)
+                    gx = (a * (dx * f1x + dy * f1y + dz * f1z) - md * ve1l[i]) * g
+                    gy = (a * (dx * f2x + dy * f2y + dz * f2z) - md * ve2l[i]) * g
+                    ccj[i] = a / ai
+                    kx_ = gx - 0.0
+                    ky_ = gy - 0.0
+                    kxj[i] = kx_
+                    kyj[i] = ky_
+                    Tj[i] = _EPSI * (0.0 + np.sqrt(gx * gx + gy * gy))
+                    rj = np.sqrt(kx_ * kx_ + ky_ * ky_)
+                    rj_[i] = rj
+                    rmax[i] = max(rmax[i], rj)
+            else:
+                for i in range(nb):
+                    x = px[i]
+                    y = py[i]
+                    z = pz[i]
+                    dot = Vx * x + Vy * y + Vz * z
+                    vis = dot > 0.0
+                    care[i] = care[i] | (not vis)
+                    dot = dot if vis else 1.0
+                    dx, dy, dz = Vx - x, Vy - y, Vz - z
+                    g = nvl[i] / dot
+                    gx = (dx * e1x[i] + dy * e1y[i] + dz * e1z[i]) * g
+                    gy = (dx * e2x[i] + dy * e2y[i] + dz * e2z[i]) * g
+                    ccj[i] = nv2l[i] / dot
+                    kx_ = gx - 0.0
+                    ky_ = gy - 0.0
+                    kxj[i] = kx_
+                    kyj[i] = ky_
+                    Tj[i] = _EPSI * (0.0 + np.sqrt(gx * gx + gy * gy))
+                    rj = np.sqrt(kx_ * kx_ + ky_ * ky_)
+                    rj_[i] = rj
+                    rmax[i] = max(rmax[i], rj)
+    else:
+        for i in range(nb):
+            x = pts[lo + i, 0]
+            y = pts[lo + i, 1]
+            good = ((x - x) == 0.0) & ((y - y) == 0.0)
             if model == 1:
-                x, y, z = pts[i, 0], pts[i, 1], pts[i, 2]
-                if not (np.isfinite(x) and np.isfinite(y) and np.isfinite(z)):
-                    flag = 1
-                elif z <= 0.0:
-                    flag = 3
-                elif not abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z):   # NaN: off
-                    flag = 2
+                z = pts[lo + i, 2]
+                good = good & ((z - z) == 0.0) & (z > 0.0) & (
+                    abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z))
                 zp1 = 1.0 + z
-                ux, uy, si = x / zp1, y / zp1, 2.0 / zp1
-            else:
-                x, y = pts[i, 0], pts[i, 1]
-                if not (np.isfinite(x) and np.isfinite(y)):
-                    flag = 1
-                ux, uy = x, y
-                if model == 2:
-                    si = one_minus_norm2(x, y)
-                    if flag == 0 and not si > 0.0:
-                        flag = 2
-                elif model == 3:
-                    q2 = one_minus_norm2(x, y)
-                    if flag == 0 and not q2 > 0.0:
-                        flag = 2
-                    q = np.sqrt(max(q2, 0.0))
-                    ux, uy, si = x / (1.0 + q), y / (1.0 + q), 2.0 * q / (1.0 + q)
-            flags[i] = flag
-            if flag:
-                for j in range(n):
-                    out[i, j] = np.nan
-                continue
-            if point_weights(ux, uy, si, Z, S, kind, model == 0, kx, ky, cc, r, X, D, T, w):
-                for j in range(n):
-                    out[i, j] = np.nan
-                continue
-            if model == 0:
-                for j in range(n):
-                    out[i, j] = w[j]
-            elif model == 1:
-                for j in range(n):
-                    out[i, j] = w[j] * ((S[j] * si) * cc[j])
+                u, v, s = x / zp1, y / zp1, 2.0 / zp1
             elif model == 2:
-                s2 = si * si
-                for j in range(n):
-                    out[i, j] = w[j] * (s2 * cc[j])
+                s = one_minus_norm2(x, y)
+                good = good & (s > 0.0)
+                u, v = x, y
+            elif model == 3:
+                q2 = one_minus_norm2(x, y)
+                good = good & (q2 > 0.0)
+                q = np.sqrt(max(q2, 0.0))
+                u, v, s = x / (1.0 + q), y / (1.0 + q), 2.0 * q / (1.0 + q)
             else:
-                s2 = si * si
-                for j in range(n):
-                    out[i, j] = w[j] * (s2 * cc[j]) * ((2.0 - S[j]) / (2.0 - si))
+                u, v, s = x, y, 1.0
+            ux[i] = u
+            uy[i] = v
+            si[i] = s
+            nu[i] = np.sqrt(u * u + v * v)
+            care[i] = not good
+            rmax[i] = 0.0
+        for j in range(n):
+            zx = Z[j, 0]
+            zy = Z[j, 1]
+            Sj = S[j]
+            nz = np.sqrt(zx * zx + zy * zy)
+            kxj = K[0, j]
+            kyj = K[1, j]
+            rj_ = K[2, j]
+            Tj = K[3, j]
+            ccj = K[6, j]
+            if model == 0:
+                for i in range(nb):
+                    dx = zx - ux[i]
+                    dy = zy - uy[i]
+                    kxj[i] = dx
+                    kyj[i] = dy
+                    Tj[i] = _EPSI * (nu[i] + nz)
+                    rj = np.sqrt(dx * dx + dy * dy)
+                    rj_[i] = rj
+                    rmax[i] = max(rmax[i], rj)
+            else:
+                for i in range(nb):
+                    u = ux[i]
+                    v = uy[i]
+                    s = si[i]
+                    dx = zx - u
+                    dy = zy - v
+                    dd = dx * dx + dy * dy
+                    c = 1.0 / ((dd + Sj * s) + dd)
+                    ccj[i] = c
+                    re = s - (u * dx + v * dy)
+                    im = v * dx - u * dy
+                    g = 2.0 * c
+                    kx_ = (dx * re + dy * im) * g
+                    ky_ = (dy * re - dx * im) * g
+                    kxj[i] = kx_
+                    kyj[i] = ky_
+                    Tj[i] = (2.0 * _EPSI) * (nu[i] / s + nz * (s * c))
+                    rj = np.sqrt(kx_ * kx_ + ky_ * ky_)
+                    rj_[i] = rj
+                    rmax[i] = max(rmax[i], rj)
+    # ---- the planar tests (vertex, edge, outside) of _point_weights_py
+    for i in range(nb):
+        pos[i] = 0
+        neg[i] = 0
+    for j in range(n):
+        jn = j + 1 if j + 1 < n else 0
+        kxj = K[0, j]
+        kyj = K[1, j]
+        kxn = K[0, jn]
+        kyn = K[1, jn]
+        rj_ = K[2, j]
+        rn_ = K[2, jn]
+        Tj = K[3, j]
+        Tn = K[3, jn]
+        Xj_ = K[4, j]
+        Dj_ = K[5, j]
+        for i in range(nb):
+            Xj = kxj[i] * kyn[i] - kyj[i] * kxn[i]
+            Dj = kxj[i] * kxn[i] + kyj[i] * kyn[i]
+            Xj_[i] = Xj
+            Dj_[i] = Dj
+            rj = rj_[i]
+            rn = rn_[i]
+            rm = rmax[i]
+            ex = _EPSF * (rj * rn) + Tj[i] * rn + Tn[i] * rj
+            aX = abs(Xj)
+            special = (rj <= VERTEX_TOL * rm) | (rj <= 2.0 * Tj[i]) | (
+                ((aX <= ON_EDGE_TOL * (rj + rn) * rm) | (aX <= ex)) & (Dj < 0.0))
+            definite = aX > ex
+            if kind != 0:
+                special = special | ((not definite) & (Dj >= 0.0))
+                pos[i] = pos[i] | (definite & (Xj > 0.0))
+                neg[i] = neg[i] | (definite & (Xj < 0.0))
+            care[i] = care[i] | special
+    # ---- the weights and their sum
+    for i in range(nb):
+        tot[i] = 0.0
+        atot[i] = 0.0
+        esum[i] = 0.0
+        rmin[i] = np.inf
+    if kind == 0:
+        for j in range(n):
+            jn = j + 1 if j + 1 < n else 0
+            rj_ = K[2, j]
+            rn_ = K[2, jn]
+            Tj = K[3, j]
+            Xj_ = K[4, j]
+            Dj_ = K[5, j]
+            for i in range(nb):
+                rr = rj_[i] * rn_[i]
+                Dj = Dj_[i]
+                Xj = Xj_[i]
+                p = Dj >= 0.0
+                Tj[i] = (Xj if p else rr - Dj) / (rr + Dj if p else Xj)
+        for j in range(n):
+            jp = j - 1 if j > 0 else n - 1
+            Tj = K[3, j]
+            Tp = K[3, jp]
+            rj_ = K[2, j]
+            wj_ = K[7, j]
+            for i in range(nb):
+                t = Tj[i]
+                rj = rj_[i]
+                wj = (Tp[i] + t) / rj
+                wj_[i] = wj
+                tot[i] += wj
+                atot[i] += abs(wj)
+                esum[i] += (0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)
+                rmin[i] = min(rmin[i], rj)
+        # the cheap bound on _mvc_error_bound_py (see _mvc_cheap_bound_note)
+        for i in range(nb):
+            L = atot[i] / abs(tot[i])
+            bound = (1.0 + 2.0 * L) * (2.0 / rmin[i]) * esum[i] / atot[i] + (n + 2.0) * EPS64 * L
+            care[i] = care[i] | (not (bound <= 0.5 * MVC_ERROR_TOL))
+    else:
+        for i in range(nb):
+            care[i] = care[i] | (pos[i] & neg[i])
+        for j in range(n):
+            jp = j - 1 if j > 0 else n - 1
+            jn = j + 1 if j + 1 < n else 0
+            wj_ = K[7, j]
+            Xj_ = K[4, j]
+            Xp_ = K[4, jp]
+            if kind == 1:
+                kxj = K[0, j]
+                kyj = K[1, j]
+                kxn = K[0, jn]
+                kyn = K[1, jn]
+                kxp = K[0, jp]
+                kyp = K[1, jp]
+                for i in range(nb):
+                    ex, ey = kxn[i] - kxj[i], kyn[i] - kyj[i]
+                    qx, qy = kxj[i] - kxp[i], kyj[i] - kyp[i]
+                    wj = (qx * ey - qy * ex) / (Xp_[i] * Xj_[i])
+                    wj_[i] = wj
+                    tot[i] += wj
+            else:
+                rp_ = K[2, jp]
+                rn_ = K[2, jn]
+                Dp_ = K[5, jp]
+                Dj_ = K[5, j]
+                for i in range(nb):
+                    rp = rp_[i]
+                    rn = rn_[i]
+                    wj = (rp * rp - Dp_[i]) / Xp_[i] + (rn * rn - Dj_[i]) / Xj_[i]
+                    wj_[i] = wj
+                    tot[i] += wj
+    # ---- normalisation and the model's scale
+    if model == 4:
+        if kind == 0:
+            den = A[9]      # the query's coordinates are no longer needed
+            aden = A[10]
+            for i in range(nb):
+                den[i] = 0.0
+                aden[i] = 0.0
+            for j in range(n):
+                wj_ = K[7, j]
+                ccj = K[6, j]
+                for i in range(nb):
+                    lam = wj_[i] / tot[i]
+                    wj_[i] = lam
+                    tj = lam * ccj[i]
+                    den[i] += tj
+                    aden[i] += abs(tj)
+            for i in range(nb):
+                care[i] = care[i] | (not (abs(den[i]) > MVC_CANCELLATION_TOL * aden[i]))
+                den[i] = nv2l[i] / den[i]
+            for j in range(n):
+                wj_ = K[7, j]
+                for i in range(nb):
+                    out[lo + i, j] = wj_[i] * den[i]
+        else:
+            for j in range(n):
+                wj_ = K[7, j]
+                ccj = K[6, j]
+                for i in range(nb):
+                    out[lo + i, j] = (wj_[i] / tot[i]) * ccj[i]
+        return
+    for j in range(n):
+        wj_ = K[7, j]
+        ccj = K[6, j]
+        Sj = S[j]
+        if model == 0:
+            for i in range(nb):
+                out[lo + i, j] = wj_[i] / tot[i]
+        elif model == 1:
+            for i in range(nb):
+                out[lo + i, j] = (wj_[i] / tot[i]) * ((Sj * si[i]) * ccj[i])
+        elif model == 2:
+            for i in range(nb):
+                s = si[i]
+                out[lo + i, j] = (wj_[i] / tot[i]) * ((s * s) * ccj[i])
+        else:
+            for i in range(nb):
+                s = si[i]
+                out[lo + i, j] = (wj_[i] / tot[i]) * ((s * s) * ccj[i]) * ((2.0 - Sj) / (2.0 - s))
+
+
+def _mvc_cheap_bound_note():
+    """Why the fast path's cheap mean value bound may stand in for :func:`_mvc_error_bound_py`.
+
+    With ``l_j = w_j / W``, ``L = sum |l_j| = atot / |W|``, ``b_j = 1/r_j + 1/r_{j+1}``
+    and ``rest_j = max(L - |l_j| - |l_{j+1}|, 0)``, the triangle inequality gives
+    ``|1/r_j - l_j b_j| + |1/r_{j+1} - l_{j+1} b_j| + b_j rest_j <= b_j (1 + L)``
+    (as ``|l_j| + |l_{j+1}| + rest_j = max(L, |l_j| + |l_{j+1}|) = L``), so each
+    ``G_j <= b_j (1 + L) / |W|`` with ``b_j <= 2 / min_j r_j``, and the full bound is at most
+    ``(1 + L) (2 / min r) sum_j et_j / atot + (n + 2) eps L``.  The fast path computes that
+    with ``1 + 2 L`` for ``1 + L`` and accepts a row when it is at most half of
+    MVC_ERROR_TOL: a margin (a factor of 3 or more) far above the relative rounding
+    of either bound (a few n ulps), so that an accepted row's full bound, as computed,
+    is within MVC_ERROR_TOL, the row is not NaN on the careful path either, and the NaN
+    decisions are the careful path's.  Rows where the cheap bound fails (near an edge the
+    full bound's exact sensitivities cancel what the triangle inequality cannot) take the
+    careful path.  The constant is checked against the full bound in tests/backends/test_kernels.py.
+    """
 
 
 def _mvc_error_bound_py(T, w, r, tot, atot, n):
@@ -552,6 +992,8 @@ point_weights = _point_weights_py
 point_weights_jac = _point_weights_jac_py
 one_minus_norm2 = _one_minus_norm2_py
 _sphere_row = _sphere_row_py
+_careful_row = _careful_row_py
+_fast_block = _fast_block_py
 _compiled = None
 
 
@@ -566,24 +1008,37 @@ def _build(numba):
     one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     global _sphere_row
     _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
+    global _careful_row, _fast_block
+    _careful_row = numba.njit(cache=True, nogil=True)(_careful_row_py)
+    # error_model="numpy": no zero-division checks (a branch per division) in the lanes
+    _fast_block = numba.njit(cache=True, nogil=True, error_model="numpy")(_fast_block_py)
     _compiled = numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)
     _built = True
 
 
-def coordinates_kernel(points, Z, S, kind, model, out=None):
+def coordinates_kernel(points, Z, S, kind, model, out=None, fast=True):
     """Model coordinates of raw ``model`` points ``(m, d)`` w.r.t. the validated disk
     polygon ``Z (n, 2)`` with ``S = 1 - |Z|^2`` (for ``"euclidean"``: the planar
-    polygon, ``S`` unused), into ``out (m, n)`` (C-contiguous) when given.
+    polygon, ``S`` unused; for ``"sphere"``: the polygon ``(n, 3)`` and its
+    hemisphere centre ``(3,)``), into ``out (m, n)`` (float64, C-contiguous) when given.
 
-    Returns ``(out, flags)``; ``flags`` (uint8, m) is non-zero where a point was
-    invalid (1 non-finite, 2 outside the domain, 3 lower sheet) and that row is NaN.
+    ``fast=False`` runs every row through the careful scalar path (the reference
+    the fast path is tested against).
+
+    Returns ``(out, flags, counts)``; ``flags`` (uint8, m) is 1 where a point was
+    non-finite, 2 outside the domain, 3 below the upper sheet (that row is NaN),
+    plus ``CAREFUL`` where the row took the careful path; ``counts (4,)`` the
+    number of rows with each of the flags 0..3.
     """
     if not compiled():
         raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
                           "(and a backend other than 'numpy')")
     pts = np.ascontiguousarray(points, dtype=np.float64)
+    m = pts.shape[0]
     if out is None:
-        out = np.empty((pts.shape[0], Z.shape[0]))
-    flags = np.empty(pts.shape[0], dtype=np.uint8)
-    _compiled(pts, np.ascontiguousarray(Z), np.ascontiguousarray(S), KIND_ID[kind], MODEL_ID[model], out, flags)
-    return out, flags
+        out = np.empty((m, Z.shape[0]))
+    flags = np.empty(m, dtype=np.uint8)
+    counts = np.empty(((m + KERNEL_CHUNK_ROWS - 1) // KERNEL_CHUNK_ROWS, 4), dtype=np.int64)
+    _compiled(pts, np.ascontiguousarray(Z, dtype=np.float64), np.ascontiguousarray(S, dtype=np.float64),
+              KIND_ID[kind], MODEL_ID[model], out, flags, counts, bool(fast))
+    return out, flags, counts.sum(axis=0)
