@@ -414,7 +414,7 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
         G = np.empty((n, 2))
         A = np.empty((_NLANE, KERNEL_LANES))
         K = np.empty((_NVERT, n, KERNEL_LANES))
-        C = np.empty((3, KERNEL_LANES), dtype=np.uint8)
+        C = np.empty((4, KERNEL_LANES), dtype=np.uint8)
         for k in range(4):
             counts[b, k] = 0
         for lo in range(b * KERNEL_CHUNK_ROWS, min(m, (b + 1) * KERNEL_CHUNK_ROWS), KERNEL_LANES):
@@ -448,17 +448,19 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
     ``out[lo:hi]`` and sets ``C[0, i]`` (the care flag) on every row it cannot
     settle, which the caller recomputes with the careful path: bad input
     (non-finite, outside the domain), the vertex and edge cases (the same
-    tests), Wachspress and discrete harmonic outside (the same sign tests),
-    the sphere's visibility and cancellation tests, and mean value rows whose
+    tests), the sphere's visibility and cancellation tests, and mean value rows whose
     error bound a cheaper bound does not prove small
     (:func:`_mvc_cheap_bound_note`).  Every other row's values are the
-    careful path's, bit for bit.
+    careful path's, bit for bit; Wachspress and discrete harmonic rows
+    outside the polygon by the careful path's sign tests (and in no vertex or
+    edge case) are NaN here, as there.
     """
     nb = hi - lo
     n = Z.shape[0]
     care = C[0]
     pos = C[1]
     neg = C[2]
+    outside = C[3]
     ux = A[0]
     uy = A[1]
     si = A[2]
@@ -660,6 +662,7 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
     for i in range(nb):
         pos[i] = 0
         neg[i] = 0
+        outside[i] = 0
     for j in range(n):
         jn = j + 1 if j + 1 < n else 0
         kxj = K[0, j]
@@ -686,7 +689,7 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
                 ((aX <= ON_EDGE_TOL * (rj + rn) * rm) | (aX <= ex)) & (Dj < 0.0))
             definite = aX > ex
             if kind != 0:
-                special = special | ((not definite) & (Dj >= 0.0))
+                outside[i] = outside[i] | ((not definite) & (Dj >= 0.0))
                 pos[i] = pos[i] | (definite & (Xj > 0.0))
                 neg[i] = neg[i] | (definite & (Xj < 0.0))
             care[i] = care[i] | special
@@ -732,7 +735,7 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
             care[i] = care[i] | (not (bound <= 0.5 * MVC_ERROR_TOL))
     else:
         for i in range(nb):
-            care[i] = care[i] | (pos[i] & neg[i])
+            outside[i] = outside[i] | (pos[i] & neg[i])
         for j in range(n):
             jp = j - 1 if j > 0 else n - 1
             jn = j + 1 if j + 1 < n else 0
@@ -792,7 +795,8 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
                 wj_ = K[7, j]
                 ccj = K[6, j]
                 for i in range(nb):
-                    out[lo + i, j] = (wj_[i] / tot[i]) * ccj[i]
+                    v = (wj_[i] / tot[i]) * ccj[i]
+                    out[lo + i, j] = np.nan if outside[i] else v
         return
     for j in range(n):
         wj_ = K[7, j]
@@ -800,18 +804,22 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
         Sj = S[j]
         if model == 0:
             for i in range(nb):
-                out[lo + i, j] = wj_[i] / tot[i]
+                v = wj_[i] / tot[i]
+                out[lo + i, j] = np.nan if outside[i] else v
         elif model == 1:
             for i in range(nb):
-                out[lo + i, j] = (wj_[i] / tot[i]) * ((Sj * si[i]) * ccj[i])
+                v = (wj_[i] / tot[i]) * ((Sj * si[i]) * ccj[i])
+                out[lo + i, j] = np.nan if outside[i] else v
         elif model == 2:
             for i in range(nb):
                 s = si[i]
-                out[lo + i, j] = (wj_[i] / tot[i]) * ((s * s) * ccj[i])
+                v = (wj_[i] / tot[i]) * ((s * s) * ccj[i])
+                out[lo + i, j] = np.nan if outside[i] else v
         else:
             for i in range(nb):
                 s = si[i]
-                out[lo + i, j] = (wj_[i] / tot[i]) * ((s * s) * ccj[i]) * ((2.0 - Sj) / (2.0 - s))
+                v = (wj_[i] / tot[i]) * ((s * s) * ccj[i]) * ((2.0 - Sj) / (2.0 - s))
+                out[lo + i, j] = np.nan if outside[i] else v
 
 
 def _mvc_cheap_bound_note():
