@@ -208,6 +208,34 @@ def _raise_bad_points(bad, flat, model):
     raise RuntimeError("the compiled kernel and check_in_model disagree on the domain")  # pragma: no cover
 
 
+def _check_out(out, shape, X, polygon=()):
+    """``out`` as given, checked to be a float64, C-contiguous, writable NumPy array of
+    ``shape`` that shares no memory with the points ``X`` nor the arrays of the validated
+    ``polygon`` (TypeError / ValueError naming ``out``)."""
+    if not isinstance(out, np.ndarray):
+        raise TypeError(f"out must be a NumPy ndarray (float64, shape {shape}); got {type(out).__name__}")
+    if out.dtype != np.float64:
+        raise TypeError(f"out must have dtype float64; got {out.dtype}")
+    if out.shape != shape:
+        raise ValueError(f"out must have shape {shape} (points.shape[:-1] + (n,)); got {out.shape}")
+    if not out.flags.c_contiguous:
+        raise ValueError("out must be C-contiguous")
+    if not out.flags.writeable:
+        raise ValueError("out must be writable")
+    if np.may_share_memory(out, X) and np.shares_memory(out, X):
+        raise ValueError("out must not overlap points (the points are read while out is written)")
+    for a in polygon:
+        if np.may_share_memory(out, a) and np.shares_memory(out, a):
+            raise ValueError("out must not overlap polygon (its vertices are read while out is written)")
+    return out
+
+
+def _refuse_out(out, where):
+    """TypeError for ``out=`` with inputs whose result is not a NumPy array written in place."""
+    if out is not None:
+        raise TypeError(f"out= takes NumPy inputs only: {where}")
+
+
 def _compiled_rows(flat, Z, S, kind, model, out):
     """``out`` filled by the compiled kernel, block by block; it converts, checks and computes
     in one pass and flags bad points, which raise here with the NumPy path's message."""
@@ -239,9 +267,9 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     Returns
     -------
     callable
-        ``coords(points, polygon, model="poincare")`` with the conventions of
-        :func:`barycentric_coordinates` (``model="euclidean"`` applies
-        ``planar_fn`` itself).
+        ``coords(points, polygon, model="poincare", *, out=None)`` with the
+        conventions of :func:`barycentric_coordinates` (``model="euclidean"``
+        applies ``planar_fn`` itself; ``out`` as there).
 
     Examples
     --------
@@ -266,20 +294,24 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     if not callable(planar_fn):
         raise TypeError(f"planar_fn must be callable; got {type(planar_fn).__name__}")
 
-    def coords(points, polygon, model="poincare"):
+    def coords(points, polygon, model="poincare", *, out=None):
         model = _check_coord_model(model)
         if _array_api.is_dask(points):
+            _refuse_out(out, "a dask result is lazy, computed chunk by chunk (write it with "
+                             "dask.array.store, or compute first)")
             # validate the polygon now, each chunk of points when it is computed
             n = len(coords(np.zeros((0, DIM[model])), polygon, model).T)
             return _array_api.dask_map_points(lambda b: coords(b, polygon, model), points, n)
         if not _array_api.is_numpy(points, polygon):
+            _refuse_out(out, "the result of other array libraries comes back in that library, on its "
+                             "device (pass NumPy arrays to fill a NumPy buffer)")
             if _kind is None:
                 raise TypeError("lift_planar() of a user function takes NumPy arrays; the built-in families "
                                 "take arrays of any array-API library")
             return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
         compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
         if model == SPHERE_MODEL:
-            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled)
+            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled, out)
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
             S = Z[:, 0]                                     # unused by the planar path
@@ -289,9 +321,11 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         lead = X.shape[:-1]
         flat = X.reshape(-1, X.shape[-1])
         m, n = len(flat), len(Z)
-        out = np.empty((m, n))
+        res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (Z, S))
+        out = res.reshape(m, n)                 # a view: res is C-contiguous
         if compiled:
-            return _compiled_rows(flat, Z, S, _kind, model, out).reshape(lead + (n,))
+            _compiled_rows(flat, Z, S, _kind, model, out)
+            return res
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays
         # O(rows * n) however many points are asked for
@@ -307,13 +341,13 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
             else:       # the built-in families also know the rounding of the inputs in the frame
                 lam_hat = planar_weights(k, _kind, delta=offset_rounding(Z[None], u[:, None], s[:, None], c))
             out[lo:hi] = scale_from_hat(lam_hat, c, s, S, model)
-        return out.reshape(lead + (n,))
+        return res
 
     coords.__wrapped__ = planar_fn
     return coords
 
 
-def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
+def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled, out=None):
     """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the named family
     (None for a user's function), run by the compiled kernel when ``compiled``.  Mean value
     coordinates take the form of :func:`hyperbary._backends.formulas.sphere_mean_value`, defined
@@ -325,9 +359,11 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
     lead = X.shape[:-1]
     flat = X.reshape(-1, 3)
     m, n = len(flat), len(V)
-    out = np.empty((m, n))
+    res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (V,))
+    out = res.reshape(m, n)
     if compiled:
-        return _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out).reshape(lead + (n,))
+        _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out)
+        return res
     check_in_model(X, "points", SPHERE_MODEL)
     for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
         xb = flat[lo:hi].astype(np.float64, copy=False)
@@ -346,7 +382,7 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
             lam = planar_fn(np.zeros((hi - lo, 2)), d) * q
         lam[~visible.all(axis=1)] = np.nan
         out[lo:hi] = lam
-    return out.reshape(lead + (n,))
+    return res
 
 
 def check_sphere_polygon(polygon, convex=False, name="polygon", return_centre=False):
@@ -436,7 +472,7 @@ _LIFTED = {kind: lift_planar(partial(planar_coordinates, kind=kind), convex=kind
            for kind in KINDS}
 
 
-def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"):
+def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare", *, out=None):
     """Barycentric coordinates of points with respect to a geodesic polygon.
 
     Parameters
@@ -458,6 +494,13 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
         planar families of Section 5.1, ``"sphere"`` the spherical ones
         (points and vertices unit vectors of R^3, ``d = 3``; the polygon in an
         open hemisphere).
+    out : ndarray, optional
+        A buffer for the result (keyword only): float64, C-contiguous,
+        writable, of shape ``points.shape[:-1] + (n,)``, sharing no memory
+        with ``points`` (nor ``polygon``).  It is filled and returned, so that
+        repeated calls need no new allocation.  NumPy inputs only (arrays of
+        other libraries come back in their library, dask results are lazy:
+        TypeError).  If the call raises, its content is unspecified.
 
     Returns
     -------
@@ -467,11 +510,15 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
         Mean value coordinates extrapolate outside the polygon (NaN only where
         float64 cannot resolve them, far outside near the rim); Wachspress and
         discrete harmonic coordinates are NaN outside it.
+        ``out`` itself when given.
 
     Raises
     ------
+    TypeError
+        ``out`` not a float64 NumPy array, or given with non-NumPy inputs.
     ValueError
-        Bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
+        ``out`` of the wrong shape, not C-contiguous, read-only, or
+        overlapping ``points``; bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
         off the hyperboloid's upper sheet beyond relative tolerance 1e-9;
         off the unit sphere, ``| |x|^2 - 1 | > 1e-9``), a spherical polygon in
         no open hemisphere or with antipodal vertices,
@@ -495,17 +542,23 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     array([0.57735027, 0.57735027, 0.57735027])
     >>> bool(np.allclose(reconstruct(lam, np.eye(3), model="sphere"), np.ones(3) / np.sqrt(3)))
     True
+
+    Into a buffer, reused from call to call:
+
+    >>> buf = np.empty((1, 4))
+    >>> barycentric_coordinates([[0.1, 0.2]], square, out=buf) is buf
+    True
     """
     check_choice(kind, "kind", KINDS)
-    return _LIFTED[kind](points, polygon, model=model)
+    return _LIFTED[kind](points, polygon, model=model, out=out)
 
 
-def mean_value_coordinates(points, polygon, model="poincare"):
+def mean_value_coordinates(points, polygon, model="poincare", *, out=None):
     """Hyperbolic mean value coordinates (eq. 10); planar ones for ``model="euclidean"``.
 
     Defined for any simple polygon and any point off its boundary (they
     extrapolate outside, and may be negative outside the kernel).  See
-    :func:`barycentric_coordinates` for the parameters.
+    :func:`barycentric_coordinates` for the parameters (``out`` included).
 
     Examples
     --------
@@ -513,10 +566,10 @@ def mean_value_coordinates(points, polygon, model="poincare"):
     >>> mean_value_coordinates([0.5, 0.0], tri)              # at a vertex
     array([1., 0., 0.])
     """
-    return _LIFTED["mean_value"](points, polygon, model=model)
+    return _LIFTED["mean_value"](points, polygon, model=model, out=out)
 
 
-def wachspress_coordinates(points, polygon, model="poincare"):
+def wachspress_coordinates(points, polygon, model="poincare", *, out=None):
     """Hyperbolic Wachspress coordinates (eq. 12); NaN outside the polygon.
 
     Needs a strictly geodesically convex polygon.  In the Klein model they are
@@ -529,10 +582,10 @@ def wachspress_coordinates(points, polygon, model="poincare"):
     >>> wachspress_coordinates([0.0, 0.0], sq, model="klein")
     array([0.25, 0.25, 0.25, 0.25])
     """
-    return _LIFTED["wachspress"](points, polygon, model=model)
+    return _LIFTED["wachspress"](points, polygon, model=model, out=out)
 
 
-def discrete_harmonic_coordinates(points, polygon, model="poincare"):
+def discrete_harmonic_coordinates(points, polygon, model="poincare", *, out=None):
     """Hyperbolic discrete harmonic coordinates (eq. 14); NaN outside the polygon.
 
     Needs a strictly geodesically convex polygon.  They can be negative even
@@ -547,7 +600,7 @@ def discrete_harmonic_coordinates(points, polygon, model="poincare"):
     >>> float(discrete_harmonic_coordinates([0.0, 0.0], sq).sum().round(6))
     0.666667
     """
-    return _LIFTED["discrete_harmonic"](points, polygon, model=model)
+    return _LIFTED["discrete_harmonic"](points, polygon, model=model, out=out)
 
 
 def reconstruct(coords, polygon, model="poincare"):

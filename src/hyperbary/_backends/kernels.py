@@ -614,7 +614,8 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
             ux[i] = u
             uy[i] = v
             si[i] = s
-            nu[i] = np.sqrt(u * u + v * v)
+            nuq = np.sqrt(u * u + v * v)
+            nu[i] = nuq if model == 0 else nuq / s      # the careful path's nu, nu / si
             care[i] = not good
             rmax[i] = 0.0
         for j in range(n):
@@ -654,7 +655,7 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
                     ky_ = (dy * re - dx * im) * g
                     kxj[i] = kx_
                     kyj[i] = ky_
-                    Tj[i] = (2.0 * _EPSI) * (nu[i] / s + nz * (s * c))
+                    Tj[i] = (2.0 * _EPSI) * (nu[i] + nz * (s * c))
                     rj = np.sqrt(kx_ * kx_ + ky_ * ky_)
                     rj_[i] = rj
                     rmax[i] = max(rmax[i], rj)
