@@ -450,13 +450,17 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
     (non-finite, outside the domain), the vertex and edge cases (the same
     tests), the sphere's visibility and cancellation tests, and mean value rows whose
     error bound a cheaper bound does not prove small
-    (:func:`_mvc_cheap_bound_note`).  Every other row's values are the
+    (:func:`_mvc_cheap_bound_py`).  Every other row's values are the
     careful path's, bit for bit; Wachspress and discrete harmonic rows
     outside the polygon by the careful path's sign tests (and in no vertex or
     edge case) are NaN here, as there.
     """
     nb = hi - lo
     n = Z.shape[0]
+    # views: indices from 0 are known non-negative (no wraparound select), so that LLVM can
+    # bound the accesses and vectorise
+    pb = pts[lo:hi]
+    ob = out[lo:hi]
     care = C[0]
     pos = C[1]
     neg = C[2]
@@ -493,9 +497,9 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
         f1x, f1y, f1z = 1.0 + sm * mx * mx * am, sm * bm, -sm * mx
         f2x, f2y, f2z = bm, sm + my * my * am, -my
         for i in range(nb):
-            x = pts[lo + i, 0]
-            y = pts[lo + i, 1]
-            z = pts[lo + i, 2]
+            x = pb[i, 0]
+            y = pb[i, 1]
+            z = pb[i, 2]
             nv2 = x * x + y * y + z * z
             good = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0) & (abs(nv2 - 1.0) <= SPHERE_TOL)
             nv = np.sqrt(nv2)
@@ -591,11 +595,11 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
                     rmax[i] = max(rmax[i], rj)
     else:
         for i in range(nb):
-            x = pts[lo + i, 0]
-            y = pts[lo + i, 1]
+            x = pb[i, 0]
+            y = pb[i, 1]
             good = ((x - x) == 0.0) & ((y - y) == 0.0)
             if model == 1:
-                z = pts[lo + i, 2]
+                z = pb[i, 2]
                 good = good & ((z - z) == 0.0) & (z > 0.0) & (
                     abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z))
                 zp1 = 1.0 + z
@@ -727,12 +731,10 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
                 wj_[i] = wj
                 tot[i] += wj
                 atot[i] += abs(wj)
-                esum[i] += (0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)
+                esum[i] += _mvc_angle_error(t)
                 rmin[i] = min(rmin[i], rj)
-        # the cheap bound on _mvc_error_bound_py (see _mvc_cheap_bound_note)
         for i in range(nb):
-            L = atot[i] / abs(tot[i])
-            bound = (1.0 + 2.0 * L) * (2.0 / rmin[i]) * esum[i] / atot[i] + (n + 2.0) * EPS64 * L
+            bound = _mvc_cheap_bound(tot[i], atot[i], esum[i], rmin[i], n)
             care[i] = care[i] | (not (bound <= 0.5 * MVC_ERROR_TOL))
     else:
         for i in range(nb):
@@ -790,14 +792,14 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
             for j in range(n):
                 wj_ = K[7, j]
                 for i in range(nb):
-                    out[lo + i, j] = wj_[i] * den[i]
+                    ob[i, j] = wj_[i] * den[i]
         else:
             for j in range(n):
                 wj_ = K[7, j]
                 ccj = K[6, j]
                 for i in range(nb):
                     v = (wj_[i] / tot[i]) * ccj[i]
-                    out[lo + i, j] = np.nan if outside[i] else v
+                    ob[i, j] = np.nan if outside[i] else v
         return
     for j in range(n):
         wj_ = K[7, j]
@@ -806,40 +808,21 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
         if model == 0:
             for i in range(nb):
                 v = wj_[i] / tot[i]
-                out[lo + i, j] = np.nan if outside[i] else v
+                ob[i, j] = np.nan if outside[i] else v
         elif model == 1:
             for i in range(nb):
                 v = (wj_[i] / tot[i]) * ((Sj * si[i]) * ccj[i])
-                out[lo + i, j] = np.nan if outside[i] else v
+                ob[i, j] = np.nan if outside[i] else v
         elif model == 2:
             for i in range(nb):
                 s = si[i]
                 v = (wj_[i] / tot[i]) * ((s * s) * ccj[i])
-                out[lo + i, j] = np.nan if outside[i] else v
+                ob[i, j] = np.nan if outside[i] else v
         else:
             for i in range(nb):
                 s = si[i]
                 v = (wj_[i] / tot[i]) * ((s * s) * ccj[i]) * ((2.0 - Sj) / (2.0 - s))
-                out[lo + i, j] = np.nan if outside[i] else v
-
-
-def _mvc_cheap_bound_note():
-    """Why the fast path's cheap mean value bound may stand in for :func:`_mvc_error_bound_py`.
-
-    With ``l_j = w_j / W``, ``L = sum |l_j| = atot / |W|``, ``b_j = 1/r_j + 1/r_{j+1}``
-    and ``rest_j = max(L - |l_j| - |l_{j+1}|, 0)``, the triangle inequality gives
-    ``|1/r_j - l_j b_j| + |1/r_{j+1} - l_{j+1} b_j| + b_j rest_j <= b_j (1 + L)``
-    (as ``|l_j| + |l_{j+1}| + rest_j = max(L, |l_j| + |l_{j+1}|) = L``), so each
-    ``G_j <= b_j (1 + L) / |W|`` with ``b_j <= 2 / min_j r_j``, and the full bound is at most
-    ``(1 + L) (2 / min r) sum_j et_j / atot + (n + 2) eps L``.  The fast path computes that
-    with ``1 + 2 L`` for ``1 + L`` and accepts a row when it is at most half of
-    MVC_ERROR_TOL: a margin (a factor of 3 or more) far above the relative rounding
-    of either bound (a few n ulps), so that an accepted row's full bound, as computed,
-    is within MVC_ERROR_TOL, the row is not NaN on the careful path either, and the NaN
-    decisions are the careful path's.  Rows where the cheap bound fails (near an edge the
-    full bound's exact sensitivities cancel what the triangle inequality cannot) take the
-    careful path.  The constant is checked against the full bound in tests/backends/test_kernels.py.
-    """
+                ob[i, j] = np.nan if outside[i] else v
 
 
 def _mvc_error_bound_py(T, w, r, tot, atot, n):
@@ -857,9 +840,37 @@ def _mvc_error_bound_py(T, w, r, tot, atot, n):
         b = 1.0 / r[j] + 1.0 / r[jn]
         rest = max(L - abs(lj) - abs(ljn), 0.0)
         G = (abs(1.0 / r[j] - lj * b) + abs(1.0 / r[jn] - ljn * b) + b * rest) / aW
-        t = T[j]
-        acc += ((0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)) * G
+        acc += _mvc_angle_error(T[j]) * G
     return acc / L + (n + 2.0) * EPS64 * L
+
+
+def _mvc_angle_error_py(t):
+    """The error of ``w`` from the half tangent ``t = tan(alpha / 2)``'s rounding, per unit of
+    sensitivity: the weight of ``G_j`` in :func:`_mvc_error_bound_py`."""
+    return (0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)
+
+
+def _mvc_cheap_bound_py(tot, atot, esum, rmin, n):
+    """An upper bound on :func:`_mvc_error_bound_py`, from the sum ``tot``, the sum of moduli
+    ``atot`` of the weights, ``esum = sum_j _mvc_angle_error_py(t_j)`` and the smallest ``r_j``
+    (the fast path accepts a row where it is at most ``MVC_ERROR_TOL / 2``).
+
+    With ``l_j = w_j / W``, ``L = sum |l_j| = atot / |W|``, ``b_j = 1/r_j + 1/r_{j+1}``
+    and ``rest_j = max(L - |l_j| - |l_{j+1}|, 0)``, the triangle inequality gives
+    ``|1/r_j - l_j b_j| + |1/r_{j+1} - l_{j+1} b_j| + b_j rest_j <= b_j (1 + L)``
+    (as ``|l_j| + |l_{j+1}| + rest_j = max(L, |l_j| + |l_{j+1}|) = L``), so each
+    ``G_j <= b_j (1 + L) / |W|`` with ``b_j <= 2 / min_j r_j``, and the full bound is at most
+    ``(1 + L) (2 / min r) esum / atot + (n + 2) eps L``.  This takes ``1 + 2 L`` for
+    ``1 + L`` in the first term (L >= 1: a factor 3/2 at least, far above the relative
+    rounding of either first term, a few n ulps; the second term is the full bound's,
+    computed alike), and the caller a factor 2 more, so that where this is at most
+    MVC_ERROR_TOL / 2 the full bound as computed is within MVC_ERROR_TOL and the row is
+    not NaN on the careful path either: the NaN decisions stay the careful path's.
+    Near an edge the full bound's exact sensitivities cancel what the triangle
+    inequality cannot: those rows fail this bound and take the careful path.
+    """
+    L = atot / abs(tot)
+    return (1.0 + 2.0 * L) * (2.0 / rmin) * esum / atot + (n + 2.0) * EPS64 * L
 
 
 def _boundary_py(r, X, D, rmax, w, n, delta):
@@ -1003,6 +1014,8 @@ one_minus_norm2 = _one_minus_norm2_py
 _sphere_row = _sphere_row_py
 _careful_row = _careful_row_py
 _fast_block = _fast_block_py
+_mvc_angle_error = _mvc_angle_error_py
+_mvc_cheap_bound = _mvc_cheap_bound_py
 _compiled = None
 
 
@@ -1017,7 +1030,10 @@ def _build(numba):
     one_minus_norm2 = numba.njit(cache=True, nogil=True)(_one_minus_norm2_py)
     global _sphere_row
     _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
-    global _careful_row, _fast_block
+    global _careful_row, _fast_block, _mvc_angle_error, _mvc_cheap_bound
+    _mvc_angle_error = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_error_py)
+    _mvc_cheap_bound = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
+        _mvc_cheap_bound_py)
     _careful_row = numba.njit(cache=True, nogil=True)(_careful_row_py)
     # error_model="numpy": no zero-division checks (a branch per division) in the lanes
     _fast_block = numba.njit(cache=True, nogil=True, error_model="numpy")(_fast_block_py)
