@@ -383,3 +383,116 @@ def test_closed_forms_lose_digits_near_the_boundary():
         np.testing.assert_allclose(good @ P, v, atol=1e-13)
         err = np.abs(hb.closed_form_coordinates(v, P, "wachspress") - good).max()
         assert low <= err < high
+
+
+# ---------------------------------------------------------------------------
+# out=: a caller's buffer, filled and returned
+
+def _backends():
+    names = ["numpy"]
+    try:
+        import numba  # noqa: F401
+        names.append("numba")
+    except ImportError:
+        pass
+    return names
+
+
+def _sphere(A):
+    S = np.concatenate([A, np.ones(A.shape[:-1] + (1,))], axis=-1)
+    return S / np.linalg.norm(S, axis=-1, keepdims=True)
+
+
+def _case(model, lead=(4, 25)):
+    """A polygon and points of the model (inside, outside, a vertex), with leading shape ``lead``."""
+    rng = np.random.default_rng(11)
+    P = regular(6)
+    X = rng.uniform(-0.7, 0.7, lead + (2,))
+    X.reshape(-1, 2)[0] = P[2]
+    if model == "sphere":
+        return _sphere(P), _sphere(X)
+    return to_model(P, model, "poincare"), to_model(X, model, "poincare")
+
+
+@pytest.mark.parametrize("backend", _backends())
+@pytest.mark.parametrize("model", MODELS + ("sphere",))
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_out_is_filled_and_returned(backend, model, kind):
+    P, X = _case(model)
+    with hb.use_backend(backend):
+        ref = hb.barycentric_coordinates(X, P, kind, model)
+        out = np.full(X.shape[:-1] + (6,), -7.0)
+        got = hb.barycentric_coordinates(X, P, kind, model, out=out)
+        assert got is out
+        np.testing.assert_array_equal(out, ref)               # NaN where the allocating call has NaN
+        fn = {"mean_value": hb.mean_value_coordinates, "wachspress": hb.wachspress_coordinates,
+              "discrete_harmonic": hb.discrete_harmonic_coordinates}[kind]
+        out2 = np.empty_like(out)
+        assert fn(X, P, model, out=out2) is out2
+        np.testing.assert_array_equal(out2, ref)
+        one = np.empty(6)                                      # a single point: shape (n,)
+        assert fn(X[0, 3], P, model, out=one) is one
+        np.testing.assert_array_equal(one, ref[0, 3])
+    if kind == "mean_value":
+        assert np.isfinite(ref).any() and (ref.reshape(-1, 6)[0] == np.eye(6)[2]).all()
+
+
+@pytest.mark.parametrize("backend", _backends())
+def test_out_of_a_lifted_user_function(backend):
+    P, X = _case("poincare")
+    lifted = hb.lift_planar(planar_coordinates)                   # mean value, a user's function
+    with hb.use_backend(backend):
+        out = np.empty(X.shape[:-1] + (6,))
+        assert lifted(X, P, out=out) is out
+        np.testing.assert_array_equal(out, lifted(X, P))
+        S, Xs = _case("sphere")
+        out = np.empty(Xs.shape[:-1] + (6,))
+        assert lifted(Xs, S, "sphere", out=out) is out
+        np.testing.assert_array_equal(out, lifted(Xs, S, "sphere"))
+
+
+@pytest.mark.parametrize("backend", _backends())
+@pytest.mark.parametrize("model", ["poincare", "hyperboloid", "euclidean", "sphere"])
+def test_out_refused_with_what_was_expected(backend, model):
+    P, X = _case(model, lead=(10,))
+    call = lambda out, pts=X: hb.barycentric_coordinates(pts, P, "wachspress", model, out=out)  # noqa: E731
+    with hb.use_backend(backend):
+        with pytest.raises(ValueError, match=r"out must have shape \(10, 6\).*got \(10, 5\)"):
+            call(np.empty((10, 5)))
+        with pytest.raises(ValueError, match=r"out must have shape \(10, 6\).*got \(60,\)"):
+            call(np.empty(60))
+        with pytest.raises(TypeError, match="out must have dtype float64; got float32"):
+            call(np.empty((10, 6), np.float32))
+        with pytest.raises(TypeError, match="out must be a NumPy ndarray.*got list"):
+            call(np.empty((10, 6)).tolist())
+        with pytest.raises(ValueError, match="out must be C-contiguous"):
+            call(np.empty((6, 10)).T)
+        with pytest.raises(ValueError, match="out must be C-contiguous"):
+            call(np.empty((10, 12))[:, ::2])
+        ro = np.empty((10, 6))
+        ro.flags.writeable = False
+        with pytest.raises(ValueError, match="out must be writable"):
+            call(ro)
+        # overlapping the points: the points inside a wider buffer that out also covers
+        d = X.shape[-1]
+        buf = np.zeros((10, 6 + d))
+        buf[:, :d] = X
+        with pytest.raises(ValueError, match="out must not overlap points"):
+            call(buf.reshape(-1)[:60].reshape(10, 6), buf[:, :d])
+        flat = np.zeros(60 + 10 * d)
+        flat[60:] = X.ravel()
+        call(flat[:60].reshape(10, 6), flat[60:].reshape(10, d))        # adjacent, not overlapping: fine
+        with pytest.raises(ValueError, match="out must not overlap points"):
+            call(flat[10 * d:10 * d + 60].reshape(10, 6), flat[60:].reshape(10, d))
+
+
+def test_out_refused_for_lazy_and_foreign_arrays():
+    P, X = _case("poincare", lead=(10,))
+    out = np.empty((10, 6))
+    da = pytest.importorskip("dask.array", reason="dask is part of the [test] extra")
+    with pytest.raises(TypeError, match="out= takes NumPy inputs only: a dask result is lazy"):
+        hb.barycentric_coordinates(da.from_array(X, chunks=(5, 2)), P, out=out)
+    xps = pytest.importorskip("array_api_strict", reason="array-api-strict is part of the [test] extra")
+    pytest.importorskip("array_api_compat", reason="array-api-compat is part of the [test] extra")
+    with pytest.raises(TypeError, match="out= takes NumPy inputs only: the result of other array libraries"):
+        hb.barycentric_coordinates(xps.asarray(X), xps.asarray(P), out=out)
