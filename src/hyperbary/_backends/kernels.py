@@ -424,18 +424,22 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
             else:
                 for i in range(hi - lo):
                     C[0, i] = 1
-            for i in range(lo, hi):
-                if C[0, i - lo]:
-                    f = _careful_row(pts, i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
-                    flags[i] = f | CAREFUL
-                else:
-                    f = 0
-                    flags[i] = 0
-                counts[b, f] += 1
+            ncare = 0
+            for i in range(hi - lo):
+                ncare += C[0, i]
+                flags[lo + i] = 0
+            counts[b, 0] += hi - lo
+            if ncare:
+                for i in range(lo, hi):
+                    if C[0, i - lo]:
+                        f = _careful_row(pts, i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
+                        flags[i] = f | CAREFUL
+                        counts[b, 0] -= 1
+                        counts[b, f] += 1
 
 
 _NLANE = 24     # rows of the lane scratch of _fast_block_py
-_NVERT = 8      # rows of its vertex scratch
+_NVERT = 9      # rows of its vertex scratch
 
 
 def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
@@ -678,26 +682,43 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
         rn_ = K[2, jn]
         Tj = K[3, j]
         Tn = K[3, jn]
-        Xj_ = K[4, j]
-        Dj_ = K[5, j]
-        for i in range(nb):
-            Xj = kxj[i] * kyn[i] - kyj[i] * kxn[i]
-            Dj = kxj[i] * kxn[i] + kyj[i] * kyn[i]
-            Xj_[i] = Xj
-            Dj_[i] = Dj
-            rj = rj_[i]
-            rn = rn_[i]
-            rm = rmax[i]
-            ex = _EPSF * (rj * rn) + Tj[i] * rn + Tn[i] * rj
-            aX = abs(Xj)
-            special = (rj <= VERTEX_TOL * rm) | (rj <= 2.0 * Tj[i]) | (
-                ((aX <= ON_EDGE_TOL * (rj + rn) * rm) | (aX <= ex)) & (Dj < 0.0))
-            definite = aX > ex
-            if kind != 0:
+        if kind == 0:
+            # mean value: the half tangent at once, from the cross and dot products in registers
+            tj_ = K[8, j]
+            for i in range(nb):
+                Xj = kxj[i] * kyn[i] - kyj[i] * kxn[i]
+                Dj = kxj[i] * kxn[i] + kyj[i] * kyn[i]
+                rj = rj_[i]
+                rn = rn_[i]
+                rm = rmax[i]
+                ex = _EPSF * (rj * rn) + Tj[i] * rn + Tn[i] * rj
+                aX = abs(Xj)
+                special = (rj <= VERTEX_TOL * rm) | (rj <= 2.0 * Tj[i]) | (
+                    ((aX <= ON_EDGE_TOL * (rj + rn) * rm) | (aX <= ex)) & (Dj < 0.0))
+                care[i] = care[i] | special
+                rr = rj * rn
+                p = Dj >= 0.0
+                tj_[i] = (Xj if p else rr - Dj) / (rr + Dj if p else Xj)
+        else:
+            Xj_ = K[4, j]
+            Dj_ = K[5, j]
+            for i in range(nb):
+                Xj = kxj[i] * kyn[i] - kyj[i] * kxn[i]
+                Dj = kxj[i] * kxn[i] + kyj[i] * kyn[i]
+                Xj_[i] = Xj
+                Dj_[i] = Dj
+                rj = rj_[i]
+                rn = rn_[i]
+                rm = rmax[i]
+                ex = _EPSF * (rj * rn) + Tj[i] * rn + Tn[i] * rj
+                aX = abs(Xj)
+                special = (rj <= VERTEX_TOL * rm) | (rj <= 2.0 * Tj[i]) | (
+                    ((aX <= ON_EDGE_TOL * (rj + rn) * rm) | (aX <= ex)) & (Dj < 0.0))
+                definite = aX > ex
                 outside[i] = outside[i] | ((not definite) & (Dj >= 0.0))
                 pos[i] = pos[i] | (definite & (Xj > 0.0))
                 neg[i] = neg[i] | (definite & (Xj < 0.0))
-            care[i] = care[i] | special
+                care[i] = care[i] | special
     # ---- the weights and their sum
     for i in range(nb):
         tot[i] = 0.0
@@ -706,22 +727,9 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
         rmin[i] = np.inf
     if kind == 0:
         for j in range(n):
-            jn = j + 1 if j + 1 < n else 0
-            rj_ = K[2, j]
-            rn_ = K[2, jn]
-            Tj = K[3, j]
-            Xj_ = K[4, j]
-            Dj_ = K[5, j]
-            for i in range(nb):
-                rr = rj_[i] * rn_[i]
-                Dj = Dj_[i]
-                Xj = Xj_[i]
-                p = Dj >= 0.0
-                Tj[i] = (Xj if p else rr - Dj) / (rr + Dj if p else Xj)
-        for j in range(n):
             jp = j - 1 if j > 0 else n - 1
-            Tj = K[3, j]
-            Tp = K[3, jp]
+            Tj = K[8, j]
+            Tp = K[8, jp]
             rj_ = K[2, j]
             wj_ = K[7, j]
             for i in range(nb):
