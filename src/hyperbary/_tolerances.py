@@ -323,8 +323,11 @@ SURFACE_BARY_SUM_TOL = 1e-9
 # coordinates at the machine's limit (issue 13, coords13)
 #: The compiled coordinate kernel: each parallel task takes KERNEL_CHUNK_ROWS
 #: rows (large enough that a task's start and scratch cost nothing per row),
-#: and runs them KERNEL_LANES at a time through the vectorised fast path
-#: (small enough that the lanes' scratch, (8, n, KERNEL_LANES) doubles, stays
-#: in cache for the usual n).
+#: and runs them through the vectorised fast path in blocks of
+#: KERNEL_LANE_PAIRS / n rows (within KERNEL_LANES_MIN..KERNEL_LANES_MAX): long
+#: enough that each loop's start is spread over many rows, short enough that the
+#: blocks' scratch (9 n doubles a row) stays in the core's caches.
 KERNEL_CHUNK_ROWS = 1 << 14
-KERNEL_LANES = 64
+KERNEL_LANE_PAIRS = 4096
+KERNEL_LANES_MIN = 32
+KERNEL_LANES_MAX = 512

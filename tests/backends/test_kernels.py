@@ -188,13 +188,12 @@ def test_fast_path_vectorises():
     import re
 
     import numba
-    from hyperbary._tolerances import KERNEL_LANES
-    fresh = numba.njit(nogil=True, error_model="numpy")(_kernels._fast_block_py)
+        fresh = numba.njit(nogil=True, error_model="numpy")(_kernels._fast_block_py)
     P, X, _ = _sample(5, "poincare", np.random.default_rng(0))
     Z, S = _validated(P, "mean_value", "poincare")
     out = np.empty((len(X), 5))
-    fresh(X, 0, KERNEL_LANES, Z, S, 0, 2, out, np.empty((4, KERNEL_LANES), np.uint8),
-          np.empty((_kernels._NLANE, KERNEL_LANES)), np.empty((_kernels._NVERT, 5, KERNEL_LANES)))
+    fresh(X, 0, 64, Z, S, 0, 2, out, np.empty((4, 64), np.uint8),
+          np.empty((_kernels._NLANE, 64)), np.empty((_kernels._NVERT, 5, 64)))
     asm = "".join(fresh.inspect_asm().values())
     # the division sites of the lanes (the frame, the tangents, the weights, the bound, the
     # normalisation and scales) as packed instructions on 256- or 512-bit registers (the scalar

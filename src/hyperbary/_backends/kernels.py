@@ -17,7 +17,7 @@ import numpy as np
 
 from . import KIND_CODE as KIND_ID, MODEL_CODE as MODEL_ID, _choice_allows_numba, get_backend, numba_module
 from .._tolerances import (FRAME_ROUNDING_UNITS, HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, KERNEL_CHUNK_ROWS,
-                           KERNEL_LANES,
+                           KERNEL_LANE_PAIRS, KERNEL_LANES_MAX, KERNEL_LANES_MIN,
                            MVC_CANCELLATION_TOL, MVC_ERROR_TOL, ON_EDGE_TOL, SPHERE_TOL, VERTEX_TOL)
 from .formulas import EPS64, SPLIT64
 
@@ -393,7 +393,8 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
     the number of rows with each of the flags 0..3, per chunk of KERNEL_CHUNK_ROWS
     rows (one parallel task each).
 
-    With ``fast``, each block of KERNEL_LANES rows runs first through
+    With ``fast``, each block of rows (KERNEL_LANE_PAIRS / n of them, within
+    KERNEL_LANES_MIN..KERNEL_LANES_MAX) runs first through
     :func:`_fast_block_py`, vectorised over the rows, which flags the rows it
     cannot settle (bad input, vertex, edge, outside, a mean value error bound it
     cannot prove small); only those are recomputed by :func:`_careful_row_py`.
@@ -412,13 +413,14 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
         w = np.empty(n)
         T = np.empty(n)
         G = np.empty((n, 2))
-        A = np.empty((_NLANE, KERNEL_LANES))
-        K = np.empty((_NVERT, n, KERNEL_LANES))
-        C = np.empty((4, KERNEL_LANES), dtype=np.uint8)
+        lanes = max(KERNEL_LANES_MIN, min(KERNEL_LANES_MAX, KERNEL_LANE_PAIRS // n))
+        A = np.empty((_NLANE, lanes))
+        K = np.empty((_NVERT, n, lanes))
+        C = np.empty((4, lanes), dtype=np.uint8)
         for k in range(4):
             counts[b, k] = 0
-        for lo in range(b * KERNEL_CHUNK_ROWS, min(m, (b + 1) * KERNEL_CHUNK_ROWS), KERNEL_LANES):
-            hi = min(m, lo + KERNEL_LANES)
+        for lo in range(b * KERNEL_CHUNK_ROWS, min(m, (b + 1) * KERNEL_CHUNK_ROWS), lanes):
+            hi = min(m, lo + lanes)
             if fast:
                 _fast_block(pts, lo, hi, Z, S, kind, model, out, C, A, K)
             else:
@@ -443,7 +445,7 @@ _NVERT = 9      # rows of its vertex scratch
 
 
 def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
-    """Coordinates of the rows ``lo:hi`` of ``pts`` (at most KERNEL_LANES), vectorised over the rows.
+    """Coordinates of the rows ``lo:hi`` of ``pts`` (as many as the scratch has lanes), vectorised over them.
 
     The same operations in the same order as :func:`_careful_row_py` (hence
     :func:`_point_weights_py`, :func:`_sphere_row_py`) for each row, but laid
