@@ -188,7 +188,7 @@ def test_fast_path_vectorises():
     import re
 
     import numba
-        fresh = numba.njit(nogil=True, error_model="numpy")(_kernels._fast_block_py)
+    fresh = numba.njit(nogil=True, error_model="numpy")(_kernels._fast_block_py)
     P, X, _ = _sample(5, "poincare", np.random.default_rng(0))
     Z, S = _validated(P, "mean_value", "poincare")
     out = np.empty((len(X), 5))

@@ -502,14 +502,21 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
         bm = mx * my * am
         f1x, f1y, f1z = 1.0 + sm * mx * mx * am, sm * bm, -sm * mx
         f2x, f2y, f2z = bm, sm + my * my * am, -my
+        # three loops, each writing a few lanes: LLVM needs a runtime overlap check per pair of
+        # lanes a loop writes, and gives up vectorising beyond a handful
         for i in range(nb):
             x = pb[i, 0]
             y = pb[i, 1]
             z = pb[i, 2]
             nv2 = x * x + y * y + z * z
-            good = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0) & (abs(nv2 - 1.0) <= SPHERE_TOL)
-            nv = np.sqrt(nv2)
-            hx, hy, hz = x / nv, y / nv, z / nv
+            px[i] = x
+            py[i] = y
+            pz[i] = z
+            nv2l[i] = nv2
+            nvl[i] = np.sqrt(nv2)
+        for i in range(nb):
+            nv = nvl[i]
+            hx, hy, hz = px[i] / nv, py[i] / nv, pz[i] / nv
             sign = 1.0 if hz >= 0.0 else -1.0
             a = -1.0 / (sign + hz)
             b = hx * hy * a
@@ -518,12 +525,12 @@ def _fast_block_py(pts, lo, hi, Z, S, kind, model, out, C, A, K):
             e1z[i] = -sign * hx
             e2x[i] = b
             e2y[i] = sign + hy * hy * a
-            e2z[i] = -hy
-            px[i] = x
-            py[i] = y
-            pz[i] = z
-            nvl[i] = nv
-            nv2l[i] = nv2
+        for i in range(nb):
+            x = px[i]
+            y = py[i]
+            z = pz[i]
+            e2z[i] = -(y / nvl[i])
+            good = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0) & (abs(nv2l[i] - 1.0) <= SPHERE_TOL)
             a = x * mx + y * my + z * mz
             al[i] = a
             ve1l[i] = x * f1x + y * f1y + z * f1z
