@@ -78,14 +78,13 @@ GROUP_TOL = 1e-9
 #: for the matrix to be checked or applied.
 BOOST_MAX_RAPIDITY = 350.0
 
-#: Block sizes of the core.  Checks and compiled calls on many points go
+#: Block sizes of the core.  Checks and conversions on many points go
 #: through blocks of BLOCK_ROWS rows (bounded temporaries whatever the number
 #: of points); the NumPy coordinates through blocks of BLOCK_ELEMS
-#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache; the
-#: compiled kernel hands KERNEL_BLOCK_ROWS rows to each parallel task.
+#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache (the
+#: compiled kernel's blocks: KERNEL_CHUNK_ROWS and KERNEL_LANE_PAIRS below).
 BLOCK_ROWS = 1 << 16
 BLOCK_ELEMS = 1 << 15
-KERNEL_BLOCK_ROWS = 512
 
 # parameterization
 #: A geodesic triangle of a parameterization is "degenerate" when its

@@ -237,8 +237,9 @@ def _refuse_out(out, where):
 
 
 def _compiled_rows(flat, Z, S, kind, model, out):
-    """``out`` filled by the compiled kernel, block by block; it converts, checks and computes
-    in one pass and flags bad points, which raise here with the NumPy path's message."""
+    """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
+    points; others are converted block by block); it checks and computes in one pass and
+    flags bad points, which raise here with the NumPy path's message."""
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
         bad += _kernels.coordinates_kernel(flat, Z, S, kind, model, out=out)[2]

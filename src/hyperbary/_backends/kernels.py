@@ -9,6 +9,19 @@ the Klein (= gnomonic) image, the planar weights with the boundary cases, the
 normalisation and the model's rescaling: the scalar statement of the formulas
 of :mod:`hyperbary._backends.formulas`, in the same operation order, held to
 them by tests/test_backends.py.
+
+It runs in two tiers.  The fast path (:func:`_fast_block_py`) takes a block of
+rows at a time, laid out as lanes (structure of arrays) with branch-free inner
+loops over the rows, which LLVM vectorises; it performs the careful path's
+operations in the same order, so its values are the careful path's bit for bit,
+and flags the rows it cannot settle (bad input, vertex and edge cases, the
+sphere's visibility and cancellation, a mean value error bound it cannot prove
+small).  Only those rows run through the careful scalar path
+(:func:`_careful_row_py`: :func:`_point_weights_py`, :func:`_sphere_row_py`).
+No fastmath: the error-free transformations (the Dekker split) need IEEE
+arithmetic as written; ``error_model="numpy"`` drops the zero-division checks
+that would put a branch in every lane loop.  tests/backends/test_kernels.py
+holds the two tiers to each other.
 """
 
 from __future__ import annotations
