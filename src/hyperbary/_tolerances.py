@@ -78,14 +78,13 @@ GROUP_TOL = 1e-9
 #: for the matrix to be checked or applied.
 BOOST_MAX_RAPIDITY = 350.0
 
-#: Block sizes of the core.  Checks and compiled calls on many points go
+#: Block sizes of the core.  Checks and conversions on many points go
 #: through blocks of BLOCK_ROWS rows (bounded temporaries whatever the number
 #: of points); the NumPy coordinates through blocks of BLOCK_ELEMS
-#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache; the
-#: compiled kernel hands KERNEL_BLOCK_ROWS rows to each parallel task.
+#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache (the
+#: compiled kernel's blocks: KERNEL_CHUNK_ROWS and KERNEL_LANE_PAIRS below).
 BLOCK_ROWS = 1 << 16
 BLOCK_ELEMS = 1 << 15
-KERNEL_BLOCK_ROWS = 512
 
 # parameterization
 #: A geodesic triangle of a parameterization is "degenerate" when its
@@ -348,6 +347,9 @@ PARAM_COMPILED_MIN_FACES = 200_000
 #: many candidate pairs per point (else a k-d tree): the sweep's cost stays O(n log n).
 CLOSE_PAIRS_SWEEP_LIMIT = 16
 
+#: Rows per parallel task of the compiled triangle kernel (triangle_kernels).
+TRIANGLE_KERNEL_BLOCK_ROWS = 4096
+
 
 # genus 0: the untangling of F on the sphere (sfix15)
 # --------------------------------------------------------------------------
@@ -367,3 +369,16 @@ SPHERE_UNTANGLE_PASSES = 4
 #: hemisphere at c (where the gnomonic chart maps geodesics to lines), within
 #: about 84 degrees of c, so that the chart's coordinates stay below ~10.
 SPHERE_UNTANGLE_MIN_COS = 0.1
+
+
+# coordinates at the machine's limit (issue 13, coords13)
+#: The compiled coordinate kernel: each parallel task takes KERNEL_CHUNK_ROWS
+#: rows (large enough that a task's start and scratch cost nothing per row),
+#: and runs them through the vectorised fast path in blocks of
+#: KERNEL_LANE_PAIRS / n rows (within KERNEL_LANES_MIN..KERNEL_LANES_MAX): long
+#: enough that each loop's start is spread over many rows, short enough that the
+#: blocks' scratch (9 n doubles a row) stays in the core's caches.
+KERNEL_CHUNK_ROWS = 1 << 14
+KERNEL_LANE_PAIRS = 4096
+KERNEL_LANES_MIN = 32
+KERNEL_LANES_MAX = 512

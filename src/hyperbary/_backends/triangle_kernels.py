@@ -44,7 +44,7 @@ from collections import namedtuple
 import numpy as np
 
 from . import _choice_allows_numba, get_backend, numba_module
-from .._tolerances import HYPERBOLOID_TOL, KERNEL_BLOCK_ROWS
+from .._tolerances import HYPERBOLOID_TOL, TRIANGLE_KERNEL_BLOCK_ROWS
 from .formulas import SPLIT64
 
 __all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
@@ -368,7 +368,7 @@ def _rows_py(pts, C, out):
     return bad_f, bad_d, bad_o
 
 
-_BLOCK = KERNEL_BLOCK_ROWS * 8
+_BLOCK = TRIANGLE_KERNEL_BLOCK_ROWS
 _prange = range
 _compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
 _numba_globals = None
