@@ -78,14 +78,13 @@ GROUP_TOL = 1e-9
 #: for the matrix to be checked or applied.
 BOOST_MAX_RAPIDITY = 350.0
 
-#: Block sizes of the core.  Checks and compiled calls on many points go
+#: Block sizes of the core.  Checks and conversions on many points go
 #: through blocks of BLOCK_ROWS rows (bounded temporaries whatever the number
 #: of points); the NumPy coordinates through blocks of BLOCK_ELEMS
-#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache; the
-#: compiled kernel hands KERNEL_BLOCK_ROWS rows to each parallel task.
+#: (point, vertex) pairs, which keep the (rows, n) temporaries in cache (the
+#: compiled kernel's blocks: KERNEL_CHUNK_ROWS and KERNEL_LANE_PAIRS below).
 BLOCK_ROWS = 1 << 16
 BLOCK_ELEMS = 1 << 15
-KERNEL_BLOCK_ROWS = 512
 
 # parameterization
 #: A geodesic triangle of a parameterization is "degenerate" when its
@@ -328,6 +327,61 @@ SURFACE_BARY_SUM_TOL = 1e-9
 #: vertex count; 1e-14 at the free vertices keeps it, and the seam mismatch
 #: it causes, near 1e-12 up to ~25k vertices (1e-11: 1e-8 at 1.6k vertices).
 CYLINDER_ANGLE_TOL = 1e-14
+
+
+# param13: parameterization at the solver's speed
+
+#: The mesh checks, the Tutte weights and the assembly of the Tutte system run
+#: compiled (numba) from this many faces on.  A process's first compiled call
+#: costs numba's import and code generator (~0.3 s on the 2-core reference
+#: machine, measured cold), more than the NumPy statement takes below ~1e5
+#: vertices; above, the compiled passes are 5-20x faster.  Fixed on the size
+#: alone, so that a mesh always takes the same path (the weights of the two
+#: differ in the last bits).
+PARAM_COMPILED_MIN_FACES = 200_000
+
+
+# --- tri13: triangle kernels and fast polygon checks (issue 13) ---
+
+#: :func:`hyperbary.planar.close_pairs` sweeps along one axis while it meets at most this
+#: many candidate pairs per point (else a k-d tree): the sweep's cost stays O(n log n).
+CLOSE_PAIRS_SWEEP_LIMIT = 16
+
+#: Rows per parallel task of the compiled triangle kernel (triangle_kernels).
+TRIANGLE_KERNEL_BLOCK_ROWS = 4096
+
+
+# genus 0: the untangling of F on the sphere (sfix15)
+# --------------------------------------------------------------------------
+# hyperbary.surface.spherical: where the exactly conformal positions invert a
+# triangle of F (the metric needed an intrinsic flip), a k-ring patch around
+# the inverted triangles is re-placed by a Floater mean-value (Tutte) map.
+
+#: Rings grown around the inverted triangles before the untangling gives up.
+SPHERE_UNTANGLE_MAX_RINGS = 8
+
+#: Untangle / re-centre passes (a re-centring can, in principle, invert a
+#: nearly degenerate triangle again; each pass starts from those).
+SPHERE_UNTANGLE_PASSES = 4
+
+#: A patch is re-placed in the gnomonic chart at its mean direction c only
+#: when every patch vertex p has <p, c> above this: the patch lies in the open
+#: hemisphere at c (where the gnomonic chart maps geodesics to lines), within
+#: about 84 degrees of c, so that the chart's coordinates stay below ~10.
+SPHERE_UNTANGLE_MIN_COS = 0.1
+
+
+# coordinates at the machine's limit (issue 13, coords13)
+#: The compiled coordinate kernel: each parallel task takes KERNEL_CHUNK_ROWS
+#: rows (large enough that a task's start and scratch cost nothing per row),
+#: and runs them through the vectorised fast path in blocks of
+#: KERNEL_LANE_PAIRS / n rows (within KERNEL_LANES_MIN..KERNEL_LANES_MAX): long
+#: enough that each loop's start is spread over many rows, short enough that the
+#: blocks' scratch (9 n doubles a row) stays in the core's caches.
+KERNEL_CHUNK_ROWS = 1 << 14
+KERNEL_LANE_PAIRS = 4096
+KERNEL_LANES_MIN = 32
+KERNEL_LANES_MAX = 512
 
 # --------------------------------------------------------------------------
 # dh15: discrete harmonic coordinates on the sphere beyond 90 degrees
