@@ -55,7 +55,15 @@ polygon and near the boundary of polygons wider than 90 degrees.  There:
   polygon's own gnomonic chart
   (:func:`hyperbary._backends.formulas.sphere_chart_offsets`): equal to the
   construction where it is defined, and defined in the whole polygon;
-* discrete harmonic coordinates (and lifts of user functions) are NaN.
+* discrete harmonic coordinates are not projectively invariant (another chart
+  would change them); they are computed as the rational function of the
+  undivided tangent data that the construction is
+  (:func:`hyperbary._backends.formulas.sphere_discrete_harmonic`): equal to it
+  where it is defined, continued to the whole polygon, with its limit where a
+  vertex is exactly 90 degrees away.  The continuation has poles inside
+  polygons wider than 90 degrees (curves where its normalisation vanishes):
+  large coordinates near them, NaN where the normalisation cancels;
+* lifts of user functions are NaN.
 
 On an edge the 1-D coordinates are the sin weights ``sin(d(v, v_2)) / sin(c)``,
 ``sin(d(v, v_1)) / sin(c)``.
@@ -83,7 +91,8 @@ import numpy as np
 
 from ._backends import kernels as _kernels, xp as _array_api
 from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
-from ._backends.formulas import sphere_chart_offsets, sphere_gnomonic, sphere_mean_value, sphere_tangent
+from ._backends.formulas import (sphere_chart_offsets, sphere_discrete_harmonic, sphere_gnomonic, sphere_mean_value,
+                                 sphere_tangent)
 from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
 from ._tolerances import SPHERE_HEMISPHERE_TOL
 from ._validate import (
@@ -208,13 +217,44 @@ def _raise_bad_points(bad, flat, model):
     raise RuntimeError("the compiled kernel and check_in_model disagree on the domain")  # pragma: no cover
 
 
+def _check_out(out, shape, X, polygon=()):
+    """``out`` as given, checked to be a float64, C-contiguous, writable NumPy array of
+    ``shape`` that shares no memory with the points ``X`` nor the arrays of the validated
+    ``polygon`` (TypeError / ValueError naming ``out``)."""
+    if not isinstance(out, np.ndarray):
+        raise TypeError(f"out must be a NumPy ndarray (float64, shape {shape}); got {type(out).__name__}")
+    if out.dtype != np.float64:
+        raise TypeError(f"out must have dtype float64; got {out.dtype}")
+    if out.shape != shape:
+        raise ValueError(f"out must have shape {shape} (points.shape[:-1] + (n,)); got {out.shape}")
+    if not out.flags.c_contiguous:
+        raise ValueError("out must be C-contiguous")
+    if not out.flags.writeable:
+        raise ValueError("out must be writable")
+    if np.may_share_memory(out, X) and np.shares_memory(out, X):
+        raise ValueError("out must not overlap points (the points are read while out is written)")
+    for a in polygon:
+        if np.may_share_memory(out, a) and np.shares_memory(out, a):
+            raise ValueError("out must not overlap polygon (its vertices are read while out is written)")
+    return out
+
+
+def _refuse_out(out, where):
+    """TypeError for ``out=`` with inputs whose result is not a NumPy array written in place."""
+    if out is not None:
+        raise TypeError(f"out= takes NumPy inputs only: {where}")
+
+
 def _compiled_rows(flat, Z, S, kind, model, out):
-    """``out`` filled by the compiled kernel, block by block; it converts, checks and computes
-    in one pass and flags bad points, which raise here with the NumPy path's message."""
+    """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
+    points; others are converted block by block); it checks and computes in one pass and
+    flags bad points, which raise here with the NumPy path's message."""
     bad = np.zeros(4, dtype=np.int64)
-    for lo, hi in blocks(len(flat)):
-        _, flags = _kernels.coordinates_kernel(flat[lo:hi], Z, S, kind, model, out=out[lo:hi])
-        bad += np.bincount(flags, minlength=4)[:4]
+    if flat.dtype == np.float64 and flat.flags.c_contiguous:
+        bad += _kernels.coordinates_kernel(flat, Z, S, kind, model, out=out)[2]
+    else:       # converted block by block: the copies stay O(BLOCK_ROWS)
+        for lo, hi in blocks(len(flat)):
+            bad += _kernels.coordinates_kernel(flat[lo:hi], Z, S, kind, model, out=out[lo:hi])[2]
     if bad[1:].any():
         _raise_bad_points(bad, flat, model)
     return out
@@ -237,9 +277,9 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     Returns
     -------
     callable
-        ``coords(points, polygon, model="poincare")`` with the conventions of
-        :func:`barycentric_coordinates` (``model="euclidean"`` applies
-        ``planar_fn`` itself).
+        ``coords(points, polygon, model="poincare", *, out=None)`` with the
+        conventions of :func:`barycentric_coordinates` (``model="euclidean"``
+        applies ``planar_fn`` itself; ``out`` as there).
 
     Examples
     --------
@@ -264,20 +304,24 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
     if not callable(planar_fn):
         raise TypeError(f"planar_fn must be callable; got {type(planar_fn).__name__}")
 
-    def coords(points, polygon, model="poincare"):
+    def coords(points, polygon, model="poincare", *, out=None):
         model = _check_coord_model(model)
         if _array_api.is_dask(points):
+            _refuse_out(out, "a dask result is lazy, computed chunk by chunk (write it with "
+                             "dask.array.store, or compute first)")
             # validate the polygon now, each chunk of points when it is computed
             n = len(coords(np.zeros((0, DIM[model])), polygon, model).T)
             return _array_api.dask_map_points(lambda b: coords(b, polygon, model), points, n)
         if not _array_api.is_numpy(points, polygon):
+            _refuse_out(out, "the result of other array libraries comes back in that library, on its "
+                             "device (pass NumPy arrays to fill a NumPy buffer)")
             if _kind is None:
                 raise TypeError("lift_planar() of a user function takes NumPy arrays; the built-in families "
                                 "take arrays of any array-API library")
             return _array_api.coordinates(points, polygon, _kind, model, convex, check_polygon, check_planar_polygon)
         compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
         if model == SPHERE_MODEL:
-            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled)
+            return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled, out)
         if model == "euclidean":
             Z = check_planar_polygon(polygon, "polygon", convex)
             S = Z[:, 0]                                     # unused by the planar path
@@ -287,9 +331,11 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         lead = X.shape[:-1]
         flat = X.reshape(-1, X.shape[-1])
         m, n = len(flat), len(Z)
-        out = np.empty((m, n))
+        res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (Z, S))
+        out = res.reshape(m, n)                 # a view: res is C-contiguous
         if compiled:
-            return _compiled_rows(flat, Z, S, _kind, model, out).reshape(lead + (n,))
+            _compiled_rows(flat, Z, S, _kind, model, out)
+            return res
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays
         # O(rows * n) however many points are asked for
@@ -305,32 +351,39 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
             else:       # the built-in families also know the rounding of the inputs in the frame
                 lam_hat = planar_weights(k, _kind, delta=offset_rounding(Z[None], u[:, None], s[:, None], c))
             out[lo:hi] = scale_from_hat(lam_hat, c, s, S, model)
-        return out.reshape(lead + (n,))
+        return res
 
     coords.__wrapped__ = planar_fn
     return coords
 
 
-def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
+def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled, out=None):
     """:func:`lift_planar`'s coordinates on the sphere (NumPy arrays); ``kind``: the named family
     (None for a user's function), run by the compiled kernel when ``compiled``.  Mean value
     coordinates take the form of :func:`hyperbary._backends.formulas.sphere_mean_value`, defined
     beyond 90 degrees too; Wachspress coordinates are taken in the polygon's own gnomonic chart
     (:func:`hyperbary._backends.formulas.sphere_chart_offsets`: projective invariance), defined
-    in the whole polygon; the others need every vertex within 90 degrees (NaN elsewhere)."""
+    in the whole polygon; discrete harmonic coordinates take the rational continuation of
+    :func:`hyperbary._backends.formulas.sphere_discrete_harmonic`, defined beyond 90 degrees too
+    (NaN on its poles); a user's function needs every vertex within 90 degrees (NaN elsewhere)."""
     V, centre = _check_sphere(polygon, convex, "polygon")
     X = as_float_array(points, "points", last_dim=3, convert=False, finite=not compiled)
     lead = X.shape[:-1]
     flat = X.reshape(-1, 3)
     m, n = len(flat), len(V)
-    out = np.empty((m, n))
+    res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (V,))
+    out = res.reshape(m, n)
     if compiled:
-        return _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out).reshape(lead + (n,))
+        _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out)
+        return res
     check_in_model(X, "points", SPHERE_MODEL)
     for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
         xb = flat[lo:hi].astype(np.float64, copy=False)
         if kind == "mean_value":
             out[lo:hi] = sphere_mean_value(*sphere_tangent(V[None], xb[:, None, :]))
+            continue
+        if kind == "discrete_harmonic":
+            out[lo:hi] = sphere_discrete_harmonic(*sphere_tangent(V[None], xb[:, None, :]))
             continue
         if kind == "wachspress":
             d, scale, seen = sphere_chart_offsets(V[None], xb[:, None, :], centre)
@@ -344,7 +397,7 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled):
             lam = planar_fn(np.zeros((hi - lo, 2)), d) * q
         lam[~visible.all(axis=1)] = np.nan
         out[lo:hi] = lam
-    return out.reshape(lead + (n,))
+    return res
 
 
 def check_sphere_polygon(polygon, convex=False, name="polygon", return_centre=False):
@@ -391,17 +444,34 @@ def _check_sphere(polygon, convex, name):
     P = as_float_array(polygon, name, last_dim=3, ndim=2, shape_desc="(n, 3)")
     check_polygon_shape(P, name)
     P = as_model_points(P, name, SPHERE_MODEL)
-    dist = sphere_distance(P[:, None], P[None])
-    np.fill_diagonal(dist, np.inf)
-    if dist.min() <= REPEATED_VERTEX_TOL:
-        i, j = np.unravel_index(np.argmin(dist), dist.shape)
-        raise ValueError(f"{name} has repeated vertices ({min(i, j)} and {max(i, j)})")
-    np.fill_diagonal(dist, -np.inf)
-    if dist.max() >= np.pi - REPEATED_VERTEX_TOL:
-        i, j = np.unravel_index(np.argmax(dist), dist.shape)
-        raise ValueError(f"{name} has antipodal vertices ({min(i, j)} and {max(i, j)}); "
-                         "a spherical polygon must lie in an open hemisphere")
-    centre = _hemisphere_centre(P / np.linalg.norm(P, axis=1)[:, None], name)
+    U = P / np.linalg.norm(P, axis=1)[:, None]
+    n = len(U)
+    # angle <= tol needs the chord of the unit directions <= tol: the candidate pairs of a
+    # sorted sweep (twice the radius, for rounding), the exact distance decides; antipodal
+    # pairs are the close pairs of U and -U
+    i, j = close_pairs(U, 2.0 * REPEATED_VERTEX_TOL)
+    dist = sphere_distance(P[i], P[j])
+    if len(i) and dist.min() <= REPEATED_VERTEX_TOL:
+        k = int(np.argmin(dist))
+        raise ValueError(f"{name} has repeated vertices ({i[k]} and {j[k]})")
+    # an antipodal pair (|u_i + u_j| <= tol) has <m, u_i> + <m, u_j> <= tol for every unit m:
+    # none when the mean direction sees every vertex well above that (the usual case)
+    m = U.sum(axis=0)
+    nm = float(np.linalg.norm(m))
+    if not (nm > 0.0 and float((U @ (m / nm)).min()) > 1e3 * REPEATED_VERTEX_TOL):
+        a, b = close_pairs(np.concatenate([U, -U]), 2.0 * REPEATED_VERTEX_TOL)
+        cross = (a < n) & (b >= n)
+        i, j = a[cross], b[cross] - n
+        i, j = np.minimum(i, j), np.maximum(i, j)
+        if len(i):
+            srt = np.lexsort((j, i))
+            i, j = i[srt], j[srt]
+            dist = sphere_distance(P[i], P[j])
+            if dist.max() >= np.pi - REPEATED_VERTEX_TOL:
+                k = int(np.argmax(dist))
+                raise ValueError(f"{name} has antipodal vertices ({i[k]} and {j[k]}); "
+                                 "a spherical polygon must lie in an open hemisphere")
+    centre = _hemisphere_centre(U, name)
     d, _, _ = sphere_gnomonic(P, centre[None])
     check_simple_and_convex(d, name, convex)
     return P, centre
@@ -434,7 +504,7 @@ _LIFTED = {kind: lift_planar(partial(planar_coordinates, kind=kind), convex=kind
            for kind in KINDS}
 
 
-def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"):
+def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare", *, out=None):
     """Barycentric coordinates of points with respect to a geodesic polygon.
 
     Parameters
@@ -456,6 +526,13 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
         planar families of Section 5.1, ``"sphere"`` the spherical ones
         (points and vertices unit vectors of R^3, ``d = 3``; the polygon in an
         open hemisphere).
+    out : ndarray, optional
+        A buffer for the result (keyword only): float64, C-contiguous,
+        writable, of shape ``points.shape[:-1] + (n,)``, sharing no memory
+        with ``points`` (nor ``polygon``).  It is filled and returned, so that
+        repeated calls need no new allocation.  NumPy inputs only (arrays of
+        other libraries come back in their library, dask results are lazy:
+        TypeError).  If the call raises, its content is unspecified.
 
     Returns
     -------
@@ -465,11 +542,15 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
         Mean value coordinates extrapolate outside the polygon (NaN only where
         float64 cannot resolve them, far outside near the rim); Wachspress and
         discrete harmonic coordinates are NaN outside it.
+        ``out`` itself when given.
 
     Raises
     ------
+    TypeError
+        ``out`` not a float64 NumPy array, or given with non-NumPy inputs.
     ValueError
-        Bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
+        ``out`` of the wrong shape, not C-contiguous, read-only, or
+        overlapping ``points``; bad shapes, NaN/inf, points outside the model's domain (``|u| >= 1``;
         off the hyperboloid's upper sheet beyond relative tolerance 1e-9;
         off the unit sphere, ``| |x|^2 - 1 | > 1e-9``), a spherical polygon in
         no open hemisphere or with antipodal vertices,
@@ -493,17 +574,23 @@ def barycentric_coordinates(points, polygon, kind="mean_value", model="poincare"
     array([0.57735027, 0.57735027, 0.57735027])
     >>> bool(np.allclose(reconstruct(lam, np.eye(3), model="sphere"), np.ones(3) / np.sqrt(3)))
     True
+
+    Into a buffer, reused from call to call:
+
+    >>> buf = np.empty((1, 4))
+    >>> barycentric_coordinates([[0.1, 0.2]], square, out=buf) is buf
+    True
     """
     check_choice(kind, "kind", KINDS)
-    return _LIFTED[kind](points, polygon, model=model)
+    return _LIFTED[kind](points, polygon, model=model, out=out)
 
 
-def mean_value_coordinates(points, polygon, model="poincare"):
+def mean_value_coordinates(points, polygon, model="poincare", *, out=None):
     """Hyperbolic mean value coordinates (eq. 10); planar ones for ``model="euclidean"``.
 
     Defined for any simple polygon and any point off its boundary (they
     extrapolate outside, and may be negative outside the kernel).  See
-    :func:`barycentric_coordinates` for the parameters.
+    :func:`barycentric_coordinates` for the parameters (``out`` included).
 
     Examples
     --------
@@ -511,10 +598,10 @@ def mean_value_coordinates(points, polygon, model="poincare"):
     >>> mean_value_coordinates([0.5, 0.0], tri)              # at a vertex
     array([1., 0., 0.])
     """
-    return _LIFTED["mean_value"](points, polygon, model=model)
+    return _LIFTED["mean_value"](points, polygon, model=model, out=out)
 
 
-def wachspress_coordinates(points, polygon, model="poincare"):
+def wachspress_coordinates(points, polygon, model="poincare", *, out=None):
     """Hyperbolic Wachspress coordinates (eq. 12); NaN outside the polygon.
 
     Needs a strictly geodesically convex polygon.  In the Klein model they are
@@ -527,10 +614,10 @@ def wachspress_coordinates(points, polygon, model="poincare"):
     >>> wachspress_coordinates([0.0, 0.0], sq, model="klein")
     array([0.25, 0.25, 0.25, 0.25])
     """
-    return _LIFTED["wachspress"](points, polygon, model=model)
+    return _LIFTED["wachspress"](points, polygon, model=model, out=out)
 
 
-def discrete_harmonic_coordinates(points, polygon, model="poincare"):
+def discrete_harmonic_coordinates(points, polygon, model="poincare", *, out=None):
     """Hyperbolic discrete harmonic coordinates (eq. 14); NaN outside the polygon.
 
     Needs a strictly geodesically convex polygon.  They can be negative even
@@ -545,7 +632,7 @@ def discrete_harmonic_coordinates(points, polygon, model="poincare"):
     >>> float(discrete_harmonic_coordinates([0.0, 0.0], sq).sum().round(6))
     0.666667
     """
-    return _LIFTED["discrete_harmonic"](points, polygon, model=model)
+    return _LIFTED["discrete_harmonic"](points, polygon, model=model, out=out)
 
 
 def reconstruct(coords, polygon, model="poincare"):
