@@ -31,6 +31,7 @@ __all__ = [
     "LinearSolver",
     "PardisoSolver",
     "SOLVERS",
+    "SingularMatrixError",
     "SuperLUSolver",
     "available_solvers",
     "linear_solver",
@@ -45,6 +46,33 @@ SOLVERS = ("auto", "superlu", "pardiso", "amg")
 #: ``solver="auto"`` takes PARDISO from this many interior vertices on (read
 #: at each call, so that it can be changed).
 AUTO_PARDISO_MIN_INTERIOR = PARAM_AUTO_PARDISO_MIN_INTERIOR
+
+
+class SingularMatrixError(RuntimeError):
+    """A linear solver met a singular matrix (or, with ``spd=True``, one that is not
+    positive definite): an exactly zero pivot, an empty row or column, or a solution
+    that is not finite.
+
+    Raised by :meth:`LinearSolver.factor` and :meth:`LinearSolver.solve` of every
+    backend in place of the backend's own failure (SciPy's ``RuntimeError``,
+    ``pypardiso``'s ``PyPardisoError`` and ``ValueError``), so that a caller with a
+    fallback catches this one type.  A subclass of ``RuntimeError``.
+
+    Examples
+    --------
+    >>> import scipy.sparse as sp
+    >>> try:
+    ...     linear_solver("superlu", sp.csc_matrix([[1.0, 1.0], [1.0, 1.0]]), spd=True)
+    ... except SingularMatrixError as e:
+    ...     print("singular")
+    singular
+    """
+
+
+def _finite(x, who):
+    if not np.isfinite(x).all():
+        raise SingularMatrixError(f"{who}: the solution is not finite (a singular or near-singular matrix)")
+    return x
 
 
 class LinearSolver:
@@ -80,11 +108,13 @@ class LinearSolver:
         return True
 
     def factor(self, M):
-        """Factor (or precondition) the square sparse matrix ``M``; returns ``self``."""
+        """Factor (or precondition) the square sparse matrix ``M``; returns ``self``.
+        Raises :class:`SingularMatrixError` where ``M`` is singular to the backend."""
         raise NotImplementedError
 
     def solve(self, b, x0=None):
-        """Solutions ``X`` (k, c) of ``M X = b`` for ``b`` (k, c); ``x0``: a guess of the same shape."""
+        """Solutions ``X`` (k, c) of ``M X = b`` for ``b`` (k, c); ``x0``: a guess of the same shape.
+        Raises :class:`SingularMatrixError` where the solution is not finite."""
         raise NotImplementedError
 
     def release(self):
@@ -105,15 +135,18 @@ class SuperLUSolver(LinearSolver):
     name = "superlu"
 
     def factor(self, M):
-        if self.spd:
-            self._lu = spla.splu(M.tocsc(), permc_spec="COLAMD")
-        else:
-            self._lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
-                                 options={"SymmetricMode": True})
+        try:
+            if self.spd:
+                self._lu = spla.splu(M.tocsc(), permc_spec="COLAMD")
+            else:
+                self._lu = spla.splu(M.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
+                                     options={"SymmetricMode": True})
+        except RuntimeError as e:          # "Factor is exactly singular"
+            raise SingularMatrixError(f"SuperLU: {e}") from e
         return self
 
     def solve(self, b, x0=None):
-        return self._lu.solve(b)
+        return _finite(self._lu.solve(b), "SuperLU")
 
 
 class PardisoSolver(LinearSolver):
@@ -142,7 +175,8 @@ class PardisoSolver(LinearSolver):
         if self.spd:
             self._s = _shared_spd_pardiso()
             self._A = sp.triu(M, format="csr")
-            self._s.factorize(self._A)
+            with _pardiso_errors():
+                self._s.factorize(self._A)
             return self
         s = pypardiso.PyPardisoSolver(mtype=11)             # real, nonsymmetric
         # our own parameters (iparm(1) = 1): METIS ordering, computed in parallel
@@ -153,15 +187,19 @@ class PardisoSolver(LinearSolver):
             s.iparm[k - 1] = v
         self._A = M.tocsr()
         self._A.sort_indices()
-        s.factorize(self._A)
+        with _pardiso_errors():
+            s.factorize(self._A)
         self._s = s
         weakref.finalize(self, s.free_memory, True)          # MKL's memory is not Python's
         return self
 
     def solve(self, b, x0=None):
-        if self.spd:
-            return np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
-        return np.ascontiguousarray(self._s.solve(self._A, np.asfortranarray(b)))
+        with _pardiso_errors():
+            if self.spd:
+                x = np.asarray(self._s.solve(self._A, b)).reshape(b.shape)
+            else:
+                x = np.ascontiguousarray(self._s.solve(self._A, np.asfortranarray(b)))
+        return _finite(x, "PARDISO")
 
     def release(self):
         if self.spd:
@@ -171,6 +209,30 @@ class PardisoSolver(LinearSolver):
 
 
 _SPD_PARDISO = None
+
+#: PARDISO's error codes that mean a singular matrix: -4 zero pivot (numerical
+#: factorization or iterative refinement), -7 diagonal matrix singular.
+_PARDISO_SINGULAR = (-4, -7)
+
+
+class _pardiso_errors:
+    """Turn pypardiso's failures on a singular matrix (``PyPardisoError`` with a code of
+    ``_PARDISO_SINGULAR``; ``ValueError`` for an empty row or column) into
+    :class:`SingularMatrixError`; other errors pass unchanged."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, kind, exc, tb):
+        if exc is None:
+            return False
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        if isinstance(exc, PyPardisoError) and getattr(exc, "value", None) in _PARDISO_SINGULAR:
+            raise SingularMatrixError(f"PARDISO: {exc}") from exc
+        if isinstance(exc, ValueError) and "singular" in str(exc):
+            raise SingularMatrixError(f"PARDISO: {exc}") from exc
+        return False
 
 
 def _shared_spd_pardiso():

@@ -23,9 +23,11 @@ triangles degenerate, the triangulation is kept intrinsically Delaunay for the
 current metric (a_k + a_l <= pi on every edge) by edge flips with Ptolemy's
 relation x_kl x_ij = x_ki x_lj + x_il x_jk (x = exp(lambda / 2)), which
 commutes with vertex scaling (Gillespie, Springborn, Crane, *Discrete
-conformal equivalence of polyhedral surfaces*, SIGGRAPH 2021).  Flips are
-made between Newton steps; the line search compares energies on one
-triangulation.
+conformal equivalence of polyhedral surfaces*, SIGGRAPH 2021).  The function
+minimised is E on the Delaunay triangulation of each point (convex and C^1
+over Penner coordinates, Springborn 2020): the line search makes each trial
+point Delaunay (on a copy) before it compares energies, and an accepted step
+keeps the trial's triangulation.
 
 Vertices are either free (their angle sum is driven to Theta) or fixed
 (Dirichlet: their u stays as given).  With no fixed vertex on a closed mesh
@@ -42,6 +44,7 @@ import scipy.sparse as sp
 
 from .._backends import get_backend, numba_module
 from .._tolerances import METRIC_PCG_REFACTOR_FRACTION, METRIC_PCG_RTOL
+from ..linalg import SingularMatrixError
 # the inexact Newton of the hyperbolic metric (factorization by the shared solvers, CG
 # preconditioned by the last one, the fixed cost model): one implementation for both
 from .metric import _Factor, _flip_edge, _pcg, _solver
@@ -107,7 +110,10 @@ class EuclideanMetric:
     converged : bool
         ``angle_error <= tol`` and no triangle degenerate.
     history : tuple of dict
-        Per Newton iteration: ``angle_error`` before the step, ``step``, ``flips``.
+        Per Newton iteration: ``angle_error`` before the step, ``step``, ``flips``,
+        ``factored``, ``cg`` (preconditioned CG steps), ``singular`` (the Hessian was
+        singular to the solver, :class:`hyperbary.linalg.SingularMatrixError`: the step
+        was steepest descent).
     """
 
     faces: np.ndarray
@@ -361,6 +367,13 @@ class _Triangulation:
         self.refused = 0
         self.pattern = None
 
+    def copy(self):
+        """An independent copy (flips on it leave this one as it is)."""
+        c = object.__new__(_Triangulation)
+        c.__dict__.update(self.__dict__)
+        c.faces, c.lam, c.twin, c.degree = self.faces.copy(), self.lam.copy(), self.twin.copy(), self.degree.copy()
+        return c
+
     def log_lengths(self, u):
         return self.lam + u[self.faces[:, _NEXT]] + u[self.faces[:, _PREV]]
 
@@ -504,15 +517,17 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
             sol, cg_iters = _pcg(H, rhs, factor, eta, budget)
         refactored = sol is None
         stale = not refactored and cg_iters > METRIC_PCG_REFACTOR_FRACTION * budget
+        fallback = False
         if refactored:
             if factor is not None:
                 factor.release()
             try:
                 factor = _Factor(H, which)
                 sol = factor.solve(rhs)
-            except RuntimeError:      # singular: steepest descent
+            except SingularMatrixError:      # singular (every backend says so alike): steepest descent
                 factor = None
                 sol = rhs
+                fallback = True
         d = np.zeros(n)
         d[free] = sol
         big = np.abs(d).max()
@@ -530,16 +545,26 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
         ok = False
         while step >= MIN_STEP:
             u1 = u + step * d
-            lt1 = tri.log_lengths(u1)
+            # The function minimised is E on the Delaunay triangulation of each point (convex
+            # and C^1 with the flips, Springborn 2020): the trial point is judged on its own
+            # Delaunay triangulation, not on the current one.  E on a fixed triangulation
+            # differs from it off the point where that triangulation is Delaunay, by either
+            # sign (capped beetle.off: +5 to +19 after most accepted steps), and a line search
+            # on it let Newton cycle with the true energy going up and down.
+            trial = tri.copy() if flips else tri
+            lt1 = trial.log_lengths(u1)
             ang1 = _angles_from_lengths(lt1)[0]
+            if flips and trial.make_delaunay(u1, ang1):
+                lt1 = trial.log_lengths(u1)
+                ang1 = _angles_from_lengths(lt1)[0]
             de = np.nan
             if not quadratic:
-                e1 = _energy(tri, u1, theta, lt1, ang1, fixed_mask)
+                e1 = _energy(trial, u1, theta, lt1, ang1, fixed_mask)
                 de = e1[0] - e0[0]
                 if abs(de) <= 1e-13 * max(e0[1], e1[1]):
                     de = np.nan
             if not np.isfinite(de):
-                g1 = theta - np.bincount(tri.faces.ravel(), weights=ang1.ravel(), minlength=n)
+                g1 = theta - np.bincount(trial.faces.ravel(), weights=ang1.ravel(), minlength=n)
                 de = 0.5 * step * (slope + float(g1[free] @ d[free]))
             if de <= ARMIJO_C * step * slope:
                 ok = True
@@ -547,14 +572,16 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
             curv = de - slope * step
             shrink = -0.5 * slope * step / curv if curv > 0 else 0.5
             step *= min(0.5, max(0.1, shrink))
-        history.append(dict(angle_error=err, step=step if ok else 0.0, flips=nflip,
-                            factored=refactored, cg=cg_iters))
+        history.append(dict(angle_error=err, step=step if ok else 0.0,
+                            flips=nflip + (trial.flips - tri.flips if ok else 0),
+                            factored=refactored, cg=cg_iters, singular=fallback))
         if not ok:
             break
         if (step < 1.0 or stale) and factor is not None:
             factor.release()          # the next Hessian differs too much from the factored one
             factor = None
         u = u1
+        tri = trial
     if factor is not None:
         factor.release()
     return EuclideanMetric(faces=tri.faces, log_lengths=lt, log_scale=u, angles=ang, iterations=it,
