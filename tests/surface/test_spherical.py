@@ -393,3 +393,117 @@ def test_capped_beetle_untangles_each_local_cluster():
     assert change < 1e-8
     assert np.abs(np.linalg.norm(S.positions, axis=1) - 1).max() < 1e-12
     assert np.linalg.norm(S.positions.mean(axis=0)) < 1e-12
+
+
+def sqrt3_subdivide(V, F):
+    """One sqrt(3) subdivision without smoothing (Kobbelt 2000): a vertex at each face's
+    centroid, the old edges flipped (as benchmarks/bench_uniformize_closed.py)."""
+    n, m = len(V), len(F)
+    tw = half_edge_twins(F, n)
+    h = np.arange(3 * m)
+    h = h[h < tw]
+    f, k, g = h // 3, h % 3, tw[h] // 3
+    i, j = F[f, (k + 1) % 3], F[f, (k + 2) % 3]
+    return (np.vstack([V, V[F].mean(axis=1)]),
+            np.concatenate([np.stack([i, n + g, n + f], 1), np.stack([j, n + f, n + g], 1)]))
+
+
+def metric_runs(monkeypatch):
+    """Record every EuclideanMetric that uniformize_sphere computes."""
+    from hyperbary.surface import spherical
+
+    runs = []
+    inner = spherical.euclidean_metric
+
+    def recording(*args, **kwargs):
+        runs.append(inner(*args, **kwargs))
+        return runs[-1]
+    monkeypatch.setattr(spherical, "euclidean_metric", recording)
+    return runs
+
+
+@pytest.fixture(scope="module")
+def sqrt3_blob():
+    from hyperbary.surface.examples import bumpy_sphere
+
+    V, F = bumpy_sphere(300)
+    for _ in range(3):
+        V, F = sqrt3_subdivide(V, F)
+    return V, F
+
+
+def test_sqrt3_refined_mesh_converges_at_the_first_vertex_at_infinity(sqrt3_blob, monkeypatch):
+    """bumpy_sphere(300) refined by three unsmoothed sqrt(3) subdivisions (8048 vertices): the
+    line search judged each trial point on the triangulation of the current one, whose energy
+    differs from the Delaunay one (the function Newton minimises) by either sign; Newton
+    cycled, the angle error grew past the give-up rule's 3x at all 8 candidates and nothing
+    converged (630 faces flipped).  Judged on its own Delaunay triangulation, the energy goes
+    down at every step and the first candidate converges."""
+    V, F = sqrt3_blob
+    runs = metric_runs(monkeypatch)
+    S = uniformize_sphere(V, F)
+    q = S.quality
+    assert len(V) == 8048
+    assert S.converged and q["infinity_candidates_tried"] == 1 and S.iterations <= 25
+    assert q["flipped"] == 0 and q["area_error"] < 1e-9 and q["angle_error"] < 1e-9
+    assert np.abs(np.linalg.norm(S.positions, axis=1) - 1).max() < 1e-12
+    # the Delaunay energy never goes up (where it is evaluated: outside the quadratic regime)
+    assert runs[0].iterations > 5
+    for met in runs:
+        e = np.array([h["energy"] for h in met.history])
+        e = e[np.isfinite(e)]
+        assert (np.diff(e) <= 1e-9 * np.abs(e).max(initial=0.0)).all()
+        assert not any(h["singular"] for h in met.history)
+
+
+def test_sqrt3_refined_mesh_deterministic(sqrt3_blob):
+    V, F = sqrt3_blob
+    a, b = uniformize_sphere(V, F), uniformize_sphere(V, F)
+    assert a.infinity == b.infinity and a.iterations == b.iterations and a.flips == b.flips
+    assert np.array_equal(a.positions, b.positions)
+
+
+@pytest.mark.skipif(not BUNNY.exists(), reason="shared mesh bunny.off absent (/work/shared/data/meshes)")
+def test_bunny_sqrt3_three_times_converges():
+    """bunny.off refined by three sqrt(3) subdivisions (94 043 vertices): no candidate
+    converged under the former line search and give-up rule; now the first does."""
+    trimesh = pytest.importorskip("trimesh")
+    m = trimesh.load(str(BUNNY), process=False)
+    V, F = np.asarray(m.vertices, float), np.asarray(m.faces, np.int64)
+    for _ in range(3):
+        V, F = sqrt3_subdivide(V, F)
+    S = uniformize_sphere(V, F)
+    q = S.quality
+    assert len(V) == 94043
+    assert S.converged and q["infinity_candidates_tried"] == 1
+    assert q["flipped"] == 0 and q["area_error"] < 1e-8
+    assert np.linalg.norm(S.positions.mean(axis=0)) < 1e-12
+
+
+def test_singular_hessian_takes_the_fallback(monkeypatch):
+    """A backend that finds the Hessian singular raises SingularMatrixError (every backend
+    alike); euclidean_metric takes a steepest-descent step instead and still converges."""
+    from hyperbary.linalg import SingularMatrixError, SuperLUSolver
+    from hyperbary.surface import euclidean
+
+    real = SuperLUSolver.factor
+    calls = []
+
+    def failing_once(self, M):
+        calls.append(M.shape)
+        if len(calls) == 1:
+            # what SuperLU says of an exactly singular matrix, through the solver layer
+            return real(self, sp.csc_matrix((M.shape[0], M.shape[1])))
+        return real(self, M)
+    monkeypatch.setattr(SuperLUSolver, "factor", failing_once)
+    monkeypatch.setattr(euclidean, "_solver", lambda size: "superlu")
+    V, F = blob(300)
+    lam = 2 * np.log(np.linalg.norm(V[F[:, [2, 0, 1]]] - V[F[:, [1, 2, 0]]], axis=2))
+    with pytest.raises(SingularMatrixError):
+        SuperLUSolver(spd=True).factor(sp.csc_matrix((3, 3)))
+    calls.clear()
+    theta = np.full(len(V), 2 * np.pi)
+    theta[:4] = 2 * np.pi - np.pi              # four cones of angle pi (Gauss-Bonnet: 4 pi)
+    met = euclidean_metric(F, lam, theta)
+    assert met.history[0]["singular"] and not any(h["singular"] for h in met.history[1:])
+    assert met.converged and met.angle_error < 1e-11

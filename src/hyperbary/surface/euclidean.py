@@ -111,7 +111,9 @@ class EuclideanMetric:
         ``angle_error <= tol`` and no triangle degenerate.
     history : tuple of dict
         Per Newton iteration: ``angle_error`` before the step, ``step``, ``flips``,
-        ``factored``, ``cg`` (preconditioned CG steps), ``singular`` (the Hessian was
+        ``factored``, ``cg`` (preconditioned CG steps), ``energy`` (E on the Delaunay
+        triangulation before the step; NaN in the quadratic regime, where it is not
+        evaluated), ``singular`` (the Hessian was
         singular to the solver, :class:`hyperbary.linalg.SingularMatrixError`: the step
         was steepest descent).
     """
@@ -574,7 +576,8 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
             step *= min(0.5, max(0.1, shrink))
         history.append(dict(angle_error=err, step=step if ok else 0.0,
                             flips=nflip + (trial.flips - tri.flips if ok else 0),
-                            factored=refactored, cg=cg_iters, singular=fallback))
+                            factored=refactored, cg=cg_iters, singular=fallback,
+                            energy=np.nan if e0 is None else e0[0]))
         if not ok:
             break
         if (step < 1.0 or stale) and factor is not None:

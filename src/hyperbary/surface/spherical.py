@@ -388,10 +388,6 @@ def _cross_ratio_error(V, F, P):
     return float(np.abs(logcr(P) - logcr(V)).max())
 
 
-#: A candidate point at infinity is abandoned when Newton's angle error grows beyond this
-#: factor of its initial value (far from home; the next candidate usually converges).
-GIVE_UP = 3.0
-
 #: Flips into the star are made only at a solution up to its degenerate link triangles
 #: (angle error below this); a round that ended farther away is a failed candidate.
 STAR_FLIP_ERR = 1e-6
@@ -438,7 +434,8 @@ def _star_irregularity(Va, Fa):
     The order in which vertices are tried as the point at infinity.  Measured on bunny.off
     subdivided twice (56k vertices): the three most regular stars each converge at the first
     try in 5 Newton iterations and one round, where two of the three smallest
-    ``_infinity_scores`` (link variation 0.3 - 0.5) fail (Newton gives up after one step).
+    ``_infinity_scores`` (link variation 0.3 - 0.5) failed (Newton gave up after one step, under
+    the give-up rule of the time, since removed).
     """
     n = len(Va)
     deg = np.bincount(Fa.ravel(), minlength=n).astype(np.float64)
@@ -495,7 +492,7 @@ def _disk_metric(Va, Fa, lam, v, tol, max_iter, flips, max_rounds=MAX_STAR_ROUND
         fixed = np.zeros(n, dtype=bool)
         fixed[Fc[star].ravel()] = True
         met = euclidean_metric(Fc[~star], lamc[~star], theta, fixed=fixed, initial=u, tol=tol,
-                               max_iter=max_iter, flips=flips, give_up=GIVE_UP)
+                               max_iter=max_iter, flips=flips)
         u = met.log_scale
         its += met.iterations
         nflips += met.flips

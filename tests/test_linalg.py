@@ -1,0 +1,57 @@
+"""The solver layer's one failure type: SingularMatrixError from every backend."""
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from hyperbary.linalg import SingularMatrixError, linear_solver, solver_installed
+
+# [[1, 1], [1, 1]]: the second pivot is exactly 0; a zero row and column: empty
+ZERO_PIVOT = sp.csc_matrix([[1.0, 1.0], [1.0, 1.0]])
+EMPTY_ROW = sp.csc_matrix([[1.0, 0.0], [0.0, 0.0]])
+
+BACKENDS = ["superlu", pytest.param("pardiso", marks=pytest.mark.skipif(
+    not solver_installed("pardiso"), reason="pypardiso (hyperbary[solvers]) not installed"))]
+
+
+def test_is_a_runtime_error():
+    assert issubclass(SingularMatrixError, RuntimeError)
+
+
+@pytest.mark.parametrize("name", BACKENDS)
+@pytest.mark.parametrize("M", [ZERO_PIVOT, EMPTY_ROW], ids=["zero-pivot", "empty-row"])
+def test_singular_spd_raises(name, M):
+    with pytest.raises(SingularMatrixError):
+        linear_solver(name, M, spd=True).solve(np.ones(2))
+
+
+def test_superlu_singular_nonsymmetric_raises():
+    with pytest.raises(SingularMatrixError, match="SuperLU"):
+        linear_solver("superlu", ZERO_PIVOT)
+
+
+@pytest.mark.skipif(not solver_installed("pardiso"), reason="pypardiso (hyperbary[solvers]) not installed")
+def test_pardiso_error_codes(monkeypatch):
+    """PyPardisoError (a plain Exception) with a zero-pivot code becomes SingularMatrixError;
+    any other code (here -2, not enough memory) passes through as it is."""
+    from pypardiso.pardiso_wrapper import PyPardisoError, PyPardisoSolver
+
+    M = sp.csc_matrix([[2.0, -1.0], [-1.0, 2.0]])
+    for code, expected in ((-4, SingularMatrixError), (-2, PyPardisoError)):
+        def fail(self, A, code=code):
+            raise PyPardisoError(code)
+        monkeypatch.setattr(PyPardisoSolver, "factorize", fail)
+        for spd in (True, False):
+            with pytest.raises(expected) as info:
+                linear_solver("pardiso", M, spd=spd)
+            assert type(info.value) is expected
+
+
+def test_non_finite_solution_raises():
+    from hyperbary.linalg import SuperLUSolver
+
+    s = linear_solver("superlu", sp.identity(2, format="csc"), spd=True)
+    s._lu = type("LU", (), {"solve": staticmethod(lambda b: np.full_like(b, np.inf))})()
+    with pytest.raises(SingularMatrixError, match="not finite"):
+        s.solve(np.ones(2))
+    assert isinstance(s, SuperLUSolver)
