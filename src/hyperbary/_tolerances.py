@@ -367,3 +367,13 @@ SPHERE_UNTANGLE_PASSES = 4
 #: hemisphere at c (where the gnomonic chart maps geodesics to lines), within
 #: about 84 degrees of c, so that the chart's coordinates stay below ~10.
 SPHERE_UNTANGLE_MIN_COS = 0.1
+
+
+# genus 0: the Euclidean metric's Newton (g0fix)
+# --------------------------------------------------------------------------
+# hyperbary.surface.euclidean: a step that flipped more than this fraction of
+# the edges changed the Hessian too much for the last factorization to
+# precondition CG on the next one (capped beetle.off, 79k vertices: after
+# steps flipping 76k and 2.4k of its 239k edges, CG ran out of its budget of
+# 12 steps, then factored anyway): the next Newton step factors at once.
+EUCLIDEAN_REFACTOR_FLIP_FRACTION = 0.005

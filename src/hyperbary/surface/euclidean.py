@@ -43,7 +43,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from .._backends import get_backend, numba_module
-from .._tolerances import METRIC_PCG_REFACTOR_FRACTION, METRIC_PCG_RTOL
+from .._tolerances import EUCLIDEAN_REFACTOR_FLIP_FRACTION, METRIC_PCG_REFACTOR_FRACTION, METRIC_PCG_RTOL
 from ..linalg import SingularMatrixError
 # the inexact Newton of the hyperbolic metric (factorization by the shared solvers, CG
 # preconditioned by the last one, the fixed cost model): one implementation for both
@@ -580,7 +580,8 @@ def euclidean_metric(F, log_lengths0, theta, *, fixed=None, initial=None, tol=EU
                             energy=np.nan if e0 is None else e0[0]))
         if not ok:
             break
-        if (step < 1.0 or stale) and factor is not None:
+        many_flips = trial.flips - tri.flips > EUCLIDEAN_REFACTOR_FLIP_FRACTION * 1.5 * len(tri.faces)
+        if (step < 1.0 or stale or many_flips) and factor is not None:
             factor.release()          # the next Hessian differs too much from the factored one
             factor = None
         u = u1
