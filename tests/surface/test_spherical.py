@@ -364,9 +364,11 @@ BEETLE = BUNNY.parent / "beetle.off"
 @pytest.mark.skipif(not BEETLE.exists(), reason="shared mesh beetle.off absent (/work/shared/data/meshes)")
 def test_capped_beetle_untangles_each_local_cluster():
     """beetle.off with its 11 holes closed by fans: the conformal positions invert 6 faces,
-    5 of them fan triangles at the centre of the 512-edge hole's cap (a star spanning much
-    of the sphere: no local patch), one elsewhere; that one is untangled on its own, the
-    fan's stay (and are reported)."""
+    5 of them fan triangles at the centre of the 512-edge hole's cap (a star spanning nearly
+    a hemisphere: no gnomonic chart fits it), one elsewhere.  That one is untangled on its
+    own; the fan's centre is moved alone into the spherical kernel of its link (a linear
+    program), which makes all 512 fan triangles positive: none stays inverted (there were 5
+    before the kernel placement)."""
     trimesh = pytest.importorskip("trimesh")
     from hyperbary.mesh import mesh_topology
 
@@ -387,7 +389,11 @@ def test_capped_beetle_untangles_each_local_cluster():
     assert S.converged and q["flipped_conformal"] == 6
     deg = np.bincount(F.ravel())
     left = ~outward(S.positions, F)
-    assert q["flipped"] == left.sum() == 5 and (deg[F[left]].max(axis=1) == 512).all()
+    assert q["flipped"] == left.sum() == 0
+    bad = ~outward(S.conformal_positions, F)
+    assert bad.sum() == 6 and (deg[F[bad]].max(axis=1) == 512).sum() == 5
+    centre = int(np.argmax(deg))
+    assert deg[centre] == 512 and centre in S.untangled
     assert 0 < q["untangle_moved"] <= 12
     change, _ = cross_ratio_change_away_from(S.positions, S.conformal_positions, F, S.untangled)
     assert change < 1e-8

@@ -60,16 +60,22 @@ from the conformal positions, locally and by a stated amount:
   embedding of the patch when its boundary is convex in that chart (Tutte
   1963, Floater 2003), and checked on every triangle of F in any case;
 - a group that fits no such chart (a vertex with a star spanning much of the
-  sphere among it) holds that vertex instead; where all the inverted triangles
+  sphere among it) first moves that vertex alone into the spherical kernel of its
+  link (the positions x with det(x, p_a, p_b) > 0 for each of its faces: a cone,
+  found by a linear program, ``_kernel_point``), then holds it there; where that
+  kernel is empty it holds the vertex where it is; where all the inverted triangles
   together cannot be untangled, each cluster of them (sharing vertices) is
   tried on its own, and those that succeed are kept;
 - the result is centred again (a Moebius map close to the identity), and
   checked again (``SPHERE_UNTANGLE_PASSES`` passes at most).
 
-What stays inverted is reported (``quality["flipped"]``): on beetle.off with
-its holes capped by fans, the 5 fan triangles at the centre of the 512-edge
-hole's cap (a star over much of the sphere: no local patch), the sixth
-inverted triangle being untangled.
+What stays inverted is reported (``quality["flipped"]``).  On beetle.off with
+its holes capped by fans, 5 of the 6 inverted triangles are fan triangles at
+the centre of the 512-edge hole's cap, whose link spans nearly a hemisphere
+(every neighbour within 89.4 degrees of its mean direction: no gnomonic chart
+fits): the kernel placement moves that centre alone and all 512 fan triangles
+come out positive; the sixth is untangled by the mean-value map (0 stay
+inverted; 5 did before the kernel placement).
 
 Every other vertex keeps its conformal position up to that Moebius map (the
 length cross-ratios of the edges away from the patch are unchanged).  On
@@ -591,6 +597,37 @@ def _tangent_frame(c):
     return e1, np.cross(c, e1)
 
 
+def _kernel_point(P, F, incidence, v):
+    """A position of vertex v alone on S^2 that makes every face of F at v positive, or None.
+
+    A face (v, a, b) is positive exactly where det(x, P_a, P_b) = (P_a x P_b) . x > 0: linear
+    in x, so the positions form a convex cone (the spherical kernel of v's link), found by
+    a linear program that maximises the smallest margin over the box ``|x|``_inf <= 1.  The
+    result is the point nearest P[v] on the arc from P[v] to that centre with half its
+    margin.  Needs no chart: it serves a vertex whose star spans nearly a hemisphere (the
+    centre of a fan capping a hole), where the gnomonic charts of ``_untangle`` do not fit.
+    """
+    from scipy.optimize import linprog
+
+    faces = incidence[v].indices
+    G = F[faces]
+    k = np.argmax(G == v, axis=1)
+    r = np.arange(len(G))
+    N = np.cross(P[G[r, (k + 1) % 3]], P[G[r, (k + 2) % 3]])
+    N /= np.linalg.norm(N, axis=1, keepdims=True)
+    res = linprog(np.array([0.0, 0.0, 0.0, -1.0]), A_ub=np.c_[-N, np.ones(len(N))], b_ub=np.zeros(len(N)),
+                  bounds=[(-1.0, 1.0)] * 3 + [(None, 1.0)], method="highs")
+    if not res.success or not res.x[3] > 0:
+        return None
+    kx = res.x[:3] / np.linalg.norm(res.x[:3])
+    dk, d0 = N @ kx, N @ P[v]
+    delta = 0.5 * dk.min()
+    need = d0 < delta
+    t = float(((delta - d0[need]) / (dk[need] - d0[need])).max()) if need.any() else 0.0
+    x = (1.0 - t) * P[v] + t * kx
+    return x / np.linalg.norm(x)
+
+
 def _untangle(V, F, P, bad, adjacency, incidence, ignore=None, max_rings=SPHERE_UNTANGLE_MAX_RINGS):
     """Re-place the smallest k-ring patch around the faces ``bad`` so that no face of F is inverted.
 
@@ -614,6 +651,8 @@ def _untangle(V, F, P, bad, adjacency, incidence, ignore=None, max_rings=SPHERE_
     width = np.full(n, 1.0)
     np.minimum.at(width, e[:, 0], np.einsum("ij,ij->i", P[e[:, 0]], P[e[:, 1]]))
     held = np.zeros(n, dtype=bool)
+    placed = np.zeros(n, dtype=bool)                     # moved by _kernel_point (and held)
+    P0 = P
     inner = np.zeros(n, dtype=bool)
     inner[F[bad].ravel()] = True
     rings = 1
@@ -644,7 +683,18 @@ def _untangle(V, F, P, bad, adjacency, incidence, ignore=None, max_rings=SPHERE_
             c = P[verts].sum(axis=0)
             c /= np.linalg.norm(c)
             if (P[verts] @ c).min() < SPHERE_UNTANGLE_MIN_COS:
-                held[Ii[np.argmin(width[Ii])]] = True    # not local: hold its widest star
+                w = int(Ii[np.argmin(width[Ii])])
+                if not placed[w]:
+                    # not local: first try that widest star's centre alone in the kernel of
+                    # its link (no chart needed), then hold it there
+                    x = _kernel_point(P, F, incidence, w)
+                    if x is not None:
+                        P = P.copy() if not placed.any() else P
+                        P[w] = x
+                        placed[w] = True
+                        if not ((_signed_areas(P, F) <= 0) & ~ignore).any():
+                            return P, placed, rings, True
+                held[w] = True                           # not local: hold its widest star
                 retry = True
                 break
             e1, e2 = _tangent_frame(c)
@@ -658,13 +708,13 @@ def _untangle(V, F, P, bad, adjacency, incidence, ignore=None, max_rings=SPHERE_
             continue                                     # the same ring, one vertex more held
         flipped = (_signed_areas(Q, F) <= 0) & ~ignore
         if not flipped.any():
-            return Q, inner, rings, True
+            return Q, inner | placed, rings, True
         # grow one ring (and take in any face the re-placement inverted)
         inner = inner.copy()
         inner[F[patch].ravel()] = True
         inner[F[flipped].ravel()] = True
         rings += 1
-    return P, np.zeros(n, dtype=bool), min(rings, max_rings), False
+    return P0, np.zeros(n, dtype=bool), min(rings, max_rings), False
 
 
 def _untangle_clusters(V, F, P, bad, adjacency, incidence):
