@@ -23,10 +23,19 @@ bunny2 4.5x wall / 5.9x CPU (best of 3; 5 Newton iterations, first candidate, 0 
 bunny3 (222 914 vertices) 4.2x wall / 3.2x CPU (best of 1; 5 iterations, 0 flipped);
 blob (72 000 vertices) 2.7x wall / 2.6x CPU (best of 3), 3.0x / 2.9x (best of 1); 4 iterations,
 0 flipped;
-bunny-sqrt3 does not converge (every candidate point at infinity gives up; past the give-up,
-the Hessian meets a zero pivot); beetle (79 586 vertices) 290x wall / 480x CPU (best of 1):
-it converges only at the 6th candidate, 63 Newton iterations in all; its conformal positions
-invert 3 faces, untangled (8 vertices moved, k = 1).
+bunny-sqrt3 did not converge (every candidate point at infinity gave up; past the give-up,
+the Hessian met a zero pivot); beetle (79 586 vertices) 290x wall / 480x CPU (best of 1):
+it converged only at the 6th candidate, 63 Newton iterations in all.
+
+Measured 2026-12-15 (g0fix: the line search judges each trial point on its own Delaunay
+triangulation, no give-up rule, a factorization at once after a step flipping > 0.5% of the
+edges, the kernel placement of a wide star's centre), best of 1, load 3.4 - 4.7:
+bunny2 8.7x wall / 7.1x CPU (5 iterations, first candidate, 0 flipped);
+bunny-sqrt3 (94 043 vertices) 12.6x wall / 13.1x CPU: converges at the first candidate, 17
+iterations (6 of them short steps while link triangles of the removed star degenerate),
+1 face inverted by the conformal positions, untangled (3 vertices), 0 flipped;
+beetle 11.1x wall / 11.9x CPU: first candidate, 11 iterations, 3 inverted, untangled
+(8 vertices), 0 flipped.  Both still above the goal of 10.
 """
 
 import argparse
