@@ -415,3 +415,12 @@ DEFORM_ROW_BLOCK = 256
 #: of the row above (differences); a lane not converged after them, or whose
 #: residual does not decrease, is solved by the scalar Newton's method.
 DEFORM_LANE_STEPS = 3
+
+# genus 0: the Euclidean metric's Newton (g0fix)
+# --------------------------------------------------------------------------
+# hyperbary.surface.euclidean: a step that flipped more than this fraction of
+# the edges changed the Hessian too much for the last factorization to
+# precondition CG on the next one (capped beetle.off, 79k vertices: after
+# steps flipping 76k and 2.4k of its 239k edges, CG ran out of its budget of
+# 12 steps, then factored anyway): the next Newton step factors at once.
+EUCLIDEAN_REFACTOR_FLIP_FRACTION = 0.005
