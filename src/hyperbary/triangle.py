@@ -58,7 +58,7 @@ def _area(a, b, c):
 def _triangle_constants(T, model):
     """The constants of the kernels' formulas for the validated model triangle ``T (3, d)``;
     raises if it is degenerate."""
-    ux, uy, S = _tk.to_disk(T, model)
+    ux, uy, S, _ = _tk.to_disk(T, model)
     Z = np.stack([ux, uy], axis=-1)
     # every expression is invariant under isometries (the coordinates of eq. 9 are linear):
     # evaluate them in the frame where the triangle's first vertex is the apex, where a small
@@ -97,14 +97,14 @@ def _numpy_rows(flat, C, method, model, out):
     code = _tk.MODEL_ID[model]
     outside = 0
     for lo, hi in blocks(len(flat)):
-        ux, uy, s = _tk.to_disk(flat[lo:hi].astype(np.float64, copy=False), model)
+        ux, uy, s, w = _tk.to_disk(flat[lo:hi].astype(np.float64, copy=False), model)
         kx, ky, rv, zv = _tk.frame(ux, uy, s, C.cx, C.cy, C.sc)
         lam = _tk.cramer(kx, ky, zv, C)
         if method != "cramer":
             outside += int(np.count_nonzero((np.stack(lam, axis=-1) < -_tk.OUTSIDE_TOL).any(axis=-1)))
             with np.errstate(divide="ignore", invalid="ignore"):     # at a vertex: replaced
                 lam = _tk.sinh_method(kx, ky, rv, C) if method == "sinh" else _tk.area_method(ux, uy, s, C)
-        for i, li in enumerate(_tk.rescale(*lam, s, code, C)):
+        for i, li in enumerate(_tk.rescale(*lam, w, code, C)):
             out[lo:hi, i] = li
     return outside
 

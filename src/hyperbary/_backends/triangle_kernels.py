@@ -68,7 +68,8 @@ Constants = namedtuple("Constants", [
     "z0x", "z0y", "z1x", "z1y", "z2x", "z2y",           # the vertices in the disk
     "s0", "s1", "s2",                                   # S_i = 1 - |Z_i|^2
     "rk0", "rk1", "rk2",                                # sqrt(1 - |K_i|^2)
-    "thr",                                              # sinh of the vertex tolerance (sinh)
+    "vt0", "vt1", "vt2",                                # (sinh(vertex tol) sqrt(1 - |K_i|^2))^2 (sinh)
+    "sg",                                               # sign of area2: Cramer numerators > 0 inside
     "ta0", "ta1", "ta2",                                # tanh(a_i / 4), a_i opposite v_i (area)
     "ac0", "ac1", "ac2",                                # 1 / (sin(A / 2) cosh(b / 2) cosh(c / 2))
 ])
@@ -103,14 +104,16 @@ def one_minus_norm2(x, y):
 
 
 def to_disk_hyperboloid(x, y, z):
-    zp1 = 1.0 + z
-    return x / zp1, y / zp1, 2.0 / zp1
+    """``(ux, uy, s)`` of hyperboloid points (one reciprocal for the three quotients)."""
+    r = 1.0 / (1.0 + z)
+    return x * r, y * r, 2.0 * r
 
 
-def to_disk_klein(x, y):
-    q = np.sqrt(one_minus_norm2(x, y))
-    q1 = 1.0 + q
-    return x / q1, y / q1, (2.0 * q) / q1
+def to_disk_klein(x, y, q):
+    """``(ux, uy, s)`` of Klein points with ``q = sqrt(1 - |x|^2)`` (one reciprocal); ``q``
+    is also the Klein rescaling factor ``s / (2 - s)`` (:func:`rescale`)."""
+    r = 1.0 / (1.0 + q)
+    return x * r, y * r, (2.0 * q) * r
 
 
 def frame(ux, uy, s, cx, cy, sc):
@@ -142,42 +145,42 @@ def cramer(kx, ky, zv, C):
     return k0 * (zv * C.f0), k1 * (zv * C.f1), k2 * (zv * C.f2)
 
 
-def _sinh_one(kx, ky, rv, dx, dy, t, rk):
+def _sinh_one(kx, ky, rv, dx, dy, kn, an, rk):
     """Numerator and denominator of ``sinh(eps) / sinh(eps + mu)`` for one vertex (offset
-    ``d``; ``t = kappa_i / (1 - kappa_i)``, so that ``k - q = t d``), and
-    ``(sinh(mu) R_mu)^2`` (for the vertex test).  The quotient is
-    ``rho / (rho cosh(mu) + cosh(eps))`` with ``rho = sinh(eps) / sinh(mu) = |t| R_mu / R_eps``
-    (``k - q`` is parallel to ``d``), each cosh from the Klein formula; ``R_eps`` cancels."""
+    ``d``), both times ``an``, and ``(sinh(mu) R_mu)^2`` (for the vertex test).  With
+    ``t = kn / an = kappa_i / (1 - kappa_i)`` (``kn``, ``an``: the Cramer numerator and
+    the sum of the two others, oriented so that ``an > 0`` inside), ``k - q = t d``.
+    The quotient is ``rho / (rho cosh(mu) + cosh(eps))`` with
+    ``rho = sinh(eps) / sinh(mu) = |t| R_mu / R_eps`` (``k - q`` is parallel to ``d``),
+    each cosh from the Klein formula; ``R_eps`` cancels, and so does ``an`` (no division)."""
     pv = rv * rv
     kd = kx * dx + ky * dy
     cm = pv - kd                                             # cosh(mu) R_mu = 1 - k.K_i
-    ce = pv + t * kd                                         # cosh(eps) R_eps = 1 - k.q
-    at = np.abs(t)
+    ce = an * pv + kn * kd                                   # cosh(eps) R_eps an = (1 - k.q) an
+    ak = np.abs(kn)
     # |d|^2 - (k x d)^2 = |d|^2 (1 - |k|^2) + (k.d)^2: a sum of positive terms
-    return at * (rv * rk), at * cm + ce, (dx * dx + dy * dy) * pv + kd * kd
+    return ak * (rv * rk), ak * cm + ce, (dx * dx + dy * dy) * pv + kd * kd
 
 
 def sinh_method(kx, ky, rv, C):
     """Prop. 4.1 (module docstring), the Lagrange vector at a vertex (within the
-    vertex tolerance of the triangle's longest side).  The three quotients of each
-    kind share one division (their denominators are products of bounded factors)."""
+    vertex tolerance of the triangle's longest side).  The three quotients share one
+    division (their denominators are products of bounded factors)."""
     d0x, d0y = C.k0x - kx, C.k0y - ky
     d1x, d1y = C.k1x - kx, C.k1y - ky
     d2x, d2y = C.k2x - kx, C.k2y - ky
-    k0 = d1x * d2y - d1y * d2x               # the Cramer numerators: only their ratios enter
-    k1 = d2x * d0y - d2y * d0x
-    k2 = d0x * d1y - d0y * d1x
-    a0, a1, a2 = k1 + k2, k2 + k0, k0 + k1   # 1 - kappa_i, without cancellation near v_i
-    r = 1.0 / (a0 * (a1 * a2))
-    n0, e0, s0 = _sinh_one(kx, ky, rv, d0x, d0y, k0 * (a1 * a2) * r, C.rk0)
-    n1, e1, s1 = _sinh_one(kx, ky, rv, d1x, d1y, k1 * (a2 * a0) * r, C.rk1)
-    n2, e2, s2 = _sinh_one(kx, ky, rv, d2x, d2y, k2 * (a0 * a1) * r, C.rk2)
+    k0 = (d1x * d2y - d1y * d2x) * C.sg      # the Cramer numerators, > 0 inside: only their ratios enter
+    k1 = (d2x * d0y - d2y * d0x) * C.sg
+    k2 = (d0x * d1y - d0y * d1x) * C.sg
+    n0, e0, s0 = _sinh_one(kx, ky, rv, d0x, d0y, k0, k1 + k2, C.rk0)  # k1 + k2 = 1 - kappa_0, unlike
+    n1, e1, s1 = _sinh_one(kx, ky, rv, d1x, d1y, k1, k2 + k0, C.rk1)  # area2 - k0 exact near v_0
+    n2, e2, s2 = _sinh_one(kx, ky, rv, d2x, d2y, k2, k0 + k1, C.rk2)
     q = 1.0 / (e0 * (e1 * e2))
     p0, p1, p2 = n0 * (e1 * e2) * q, n1 * (e2 * e0) * q, n2 * (e0 * e1) * q
-    thr = C.thr * rv
-    v0 = s0 <= (thr * C.rk0) * (thr * C.rk0)             # sinh(mu_i) <= sinh(tol), squared
-    v1 = s1 <= (thr * C.rk1) * (thr * C.rk1)
-    v2 = s2 <= (thr * C.rk2) * (thr * C.rk2)
+    pv = rv * rv
+    v0 = s0 <= C.vt0 * pv                    # sinh(mu_i) <= sinh(tol), squared
+    v1 = s1 <= C.vt1 * pv
+    v2 = s2 <= C.vt2 * pv
     at = v0 | v1 | v2
     return (_where(at, _where(v0, 1.0, 0.0), p0), _where(at, _where(v1, 1.0, 0.0), p1),
             _where(at, _where(v2, 1.0, 0.0), p2))
@@ -199,13 +202,21 @@ def _add3(x, y, z):
     return (x + y + z) + (x * y) * z, 1.0 + (x * y + y * z + z * x)
 
 
-def sin_half_area_parts(x, y, z):
+def sin_half_area_parts(x, hy, ey, hz, ez):
     """Numerator and denominator of ``sin(A / 2)`` of the triangle of sides ``a, b, c``
-    from ``tanh(a / 4)``, ... (L'Huilier; ``sin(A / 2) = 2 tan(A / 4) / (1 + tan(A / 4)^2)``)."""
-    n1, e1 = _add3(x, y, z)
-    n2, e2 = _add3(-x, y, z)
-    n3, e3 = _add3(x, -y, z)
-    n4, e4 = _add3(x, y, -z)
+    from ``x = tanh(a / 4)``, ``tanh(b / 4) = hy / ey``, ``tanh(c / 4) = hz / ez``
+    (L'Huilier; ``sin(A / 2) = 2 tan(A / 4) / (1 + tan(A / 4)^2)``).  The addition
+    theorem for the four signs, ``tanh(+-a/4 +- b/4 +- c/4)``, has its numerator and
+    denominator times ``ey ez``: the quotient is homogeneous, so no division is taken."""
+    P = ey * ez
+    A = hy * ez
+    B = hz * ey
+    H = hy * hz
+    xP, xA, xB, xH = x * P, x * A, x * B, x * H
+    n1, e1 = (xP + A + B) + xH, (P + xA + H) + xB
+    n2, e2 = (-xP + A + B) - xH, (P - xA + H) - xB
+    n3, e3 = (xP - A + B) - xH, (P - xA - H) + xB
+    n4, e4 = (xP + A - B) - xH, (P + xA - H) - xB
     num = (n1 * n2) * (n3 * n4)
     den = (e1 * e2) * (e3 * e4)
     num = _where(num > 0.0, num, 0.0)          # rounding can make it slightly < 0
@@ -215,39 +226,41 @@ def sin_half_area_parts(x, y, z):
 def area_method(ux, uy, s, C):
     """Prop. 4.2 (module docstring), in the frame of the inputs (an edge point's
     distances keep its sliver's zero area there).  Quotients of each kind share one
-    division."""
+    division; ``tanh(mu_i / 4) = h_i / e_i`` enters L'Huilier unreduced."""
     inv_s = 1.0 / s
     g0, h0, e0 = half_functions(ux, uy, C.z0x, C.z0y, inv_s * C.is0)
     g1, h1, e1 = half_functions(ux, uy, C.z1x, C.z1y, inv_s * C.is1)
     g2, h2, e2 = half_functions(ux, uy, C.z2x, C.z2y, inv_s * C.is2)
-    r = 1.0 / (e0 * (e1 * e2))
-    t0, t1, t2 = h0 * (e1 * e2) * r, h1 * (e2 * e0) * r, h2 * (e0 * e1) * r     # tanh(mu_i / 4)
-    a0, b0 = sin_half_area_parts(C.ta0, t1, t2)
-    a1, b1 = sin_half_area_parts(C.ta1, t2, t0)
-    a2, b2 = sin_half_area_parts(C.ta2, t0, t1)
+    a0, b0 = sin_half_area_parts(C.ta0, h1, e1, h2, e2)
+    a1, b1 = sin_half_area_parts(C.ta1, h2, e2, h0, e0)
+    a2, b2 = sin_half_area_parts(C.ta2, h0, e0, h1, e1)
     q = 1.0 / (b0 * (b1 * b2))
     return (a0 * (b1 * b2) * q * (g1 * g2) * C.ac0,
             a1 * (b2 * b0) * q * (g2 * g0) * C.ac1,
             a2 * (b0 * b1) * q * (g0 * g1) * C.ac2)
 
 
-def rescale(l0, l1, l2, s, model, C):
-    """The model's coordinates from the hyperboloid's (Poincare: eq. 15; Klein: ``lambda_i z_i / z``)."""
+def rescale(l0, l1, l2, w, model, C):
+    """The model's coordinates from the hyperboloid's (Poincare: eq. 15, ``w = s``; Klein:
+    ``lambda_i z_i / z``, ``w = 1 / z = sqrt(1 - |x|^2)``, which is ``s / (2 - s)``)."""
     if model == 2:
-        return l0 * (s * C.is0), l1 * (s * C.is1), l2 * (s * C.is2)
+        return l0 * (w * C.is0), l1 * (w * C.is1), l2 * (w * C.is2)
     if model == 3:
-        f = s / (2.0 - s)
-        return l0 * (f * C.kf0), l1 * (f * C.kf1), l2 * (f * C.kf2)
+        return l0 * (w * C.kf0), l1 * (w * C.kf1), l2 * (w * C.kf2)
     return l0, l1, l2
 
 
 def to_disk(X, model):
-    """``(ux, uy, s)`` of the model points ``X (..., d)`` (the formulas above, on arrays)."""
+    """``(ux, uy, s, w)`` of the model points ``X (..., d)`` (the formulas above, on arrays;
+    ``w`` the argument of :func:`rescale`)."""
     if model == "hyperboloid":
-        return to_disk_hyperboloid(X[..., 0], X[..., 1], X[..., 2])
+        ux, uy, s = to_disk_hyperboloid(X[..., 0], X[..., 1], X[..., 2])
+        return ux, uy, s, s
     if model == "klein":
-        return to_disk_klein(X[..., 0], X[..., 1])
-    return X[..., 0], X[..., 1], one_minus_norm2(X[..., 0], X[..., 1])
+        q = np.sqrt(one_minus_norm2(X[..., 0], X[..., 1]))
+        return (*to_disk_klein(X[..., 0], X[..., 1], q), q)
+    s = one_minus_norm2(X[..., 0], X[..., 1])
+    return X[..., 0], X[..., 1], s, s
 
 
 def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
@@ -258,11 +271,12 @@ def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
     hyperboloid heights there; ``side_tanh4``, ``side_cosh2``: ``tanh(a_i / 4)`` and
     ``cosh(a_i / 2)`` of the side opposite each vertex; ``vertex_sinh`` the sinh of the
     vertex tolerance."""
-    a, b = sin_half_area_parts(side_tanh4[0], side_tanh4[1], side_tanh4[2])
+    a, b = sin_half_area_parts(side_tanh4[0], side_tanh4[1], 1.0, side_tanh4[2], 1.0)
     sa = a / b
     ac = 1.0 / (sa * np.roll(side_cosh2, -1) * np.roll(side_cosh2, -2))
     vals = [Z[0, 0], Z[0, 1], S[0], *K.ravel(), *(1.0 / (area2 * zT)), *(1.0 / S), *((2.0 - S) / S),
-            *Z.ravel(), *S, *(1.0 / zT), vertex_sinh, *side_tanh4, *ac]
+            *Z.ravel(), *S, *(1.0 / zT), *((vertex_sinh / zT) ** 2), np.sign(area2),
+            *side_tanh4, *ac]
     return Constants(*map(float, vals))
 
 
@@ -274,7 +288,7 @@ def _load_hyperboloid(pts, i):
     fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
     good = (np.abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z)) & (z > 0.0)
     ux, uy, s = to_disk_hyperboloid(x, y, z)
-    return ux, uy, s, fin, good
+    return ux, uy, s, s, fin, good
 
 
 def _load_klein(pts, i):
@@ -283,15 +297,15 @@ def _load_klein(pts, i):
     q2 = one_minus_norm2(x, y)
     good = q2 > 0.0
     q = np.sqrt(_where(good, q2, 1.0))
-    q1 = 1.0 + q
-    return x / q1, y / q1, (2.0 * q) / q1, fin, good
+    ux, uy, s = to_disk_klein(x, y, q)
+    return ux, uy, s, q, fin, good
 
 
 def _load_poincare(pts, i):
     x, y = pts[2 * i], pts[2 * i + 1]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     s = one_minus_norm2(x, y)
-    return x, y, s, fin, s > 0.0
+    return x, y, s, s, fin, s > 0.0
 
 
 def _outside(l0, l1, l2):
@@ -318,16 +332,16 @@ def _method_area(ux, uy, s, C):
     return p0, p1, p2, _outside(l0, l1, l2)
 
 
-def _rescale_hyperboloid(l0, l1, l2, s, C):
-    return rescale(l0, l1, l2, s, 1, C)
+def _rescale_hyperboloid(l0, l1, l2, w, C):
+    return rescale(l0, l1, l2, w, 1, C)
 
 
-def _rescale_poincare(l0, l1, l2, s, C):
-    return rescale(l0, l1, l2, s, 2, C)
+def _rescale_poincare(l0, l1, l2, w, C):
+    return rescale(l0, l1, l2, w, 2, C)
 
 
-def _rescale_klein(l0, l1, l2, s, C):
-    return rescale(l0, l1, l2, s, 3, C)
+def _rescale_klein(l0, l1, l2, w, C):
+    return rescale(l0, l1, l2, w, 3, C)
 
 
 def _kernel_py(pts, C, out, counts):
@@ -356,9 +370,9 @@ def _rows_py(pts, C, out):
     bad_d = 0
     bad_o = 0
     for i in range(out.shape[0] // 3):
-        ux, uy, s, fin, good = _load(pts, i)
+        ux, uy, s, w, fin, good = _load(pts, i)
         l0, l1, l2, outside = _method(ux, uy, s, C)
-        l0, l1, l2 = _rescale(l0, l1, l2, s, C)
+        l0, l1, l2 = _rescale(l0, l1, l2, w, C)
         bad_f += _where(fin, 0, 1)
         bad_d += _where(good, 0, 1)
         bad_o += _where(outside, 1, 0)
