@@ -135,3 +135,21 @@ def test_bad_points_are_named_before_a_degenerate_triangle(backend):
             triangle_coordinates([[np.nan, 0.0]], T[[0, 0, 1]], model="poincare")
         with pytest.raises(ValueError, match="degenerate"):
             triangle_coordinates([[0.0, 0.0]], T[[0, 0, 1]], model="poincare")
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_sinh_vertex_tolerance_compiled_equals_numpy(rng, model):
+    # the compiled "sinh" kernel runs its vertex test only where a cheap bound allows it:
+    # points straddling the vertex tolerance (VERTEX_TOL times the longest side, ~3e-14)
+    # snap to the Lagrange vector in both paths alike
+    v = np.repeat(np.arange(3), 400)
+    toward = TK[(v + 1) % 3] + TK[(v + 2) % 3] - 2 * TK[v]                # into the triangle
+    delta = 10.0 ** rng.uniform(-17, -11, len(v))
+    K = TK[v] + delta[:, None] * toward / np.linalg.norm(toward, axis=1, keepdims=True)
+    X, T = hb.convert(K, "klein", model), hb.convert(TK, "klein", model)
+    ref, got = _both(X, T, "sinh", model)
+    snapped_ref = (ref == np.eye(3)[v]).all(axis=1)
+    snapped_got = (got == np.eye(3)[v]).all(axis=1)
+    assert snapped_ref.any() and not snapped_ref.all()        # the sample straddles the tolerance
+    np.testing.assert_array_equal(snapped_got, snapped_ref)
+    np.testing.assert_allclose(got, ref, rtol=0, atol=2e-15)

@@ -70,6 +70,7 @@ Constants = namedtuple("Constants", [
     "rk0", "rk1", "rk2",                                # sqrt(1 - |K_i|^2)
     "vt0", "vt1", "vt2",                                # (sinh(vertex tol) sqrt(1 - |K_i|^2))^2 (sinh)
     "sg",                                               # sign of area2: Cramer numerators > 0 inside
+    "nb0", "nb1", "nb2",                                # 8 sinh(vertex tol) sqrt(1 - |K_i|^2) (sinh)
     "ta0", "ta1", "ta2",                                # tanh(a_i / 4), a_i opposite v_i (area)
     "ac0", "ac1", "ac2",                                # 1 / (sin(A / 2) cosh(b / 2) cosh(c / 2))
 ])
@@ -162,10 +163,13 @@ def _sinh_one(kx, ky, rv, dx, dy, kn, an, rk):
     return ak * (rv * rk), ak * cm + ce, (dx * dx + dy * dy) * pv + kd * kd
 
 
-def sinh_method(kx, ky, rv, C):
-    """Prop. 4.1 (module docstring), the Lagrange vector at a vertex (within the
-    vertex tolerance of the triangle's longest side).  The three quotients share one
-    division (their denominators are products of bounded factors)."""
+def sinh_quotients(kx, ky, rv, C):
+    """Prop. 4.1 (module docstring) away from the vertices: the three quotients (one
+    shared division: their denominators are products of bounded factors), the
+    ``(sinh(mu_i) R_mu)^2`` of the vertex test, and ``near``: a cheap bound, false
+    wherever that test is (``s_i <= vt_i pv`` gives ``|d_i| <= sinh(tol) rk_i``, so
+    ``|k_j|, |k_k| < 2 |d_i|`` in the unit disk, and ``|k_j + k_k| < 4 sinh(tol) rk_i``:
+    ``nb_i`` is twice that, for rounding)."""
     d0x, d0y = C.k0x - kx, C.k0y - ky
     d1x, d1y = C.k1x - kx, C.k1y - ky
     d2x, d2y = C.k2x - kx, C.k2y - ky
@@ -177,6 +181,14 @@ def sinh_method(kx, ky, rv, C):
     n2, e2, s2 = _sinh_one(kx, ky, rv, d2x, d2y, k2, k0 + k1, C.rk2)
     q = 1.0 / (e0 * (e1 * e2))
     p0, p1, p2 = n0 * (e1 * e2) * q, n1 * (e2 * e0) * q, n2 * (e0 * e1) * q
+    near = (np.abs(k1 + k2) <= C.nb0) | (np.abs(k2 + k0) <= C.nb1) | (np.abs(k0 + k1) <= C.nb2)
+    return p0, p1, p2, s0, s1, s2, near
+
+
+def sinh_method(kx, ky, rv, C):
+    """Prop. 4.1, the Lagrange vector at a vertex (within the vertex tolerance of the
+    triangle's longest side: ``sinh(mu_i) <= sinh(tol)``)."""
+    p0, p1, p2, s0, s1, s2, near = sinh_quotients(kx, ky, rv, C)
     pv = rv * rv
     v0 = s0 <= C.vt0 * pv                    # sinh(mu_i) <= sinh(tol), squared
     v1 = s1 <= C.vt1 * pv
@@ -195,11 +207,6 @@ def half_functions(ux, uy, zx, zy, inv_ss):
     h2 = (dx * dx + dy * dy) * inv_ss               # sinh(d / 2)^2
     g = np.sqrt(1.0 + h2)
     return g, np.sqrt(h2), 1.0 + g
-
-
-def _add3(x, y, z):
-    """Numerator and denominator of tanh(X + Y + Z) from the tanh x, y, z."""
-    return (x + y + z) + (x * y) * z, 1.0 + (x * y + y * z + z * x)
 
 
 def sin_half_area_parts(x, hy, ey, hz, ez):
@@ -276,6 +283,7 @@ def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
     ac = 1.0 / (sa * np.roll(side_cosh2, -1) * np.roll(side_cosh2, -2))
     vals = [Z[0, 0], Z[0, 1], S[0], *K.ravel(), *(1.0 / (area2 * zT)), *(1.0 / S), *((2.0 - S) / S),
             *Z.ravel(), *S, *(1.0 / zT), *((vertex_sinh / zT) ** 2), np.sign(area2),
+            *(8.0 * vertex_sinh / zT),
             *side_tanh4, *ac]
     return Constants(*map(float, vals))
 
@@ -312,24 +320,36 @@ def _outside(l0, l1, l2):
     return (l0 < -OUTSIDE_TOL) | (l1 < -OUTSIDE_TOL) | (l2 < -OUTSIDE_TOL)
 
 
+# _method_*: the coordinates of one point, whether it is outside the triangle, and
+# whether _exact_* must recompute it (the vertex test of "sinh", kept out of the hot loop)
+
 def _method_cramer(ux, uy, s, C):
     kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
     l0, l1, l2 = cramer(kx, ky, zv, C)
-    return l0, l1, l2, False
+    return l0, l1, l2, False, False
 
 
 def _method_sinh(ux, uy, s, C):
     kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
     l0, l1, l2 = cramer(kx, ky, zv, C)
-    p0, p1, p2 = sinh_method(kx, ky, rv, C)
-    return p0, p1, p2, _outside(l0, l1, l2)
+    p0, p1, p2, s0, s1, s2, near = sinh_quotients(kx, ky, rv, C)
+    return p0, p1, p2, _outside(l0, l1, l2), near
+
+
+def _exact_sinh(ux, uy, s, C):
+    kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
+    return sinh_method(kx, ky, rv, C)
 
 
 def _method_area(ux, uy, s, C):
     kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
     l0, l1, l2 = cramer(kx, ky, zv, C)
     p0, p1, p2 = area_method(ux, uy, s, C)
-    return p0, p1, p2, _outside(l0, l1, l2)
+    return p0, p1, p2, _outside(l0, l1, l2), False
+
+
+def _exact_none(ux, uy, s, C):          # never called: no method but "sinh" flags a point
+    return 0.0, 0.0, 0.0
 
 
 def _rescale_hyperboloid(l0, l1, l2, w, C):
@@ -369,16 +389,28 @@ def _rows_py(pts, C, out):
     bad_f = 0
     bad_d = 0
     bad_o = 0
+    n_near = 0
     for i in range(out.shape[0] // 3):
         ux, uy, s, w, fin, good = _load(pts, i)
-        l0, l1, l2, outside = _method(ux, uy, s, C)
+        l0, l1, l2, outside, near = _method(ux, uy, s, C)
         l0, l1, l2 = _rescale(l0, l1, l2, w, C)
         bad_f += _where(fin, 0, 1)
         bad_d += _where(good, 0, 1)
         bad_o += _where(outside, 1, 0)
+        n_near += _where(near, 1, 0)
         out[3 * i] = l0
         out[3 * i + 1] = l1
         out[3 * i + 2] = l2
+    if n_near:      # rare (within ~1e-13 of a vertex): the full statement, on those rows only
+        for i in range(out.shape[0] // 3):
+            ux, uy, s, w, fin, good = _load(pts, i)
+            l0, l1, l2, outside, near = _method(ux, uy, s, C)
+            if near:
+                l0, l1, l2 = _exact(ux, uy, s, C)
+                l0, l1, l2 = _rescale(l0, l1, l2, w, C)
+                out[3 * i] = l0
+                out[3 * i + 1] = l1
+                out[3 * i + 2] = l2
     return bad_f, bad_d, bad_o
 
 
@@ -388,9 +420,9 @@ _compiled = {}          # (method, model) codes -> compiled kernel, compiled on 
 _numba_globals = None
 _built = False
 _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame", "cramer", "_sinh_one",
-             "sinh_method", "half_functions", "_add3", "sin_half_area_parts", "area_method", "rescale",
+             "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_method", "rescale",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
-             "_method_sinh", "_method_area", "_rescale_hyperboloid", "_rescale_poincare", "_rescale_klein")
+             "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare", "_rescale_klein")
 
 
 def compiled():
@@ -427,7 +459,8 @@ def _kernel_for(method, model):
     if key not in _compiled:
         numba = numba_module()
         g = dict(_numba_globals, _DIM=3 if model == "hyperboloid" else 2, _load=_numba_globals["_load_" + model],
-                 _method=_numba_globals["_method_" + method], _rescale=_numba_globals["_rescale_" + model])
+                 _method=_numba_globals["_method_" + method], _rescale=_numba_globals["_rescale_" + model],
+                 _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
         rows = types.FunctionType(_rows_py.__code__, g, f"_rows_{method}_{model}", None)
         rows.__qualname__ = rows.__name__
         g["_rows"] = numba.njit(cache=True, nogil=True, error_model="numpy")(rows)
