@@ -1,6 +1,8 @@
 """triangle_coordinates throughput: nanoseconds per point and the ratio to the floor of
 allocating and writing the (m, 3) output (``np.ones((m, 3))``), timed in the same process;
 with ``out=`` reused, the ratio to the floor of writing into an existing buffer (``buf.fill``).
+``cpu/pt``: process time per point (all threads together; on a loaded machine, or with
+``NUMBA_NUM_THREADS=1``, the steadier figure of the work itself).
 
     python benchmarks/bench_triangle.py [--points 2000000] [--repeat 5]
 
@@ -43,7 +45,7 @@ def main():
                 paths.append(name)
         except ImportError:
             print(f"backend {name!r} is not installed")
-    head = f"{'method':<7} {'model':<12} {'backend':<7} {'ns/pt':>8} {'ratio':>6}"
+    head = f"{'method':<7} {'model':<12} {'backend':<7} {'ns/pt':>8} {'ratio':>6} {'cpu/pt':>7}"
     print(head + (f" {'out= ns/pt':>10} {'ratio':>6}" if has_out else ""))
     for model in ("hyperboloid", "poincare", "klein"):
         X, T = hb.convert(K, "klein", model), hb.convert(TK, "klein", model)
@@ -51,8 +53,10 @@ def main():
             for name in paths:
                 with hb.use_backend(name):
                     hb.triangle_coordinates(X[:10], T, method, model)          # compile outside the timing
-                    t = best_of(lambda: hb.triangle_coordinates(X, T, method, model), args.repeat).wall
-                    line = f"{method:<7} {model:<12} {name:<7} {t / m * 1e9:8.1f} {t / floor:6.2f}"
+                    tt = best_of(lambda: hb.triangle_coordinates(X, T, method, model), args.repeat)
+                    t = tt.wall
+                    line = (f"{method:<7} {model:<12} {name:<7} {t / m * 1e9:8.1f} {t / floor:6.2f} "
+                            f"{tt.cpu / m * 1e9:7.1f}")
                     if has_out:
                         o = np.empty((m, 3))
                         t2 = best_of(lambda: hb.triangle_coordinates(X, T, method, model, out=o), args.repeat).wall

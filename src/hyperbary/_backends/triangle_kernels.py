@@ -105,9 +105,10 @@ def one_minus_norm2(x, y):
 
 
 def to_disk_hyperboloid(x, y, z):
-    """``(ux, uy, s)`` of hyperboloid points (one reciprocal for the three quotients)."""
-    r = 1.0 / (1.0 + z)
-    return x * r, y * r, 2.0 * r
+    """``(ux, uy, s)`` of hyperboloid points (three quotients: measured faster in the
+    compiled "cramer" kernel than one reciprocal and three products)."""
+    zp1 = 1.0 + z
+    return x / zp1, y / zp1, 2.0 / zp1
 
 
 def to_disk_klein(x, y, q):
