@@ -190,7 +190,9 @@ def main():
             ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
             if igl is not None:
                 ccw = np.ascontiguousarray(poly)
-                t = best_of(lambda: igl.mvc(pts, ccw), args.repeat, warmup=1)
+                # igl.mvc runs 100x slower than the floor: one timed pass (its cost is linear in the
+                # points, and far above the timing noise) keeps the whole benchmark to minutes
+                t = best_of(lambda: igl.mvc(pts, ccw), 1)
                 err = np.abs(t.result - ref).max()
                 print(f"  {'igl.mvc (planar)':<31} {t.wall / m * 1e9:8.1f} {t.wall / alloc:6.2f}"
                       f"   (max |igl - hyperbary euclidean| {err:.1e})")
