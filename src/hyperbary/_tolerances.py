@@ -181,18 +181,6 @@ DEFORM_EDGE_REL = 1e-13
 #: by this (disk units), so rounding cannot put a point of the cage outside it.
 DEFORM_BOX_MARGIN = 1e-9
 
-#: Columns of an image row inverted as one chain (each pixel's Newton start
-#: predicted from its left neighbour's solution); chains start at multiples of
-#: this absolute column, so a tiled warp inverts every pixel exactly as the
-#: whole-image warp does.
-DEFORM_CHAIN = 128
-
-#: In a chain, the Jacobian is computed at one pixel in this many; the others
-#: step with the Jacobian extrapolated (quadratically) from the last three
-#: computed.  From a prediction off by ~h^3 one such step usually converges;
-#: where it does not, Newton's method goes on (measured best of 1..4).
-DEFORM_JAC_EVERY = 4
-
 #: Points per block of the NumPy evaluation of a deformation (bounds the
 #: (block, n) temporaries).
 DEFORM_BLOCK = 1 << 14
