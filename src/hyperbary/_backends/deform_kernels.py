@@ -39,7 +39,7 @@ from .._tolerances import (
 )
 from . import KIND_CODE, MODEL_CODE, get_backend
 from . import kernels as _kernels
-from .formulas import EPS64, SPLIT64
+from .formulas import EPS64
 
 _EPSF = FRAME_ROUNDING_UNITS * EPS64      # as the core's kernels (hyperbary._backends.kernels)
 _EPSI = INPUT_ROUNDING_UNITS * EPS64
@@ -613,19 +613,7 @@ def _py_lanes_point(m, ux, uy, cage, ls, fx, fy, bad):
     for l in range(m):
         x = ux[l]
         y = uy[l]
-        ax, ay = abs(x), abs(y)               # one_minus_norm2, inline
-        big, small = max(ax, ay), min(ax, ay)
-        pb = big * big
-        c = SPLIT64 * big
-        hi = c - (c - big)
-        lo = big - hi
-        eb = ((hi * hi - pb) + 2.0 * hi * lo) + lo * lo
-        ps = small * small
-        c = SPLIT64 * small
-        hi = c - (c - small)
-        lo = small - hi
-        es = ((hi * hi - ps) + 2.0 * hi * lo) + lo * lo
-        si[l] = ((1.0 - pb) - ps) - (eb + es)
+        si[l] = _nb_om2(x, y)
         nu[l] = np.sqrt(x * x + y * y) / si[l]        # |u| / si, the same for every vertex
         rmax[l] = 0.0
         tot[l] = 0.0
