@@ -32,7 +32,7 @@ import numpy as np
 from .._tolerances import CYLINDER_ANGLE_TOL
 from .euclidean import dual_tree, euclidean_metric, half_edge_twins, layout_faces
 from .flat import corner_rows, flat_quality
-from .topology import surface_topology
+from .topology import checked_surface_vertices, surface_topology
 
 __all__ = ["CylinderUniformization", "uniformize_annulus", "round_annulus", "round_annulus_modulus",
            "circular_cylinder", "circular_cylinder_modulus"]
@@ -180,14 +180,7 @@ def circular_cylinder(nr, nt, radius=1.0, height=1.0):
 def _annulus_check(V, F):
     """(V (n, 3), F (m, 3), lambda = 2 log edge lengths (m, 3), the two boundary loops), or the
     ValueError naming what the mesh is instead."""
-    Va = np.asarray(V)
-    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
-        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
-    Va = Va.astype(np.float64)
-    if Va.ndim != 2 or Va.shape[1] != 3:
-        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
-    if not np.isfinite(Va).all():
-        raise ValueError("V contains NaN or infinite values")
+    Va = checked_surface_vertices(V)
     topo = surface_topology(Va, F)
     Fa = np.asarray(F, dtype=np.int64)
     if topo.is_manifold and topo.orientable and topo.n_boundary_loops == 1 and topo.euler_characteristic == 1:

@@ -100,6 +100,7 @@ from scipy.sparse.linalg import spsolve
 from .._tolerances import SPHERE_UNTANGLE_MAX_RINGS, SPHERE_UNTANGLE_MIN_COS, SPHERE_UNTANGLE_PASSES
 from ..mesh import mesh_topology
 from .euclidean import dual_tree, euclidean_metric, euclidean_triangle_angles, half_edge_twins, layout_faces
+from .topology import checked_surface_vertices
 
 __all__ = ["SphericalUniformization", "uniformize_sphere", "spherical_quality", "mobius_centre", "ball_translate",
            "mean_value_weights",
@@ -177,16 +178,7 @@ class SphericalUniformization:
 
 
 def _check(V, F):
-    if isinstance(V, (str, bytes)) or V is None:
-        raise TypeError(f"V must be an (n, 3) array of floats; got {type(V).__name__}")
-    Va = np.asarray(V)
-    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
-        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
-    Va = Va.astype(np.float64)
-    if Va.ndim != 2 or Va.shape[1] != 3:
-        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
-    if not np.isfinite(Va).all():
-        raise ValueError("V contains NaN or infinite values")
+    Va = checked_surface_vertices(V)
     if isinstance(F, (str, bytes)) or F is None:
         raise TypeError(f"F must be an (m, 3) array of integers; got {type(F).__name__}")
     Fa = np.asarray(F)

@@ -27,6 +27,7 @@ from ..mesh import checked_faces, mesh_topology, permutation_cycles
 
 __all__ = [
     "SurfaceTopology",
+    "checked_surface_vertices",
     "surface_topology",
     "check_hyperbolic",
     "half_edges",
@@ -226,6 +227,28 @@ class SurfaceTopology:
         kind = "closed orientable surface" if b == 0 else f"orientable surface with {b} boundary loop{'s' * (b > 1)}"
         return f"{kind} of genus {self.genus} (chi = {self.euler_characteristic})"
 
+
+
+def checked_surface_vertices(V):
+    """``V`` as a finite float64 array of shape (n, 3), or the TypeError/ValueError saying what
+    it is instead (the vertex check of the genus-0 and annulus uniformizations).
+
+    Examples
+    --------
+    >>> checked_surface_vertices([[0, 0, 1]]).dtype
+    dtype('float64')
+    """
+    if isinstance(V, (str, bytes)) or V is None:
+        raise TypeError(f"V must be an (n, 3) array of floats; got {type(V).__name__}")
+    Va = np.asarray(V)
+    if Va.dtype == object or not np.issubdtype(Va.dtype, np.number) or np.iscomplexobj(Va):
+        raise TypeError(f"V must be an (n, 3) array of real numbers; got dtype {Va.dtype}")
+    Va = Va.astype(np.float64)
+    if Va.ndim != 2 or Va.shape[1] != 3:
+        raise ValueError(f"V must have shape (n, 3); got shape {Va.shape}")
+    if not np.isfinite(Va).all():
+        raise ValueError("V contains NaN or infinite values")
+    return Va
 
 def surface_topology(V, F):
     """Euler characteristic, genus, boundary, manifoldness and orientability of a mesh.
