@@ -261,6 +261,30 @@ def _gap(p):
     return np.where(np.isfinite(g) & (r < 1.0), g, np.inf)
 
 
+def _damped_update(L, step, gap, state, walk_gap):
+    """One damped Gauss-Newton update of the closing walks: each frame whose gap would not shrink
+    has its step halved (up to MORPH_MAX_HALVINGS times); the others take it.  ``walk_gap(Lr,
+    rows)`` walks the lengths ``Lr`` of the frames ``rows`` (a mask) and returns the walk's arrays
+    and the gaps.  Updates ``L``, ``gap`` and the arrays ``state`` in place; returns whether some
+    frame found no shrinking step."""
+    frac = np.ones(len(L))
+    todo = gap > MORPH_CLOSURE_TOL
+    for _ in range(MORPH_MAX_HALVINGS):
+        Lc = L + frac[:, None] * step
+        new, gc = walk_gap(Lc[todo], todo)
+        ok = gc < gap[todo]
+        idx = np.flatnonzero(todo)[ok]
+        L[idx] = Lc[idx]
+        gap[idx] = gc[ok]
+        for arr, value in zip(state, new):
+            arr[idx] = value[ok]
+        todo[idx] = False
+        if not todo.any():
+            break
+        frac[todo] *= 0.5
+    return bool(todo.any())
+
+
 def _close_walk(lengths, turning, weights):
     """Gauss-Newton on the edge lengths until the walk returns to 0.
 
@@ -294,23 +318,12 @@ def _close_walk(lengths, turning, weights):
         y1 = (g22 * rx - g12 * ry) / det
         y2 = (g11 * ry - g12 * rx) / det
         step = weights * (vr * y1[:, None] + vi * y2[:, None])
-        # damped: halve the step of the frames whose gap would not shrink
-        frac = np.ones(len(L))
-        todo = gap > MORPH_CLOSURE_TOL
-        for _ in range(MORPH_MAX_HALVINGS):
-            Lc = L + frac[:, None] * step
+        def walk_gap(Lr, rows):
             with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
-                ac, bc = _walk(Lc[todo], turning[todo])
-                gc = _gap(bc[:, -1] / np.conj(ac[:, -1]))
-            ok = gc < gap[todo]
-            idx = np.flatnonzero(todo)
-            L[idx[ok]] = Lc[idx[ok]]
-            a[idx[ok]], b[idx[ok]], gap[idx[ok]] = ac[ok], bc[ok], gc[ok]
-            todo[idx[ok]] = False
-            if not todo.any():
-                break
-            frac[todo] *= 0.5
-        if todo.any():
+                ac, bc = _walk(Lr, turning[rows])
+                return (ac, bc), _gap(bc[:, -1] / np.conj(ac[:, -1]))
+
+        if _damped_update(L, step, gap, (a, b), walk_gap):
             break
         p = b[:, -1] / np.conj(a[:, -1])
     if np.all(gap <= MORPH_CLOSURE_TOL):
@@ -465,21 +478,11 @@ def _sphere_close_walk(lengths, turning, weights):
         y1 = (g22 * rx - g12 * ry) / det
         y2 = (g11 * ry - g12 * rx) / det
         step = weights * (j1 * y1[:, None] + j2 * y2[:, None])
-        frac = np.ones(len(L))
-        todo = gap > MORPH_CLOSURE_TOL
-        for _ in range(MORPH_MAX_HALVINGS):
-            Lc = L + frac[:, None] * step
-            qc = _sphere_walk(Lc[todo], turning[todo])
-            gc = sphere_distance(_quat_rotate(qc[:, -1], _EX), _EX)
-            ok = gc < gap[todo]
-            idx = np.flatnonzero(todo)
-            L[idx[ok]] = Lc[idx[ok]]
-            q[idx[ok]], gap[idx[ok]] = qc[ok], gc[ok]
-            todo[idx[ok]] = False
-            if not todo.any():
-                break
-            frac[todo] *= 0.5
-        if todo.any():
+        def walk_gap(Lr, rows):
+            qc = _sphere_walk(Lr, turning[rows])
+            return (qc,), sphere_distance(_quat_rotate(qc[:, -1], _EX), _EX)
+
+        if _damped_update(L, step, gap, (q,), walk_gap):
             break
         p = _quat_rotate(q[:, -1], _EX)
     if np.all(gap <= MORPH_CLOSURE_TOL):
