@@ -161,6 +161,22 @@ def slerp_edge_points(P, t):
     return np.concatenate([hb.geodesic(a, b, s, model="sphere") for s in t])
 
 
+def assert_sin_weights(lam, E, P, repeats):
+    """``lam`` at the edge points ``E = slerp_edge_points(P, t)`` (``repeats = len(t)``) is exactly
+    0 off the edge's two vertices and sin d(v, v_j) / sin c, sin d(v, v_i) / sin c on them."""
+    n = len(P)
+    i = np.tile(np.arange(n), repeats)
+    j = (i + 1) % n
+    c = sphere_distance(P[i], P[j])
+    expect = np.zeros_like(lam)
+    rows = np.arange(len(E))
+    expect[rows, i] = np.sin(sphere_distance(E, P[j])) / np.sin(c)
+    expect[rows, j] = np.sin(sphere_distance(E, P[i])) / np.sin(c)
+    support = expect != 0
+    assert (lam[~support] == 0.0).all()
+    np.testing.assert_allclose(lam[support], expect[support], rtol=1e-9)
+
+
 @pytest.mark.parametrize("kind", hb.KINDS)
 # (on a polygon of size 1e-6, a rounded point of an edge is off it by ~1e-10 of the size:
 # exact zeros need an edge that float64 can hold points of)
@@ -171,16 +187,7 @@ def test_edges_get_the_sin_weights(kind, size):
     t = np.array([1e-6, 0.25, 0.5, 0.9, 1 - 1e-6])
     E = slerp_edge_points(P, t)
     lam = hb.barycentric_coordinates(E, P, kind, model="sphere")
-    i = np.tile(np.arange(6), len(t))
-    j = (i + 1) % 6
-    c = sphere_distance(P[i], P[j])
-    expect = np.zeros_like(lam)
-    rows = np.arange(len(E))
-    expect[rows, i] = np.sin(sphere_distance(E, P[j])) / np.sin(c)
-    expect[rows, j] = np.sin(sphere_distance(E, P[i])) / np.sin(c)
-    support = expect != 0
-    assert (lam[~support] == 0.0).all()
-    np.testing.assert_allclose(lam[support], expect[support], rtol=1e-9)
+    assert_sin_weights(lam, E, P, len(t))
     np.testing.assert_allclose(hb.reconstruct(lam, P, model="sphere"), E, rtol=0, atol=1e-15)
 
 

@@ -27,7 +27,7 @@ import pytest
 import hyperbary as hb
 from hyperbary.planar import planar_coordinates
 
-from test_sphere import SEED, cap_polygon, configuration, reference as reference_gnomonic, rotation, slerp_edge_points
+from test_sphere import SEED, assert_sin_weights, cap_polygon, configuration, reference as reference_gnomonic, rotation, slerp_edge_points
 from hyperbary.models import sphere_distance
 
 mp.mp.dps = 50
@@ -149,16 +149,7 @@ def test_lagrange_and_edges_of_a_wide_polygon(size, path):
     E = slerp_edge_points(P, t)
     assert (E @ P.T < 0).any()                                  # edges seeing vertices beyond 90 degrees
     lam = coords(E, P, path)
-    i = np.tile(np.arange(6), len(t))
-    j = (i + 1) % 6
-    c = sphere_distance(P[i], P[j])
-    expect = np.zeros_like(lam)
-    rows = np.arange(len(E))
-    expect[rows, i] = np.sin(sphere_distance(E, P[j])) / np.sin(c)
-    expect[rows, j] = np.sin(sphere_distance(E, P[i])) / np.sin(c)
-    support = expect != 0
-    assert (lam[~support] == 0.0).all()
-    np.testing.assert_allclose(lam[support], expect[support], rtol=1e-9)
+    assert_sin_weights(lam, E, P, len(t))
 
 
 def pole_polygon(n=6, radius=1.2):
