@@ -29,7 +29,10 @@ def test_lagrange_and_edges(method):
     v = hb.geodesic(T[1], T[2], 0.3, model="hyperboloid")
     lam = hb.triangle_coordinates(v, T, method)
     c = hb.distance(T[1], T[2], "hyperboloid")
-    np.testing.assert_allclose(lam, [0, np.sinh(0.7 * c) / np.sinh(c), np.sinh(0.3 * c) / np.sinh(c)], atol=1e-12)
+    # v is on the edge to the rounding of geodesic() (its last bits follow the CPU's SIMD
+    # sinh); the area form loses half its digits there (formulas.md, "Triangles")
+    atol = 1e-7 if method == "area" else 1e-12
+    np.testing.assert_allclose(lam, [0, np.sinh(0.7 * c) / np.sinh(c), np.sinh(0.3 * c) / np.sinh(c)], atol=atol)
 
 
 def test_area_formula_matches_angle_defect():

@@ -28,8 +28,11 @@ MESHES = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "meshe
 # --- tolerances of the checks ------------------------------------------------
 AREA_TOL = 1e-8           # relative
 ANGLE_TOL = 1e-8          # radians, from the laid-out positions
-SEAM_TOL = 1e-9           # hyperbolic distance
-COMMUTATOR_TOL = 1e-8
+# the two below carry the linear solver's rounding through the layout, which depends on the
+# CPU's BLAS code path: the largest seen were 1.1e-9 (beetle's seams) and 2.0e-8 (fertility's
+# commutator) on an AMD EPYC (Zen 3, AVX2) machine, below 1e-9 and 1e-8 on an AVX-512 one
+SEAM_TOL = 3e-9           # hyperbolic distance
+COMMUTATOR_TOL = 5e-8
 LENGTH_TOL = 1e-8         # conformal invariance of the hyperbolic lengths
 
 
