@@ -28,6 +28,8 @@ import numpy as np
 
 import hyperbary as hb
 from _timing import best_of
+from hyperbary._backends import kernels as _kernels
+from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
 MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
 
@@ -127,12 +129,37 @@ def on_sphere(A):
 
 
 def inside_ngon(rng, m, n, radius=0.7):
-    """The regular n-gon of circumradius ``radius`` and m random points of its inscribed disk."""
+    """The regular n-gon of circumradius ``radius`` and m random points of its inscribed disk
+    (a planar disk: for the hyperbolic polygon, see :func:`in_model`)."""
     t = np.linspace(0, 2 * np.pi, n, endpoint=False)
     poly = radius * np.c_[np.cos(t), np.sin(t)]
     r = 0.95 * radius * np.cos(np.pi / n) * np.sqrt(rng.uniform(0, 1, m))
     a = rng.uniform(0, 2 * np.pi, m)
     return poly, np.c_[r * np.cos(a), r * np.sin(a)]
+
+
+def in_model(poly, pts, model, radius=0.7):
+    """The polygon and the points in ``model``: the hyperbolic models take the points
+    inside the geodesic polygon (the planar sample scaled into its Klein image, whose
+    edges are straight), the sphere the gnomonic image at the pole (great circles are
+    lines there), the plane the sample itself."""
+    if model == "sphere":
+        return on_sphere(poly), on_sphere(pts)
+    if model == "euclidean":
+        return poly, pts
+    klein_radius = 2.0 * radius / (1.0 + radius * radius)
+    X = hb.convert(pts * (klein_radius / radius), "klein", model)
+    return (poly if model == "poincare" else hb.convert(poly, "poincare", model)), X
+
+
+def polygon_arguments(P, model):
+    """The polygon kernel's ``Z, S`` for the polygon ``P`` of ``model``."""
+    if model == "sphere":
+        return check_sphere_polygon(P, return_centre=True)
+    if model == "euclidean":
+        Z = check_planar_polygon(P)
+        return Z, Z[:, 0]
+    return check_polygon(P, model)
 
 
 def main():
@@ -170,12 +197,7 @@ def main():
             head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6}"
             print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else ""))
             for model in MODELS:
-                if model == "sphere":
-                    P, X = on_sphere(poly), on_sphere(pts)
-                elif model in ("euclidean", "poincare"):
-                    P, X = poly, pts
-                else:
-                    P, X = hb.convert(poly, "poincare", model), hb.convert(pts, "poincare", model)
+                P, X = in_model(poly, pts, model)
                 for kind in hb.KINDS:
                     hb.barycentric_coordinates(X[:10], P, kind, model)           # compile outside the timing
                     t = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat).wall
@@ -187,6 +209,17 @@ def main():
                         line += f" {t2 / m * 1e9:10.1f} {t2 / write:6.2f}"
                     print(line)
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
+            if n == 3 and hb.get_backend() == "numba":
+                print("  the polygon kernel on the same triangles (what n = 3 ran before the triangle path; "
+                      "ns/pt, ratio (b) with out=):")
+                for model in MODELS:
+                    P, X = in_model(poly, pts, model)
+                    Z, S = polygon_arguments(P, model)
+                    o = np.empty((m, n))
+                    for kind in hb.KINDS:
+                        t = best_of(lambda: _kernels.coordinates_kernel(X, Z, S, kind, model, out=o),
+                                    args.repeat, warmup=1).wall
+                        print(f"  {kind:<18} {model:<12} {'':>8} {'':>6} {t / m * 1e9:10.1f} {t / write:6.2f}")
             ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
             if igl is not None:
                 ccw = np.ascontiguousarray(poly)

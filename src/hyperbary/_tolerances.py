@@ -371,6 +371,21 @@ KERNEL_LANE_PAIRS = 4096
 KERNEL_LANES_MIN = 32
 KERNEL_LANES_MAX = 512
 
+#: Polygon coordinates of a triangle (n = 3), compiled path: every family is then the
+#: unique barycentric coordinates, one quotient of cross products in the query's frame
+#: (triangle_kernels.polygon3_coordinates).  A row is left to the polygon kernel (its
+#: boundary values, NaN, error bounds) wherever one of that kernel's vertex and edge
+#: tests could fire, or it is outside: where the angle at the query between two vertex
+#: images has a sine <= POLYGON3_SINE, an image is within POLYGON3_NEAR of the query
+#: relative to another one, or within POLYGON3_BLUR times the input rounding the polygon
+#: kernel assumes.  With ON_EDGE_TOL = VERTEX_TOL = 1e-14 these imply the kernel's tests
+#: (2 ON_EDGE_TOL / POLYGON3_NEAR < POLYGON3_SINE, FRAME_ROUNDING_UNITS eps +
+#: 2 / POLYGON3_BLUR < POLYGON3_SINE: tests/backends/test_polygon3.py).  About 1e-3 of
+#: the rows of a random sample are left to the polygon kernel.
+POLYGON3_SINE = 1e-4
+POLYGON3_NEAR = 1e-5
+POLYGON3_BLUR = 4.0 / POLYGON3_SINE
+
 # --------------------------------------------------------------------------
 # dh15: discrete harmonic coordinates on the sphere beyond 90 degrees
 

@@ -89,7 +89,7 @@ from functools import partial
 
 import numpy as np
 
-from ._backends import kernels as _kernels, xp as _array_api
+from ._backends import kernels as _kernels, triangle_kernels as _tk, xp as _array_api
 from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
 from ._backends.formulas import (sphere_chart_offsets, sphere_discrete_harmonic, sphere_gnomonic, sphere_mean_value,
                                  sphere_tangent)
@@ -248,16 +248,35 @@ def _refuse_out(out, where):
 def _compiled_rows(flat, Z, S, kind, model, out):
     """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
     points; others are converted block by block); it checks and computes in one pass and
-    flags bad points, which raise here with the NumPy path's message."""
+    flags bad points, which raise here with the NumPy path's message.  A triangle takes the
+    triangle kernel first (every family is then the barycentric coordinates): only the rows
+    it leaves (boundary, outside, bad input) run through the polygon kernel."""
+    tri = _tk.polygon3_constants(Z, S, model) if len(Z) == 3 else None
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
-        bad += _kernels.coordinates_kernel(flat, Z, S, kind, model, out=out)[2]
+        bad += _kernel_rows(flat, Z, S, kind, model, out, tri)
     else:       # converted block by block: the copies stay O(BLOCK_ROWS)
         for lo, hi in blocks(len(flat)):
-            bad += _kernels.coordinates_kernel(flat[lo:hi], Z, S, kind, model, out=out[lo:hi])[2]
+            bad += _kernel_rows(np.ascontiguousarray(flat[lo:hi], dtype=np.float64), Z, S, kind, model,
+                                out[lo:hi], tri)
     if bad[1:].any():
         _raise_bad_points(bad, flat, model)
     return out
+
+
+def _kernel_rows(pts, Z, S, kind, model, out, tri):
+    """The counts of :func:`hyperbary._backends.kernels.coordinates_kernel` for the rows
+    ``pts`` (float64, C-contiguous), written into ``out``."""
+    if tri is None:
+        return _kernels.coordinates_kernel(pts, Z, S, kind, model, out=out)[2]
+    care, left = _tk.polygon3_kernel(pts, tri, model, out)
+    if not left:
+        return np.array([len(pts), 0, 0, 0])
+    rows = np.flatnonzero(care)
+    sub = np.empty((len(rows), 3))
+    counts = _kernels.coordinates_kernel(pts[rows], Z, S, kind, model, out=sub)[2]
+    out[rows] = sub
+    return counts
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):

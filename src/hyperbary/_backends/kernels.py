@@ -22,6 +22,11 @@ No fastmath: the error-free transformations (the Dekker split) need IEEE
 arithmetic as written; ``error_model="numpy"`` drops the zero-division checks
 that would put a branch in every lane loop.  tests/backends/test_kernels.py
 holds the two tiers to each other.
+
+Triangles (n = 3) do not come here first: :func:`hyperbary.coordinates` runs them
+through :func:`hyperbary._backends.triangle_kernels.polygon3_kernel` (every family
+is then the barycentric coordinates, one quotient per point) and sends here only
+the rows that kernel leaves: boundary, outside, bad input.
 """
 
 from __future__ import annotations

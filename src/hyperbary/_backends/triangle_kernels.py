@@ -44,11 +44,16 @@ from collections import namedtuple
 import numpy as np
 
 from . import _choice_allows_numba, get_backend, numba_module
-from .._tolerances import HYPERBOLOID_TOL, TRIANGLE_KERNEL_BLOCK_ROWS
-from .formulas import SPLIT64
+from .._tolerances import (HYPERBOLOID_TOL, POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SPHERE_TOL,
+                           TRIANGLE_KERNEL_BLOCK_ROWS)
+from .._tolerances import INPUT_ROUNDING_UNITS
+from .formulas import EPS64, SPLIT64
+
+_EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
 
 __all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
-           "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL"]
+           "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL",
+           "Polygon3", "polygon3_constants", "polygon3_coordinates", "polygon3_kernel"]
 
 METHOD_ID = {"cramer": 0, "sinh": 1, "area": 2}
 MODEL_ID = {"hyperboloid": 1, "poincare": 2, "klein": 3}
@@ -73,6 +78,17 @@ Constants = namedtuple("Constants", [
     "nb0", "nb1", "nb2",                                # 8 sinh(vertex tol) sqrt(1 - |K_i|^2) (sinh)
     "ta0", "ta1", "ta2",                                # tanh(a_i / 4), a_i opposite v_i (area)
     "ac0", "ac1", "ac2",                                # 1 / (sin(A / 2) cosh(b / 2) cosh(c / 2))
+])
+
+
+#: The constants of a polygon of three vertices for the polygon families
+#: (:func:`polygon3_constants`): the vertices (disk, plane or sphere; unused
+#: components 0), their ``1 - |z|^2`` (disk), the orientation and the sphere's centre.
+Polygon3 = namedtuple("Polygon3", [
+    "p0x", "p0y", "p0z", "p1x", "p1y", "p1z", "p2x", "p2y", "p2z",
+    "S0", "S1", "S2",
+    "sg",                                               # +1 counter-clockwise (seen from outside the sphere), -1 not
+    "mx", "my", "mz",                                   # sphere: the hemisphere's centre
 ])
 
 
@@ -289,6 +305,212 @@ def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
     return Constants(*map(float, vals))
 
 
+# ---------------------------------------------------------------- polygons of three vertices
+#
+# For a triangle every polygon family (mean value, Wachspress, discrete harmonic, in
+# every model, the sphere's included) is the unique barycentric coordinates: the
+# gnomonic image of the query is the origin of a planar triangle, whose generalised
+# coordinates are its linear ones, and eq. (9) turns them into the solution of
+# sum lambda_i v_i = v.  So the compiled polygon path computes a triangle's
+# coordinates as Cramer's solution in a chart where the triangle sits well (the Klein
+# frame of its first vertex; the plane from its first vertex; the sphere's gnomonic
+# chart at its first vertex), in one pass, and sends to the polygon kernel only the
+# rows that need its boundary values, NaN or relative accuracy (POLYGON3_MIN_COORD).
+
+# The numerators: with the query as the origin of the gnomonic frame (the images k_j of
+# formulas.gnomonic, formulas.sphere_gnomonic), the planar barycentric coordinates of
+# the origin are lambda_hat_i = A_i / (A_0 + A_1 + A_2), A_i = k_j x k_k, and eq. (9)
+# multiplies by 1 / cosh(theta_i).  In the disk k_j = 2 c_j m_j (m_j = delta_j
+# conj(1 - conj(u) z_j), c_j = 1 / D_j): the c_j cancel, and
+#     hyperboloid  lambda_i = S_i s M_i / sum_l M_l D_l,     M_i = m_j x m_k,
+#     Poincare     s^2 M_i / sum_l M_l D_l,    Klein  the same times (2 - S_i) / (2 - s);
+# in the plane lambda_i = M_i / sum_l M_l with M_i = delta_j x delta_k; on the sphere
+# lambda_i = |v|^2 E_i / sum_l E_l <v, v_l>, E_i = v . (delta_j x delta_k) (= |v| times the
+# tangent frame's cross product).  One division per point, the query's own frame (the
+# polygon path's accuracy), and the polygon path's boundary tests are implied by three
+# cheaper ones with a wide margin (the ``routed`` flag of numerators_*; _tolerances.POLYGON3_SINE).
+
+def _disk_image(zx, zy, S, ux, uy, s):
+    """``m = delta conj(1 - conj(u) z)`` and ``D = |1 - conj(u) z|^2 + |delta|^2``
+    (formulas.gnomonic's statement without its division: ``k = 2 m / D``)."""
+    dx = zx - ux
+    dy = zy - uy
+    dd = dx * dx + dy * dy
+    D = (dd + S * s) + dd
+    re = s - (ux * dx + uy * dy)
+    im = uy * dx - ux * dy
+    return dx * re + dy * im, dy * re - dx * im, D
+
+
+def _cross(ax, ay, bx, by):
+    return ax * by - ay * bx
+
+
+def _thin(M, a2, b2):
+    """Whether the sine of the angle at the query between two images is at most
+    POLYGON3_SINE (``M`` their cross product, ``a2``, ``b2`` their squared lengths)."""
+    return M * M <= (POLYGON3_SINE * POLYGON3_SINE) * (a2 * b2)
+
+
+def numerators_disk(ux, uy, s, C):
+    """``(M_0, M_1, M_2, D_0, D_1, D_2, routed)`` of a disk query (``routed``: a boundary
+    test of the polygon path might fire, or it is outside)."""
+    m0x, m0y, D0 = _disk_image(C.p0x, C.p0y, C.S0, ux, uy, s)
+    m1x, m1y, D1 = _disk_image(C.p1x, C.p1y, C.S1, ux, uy, s)
+    m2x, m2y, D2 = _disk_image(C.p2x, C.p2y, C.S2, ux, uy, s)
+    M0 = _cross(m1x, m1y, m2x, m2y)
+    M1 = _cross(m2x, m2y, m0x, m0y)
+    M2 = _cross(m0x, m0y, m1x, m1y)
+    a0, a1, a2 = m0x * m0x + m0y * m0y, m1x * m1x + m1y * m1y, m2x * m2x + m2y * m2y
+    # the images' lengths r_j = 2 |m_j| / D_j compare as a_j (D_k D_l)^2; the input rounding
+    # seen in the frame is T_j <= 2 eps (1 / s + s / D_j) (|u|, |z_j| < 1): r_j <= BLUR T_j
+    # is a_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2
+    D12, D20, D01 = D1 * D2, D2 * D0, D0 * D1
+    R0, R1, R2 = a0 * (D12 * D12), a1 * (D20 * D20), a2 * (D01 * D01)
+    blur = (POLYGON3_BLUR * _EPSI) ** 2
+    s2 = s * s
+    routed = (_thin(M0, a1, a2) | _thin(M1, a2, a0) | _thin(M2, a0, a1)
+              | _near_vertex(R0, R1, R2) | _near_vertex(R1, R2, R0) | _near_vertex(R2, R0, R1)
+              | (a0 * s2 <= blur * ((D0 + s2) * (D0 + s2))) | (a1 * s2 <= blur * ((D1 + s2) * (D1 + s2)))
+              | (a2 * s2 <= blur * ((D2 + s2) * (D2 + s2)))
+              | (M0 * C.sg <= 0.0) | (M1 * C.sg <= 0.0) | (M2 * C.sg <= 0.0))
+    return M0, M1, M2, D0, D1, D2, routed
+
+
+def _near_vertex(a, b, c):
+    """Whether ``a`` (a squared distance) is within POLYGON3_NEAR of 0 relative to ``b`` or ``c``."""
+    near = POLYGON3_NEAR * POLYGON3_NEAR
+    return (a <= near * b) | (a <= near * c)
+
+
+def numerators_plane(x, y, C):
+    """``(M_0, M_1, M_2, routed)`` of a planar query."""
+    d0x, d0y = C.p0x - x, C.p0y - y
+    d1x, d1y = C.p1x - x, C.p1y - y
+    d2x, d2y = C.p2x - x, C.p2y - y
+    M0 = _cross(d1x, d1y, d2x, d2y)
+    M1 = _cross(d2x, d2y, d0x, d0y)
+    M2 = _cross(d0x, d0y, d1x, d1y)
+    a0, a1, a2 = d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y, d2x * d2x + d2y * d2y
+    # the input rounding T_j = eps (|x| + |p_j|) <= eps sqrt(2 (|x|^2 + |p_j|^2))
+    blur = 2.0 * (POLYGON3_BLUR * _EPSI) ** 2
+    nx = x * x + y * y
+    routed = (_thin(M0, a1, a2) | _thin(M1, a2, a0) | _thin(M2, a0, a1)
+              | _near_vertex(a0, a1, a2) | _near_vertex(a1, a2, a0) | _near_vertex(a2, a0, a1)
+              | (a0 <= blur * (nx + (C.p0x * C.p0x + C.p0y * C.p0y)))
+              | (a1 <= blur * (nx + (C.p1x * C.p1x + C.p1y * C.p1y)))
+              | (a2 <= blur * (nx + (C.p2x * C.p2x + C.p2y * C.p2y)))
+              | (M0 * C.sg <= 0.0) | (M1 * C.sg <= 0.0) | (M2 * C.sg <= 0.0))
+    return M0, M1, M2, routed
+
+
+def _sphere_offset(px, py, pz, x, y, z):
+    """``delta = v_j - v`` and ``<v, v_j>``."""
+    return px - x, py - y, pz - z, (px * x + py * y) + pz * z
+
+
+def _triple(x, y, z, ax, ay, az, bx, by, bz):
+    """``v . (a x b)``."""
+    return x * (ay * bz - az * by) + y * (az * bx - ax * bz) + z * (ax * by - ay * bx)
+
+
+def numerators_sphere(x, y, z, C):
+    """``(E_0, E_1, E_2, <v, v_0>, <v, v_1>, <v, v_2>, routed)`` of a query on the sphere
+    (``routed`` also where a vertex is not within 90 degrees, or the centre is not)."""
+    d0x, d0y, d0z, c0 = _sphere_offset(C.p0x, C.p0y, C.p0z, x, y, z)
+    d1x, d1y, d1z, c1 = _sphere_offset(C.p1x, C.p1y, C.p1z, x, y, z)
+    d2x, d2y, d2z, c2 = _sphere_offset(C.p2x, C.p2y, C.p2z, x, y, z)
+    E0 = _triple(x, y, z, d1x, d1y, d1z, d2x, d2y, d2z)
+    E1 = _triple(x, y, z, d2x, d2y, d2z, d0x, d0y, d0z)
+    E2 = _triple(x, y, z, d0x, d0y, d0z, d1x, d1y, d1z)
+    nv2 = (x * x + y * y) + z * z
+    # |v|^2 |t_j|^2 (t_j: delta_j in the tangent plane; E_i = |v| t_j x t_k), for the
+    # tests only; the images' squared lengths r_j^2 = t_j^2 |v|^2 / c_j^2 compare without division
+    t0 = nv2 * ((d0x * d0x + d0y * d0y) + d0z * d0z) - ((d0x * x + d0y * y) + d0z * z) ** 2
+    t1 = nv2 * ((d1x * d1x + d1y * d1y) + d1z * d1z) - ((d1x * x + d1y * y) + d1z * z) ** 2
+    t2 = nv2 * ((d2x * d2x + d2y * d2y) + d2z * d2z) - ((d2x * x + d2y * y) + d2z * z) ** 2
+    q0, q1, q2 = c0 * c0, c1 * c1, c2 * c2
+    routed = (_thin(E0 * nv2, t1, t2 * nv2) | _thin(E1 * nv2, t2, t0 * nv2) | _thin(E2 * nv2, t0, t1 * nv2)
+              | _near_vertex(t0 * q1 * q2, t1 * q0 * q2, t2 * q0 * q1)
+              | _near_vertex(t1 * q0 * q2, t2 * q0 * q1, t0 * q1 * q2)
+              | _near_vertex(t2 * q0 * q1, t0 * q1 * q2, t1 * q0 * q2)
+              | (E0 * C.sg <= 0.0) | (E1 * C.sg <= 0.0) | (E2 * C.sg <= 0.0)
+              | (c0 <= 0.0) | (c1 <= 0.0) | (c2 <= 0.0) | ((x * C.mx + y * C.my) + z * C.mz <= 0.0))
+    return E0, E1, E2, c0, c1, c2, routed
+
+
+def _coords_hyperboloid(ux, uy, s, C):
+    M0, M1, M2, D0, D1, D2, routed = numerators_disk(ux, uy, s, C)
+    q = s / ((M0 * D0 + M1 * D1) + M2 * D2)
+    return (C.S0 * M0) * q, (C.S1 * M1) * q, (C.S2 * M2) * q, routed
+
+
+def _coords_poincare(ux, uy, s, C):
+    M0, M1, M2, D0, D1, D2, routed = numerators_disk(ux, uy, s, C)
+    q = (s * s) / ((M0 * D0 + M1 * D1) + M2 * D2)
+    return M0 * q, M1 * q, M2 * q, routed
+
+
+def _coords_klein(ux, uy, s, C):
+    M0, M1, M2, D0, D1, D2, routed = numerators_disk(ux, uy, s, C)
+    q = (s * s) / (((M0 * D0 + M1 * D1) + M2 * D2) * (2.0 - s))
+    return (M0 * (2.0 - C.S0)) * q, (M1 * (2.0 - C.S1)) * q, (M2 * (2.0 - C.S2)) * q, routed
+
+
+def _coords_euclidean(x, y, s, C):
+    M0, M1, M2, routed = numerators_plane(x, y, C)
+    q = 1.0 / ((M0 + M1) + M2)
+    return M0 * q, M1 * q, M2 * q, routed
+
+
+def _coords_sphere(x, y, z, C):
+    E0, E1, E2, c0, c1, c2, routed = numerators_sphere(x, y, z, C)
+    q = ((x * x + y * y) + z * z) / ((E0 * c0 + E1 * c1) + E2 * c2)
+    return E0 * q, E1 * q, E2 * q, routed
+
+
+def polygon3_constants(Z, S, model):
+    """:data:`Polygon3` of the validated polygon ``Z (3, d)`` of the polygon path, with the
+    arguments of :func:`hyperbary._backends.kernels.coordinates_kernel` (disk vertices and
+    ``S = 1 - |Z|^2``; ``"euclidean"``: the planar vertices, ``S`` unused; ``"sphere"``:
+    the vertices on the sphere and ``S`` its hemisphere's centre).  A degenerate triangle
+    gets orientation 0, so that every row goes to the polygon kernel."""
+    Z = np.asarray(Z, dtype=np.float64)
+    P = np.zeros((3, 3))
+    P[:, :Z.shape[1]] = Z
+    if model == "sphere":
+        sg = np.sign(np.linalg.det(Z))
+        m, S = np.asarray(S, dtype=np.float64), np.ones(3)
+    else:
+        if model == "euclidean":
+            K, S = Z, np.ones(3)
+        else:
+            S = np.asarray(S, dtype=np.float64)
+            K = 2.0 * Z / (2.0 - S)[:, None]            # Klein: geodesics straight, orientation kept
+        sg = np.sign(_cross(K[1, 0] - K[0, 0], K[1, 1] - K[0, 1], K[2, 0] - K[0, 0], K[2, 1] - K[0, 1]))
+        m = np.zeros(3)
+    return Polygon3(*map(float, [*P.ravel(), *S, sg, *m]))
+
+
+_LOAD = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_polygon",
+         "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
+_COORDS = {"hyperboloid": "_coords_hyperboloid", "poincare": "_coords_poincare", "klein": "_coords_klein",
+           "euclidean": "_coords_euclidean", "sphere": "_coords_sphere"}
+
+
+def polygon3_coordinates(X, C, model):
+    """The formulas of the compiled polygon path for a triangle, on arrays (NumPy): the
+    coordinates of the raw model points ``X (m, d)`` and whether each row is settled
+    (the others go to the polygon kernel).  The reference the kernel is held to."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    g = globals()
+    with np.errstate(all="ignore"):
+        # the kernel's loaders, on index arrays
+        a, b, c, w, fin, good = g[_LOAD[model]](X.reshape(-1), np.arange(len(X)))
+        l0, l1, l2, routed = g[_COORDS[model]](a, b, c, C)
+    return np.stack([l0, l1, l2], axis=-1), fin & good & ~routed
+
+
 # ---------------------------------------------------------------- the compiled kernel
 
 def _load_hyperboloid(pts, i):
@@ -315,6 +537,31 @@ def _load_poincare(pts, i):
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     s = one_minus_norm2(x, y)
     return x, y, s, s, fin, s > 0.0
+
+
+def _load_klein_polygon(pts, i):
+    """:func:`_load_klein` with the polygon path's conversion (formulas.to_disk: three
+    quotients, not a reciprocal), so that a small triangle's rows agree with it to the
+    rounding of the formula, not of two conversions."""
+    x, y = pts[2 * i], pts[2 * i + 1]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0)
+    q2 = one_minus_norm2(x, y)
+    good = q2 > 0.0
+    q = np.sqrt(_where(good, q2, 1.0))
+    return x / (1.0 + q), y / (1.0 + q), 2.0 * q / (1.0 + q), q, fin, good
+
+
+def _load_euclidean(pts, i):
+    x, y = pts[2 * i], pts[2 * i + 1]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0)
+    return x, y, 1.0, 1.0, fin, fin | True
+
+
+def _load_sphere(pts, i):
+    """The point itself, finite, within SPHERE_TOL of the unit sphere (as the polygon kernel)."""
+    x, y, z = pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
+    return x, y, z, 1.0, fin, np.abs(((x * x + y * y) + z * z) - 1.0) <= SPHERE_TOL
 
 
 def _outside(l0, l1, l2):
@@ -415,6 +662,33 @@ def _rows_py(pts, C, out):
     return bad_f, bad_d, bad_o
 
 
+def _polygon3_kernel_py(pts, C, out, care, counts):
+    """Polygon coordinates of a triangle (:func:`polygon3_coordinates`) of the raw model
+    points ``pts (m d,)`` into ``out (3 m,)``, for the model bound to ``_load``, ``_chart``,
+    ``_rescale``; ``care[i]`` = 1 where the row is not settled (``out`` there is to be
+    overwritten by the polygon kernel), ``counts[b]`` their number in block ``b``."""
+    m = out.shape[0] // 3
+    nb = (m + _BLOCK - 1) // _BLOCK
+    for b in _prange(nb):
+        lo = b * _BLOCK
+        hi = min(m, lo + _BLOCK)
+        counts[b] = _polygon3_rows(pts[lo * _DIM:hi * _DIM], C, out[3 * lo:3 * hi], care[lo:hi])
+
+
+def _polygon3_rows_py(pts, C, out, care):
+    n_care = 0
+    for i in range(care.shape[0]):
+        a, b, c, w, fin, good = _load(pts, i)
+        l0, l1, l2, routed = _coords(a, b, c, C)
+        ok = fin & good & (not routed)
+        out[3 * i] = l0
+        out[3 * i + 1] = l1
+        out[3 * i + 2] = l2
+        care[i] = _where(ok, 0, 1)
+        n_care += _where(ok, 0, 1)
+    return n_care
+
+
 _BLOCK = TRIANGLE_KERNEL_BLOCK_ROWS
 _prange = range
 _compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
@@ -423,7 +697,10 @@ _built = False
 _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame", "cramer", "_sinh_one",
              "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_method", "rescale",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
-             "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare", "_rescale_klein")
+             "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
+             "_rescale_klein", "_load_klein_polygon", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_thin",
+             "numerators_disk", "_near_vertex", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
+             "_coords_hyperboloid", "_coords_poincare", "_coords_klein", "_coords_euclidean", "_coords_sphere")
 
 
 def compiled():
@@ -484,3 +761,35 @@ def triangle_kernel(points, C, method, model, out):
             _kernel_for(method, model)(points.reshape(-1), C, out.reshape(-1), counts)
     return counts.sum(axis=0)
 
+
+def _polygon3_for(model):
+    """The compiled polygon-of-three kernel of one model (a copy of
+    :func:`_polygon3_kernel_py` with its loader, chart and rescaling frozen)."""
+    key = ("polygon3", model)
+    if key not in _compiled:
+        numba = numba_module()
+        g = dict(_numba_globals, _DIM=3 if model in ("hyperboloid", "sphere") else 2,
+                 _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]])
+        rows = types.FunctionType(_polygon3_rows_py.__code__, g, f"_polygon3_rows_{model}", None)
+        rows.__qualname__ = rows.__name__
+        g["_polygon3_rows"] = numba.njit(cache=True, nogil=True, error_model="numpy")(rows)
+        kern = types.FunctionType(_polygon3_kernel_py.__code__, g, f"_polygon3_kernel_{model}", None)
+        kern.__qualname__ = kern.__name__
+        _compiled[key] = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(kern)
+    return _compiled[key]
+
+
+def polygon3_kernel(points, C, model, out):
+    """Run the compiled polygon-of-three kernel: ``out (m, 3)`` filled from the raw float64
+    C-contiguous ``points (m, d)`` for the model; returns ``care`` (uint8, m: 1 where the
+    row is left to the polygon kernel) and how many such rows there are."""
+    if not compiled():
+        raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
+                          "(and a backend other than 'numpy')")
+    m = points.shape[0]
+    care = np.empty(m, dtype=np.uint8)
+    counts = np.zeros((m + _BLOCK - 1) // _BLOCK, dtype=np.int64)
+    if m:
+        with np.errstate(all="ignore"):
+            _polygon3_for(model)(points.reshape(-1), C, out.reshape(-1), care, counts)
+    return care, int(counts.sum())
