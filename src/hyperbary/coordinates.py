@@ -245,13 +245,14 @@ def _refuse_out(out, where):
         raise TypeError(f"out= takes NumPy inputs only: {where}")
 
 
-def _compiled_rows(flat, Z, S, kind, model, out):
+def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
     points; others are converted block by block); it checks and computes in one pass and
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
     triangle kernel first (every family is then the barycentric coordinates): only the rows
-    it leaves (boundary, outside, bad input) run through the polygon kernel."""
-    tri = _tk.polygon3_constants(Z, S, model) if len(Z) == 3 else None
+    it leaves (boundary, outside, bad input) run through the polygon kernel (``vertices``:
+    the polygon as given, which the Klein model's triangle formula takes)."""
+    tri = _tk.polygon3_constants(Z, S, model, vertices) if len(Z) == 3 else None
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
         bad += _kernel_rows(flat, Z, S, kind, model, out, tri)
@@ -353,7 +354,7 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (Z, S))
         out = res.reshape(m, n)                 # a view: res is C-contiguous
         if compiled:
-            _compiled_rows(flat, Z, S, _kind, model, out)
+            _compiled_rows(flat, Z, S, _kind, model, out, np.asarray(polygon, dtype=np.float64))
             return res
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays

@@ -46,6 +46,10 @@ def _arguments(P, model):
     return check_polygon(P, model)
 
 
+def _constants(P, model):
+    return tk.polygon3_constants(*_arguments(P, model), model, P)
+
+
 def _sample(rng, T, model):
     """Interior points (in the model's own straight chart: Klein, plane, gnomonic), points on
     the edges and at the vertices (exact convex combinations there), a few near an edge
@@ -80,8 +84,7 @@ TRIANGLES = {
 @pytest.mark.parametrize("model", MODELS)
 def test_kernel_is_its_numpy_statement(rng, model, shape):
     T, X = _in_model(TRIANGLES[shape], _sample(rng, TRIANGLES[shape], model), model)
-    Z, S = _arguments(T, model)
-    C = tk.polygon3_constants(Z, S, model)
+    C = _constants(T, model)
     ref, settled = tk.polygon3_coordinates(X, C, model)
     out = np.empty((len(X), 3))
     care, left = tk.polygon3_kernel(np.ascontiguousarray(X), C, model, out)
@@ -102,14 +105,17 @@ def test_every_family_is_the_polygon_paths(rng, model, kind, shape):
         ref = hb.barycentric_coordinates(X, T, kind, model)
     # the rows left to the polygon kernel are its values, NaN included
     Z, S = _arguments(T, model)
-    C = tk.polygon3_constants(Z, S, model)
-    _, settled = tk.polygon3_coordinates(X, C, model)
+    _, settled = tk.polygon3_coordinates(X, _constants(T, model), model)
     general = _kernels.coordinates_kernel(X[~settled], Z, S, kind, model)[0]
     np.testing.assert_array_equal(got[~settled], general)
     np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
     fin = np.isfinite(ref).all(axis=1)
     scale = np.abs(ref[fin]).max(axis=1, keepdims=True)
-    assert (np.abs(got[fin] - ref[fin]) / scale).max() <= 2e-14
+    # the hyperboloid and Klein formulas take the points as given, the polygon path their
+    # disk images: its conversion's rounding, eps |u| over the triangle's size, is the gap
+    size = np.ptp(TRIANGLES[shape], axis=0).max()
+    cond = 1.0 + np.abs(TRIANGLES[shape]).max() / size if model in ("hyperboloid", "klein") else 1.0
+    assert (np.abs(got[fin] - ref[fin]) / scale).max() <= 2e-14 * cond
     # and the triangle path reproduces the point and sums to the model's value
     if model in ("euclidean", "sphere"):
         np.testing.assert_allclose((got[settled, :, None] * T[None]).sum(axis=1), X[settled], rtol=0, atol=1e-14)
@@ -193,3 +199,24 @@ def test_accuracy_near_the_rim_against_a_50_digit_cramer_solution(d):
     got = hb.barycentric_coordinates(X, T)
     rel = np.abs(got - ref).max(axis=1) / np.abs(ref).max(axis=1)
     assert rel.max() <= 1e-14                      # what the polygon path achieves (tests/test_accuracy.py)
+
+
+@pytest.mark.parametrize("shape", ["centred", "small"])
+def test_klein_takes_the_points_as_given(shape):
+    # a triangle's Klein coordinates are the planar barycentric coordinates of the point in
+    # the Klein triangle: against that, in 50 digits of the float inputs, the Klein formula
+    # keeps every digit, where the disk route (the polygon path) loses eps |u| / size
+    mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
+    mp.mp.dps = 50
+    K = hb.convert(TRIANGLES[shape], "poincare", "klein")
+    X = np.random.default_rng(4).dirichlet([1.0, 1.0, 1.0], 200) @ K
+    got = hb.barycentric_coordinates(X, K, "mean_value", "klein")
+    P = [[mp.mpf(float(c)) for c in k] for k in K]
+    ref = []
+    for x in X:
+        d = [[p[0] - mp.mpf(float(x[0])), p[1] - mp.mpf(float(x[1]))] for p in P]
+        N = [d[(i + 1) % 3][0] * d[(i + 2) % 3][1] - d[(i + 1) % 3][1] * d[(i + 2) % 3][0] for i in range(3)]
+        ref.append([float(n / sum(N)) for n in N])
+    ref = np.array(ref)
+    rel = np.abs(got - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    assert rel.max() <= 2e-15

@@ -87,6 +87,7 @@ Constants = namedtuple("Constants", [
 Polygon3 = namedtuple("Polygon3", [
     "p0x", "p0y", "p0z", "p1x", "p1y", "p1z", "p2x", "p2y", "p2z",
     "S0", "S1", "S2",
+    "b0", "b1", "b2",                                   # Klein: (1 + 1 / S_j)^2 (the rounding test)
     "sg",                                               # +1 counter-clockwise (seen from outside the sphere), -1 not
     "mx", "my", "mz",                                   # sphere: the hemisphere's centre
 ])
@@ -361,19 +362,7 @@ def numerators_disk(ux, uy, s, C):
     M0 = _cross(m1x, m1y, m2x, m2y)
     M1 = _cross(m2x, m2y, m0x, m0y)
     M2 = _cross(m0x, m0y, m1x, m1y)
-    a0, a1, a2 = m0x * m0x + m0y * m0y, m1x * m1x + m1y * m1y, m2x * m2x + m2y * m2y
-    # the images' lengths r_j = 2 |m_j| / D_j compare as a_j (D_k D_l)^2; the input rounding
-    # seen in the frame is T_j <= 2 eps (1 / s + s / D_j) (|u|, |z_j| < 1): r_j <= BLUR T_j
-    # is a_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2
-    D12, D20, D01 = D1 * D2, D2 * D0, D0 * D1
-    R0, R1, R2 = a0 * (D12 * D12), a1 * (D20 * D20), a2 * (D01 * D01)
-    blur = (POLYGON3_BLUR * _EPSI) ** 2
-    s2 = s * s
-    routed = (_thin(M0, a1, a2) | _thin(M1, a2, a0) | _thin(M2, a0, a1)
-              | _near_vertex(R0, R1, R2) | _near_vertex(R1, R2, R0) | _near_vertex(R2, R0, R1)
-              | (a0 * s2 <= blur * ((D0 + s2) * (D0 + s2))) | (a1 * s2 <= blur * ((D1 + s2) * (D1 + s2)))
-              | (a2 * s2 <= blur * ((D2 + s2) * (D2 + s2)))
-              | (M0 * C.sg <= 0.0) | (M1 * C.sg <= 0.0) | (M2 * C.sg <= 0.0))
+    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s * s, C)
     return M0, M1, M2, D0, D1, D2, routed
 
 
@@ -439,9 +428,51 @@ def numerators_sphere(x, y, z, C):
     return E0, E1, E2, c0, c1, c2, routed
 
 
-def _coords_hyperboloid(ux, uy, s, C):
-    M0, M1, M2, D0, D1, D2, routed = numerators_disk(ux, uy, s, C)
-    q = s / ((M0 * D0 + M1 * D1) + M2 * D2)
+def _hyperboloid_image(zx, zy, S, x, y, p):
+    """:func:`_disk_image` of the disk point ``u = (x, y) / p`` (``p = 1 + z``, ``s = 2 / p``)
+    without forming ``u``: ``m' = p^3 m`` and ``D' = p^2 D`` (``delta' = p delta``)."""
+    dx = p * zx - x
+    dy = p * zy - y
+    dd = dx * dx + dy * dy
+    D = (dd + S * (2.0 * p)) + dd
+    re = 2.0 * p - (x * dx + y * dy)
+    im = y * dx - x * dy
+    return dx * re + dy * im, dy * re - dx * im, D
+
+
+def _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s2, C):
+    """The disk's routing tests from the images (any common positive scale of ``m`` and
+    ``D`` with ``s2 = s^2`` scaled as ``D^2 / |m|^2``)."""
+    a0, a1, a2 = m0x * m0x + m0y * m0y, m1x * m1x + m1y * m1y, m2x * m2x + m2y * m2y
+    # the images' lengths r_j = 2 |m_j| / D_j compare as a_j (D_k D_l)^2; the input rounding
+    # seen in the frame is T_j <= 2 eps (1 / s + s / D_j) (|u|, |z_j| < 1): r_j <= BLUR T_j
+    # is a_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2
+    D12, D20, D01 = D1 * D2, D2 * D0, D0 * D1
+    R0, R1, R2 = a0 * (D12 * D12), a1 * (D20 * D20), a2 * (D01 * D01)
+    blur = (POLYGON3_BLUR * _EPSI) ** 2
+    return (_thin(M0, a1, a2) | _thin(M1, a2, a0) | _thin(M2, a0, a1)
+            | _near_vertex(R0, R1, R2) | _near_vertex(R1, R2, R0) | _near_vertex(R2, R0, R1)
+            | (a0 * s2 <= blur * ((D0 + s2) * (D0 + s2))) | (a1 * s2 <= blur * ((D1 + s2) * (D1 + s2)))
+            | (a2 * s2 <= blur * ((D2 + s2) * (D2 + s2)))
+            | (M0 * C.sg <= 0.0) | (M1 * C.sg <= 0.0) | (M2 * C.sg <= 0.0))
+
+
+def _coords_hyperboloid(x, y, z, C):
+    """Hyperboloid points as they are (no conversion to the disk: its three quotients and
+    their rounding go): with ``m' = p^3 m``, ``D' = p^2 D``,
+    ``lambda_i = 2 S_i p M'_i / sum_l M'_l D'_l``.  The scale grows as ``p^8``: a point
+    beyond ~88 from the centre overflows, and is left to the polygon kernel."""
+    p = 1.0 + z
+    m0x, m0y, D0 = _hyperboloid_image(C.p0x, C.p0y, C.S0, x, y, p)
+    m1x, m1y, D1 = _hyperboloid_image(C.p1x, C.p1y, C.S1, x, y, p)
+    m2x, m2y, D2 = _hyperboloid_image(C.p2x, C.p2y, C.S2, x, y, p)
+    M0 = _cross(m1x, m1y, m2x, m2y)
+    M1 = _cross(m2x, m2y, m0x, m0y)
+    M2 = _cross(m0x, m0y, m1x, m1y)
+    den = (M0 * D0 + M1 * D1) + M2 * D2
+    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, 4.0, C) | ~(
+        (den - den) == 0.0)
+    q = (2.0 * p) / den
     return (C.S0 * M0) * q, (C.S1 * M1) * q, (C.S2 * M2) * q, routed
 
 
@@ -451,10 +482,37 @@ def _coords_poincare(ux, uy, s, C):
     return M0 * q, M1 * q, M2 * q, routed
 
 
-def _coords_klein(ux, uy, s, C):
-    M0, M1, M2, D0, D1, D2, routed = numerators_disk(ux, uy, s, C)
-    q = (s * s) / (((M0 * D0 + M1 * D1) + M2 * D2) * (2.0 - s))
-    return (M0 * (2.0 - C.S0)) * q, (M1 * (2.0 - C.S1)) * q, (M2 * (2.0 - C.S2)) * q, routed
+def _coords_klein(x, y, q2, C):
+    """Klein points as they are: a triangle's Klein coordinates are the planar barycentric
+    coordinates of the point in the Klein triangle (``p`` fields: the Klein vertices).  The
+    isometry taking ``x`` to 0 maps ``K_j`` to ``A d_j / w_j`` (``d_j = K_j - x``,
+    ``w_j = 1 - x . K_j``, ``A`` linear with singular values 1 and ``q = sqrt(1 - |x|^2)``),
+    so the polygon kernel's sines are at least ``q`` times the chart's, its lengths within
+    ``q`` of ``|d_j| / w_j``: the routing tests take those bounds (squared, no square root)."""
+    d0x, d0y = C.p0x - x, C.p0y - y
+    d1x, d1y = C.p1x - x, C.p1y - y
+    d2x, d2y = C.p2x - x, C.p2y - y
+    N0 = _cross(d1x, d1y, d2x, d2y)
+    N1 = _cross(d2x, d2y, d0x, d0y)
+    N2 = _cross(d0x, d0y, d1x, d1y)
+    a0, a1, a2 = d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y, d2x * d2x + d2y * d2y
+    w0 = 1.0 - (x * C.p0x + y * C.p0y)
+    w1 = 1.0 - (x * C.p1x + y * C.p1y)
+    w2 = 1.0 - (x * C.p2x + y * C.p2y)
+    # frame length^2 >= q^2 a_j / w_j^2; compare q^2 a_j w_k^2 <= NEAR^2 a_k w_j^2
+    W0, W1, W2 = (w1 * w2) ** 2, (w2 * w0) ** 2, (w0 * w1) ** 2
+    # input rounding in the frame T_j <= 2 eps (1 / s + 1 / S_j), s >= q: below
+    # q |d_j| / (BLUR w_j) where q^4 a_j > (2 BLUR eps)^2 w_j^2 (1 + 1 / S_j)^2
+    blur = (2.0 * POLYGON3_BLUR * _EPSI) ** 2
+    q4 = q2 * q2
+    routed = (_thin(N0 * q2, a1 * q2, a2) | _thin(N1 * q2, a2 * q2, a0) | _thin(N2 * q2, a0 * q2, a1)
+              | _near_vertex(q2 * (a0 * W0), a1 * W1, a2 * W2) | _near_vertex(q2 * (a1 * W1), a2 * W2, a0 * W0)
+              | _near_vertex(q2 * (a2 * W2), a0 * W0, a1 * W1)
+              | (q4 * a0 <= blur * (w0 * w0) * C.b0) | (q4 * a1 <= blur * (w1 * w1) * C.b1)
+              | (q4 * a2 <= blur * (w2 * w2) * C.b2)
+              | (N0 * C.sg <= 0.0) | (N1 * C.sg <= 0.0) | (N2 * C.sg <= 0.0))
+    q = 1.0 / ((N0 + N1) + N2)
+    return N0 * q, N1 * q, N2 * q, routed
 
 
 def _coords_euclidean(x, y, s, C):
@@ -469,16 +527,18 @@ def _coords_sphere(x, y, z, C):
     return E0 * q, E1 * q, E2 * q, routed
 
 
-def polygon3_constants(Z, S, model):
+def polygon3_constants(Z, S, model, vertices=None):
     """:data:`Polygon3` of the validated polygon ``Z (3, d)`` of the polygon path, with the
     arguments of :func:`hyperbary._backends.kernels.coordinates_kernel` (disk vertices and
     ``S = 1 - |Z|^2``; ``"euclidean"``: the planar vertices, ``S`` unused; ``"sphere"``:
-    the vertices on the sphere and ``S`` its hemisphere's centre).  A degenerate triangle
-    gets orientation 0, so that every row goes to the polygon kernel."""
+    the vertices on the sphere and ``S`` its hemisphere's centre); for ``"klein"`` also
+    the polygon's ``vertices`` as given (the Klein formula takes them, not their disk
+    images).  A degenerate triangle gets orientation 0: every row goes to the polygon kernel."""
     Z = np.asarray(Z, dtype=np.float64)
     P = np.zeros((3, 3))
-    P[:, :Z.shape[1]] = Z
+    b = np.ones(3)
     if model == "sphere":
+        P[:] = Z
         sg = np.sign(np.linalg.det(Z))
         m, S = np.asarray(S, dtype=np.float64), np.ones(3)
     else:
@@ -487,12 +547,16 @@ def polygon3_constants(Z, S, model):
         else:
             S = np.asarray(S, dtype=np.float64)
             K = 2.0 * Z / (2.0 - S)[:, None]            # Klein: geodesics straight, orientation kept
+            if model == "klein":
+                K = K if vertices is None else np.asarray(vertices, dtype=np.float64)
+                b = (1.0 + 1.0 / S) ** 2
+        P[:, :2] = K if model == "klein" else Z
         sg = np.sign(_cross(K[1, 0] - K[0, 0], K[1, 1] - K[0, 1], K[2, 0] - K[0, 0], K[2, 1] - K[0, 1]))
         m = np.zeros(3)
-    return Polygon3(*map(float, [*P.ravel(), *S, sg, *m]))
+    return Polygon3(*map(float, [*P.ravel(), *S, *b, sg, *m]))
 
 
-_LOAD = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_polygon",
+_LOAD = {"hyperboloid": "_load_hyperboloid_point", "poincare": "_load_poincare", "klein": "_load_klein_point",
          "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
 _COORDS = {"hyperboloid": "_coords_hyperboloid", "poincare": "_coords_poincare", "klein": "_coords_klein",
            "euclidean": "_coords_euclidean", "sphere": "_coords_sphere"}
@@ -539,16 +603,20 @@ def _load_poincare(pts, i):
     return x, y, s, s, fin, s > 0.0
 
 
-def _load_klein_polygon(pts, i):
-    """:func:`_load_klein` with the polygon path's conversion (formulas.to_disk: three
-    quotients, not a reciprocal), so that a small triangle's rows agree with it to the
-    rounding of the formula, not of two conversions."""
+def _load_klein_point(pts, i):
+    """A Klein point as it is, with ``1 - |x|^2`` (the domain test)."""
     x, y = pts[2 * i], pts[2 * i + 1]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     q2 = one_minus_norm2(x, y)
-    good = q2 > 0.0
-    q = np.sqrt(_where(good, q2, 1.0))
-    return x / (1.0 + q), y / (1.0 + q), 2.0 * q / (1.0 + q), q, fin, good
+    return x, y, q2, 1.0, fin, q2 > 0.0
+
+
+def _load_hyperboloid_point(pts, i):
+    """A hyperboloid point as it is, with the polygon kernel's domain test."""
+    x, y, z = pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]
+    fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
+    good = (np.abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z)) & (z > 0.0)
+    return x, y, z, 1.0, fin, good
 
 
 def _load_euclidean(pts, i):
@@ -698,8 +766,8 @@ _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame",
              "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_method", "rescale",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
              "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
-             "_rescale_klein", "_load_klein_polygon", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_thin",
-             "numerators_disk", "_near_vertex", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
+             "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_thin",
+             "numerators_disk", "_near_vertex", "_hyperboloid_image", "_routed_disk", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
              "_coords_hyperboloid", "_coords_poincare", "_coords_klein", "_coords_euclidean", "_coords_sphere")
 
 
