@@ -270,14 +270,7 @@ def _kernel_rows(pts, Z, S, kind, model, out, tri):
     ``pts`` (float64, C-contiguous), written into ``out``."""
     if tri is None:
         return _kernels.coordinates_kernel(pts, Z, S, kind, model, out=out)[2]
-    care, left = _tk.polygon3_kernel(pts, tri, model, out)
-    if not left:
-        return np.array([len(pts), 0, 0, 0])
-    rows = np.flatnonzero(care)
-    sub = np.empty((len(rows), 3))
-    counts = _kernels.coordinates_kernel(pts[rows], Z, S, kind, model, out=sub)[2]
-    out[rows] = sub
-    return counts
+    return _tk.polygon3_kernel(pts, tri, Z, S, kind, model, out)[1]
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):

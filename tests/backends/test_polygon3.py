@@ -87,9 +87,11 @@ def test_kernel_is_its_numpy_statement(rng, model, shape):
     C = _constants(T, model)
     ref, settled = tk.polygon3_coordinates(X, C, model)
     out = np.empty((len(X), 3))
-    care, left = tk.polygon3_kernel(np.ascontiguousarray(X), C, model, out)
-    np.testing.assert_array_equal(care == 0, settled)
-    assert left == np.count_nonzero(~settled)
+    Z, S = _arguments(T, model)
+    flags, counts, left = tk.polygon3_kernel(np.ascontiguousarray(X), C, Z, S, "mean_value", model, out)
+    np.testing.assert_array_equal(flags == 0, settled)
+    assert left == np.count_nonzero(~settled) == np.count_nonzero(flags & _kernels.CAREFUL)
+    assert counts[0] == len(X) and not counts[1:].any()
     np.testing.assert_array_equal(out[settled], ref[settled])
     assert settled[:400].mean() > 0.9                 # the interior sample takes the triangle path
     assert not settled[400:520].any()                 # every edge point and near-edge point is left
@@ -220,3 +222,29 @@ def test_klein_takes_the_points_as_given(shape):
     ref = np.array(ref)
     rel = np.abs(got - ref).max(axis=1) / np.abs(ref).max(axis=1)
     assert rel.max() <= 2e-15
+
+
+@pytest.mark.parametrize("d", [3.0, 12.0, 17.0, 19.0, 21.0])
+def test_each_model_leaves_the_same_rows(d):
+    # the routing tests are geometric (sines, relative lengths, the input rounding seen in
+    # the query's frame): on the same points, given in each hyperbolic model, the formulas
+    # leave the same rows, the rim's included (near it the rounding test leaves them all;
+    # the Klein model refuses points beyond ~18)
+    rng = np.random.default_rng(8)
+    a = np.tanh(d / 2) * np.exp(0.3j)
+    m = hb.Mobius(1 / np.sqrt(1 - abs(a) ** 2), a / np.sqrt(1 - abs(a) ** 2))
+    T = m(TRIANGLES["centred"])
+    K = hb.convert(TRIANGLES["centred"], "poincare", "klein")
+    X = m(hb.convert(rng.dirichlet([1.0, 1.0, 1.0], 2000) @ K, "klein", "poincare"))
+    left = {}
+    for model in ("poincare", "hyperboloid", "klein"):
+        if model == "klein" and d > 18:
+            continue
+        Tm, Xm = _in_model(T, X, model)
+        left[model] = ~tk.polygon3_coordinates(Xm, _constants(Tm, model), model)[1]
+    # the hyperboloid's tests are the disk's, scaled: the same rows; the Klein chart's are
+    # bounds through the isometry (q = sqrt(1 - |x|^2)): at least the same rows
+    np.testing.assert_array_equal(left["hyperboloid"], left["poincare"])
+    if "klein" in left:
+        assert not (left["poincare"] & ~left["klein"]).any()
+    assert left["poincare"].all() if d > 20 else not left["poincare"].all()

@@ -43,7 +43,7 @@ from collections import namedtuple
 
 import numpy as np
 
-from . import _choice_allows_numba, get_backend, numba_module
+from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
 from .._tolerances import (HYPERBOLOID_TOL, POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SPHERE_TOL,
                            TRIANGLE_KERNEL_BLOCK_ROWS)
 from .._tolerances import INPUT_ROUNDING_UNITS
@@ -362,7 +362,7 @@ def numerators_disk(ux, uy, s, C):
     M0 = _cross(m1x, m1y, m2x, m2y)
     M1 = _cross(m2x, m2y, m0x, m0y)
     M2 = _cross(m0x, m0y, m1x, m1y)
-    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s * s, C)
+    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s * s, 1.0, C)
     return M0, M1, M2, D0, D1, D2, routed
 
 
@@ -440,16 +440,17 @@ def _hyperboloid_image(zx, zy, S, x, y, p):
     return dx * re + dy * im, dy * re - dx * im, D
 
 
-def _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s2, C):
-    """The disk's routing tests from the images (any common positive scale of ``m`` and
-    ``D`` with ``s2 = s^2`` scaled as ``D^2 / |m|^2``)."""
+def _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s2, g, C):
+    """The disk's routing tests from the images, also of ``m' = g^3 m``, ``D' = g^2 D``,
+    ``s2 = g^2 s^2`` (the hyperboloid's, ``g = 1 + z``; the disk's: ``g = 1``)."""
     a0, a1, a2 = m0x * m0x + m0y * m0y, m1x * m1x + m1y * m1y, m2x * m2x + m2y * m2y
     # the images' lengths r_j = 2 |m_j| / D_j compare as a_j (D_k D_l)^2; the input rounding
     # seen in the frame is T_j <= 2 eps (1 / s + s / D_j) (|u|, |z_j| < 1): r_j <= BLUR T_j
     # is a_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2
     D12, D20, D01 = D1 * D2, D2 * D0, D0 * D1
     R0, R1, R2 = a0 * (D12 * D12), a1 * (D20 * D20), a2 * (D01 * D01)
-    blur = (POLYGON3_BLUR * _EPSI) ** 2
+    g2 = g * g
+    blur = (POLYGON3_BLUR * _EPSI) ** 2 * (g2 * g2)      # a' s2 = g^8 a s^2, (D' + s2)^2 = g^4 (D + s^2)^2
     return (_thin(M0, a1, a2) | _thin(M1, a2, a0) | _thin(M2, a0, a1)
             | _near_vertex(R0, R1, R2) | _near_vertex(R1, R2, R0) | _near_vertex(R2, R0, R1)
             | (a0 * s2 <= blur * ((D0 + s2) * (D0 + s2))) | (a1 * s2 <= blur * ((D1 + s2) * (D1 + s2)))
@@ -470,7 +471,7 @@ def _coords_hyperboloid(x, y, z, C):
     M1 = _cross(m2x, m2y, m0x, m0y)
     M2 = _cross(m0x, m0y, m1x, m1y)
     den = (M0 * D0 + M1 * D1) + M2 * D2
-    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, 4.0, C) | ~(
+    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, 4.0, p, C) | ~(
         (den - den) == 0.0)
     q = (2.0 * p) / den
     return (C.S0 * M0) * q, (C.S1 * M1) * q, (C.S2 * M2) * q, routed
@@ -730,17 +731,44 @@ def _rows_py(pts, C, out):
     return bad_f, bad_d, bad_o
 
 
-def _polygon3_kernel_py(pts, C, out, care, counts):
+def _polygon3_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, counts):
     """Polygon coordinates of a triangle (:func:`polygon3_coordinates`) of the raw model
-    points ``pts (m d,)`` into ``out (3 m,)``, for the model bound to ``_load``, ``_chart``,
-    ``_rescale``; ``care[i]`` = 1 where the row is not settled (``out`` there is to be
-    overwritten by the polygon kernel), ``counts[b]`` their number in block ``b``."""
-    m = out.shape[0] // 3
+    points ``pts (m, d)`` into ``out (m, 3)``, for the model bound to ``_load``,
+    ``_coords``; the rows it leaves run, in the same pass, through the polygon kernel's
+    careful path (``_careful_row`` of :mod:`hyperbary._backends.kernels`, with ``Z, S,
+    kind, model`` as there), which sets their ``flags`` as that kernel does (1 non-finite,
+    2 outside the domain, 3 below the upper sheet, plus ``CAREFUL`` = 4; 0 on the rows the
+    triangle formula settled); ``counts[b, f]`` the rows of block ``b`` with flag ``f``
+    (``counts[b, 4]``: the rows left to the careful path)."""
+    m = out.shape[0]
     nb = (m + _BLOCK - 1) // _BLOCK
+    n = Z.shape[0]
     for b in _prange(nb):
         lo = b * _BLOCK
         hi = min(m, lo + _BLOCK)
-        counts[b] = _polygon3_rows(pts[lo * _DIM:hi * _DIM], C, out[3 * lo:3 * hi], care[lo:hi])
+        care = np.empty(hi - lo, dtype=np.uint8)
+        left = _polygon3_rows(flat[lo * _DIM:hi * _DIM], C, oflat[3 * lo:3 * hi], care)
+        for k in range(1, 4):
+            counts[b, k] = 0
+        counts[b, 0] = hi - lo - left           # settled rows, then the careful path's good ones
+        counts[b, 4] = left
+        for i in range(hi - lo):
+            flags[lo + i] = 0
+        if left:
+            kx = np.empty(n)
+            ky = np.empty(n)
+            cc = np.empty(n)
+            r = np.empty(n)
+            X = np.empty(n)
+            D = np.empty(n)
+            w = np.empty(n)
+            T = np.empty(n)
+            G = np.empty((n, 2))
+            for i in range(hi - lo):
+                if care[i]:
+                    f = _careful_row(pts, lo + i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
+                    flags[lo + i] = f | 4          # kernels.CAREFUL
+                    counts[b, f] += 1
 
 
 def _polygon3_rows_py(pts, C, out, care):
@@ -832,12 +860,14 @@ def triangle_kernel(points, C, method, model, out):
 
 def _polygon3_for(model):
     """The compiled polygon-of-three kernel of one model (a copy of
-    :func:`_polygon3_kernel_py` with its loader, chart and rescaling frozen)."""
+    :func:`_polygon3_kernel_py` with its loader and formula frozen)."""
     key = ("polygon3", model)
     if key not in _compiled:
         numba = numba_module()
+        _kernels.compiled()
         g = dict(_numba_globals, _DIM=3 if model in ("hyperboloid", "sphere") else 2,
-                 _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]])
+                 _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]],
+                 _careful_row=_kernels._careful_row)
         rows = types.FunctionType(_polygon3_rows_py.__code__, g, f"_polygon3_rows_{model}", None)
         rows.__qualname__ = rows.__name__
         g["_polygon3_rows"] = numba.njit(cache=True, nogil=True, error_model="numpy")(rows)
@@ -847,17 +877,23 @@ def _polygon3_for(model):
     return _compiled[key]
 
 
-def polygon3_kernel(points, C, model, out):
-    """Run the compiled polygon-of-three kernel: ``out (m, 3)`` filled from the raw float64
-    C-contiguous ``points (m, d)`` for the model; returns ``care`` (uint8, m: 1 where the
-    row is left to the polygon kernel) and how many such rows there are."""
+def polygon3_kernel(points, C, Z, S, kind, model, out):
+    """Polygon coordinates of the triangle ``Z`` (the arguments of
+    :func:`hyperbary._backends.kernels.coordinates_kernel`; ``C`` its
+    :func:`polygon3_constants`) at the raw float64 C-contiguous ``points (m, d)``, into
+    ``out (m, 3)``: the triangle formula where it settles the row, the polygon kernel's
+    careful path elsewhere.  Returns ``(flags, counts)`` as that kernel does (``counts``:
+    rows with flag 0..3) and the number of rows the careful path took."""
     if not compiled():
         raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
                           "(and a backend other than 'numpy')")
     m = points.shape[0]
-    care = np.empty(m, dtype=np.uint8)
-    counts = np.zeros((m + _BLOCK - 1) // _BLOCK, dtype=np.int64)
+    flags = np.empty(m, dtype=np.uint8)
+    counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 5), dtype=np.int64)
     if m:
         with np.errstate(all="ignore"):
-            _polygon3_for(model)(points.reshape(-1), C, out.reshape(-1), care, counts)
-    return care, int(counts.sum())
+            _polygon3_for(model)(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
+                                 np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
+                                 _kernels.MODEL_ID[model], out, out.reshape(-1), flags, counts)
+    total = counts.sum(axis=0)
+    return flags, total[:4], int(total[4])
