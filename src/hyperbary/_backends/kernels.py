@@ -423,15 +423,6 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
     m, n = pts.shape[0], Z.shape[0]
     nchunks = (m + KERNEL_CHUNK_ROWS - 1) // KERNEL_CHUNK_ROWS
     for b in _prange(nchunks):
-        kx = np.empty(n)
-        ky = np.empty(n)
-        cc = np.empty(n)
-        r = np.empty(n)
-        X = np.empty(n)
-        D = np.empty(n)
-        w = np.empty(n)
-        T = np.empty(n)
-        G = np.empty((n, 2))
         lanes = max(KERNEL_LANES_MIN, min(KERNEL_LANES_MAX, KERNEL_LANE_PAIRS // n))
         A = np.empty((_NLANE, lanes))
         K = np.empty((_NVERT, n, lanes))
@@ -451,12 +442,33 @@ def _coordinates_kernel_py(pts, Z, S, kind, model, out, flags, counts, fast):
                 flags[lo + i] = 0
             counts[b, 0] += hi - lo
             if ncare:
-                for i in range(lo, hi):
-                    if C[0, i - lo]:
-                        f = _careful_row(pts, i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
-                        flags[i] = f | CAREFUL
-                        counts[b, 0] -= 1
-                        counts[b, f] += 1
+                # (not "counts[b, 0] -= _careful_rows(...)": that reads counts[b, 0] before the call adds to it)
+                took = _careful_rows(pts, lo, hi, C[0], Z, S, kind, model, out, flags, counts[b])
+                counts[b, 0] -= took
+
+
+def _careful_rows_py(pts, lo, hi, care, Z, S, kind, model, out, flags, counts):
+    """The careful path (:func:`_careful_row_py`) on the rows ``lo + i`` with ``care[i]``:
+    ``flags`` there get its flag plus ``CAREFUL``, ``counts[f]`` one more for its flag ``f``;
+    returns how many rows it took."""
+    n = Z.shape[0]
+    kx = np.empty(n)
+    ky = np.empty(n)
+    cc = np.empty(n)
+    r = np.empty(n)
+    X = np.empty(n)
+    D = np.empty(n)
+    w = np.empty(n)
+    T = np.empty(n)
+    G = np.empty((n, 2))
+    k = 0
+    for i in range(hi - lo):
+        if care[i]:
+            f = _careful_row(pts, lo + i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
+            flags[lo + i] = f | CAREFUL
+            counts[f] += 1
+            k += 1
+    return k
 
 
 _NLANE = 24     # rows of the lane scratch of _fast_block_py
@@ -1161,6 +1173,7 @@ point_weights_jac = _point_weights_jac_py
 one_minus_norm2 = _one_minus_norm2_py
 _sphere_row = _sphere_row_py
 _careful_row = _careful_row_py
+_careful_rows = _careful_rows_py
 _fast_block = _fast_block_py
 _mvc_angle_error = _mvc_angle_error_py
 _mvc_cheap_bound = _mvc_cheap_bound_py
@@ -1180,11 +1193,12 @@ def _build(numba):
     global _sphere_row, _sphere_discrete_harmonic
     _sphere_discrete_harmonic = numba.njit(cache=True, nogil=True, inline="always")(_sphere_discrete_harmonic_py)
     _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
-    global _careful_row, _fast_block, _mvc_angle_error, _mvc_cheap_bound
+    global _careful_row, _careful_rows, _fast_block, _mvc_angle_error, _mvc_cheap_bound
     _mvc_angle_error = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_error_py)
     _mvc_cheap_bound = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
         _mvc_cheap_bound_py)
     _careful_row = numba.njit(cache=True, nogil=True)(_careful_row_py)
+    _careful_rows = numba.njit(cache=True, nogil=True)(_careful_rows_py)
     # error_model="numpy": no zero-division checks (a branch per division) in the lanes
     _fast_block = numba.njit(cache=True, nogil=True, error_model="numpy")(_fast_block_py)
     _compiled = numba.njit(parallel=True, cache=True, nogil=True)(_coordinates_kernel_py)

@@ -372,15 +372,19 @@ def _near_vertex(a, b, c):
     return (a <= near * b) | (a <= near * c)
 
 
-def numerators_plane(x, y, C):
-    """``(M_0, M_1, M_2, routed)`` of a planar query."""
+def _planar_numerators(x, y, C):
+    """The offsets ``d_j = p_j - x`` as the cross products ``M_i = d_j x d_k`` (twice the
+    signed areas opposite each vertex) and the squared lengths ``|d_j|^2``."""
     d0x, d0y = C.p0x - x, C.p0y - y
     d1x, d1y = C.p1x - x, C.p1y - y
     d2x, d2y = C.p2x - x, C.p2y - y
-    M0 = _cross(d1x, d1y, d2x, d2y)
-    M1 = _cross(d2x, d2y, d0x, d0y)
-    M2 = _cross(d0x, d0y, d1x, d1y)
-    a0, a1, a2 = d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y, d2x * d2x + d2y * d2y
+    return (_cross(d1x, d1y, d2x, d2y), _cross(d2x, d2y, d0x, d0y), _cross(d0x, d0y, d1x, d1y),
+            d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y, d2x * d2x + d2y * d2y)
+
+
+def numerators_plane(x, y, C):
+    """``(M_0, M_1, M_2, routed)`` of a planar query."""
+    M0, M1, M2, a0, a1, a2 = _planar_numerators(x, y, C)
     # the input rounding T_j = eps (|x| + |p_j|) <= eps sqrt(2 (|x|^2 + |p_j|^2))
     blur = 2.0 * (POLYGON3_BLUR * _EPSI) ** 2
     nx = x * x + y * y
@@ -490,13 +494,7 @@ def _coords_klein(x, y, q2, C):
     ``w_j = 1 - x . K_j``, ``A`` linear with singular values 1 and ``q = sqrt(1 - |x|^2)``),
     so the polygon kernel's sines are at least ``q`` times the chart's, its lengths within
     ``q`` of ``|d_j| / w_j``: the routing tests take those bounds (squared, no square root)."""
-    d0x, d0y = C.p0x - x, C.p0y - y
-    d1x, d1y = C.p1x - x, C.p1y - y
-    d2x, d2y = C.p2x - x, C.p2y - y
-    N0 = _cross(d1x, d1y, d2x, d2y)
-    N1 = _cross(d2x, d2y, d0x, d0y)
-    N2 = _cross(d0x, d0y, d1x, d1y)
-    a0, a1, a2 = d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y, d2x * d2x + d2y * d2y
+    N0, N1, N2, a0, a1, a2 = _planar_numerators(x, y, C)
     w0 = 1.0 - (x * C.p0x + y * C.p0y)
     w1 = 1.0 - (x * C.p1x + y * C.p1y)
     w2 = 1.0 - (x * C.p2x + y * C.p2y)
@@ -742,33 +740,19 @@ def _polygon3_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, coun
     (``counts[b, 4]``: the rows left to the careful path)."""
     m = out.shape[0]
     nb = (m + _BLOCK - 1) // _BLOCK
-    n = Z.shape[0]
     for b in _prange(nb):
         lo = b * _BLOCK
         hi = min(m, lo + _BLOCK)
         care = np.empty(hi - lo, dtype=np.uint8)
         left = _polygon3_rows(flat[lo * _DIM:hi * _DIM], C, oflat[3 * lo:3 * hi], care)
-        for k in range(1, 4):
-            counts[b, k] = 0
-        counts[b, 0] = hi - lo - left           # settled rows, then the careful path's good ones
-        counts[b, 4] = left
         for i in range(hi - lo):
             flags[lo + i] = 0
+        for k in range(4):
+            counts[b, k] = 0
+        counts[b, 4] = left
         if left:
-            kx = np.empty(n)
-            ky = np.empty(n)
-            cc = np.empty(n)
-            r = np.empty(n)
-            X = np.empty(n)
-            D = np.empty(n)
-            w = np.empty(n)
-            T = np.empty(n)
-            G = np.empty((n, 2))
-            for i in range(hi - lo):
-                if care[i]:
-                    f = _careful_row(pts, lo + i, Z, S, kind, model, G, kx, ky, cc, r, X, D, T, w, out)
-                    flags[lo + i] = f | 4          # kernels.CAREFUL
-                    counts[b, f] += 1
+            _careful_rows(pts, lo, hi, care, Z, S, kind, model, out, flags, counts[b])
+        counts[b, 0] += hi - lo - left          # the settled rows, beside the careful path's good ones
 
 
 def _polygon3_rows_py(pts, C, out, care):
@@ -795,7 +779,7 @@ _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
              "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
              "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_thin",
-             "numerators_disk", "_near_vertex", "_hyperboloid_image", "_routed_disk", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
+             "numerators_disk", "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
              "_coords_hyperboloid", "_coords_poincare", "_coords_klein", "_coords_euclidean", "_coords_sphere")
 
 
@@ -826,21 +810,24 @@ def _build(numba):
     _built = True
 
 
+def _copy(fn, g, name, parallel=False):
+    """A compiled copy of ``fn`` reading its globals from ``g`` (what it calls frozen there),
+    under its own name, so that numba's cache keeps the copies apart."""
+    c = types.FunctionType(fn.__code__, g, name, None)
+    c.__qualname__ = name
+    return numba_module().njit(parallel=parallel, cache=True, nogil=True, error_model="numpy")(c)
+
+
 def _kernel_for(method, model):
     """The compiled kernel of one method and model (a copy of :func:`_kernel_py` with them
-    frozen; its own name, so that numba's cache keeps the copies apart)."""
+    frozen)."""
     key = (METHOD_ID[method], MODEL_ID[model])
     if key not in _compiled:
-        numba = numba_module()
         g = dict(_numba_globals, _DIM=3 if model == "hyperboloid" else 2, _load=_numba_globals["_load_" + model],
                  _method=_numba_globals["_method_" + method], _rescale=_numba_globals["_rescale_" + model],
                  _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
-        rows = types.FunctionType(_rows_py.__code__, g, f"_rows_{method}_{model}", None)
-        rows.__qualname__ = rows.__name__
-        g["_rows"] = numba.njit(cache=True, nogil=True, error_model="numpy")(rows)
-        kern = types.FunctionType(_kernel_py.__code__, g, f"_kernel_{method}_{model}", None)
-        kern.__qualname__ = kern.__name__
-        _compiled[key] = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(kern)
+        g["_rows"] = _copy(_rows_py, g, f"_rows_{method}_{model}")
+        _compiled[key] = _copy(_kernel_py, g, f"_kernel_{method}_{model}", parallel=True)
     return _compiled[key]
 
 
@@ -863,17 +850,12 @@ def _polygon3_for(model):
     :func:`_polygon3_kernel_py` with its loader and formula frozen)."""
     key = ("polygon3", model)
     if key not in _compiled:
-        numba = numba_module()
         _kernels.compiled()
         g = dict(_numba_globals, _DIM=3 if model in ("hyperboloid", "sphere") else 2,
                  _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]],
-                 _careful_row=_kernels._careful_row)
-        rows = types.FunctionType(_polygon3_rows_py.__code__, g, f"_polygon3_rows_{model}", None)
-        rows.__qualname__ = rows.__name__
-        g["_polygon3_rows"] = numba.njit(cache=True, nogil=True, error_model="numpy")(rows)
-        kern = types.FunctionType(_polygon3_kernel_py.__code__, g, f"_polygon3_kernel_{model}", None)
-        kern.__qualname__ = kern.__name__
-        _compiled[key] = numba.njit(parallel=True, cache=True, nogil=True, error_model="numpy")(kern)
+                 _careful_rows=_kernels._careful_rows)
+        g["_polygon3_rows"] = _copy(_polygon3_rows_py, g, f"_polygon3_rows_{model}")
+        _compiled[key] = _copy(_polygon3_kernel_py, g, f"_polygon3_kernel_{model}", parallel=True)
     return _compiled[key]
 
 
