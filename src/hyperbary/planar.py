@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._backends.formulas import KINDS, planar_offset_rounding, planar_weights
-from ._tolerances import BLOCK_ELEMS, CLOSE_PAIRS_SWEEP_LIMIT, CONVEXITY_TOL, REPEATED_VERTEX_TOL
+from ._tolerances import BLOCK_ELEMS, CLOSE_PAIRS_SWEEP_LIMIT, CONVEXITY_TOL, REPEATED_VERTEX_TOL, TRIANGLE_PROPER_AREA
 from ._validate import as_float_array
 
 __all__ = [
@@ -273,6 +273,13 @@ def check_polygon_shape(P, name):
 
 def check_simple_and_convex(P2, name, convex):
     """P2: the polygon as a planar (Klein-frame) polygon."""
+    if len(P2) == 3:
+        # a triangle whose area is far above the tests' 1e-15 (relative to its edges) is
+        # simple and strictly convex: no need for the general sweep (most of a triangle's check)
+        e1, e2, e3 = P2[1] - P2[0], P2[2] - P2[0], P2[2] - P2[1]
+        size2 = max(float(e1 @ e1), float(e2 @ e2), float(e3 @ e3))
+        if abs(float(e1[0] * e2[1] - e1[1] * e2[0])) > TRIANGLE_PROPER_AREA * size2:
+            return
     hits = polygon_self_intersections(P2)
     if len(hits):
         i, j = hits[0]
