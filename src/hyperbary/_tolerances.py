@@ -382,14 +382,14 @@ KERNEL_LANES_MAX = 512
 #: (2 ON_EDGE_TOL / POLYGON3_NEAR < POLYGON3_SINE, FRAME_ROUNDING_UNITS eps +
 #: 2 / POLYGON3_BLUR < POLYGON3_SINE: tests/backends/test_polygon3.py).  About 1e-3 of
 #: the rows of a random sample are left to the polygon kernel.
+POLYGON3_SINE = 1e-4
+POLYGON3_NEAR = 1e-5
+POLYGON3_BLUR = 4.0 / POLYGON3_SINE
+
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest
 #: edge squared: the sweep's fold and touch tests work at 1e-15.
 TRIANGLE_PROPER_AREA = 1e-9
-
-POLYGON3_SINE = 1e-4
-POLYGON3_NEAR = 1e-5
-POLYGON3_BLUR = 4.0 / POLYGON3_SINE
 
 # --------------------------------------------------------------------------
 # dh15: discrete harmonic coordinates on the sphere beyond 90 degrees

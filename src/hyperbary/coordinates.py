@@ -347,7 +347,7 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (Z, S))
         out = res.reshape(m, n)                 # a view: res is C-contiguous
         if compiled:
-            _compiled_rows(flat, Z, S, _kind, model, out, np.asarray(polygon, dtype=np.float64))
+            _compiled_rows(flat, Z, S, _kind, model, out, polygon)
             return res
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays

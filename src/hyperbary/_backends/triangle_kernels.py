@@ -44,9 +44,8 @@ from collections import namedtuple
 import numpy as np
 
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
-from .._tolerances import (HYPERBOLOID_TOL, POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SPHERE_TOL,
-                           TRIANGLE_KERNEL_BLOCK_ROWS)
-from .._tolerances import INPUT_ROUNDING_UNITS
+from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE,
+                           SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -313,19 +312,18 @@ def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
 # gnomonic image of the query is the origin of a planar triangle, whose generalised
 # coordinates are its linear ones, and eq. (9) turns them into the solution of
 # sum lambda_i v_i = v.  So the compiled polygon path computes a triangle's
-# coordinates as Cramer's solution in a chart where the triangle sits well (the Klein
-# frame of its first vertex; the plane from its first vertex; the sphere's gnomonic
-# chart at its first vertex), in one pass, and sends to the polygon kernel only the
-# rows that need its boundary values, NaN or relative accuracy (POLYGON3_MIN_COORD).
+# coordinates in one pass, as below, and leaves to the polygon kernel's careful path
+# only the rows that need its boundary values, NaN or error bounds (outside, at an edge
+# or a vertex, bad input).
 
 # The numerators: with the query as the origin of the gnomonic frame (the images k_j of
 # formulas.gnomonic, formulas.sphere_gnomonic), the planar barycentric coordinates of
 # the origin are lambda_hat_i = A_i / (A_0 + A_1 + A_2), A_i = k_j x k_k, and eq. (9)
 # multiplies by 1 / cosh(theta_i).  In the disk k_j = 2 c_j m_j (m_j = delta_j
-# conj(1 - conj(u) z_j), c_j = 1 / D_j): the c_j cancel, and
-#     hyperboloid  lambda_i = S_i s M_i / sum_l M_l D_l,     M_i = m_j x m_k,
-#     Poincare     s^2 M_i / sum_l M_l D_l,    Klein  the same times (2 - S_i) / (2 - s);
-# in the plane lambda_i = M_i / sum_l M_l with M_i = delta_j x delta_k; on the sphere
+# conj(1 - conj(u) z_j), c_j = 1 / D_j): the c_j cancel, and the Poincare coordinates
+# are lambda_i = s^2 M_i / sum_l M_l D_l, M_i = m_j x m_k; the hyperboloid's the same
+# construction from the point as given (_coords_hyperboloid), the Klein ones the planar
+# barycentric coordinates of the Klein point (_coords_klein); in the plane lambda_i = M_i / sum_l M_l with M_i = delta_j x delta_k; on the sphere
 # lambda_i = |v|^2 E_i / sum_l E_l <v, v_l>, E_i = v . (delta_j x delta_k) (= |v| times the
 # tangent frame's cross product).  One division per point, the query's own frame (the
 # polygon path's accuracy), and the polygon path's boundary tests are implied by three
@@ -347,6 +345,11 @@ def _cross(ax, ay, bx, by):
     return ax * by - ay * bx
 
 
+def _crosses(ax, ay, bx, by, cx, cy):
+    """The cross products opposite each of three vectors: ``(b x c, c x a, a x b)``."""
+    return _cross(bx, by, cx, cy), _cross(cx, cy, ax, ay), _cross(ax, ay, bx, by)
+
+
 def _thin(M, a2, b2):
     """Whether the sine of the angle at the query between two images is at most
     POLYGON3_SINE (``M`` their cross product, ``a2``, ``b2`` their squared lengths)."""
@@ -359,9 +362,7 @@ def numerators_disk(ux, uy, s, C):
     m0x, m0y, D0 = _disk_image(C.p0x, C.p0y, C.S0, ux, uy, s)
     m1x, m1y, D1 = _disk_image(C.p1x, C.p1y, C.S1, ux, uy, s)
     m2x, m2y, D2 = _disk_image(C.p2x, C.p2y, C.S2, ux, uy, s)
-    M0 = _cross(m1x, m1y, m2x, m2y)
-    M1 = _cross(m2x, m2y, m0x, m0y)
-    M2 = _cross(m0x, m0y, m1x, m1y)
+    M0, M1, M2 = _crosses(m0x, m0y, m1x, m1y, m2x, m2y)
     routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, s * s, 1.0, C)
     return M0, M1, M2, D0, D1, D2, routed
 
@@ -378,7 +379,7 @@ def _planar_numerators(x, y, C):
     d0x, d0y = C.p0x - x, C.p0y - y
     d1x, d1y = C.p1x - x, C.p1y - y
     d2x, d2y = C.p2x - x, C.p2y - y
-    return (_cross(d1x, d1y, d2x, d2y), _cross(d2x, d2y, d0x, d0y), _cross(d0x, d0y, d1x, d1y),
+    return (*_crosses(d0x, d0y, d1x, d1y, d2x, d2y),
             d0x * d0x + d0y * d0y, d1x * d1x + d1y * d1y, d2x * d2x + d2y * d2y)
 
 
@@ -471,9 +472,7 @@ def _coords_hyperboloid(x, y, z, C):
     m0x, m0y, D0 = _hyperboloid_image(C.p0x, C.p0y, C.S0, x, y, p)
     m1x, m1y, D1 = _hyperboloid_image(C.p1x, C.p1y, C.S1, x, y, p)
     m2x, m2y, D2 = _hyperboloid_image(C.p2x, C.p2y, C.S2, x, y, p)
-    M0 = _cross(m1x, m1y, m2x, m2y)
-    M1 = _cross(m2x, m2y, m0x, m0y)
-    M2 = _cross(m0x, m0y, m1x, m1y)
+    M0, M1, M2 = _crosses(m0x, m0y, m1x, m1y, m2x, m2y)
     den = (M0 * D0 + M1 * D1) + M2 * D2
     routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, 4.0, p, C) | ~(
         (den - den) == 0.0)
@@ -578,18 +577,13 @@ def polygon3_coordinates(X, C, model):
 
 def _load_hyperboloid(pts, i):
     """Point ``i`` of the flat array: its disk image, whether it is finite, in the domain."""
-    x, y, z = pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]
-    fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
-    good = (np.abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z)) & (z > 0.0)
+    x, y, z, _, fin, good = _load_hyperboloid_point(pts, i)
     ux, uy, s = to_disk_hyperboloid(x, y, z)
     return ux, uy, s, s, fin, good
 
 
 def _load_klein(pts, i):
-    x, y = pts[2 * i], pts[2 * i + 1]
-    fin = ((x - x) == 0.0) & ((y - y) == 0.0)
-    q2 = one_minus_norm2(x, y)
-    good = q2 > 0.0
+    x, y, q2, _, fin, good = _load_klein_point(pts, i)
     q = np.sqrt(_where(good, q2, 1.0))
     ux, uy, s = to_disk_klein(x, y, q)
     return ux, uy, s, q, fin, good
@@ -619,6 +613,7 @@ def _load_hyperboloid_point(pts, i):
 
 
 def _load_euclidean(pts, i):
+    """A planar point; every finite one is in the domain (``fin | True``: of ``fin``'s shape)."""
     x, y = pts[2 * i], pts[2 * i + 1]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     return x, y, 1.0, 1.0, fin, fin | True
@@ -733,7 +728,7 @@ def _polygon3_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, coun
     """Polygon coordinates of a triangle (:func:`polygon3_coordinates`) of the raw model
     points ``pts (m, d)`` into ``out (m, 3)``, for the model bound to ``_load``,
     ``_coords``; the rows it leaves run, in the same pass, through the polygon kernel's
-    careful path (``_careful_row`` of :mod:`hyperbary._backends.kernels`, with ``Z, S,
+    careful path (``_careful_rows`` of :mod:`hyperbary._backends.kernels`, with ``Z, S,
     kind, model`` as there), which sets their ``flags`` as that kernel does (1 non-finite,
     2 outside the domain, 3 below the upper sheet, plus ``CAREFUL`` = 4; 0 on the rows the
     triangle formula settled); ``counts[b, f]`` the rows of block ``b`` with flag ``f``
@@ -778,7 +773,7 @@ _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame",
              "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_method", "rescale",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
              "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
-             "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_thin",
+             "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_crosses", "_thin",
              "numerators_disk", "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
              "_coords_hyperboloid", "_coords_poincare", "_coords_klein", "_coords_euclidean", "_coords_sphere")
 
