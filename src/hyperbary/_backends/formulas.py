@@ -169,7 +169,7 @@ def scale_from_hat(lam_hat, c, s, S, model):
         return lam_hat * ((S * s[:, None]) * c)                    # lambda_hat / cosh(theta)
     if model == "poincare":
         return lam_hat * ((s * s)[:, None] * c)                    # eq. (15)
-    return lam_hat * ((s * s)[:, None] * c) * ((2.0 - S) / (2.0 - s)[:, None])   # klein
+    return lam_hat * ((s * s)[:, None] * c) * ((2.0 - S) * (1.0 / (2.0 - s))[:, None])   # klein
 
 
 def _roll(a, shift, xp):
@@ -578,7 +578,10 @@ def sphere_chart_offsets(V, v, m, xp=np):
     ai = xp.sum(V * m, axis=-1)                    # (..., n), as a: a = a_i exactly at a vertex
     seen = a > 0.0
     a = xp.where(seen, a, xp.ones_like(a))
-    g = 1.0 / (a * ai)
+    # the offsets from reciprocals of the query's and the vertices' heights; the scale a
+    # quotient (exactly 1 at a vertex, where a = a_i)
+    iai = 1.0 / ai
+    g = (1.0 / a) * iai
     ve = xp.matmul(v, E)                           # (..., 1, 3)
     md = proj[..., 2]
     d = xp.stack([(a * proj[..., 0] - md * ve[..., 0]) * g,
