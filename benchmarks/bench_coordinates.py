@@ -209,8 +209,10 @@ def main():
                         line += f" {t2 / m * 1e9:10.1f} {t2 / write:6.2f}"
                     print(line)
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
-            if n == 3 and hb.get_backend() == "numba":
-                print("  the polygon kernel on the same triangles (what n = 3 ran before the triangle path; "
+            if n in (3, 4) and hb.get_backend() == "numba":
+                shape = "triangles" if n == 3 else "quadrilaterals"
+                path = "triangle path" if n == 3 else "four-vertex path (the sphere's keeps it)"
+                print(f"  the polygon kernel on the same {shape} (what n = {n} ran before the {path}; "
                       "ns/pt, ratio (b) with out=):")
                 for model in MODELS:
                     P, X = in_model(poly, pts, model)

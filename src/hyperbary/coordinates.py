@@ -249,10 +249,17 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
     points; others are converted block by block); it checks and computes in one pass and
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
-    triangle kernel first (every family is then the barycentric coordinates): only the rows
-    it leaves (boundary, outside, bad input) run through the polygon kernel (``vertices``:
-    the polygon as given, which the Klein model's triangle formula takes)."""
-    tri = _tk.polygon3_constants(Z, S, model, vertices) if len(Z) == 3 else None
+    triangle kernel first (every family is then the barycentric coordinates), a
+    quadrilateral (but on the sphere) the four-vertex kernel (each family without the
+    gnomonic division): only the rows they leave (boundary, outside, bad input) run
+    through the polygon kernel (``vertices``: the polygon as given, which the Klein model's
+    triangle formula takes)."""
+    if len(Z) == 3:
+        tri = _tk.polygon3_constants(Z, S, model, vertices)
+    elif len(Z) == 4 and model in _tk.POLYGON4_MODELS:
+        tri = _tk.polygon4_constants(Z, S, model)
+    else:
+        tri = None
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
         bad += _kernel_rows(flat, Z, S, kind, model, out, tri)
@@ -270,6 +277,8 @@ def _kernel_rows(pts, Z, S, kind, model, out, tri):
     ``pts`` (float64, C-contiguous), written into ``out``."""
     if tri is None:
         return _kernels.coordinates_kernel(pts, Z, S, kind, model, out=out)[2]
+    if len(Z) == 4:
+        return _tk.polygon4_kernel(pts, tri, Z, S, kind, model, out)[1]
     return _tk.polygon3_kernel(pts, tri, Z, S, kind, model, out)[1]
 
 

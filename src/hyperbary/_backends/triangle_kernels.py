@@ -44,15 +44,16 @@ from collections import namedtuple
 import numpy as np
 
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
-from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE,
-                           SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
+from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_ERROR_TOL, POLYGON3_BLUR, POLYGON3_NEAR,
+                           POLYGON3_SINE, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
 
 __all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
            "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL",
-           "Polygon3", "polygon3_constants", "polygon3_coordinates", "polygon3_kernel"]
+           "Polygon3", "polygon3_constants", "polygon3_coordinates", "polygon3_kernel",
+           "Polygon4", "POLYGON4_MODELS", "polygon4_constants", "polygon4_coordinates", "polygon4_kernel"]
 
 METHOD_ID = {"cramer": 0, "sinh": 1, "area": 2}
 MODEL_ID = {"hyperboloid": 1, "poincare": 2, "klein": 3}
@@ -573,6 +574,250 @@ def polygon3_coordinates(X, C, model):
     return np.stack([l0, l1, l2], axis=-1), fin & good & ~routed
 
 
+# ---------------------------------------------------------------- polygons of four vertices
+#
+# A quadrilateral has no uniqueness to lean on (the three families differ), but each has
+# a form without the gnomonic division.  With the images of _disk_image (the query at the
+# origin, vertex j at k_j = 2 m_j / D_j), A_j = |m_j|^2 and, for the edge e from vertex e
+# to e + 1, Mx_e = m_e x m_{e+1}, Md_e = m_e . m_{e+1} (so k_e x k_{e+1} = 4 Mx_e / (D_e D_{e+1})),
+# the planar weights of formulas.planar_weights over D_j, P_j = w_j / D_j, are
+#
+#   mean value         (t_{j-1} + t_j) / (2 |m_j|),  t_e = tan(alpha_e / 2) from Mx_e, Md_e
+#                      and |m_e| |m_{e+1}| (the two forms of formulas._half_tangents)
+#   Wachspress         (D_{j+1} Mx_{j-1} + D_{j-1} Mx_j - D_j m_{j-1} x m_{j+1}) / (Mx_{j-1} Mx_j)
+#                      (times 1/4, which cancels)
+#   discrete harmonic  (A_{j-1} D_j - Md_{j-1} D_{j-1}) g_{j-1} + (A_{j+1} D_j - Md_j D_{j+1}) g_j,
+#                      g_e = 1 / (D_e D_{e+1} Mx_e)
+#
+# and eq. (9) with eq. (15) makes the Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l
+# (the hyperboloid's times S_j / s, Klein's times (2 - S_j) / (2 - s)).  The plane is the
+# same with m_j = p_j - x, D_j = 2 and s^2 = 2 (then k_j = m_j).  Five divisions and (mean
+# value) four square roots per point, against the polygon kernel's 17 and 5.  Rows are left
+# to the polygon kernel's careful path by the tests of polygons of three vertices (a sine
+# at most POLYGON3_SINE between consecutive images, an image within POLYGON3_NEAR of the
+# query relative to another, within POLYGON3_BLUR times the input rounding) and, per
+# family, a consecutive pair of images turning against the polygon's orientation
+# (Wachspress, discrete harmonic: outside, or a reflex vertex) or a mean value error
+# bound (kernels._mvc_cheap_bound_py, from these t_e and r_j) above MVC_ERROR_TOL / 2.
+
+#: The constants of a polygon of four vertices (:func:`polygon4_constants`): the vertices
+#: (disk or plane), their ``1 - |z|^2`` (disk) and the orientation.
+Polygon4 = namedtuple("Polygon4", ["p0x", "p0y", "p1x", "p1y", "p2x", "p2y", "p3x", "p3y",
+                                   "S0", "S1", "S2", "S3", "sg"])
+
+
+def _plane_image(px, py, x, y):
+    """The plane's ``m = p - x`` (its ``D = 2``: :func:`_disk_image`'s conventions)."""
+    return px - x, py - y, 2.0
+
+
+def _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y):
+    """``A_j = |m_j|^2`` and the edges' cross and dot products ``Mx_e``, ``Md_e``."""
+    A = (m0x * m0x + m0y * m0y, m1x * m1x + m1y * m1y, m2x * m2x + m2y * m2y, m3x * m3x + m3y * m3y)
+    Mx = (_cross(m0x, m0y, m1x, m1y), _cross(m1x, m1y, m2x, m2y), _cross(m2x, m2y, m3x, m3y),
+          _cross(m3x, m3y, m0x, m0y))
+    Md = (m0x * m1x + m0y * m1y, m1x * m2x + m1y * m2y, m2x * m3x + m2y * m3y, m3x * m0x + m3y * m0y)
+    return A, Mx, Md
+
+
+def _quad_routed(A, Mx, R):
+    """Thin (a sine at most POLYGON3_SINE between consecutive images) or near a vertex
+    (``R_j``, proportional to the images' squared lengths: the least within
+    POLYGON3_NEAR^2 of the largest)."""
+    sine2 = POLYGON3_SINE * POLYGON3_SINE
+    lo = _where(R[0] < R[1], R[0], R[1])
+    lo2 = _where(R[2] < R[3], R[2], R[3])
+    hi = _where(R[0] > R[1], R[0], R[1])
+    hi2 = _where(R[2] > R[3], R[2], R[3])
+    rmin = _where(lo < lo2, lo, lo2)
+    rmax = _where(hi > hi2, hi, hi2)
+    return ((Mx[0] * Mx[0] <= sine2 * (A[0] * A[1])) | (Mx[1] * Mx[1] <= sine2 * (A[1] * A[2]))
+            | (Mx[2] * Mx[2] <= sine2 * (A[2] * A[3])) | (Mx[3] * Mx[3] <= sine2 * (A[3] * A[0]))
+            | ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax))
+
+
+def _quad_against(Mx, C):
+    """A consecutive pair of images turning against the orientation (Wachspress and discrete
+    harmonic: outside, or on an edge's line; with no thin pair, the polygon kernel's sign
+    tests are then definite and agree)."""
+    return (Mx[0] * C.sg <= 0.0) | (Mx[1] * C.sg <= 0.0) | (Mx[2] * C.sg <= 0.0) | (Mx[3] * C.sg <= 0.0)
+
+
+def _half_tangent(X, D, rr):
+    """tan(alpha / 2) from the cross and dot products and the product of the lengths
+    (formulas._half_tangents: the form without cancellation on each side of 90 degrees)."""
+    pos = D >= 0.0
+    return _where(pos, X, rr - D) / _where(pos, rr + D, X)
+
+
+def _quad_mean_value(m, D, A, Mx, Md, C):
+    """``(P, sum_l P_l D_l, routed)`` of the mean value weights (``routed``: the cheap error
+    bound of the polygon kernel's fast path does not prove the row accurate)."""
+    n0, n1, n2, n3 = np.sqrt(A[0]), np.sqrt(A[1]), np.sqrt(A[2]), np.sqrt(A[3])
+    t0 = _half_tangent(Mx[0], Md[0], n0 * n1)
+    t1 = _half_tangent(Mx[1], Md[1], n1 * n2)
+    t2 = _half_tangent(Mx[2], Md[2], n2 * n3)
+    t3 = _half_tangent(Mx[3], Md[3], n3 * n0)
+    h0, h1, h2, h3 = 0.5 / n0, 0.5 / n1, 0.5 / n2, 0.5 / n3           # 1 / (2 |m_j|)
+    P = ((t3 + t0) * h0, (t0 + t1) * h1, (t1 + t2) * h2, (t2 + t3) * h3)
+    w0, w1, w2, w3 = P[0] * D[0], P[1] * D[1], P[2] * D[2], P[3] * D[3]     # the planar weights
+    tot = ((w0 + w1) + w2) + w3
+    atot = ((np.abs(w0) + np.abs(w1)) + np.abs(w2)) + np.abs(w3)
+    esum = ((_angle_error(t0) + _angle_error(t1)) + _angle_error(t2)) + _angle_error(t3)
+    i0, i1, i2, i3 = D[0] * h0, D[1] * h1, D[2] * h2, D[3] * h3        # 1 / r_j
+    a = _where(i0 > i1, i0, i1)
+    b = _where(i2 > i3, i2, i3)
+    bound = _cheap_bound(tot, atot, esum, 1.0 / _where(a > b, a, b), 4.0)
+    return P, tot, ~(bound <= 0.5 * MVC_ERROR_TOL)
+
+
+def _quad_wachspress(m, D, A, Mx, Md, C):
+    """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights."""
+    Y0 = _cross(m[6], m[7], m[2], m[3])          # m_{j-1} x m_{j+1}
+    Y1 = _cross(m[0], m[1], m[4], m[5])
+    Y2 = _cross(m[2], m[3], m[6], m[7])
+    Y3 = _cross(m[4], m[5], m[0], m[1])
+    g0, g1, g2, g3 = 1.0 / Mx[0], 1.0 / Mx[1], 1.0 / Mx[2], 1.0 / Mx[3]
+    P = ((((D[1] * Mx[3] + D[3] * Mx[0]) - D[0] * Y0) * (g3 * g0)),
+         (((D[2] * Mx[0] + D[0] * Mx[1]) - D[1] * Y1) * (g0 * g1)),
+         (((D[3] * Mx[1] + D[1] * Mx[2]) - D[2] * Y2) * (g1 * g2)),
+         (((D[0] * Mx[2] + D[2] * Mx[3]) - D[3] * Y3) * (g2 * g3)))
+    tot = ((P[0] * D[0] + P[1] * D[1]) + P[2] * D[2]) + P[3] * D[3]
+    return P, tot, _quad_against(Mx, C)
+
+
+def _quad_discrete_harmonic(m, D, A, Mx, Md, C):
+    """``(P, sum_l P_l D_l, routed)`` of the discrete harmonic weights."""
+    g0 = 1.0 / ((D[0] * D[1]) * Mx[0])
+    g1 = 1.0 / ((D[1] * D[2]) * Mx[1])
+    g2 = 1.0 / ((D[2] * D[3]) * Mx[2])
+    g3 = 1.0 / ((D[3] * D[0]) * Mx[3])
+    P = ((A[3] * D[0] - Md[3] * D[3]) * g3 + (A[1] * D[0] - Md[0] * D[1]) * g0,
+         (A[0] * D[1] - Md[0] * D[0]) * g0 + (A[2] * D[1] - Md[1] * D[2]) * g1,
+         (A[1] * D[2] - Md[1] * D[1]) * g1 + (A[3] * D[2] - Md[2] * D[3]) * g2,
+         (A[2] * D[3] - Md[2] * D[2]) * g2 + (A[0] * D[3] - Md[3] * D[0]) * g3)
+    tot = ((P[0] * D[0] + P[1] * D[1]) + P[2] * D[2]) + P[3] * D[3]
+    return P, tot, _quad_against(Mx, C)
+
+
+def _quad_disk(ux, uy, s, C):
+    """The weights of the frozen family (``_quad_kind``) at a disk query: ``(P, tot,
+    routed)`` with the disk's routing tests (those of :func:`_routed_disk`)."""
+    m0x, m0y, D0 = _disk_image(C.p0x, C.p0y, C.S0, ux, uy, s)
+    m1x, m1y, D1 = _disk_image(C.p1x, C.p1y, C.S1, ux, uy, s)
+    m2x, m2y, D2 = _disk_image(C.p2x, C.p2y, C.S2, ux, uy, s)
+    m3x, m3y, D3 = _disk_image(C.p3x, C.p3y, C.S3, ux, uy, s)
+    A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
+    P, tot, routed = _quad_kind((m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y), (D0, D1, D2, D3), A, Mx, Md, C)
+    # r_j = 2 |m_j| / D_j: r_j^2 proportional to A_j times the other D_k^2
+    D01, D23 = D0 * D1, D2 * D3
+    R = (A[0] * (D1 * D23) ** 2, A[1] * (D0 * D23) ** 2, A[2] * (D01 * D3) ** 2, A[3] * (D01 * D2) ** 2)
+    s2 = s * s
+    blur = (POLYGON3_BLUR * _EPSI) ** 2         # as _routed_disk: r_j <= BLUR T_j implies these
+    routed = (routed | _quad_routed(A, Mx, R)
+              | (A[0] * s2 <= blur * ((D0 + s2) * (D0 + s2))) | (A[1] * s2 <= blur * ((D1 + s2) * (D1 + s2)))
+              | (A[2] * s2 <= blur * ((D2 + s2) * (D2 + s2))) | (A[3] * s2 <= blur * ((D3 + s2) * (D3 + s2))))
+    return P, tot, (D0, D1, D2, D3), routed
+
+
+def _quad_plane(x, y, C):
+    """:func:`_quad_disk` for a planar query (the plane's tests: :func:`numerators_plane`)."""
+    m0x, m0y, D0 = _plane_image(C.p0x, C.p0y, x, y)
+    m1x, m1y, D1 = _plane_image(C.p1x, C.p1y, x, y)
+    m2x, m2y, D2 = _plane_image(C.p2x, C.p2y, x, y)
+    m3x, m3y, D3 = _plane_image(C.p3x, C.p3y, x, y)
+    A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
+    P, tot, routed = _quad_kind((m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y), (D0, D1, D2, D3), A, Mx, Md, C)
+    blur = 2.0 * (POLYGON3_BLUR * _EPSI) ** 2
+    nx = x * x + y * y
+    routed = (routed | _quad_routed(A, Mx, A)
+              | (A[0] <= blur * (nx + (C.p0x * C.p0x + C.p0y * C.p0y)))
+              | (A[1] <= blur * (nx + (C.p1x * C.p1x + C.p1y * C.p1y)))
+              | (A[2] <= blur * (nx + (C.p2x * C.p2x + C.p2y * C.p2y)))
+              | (A[3] <= blur * (nx + (C.p3x * C.p3x + C.p3y * C.p3y))))
+    return P, tot, routed
+
+
+def _finite(q):
+    return (q - q) == 0.0
+
+
+def _coords4_poincare(ux, uy, s, w, C):
+    P, tot, D, routed = _quad_disk(ux, uy, s, C)
+    q = (s * s) / tot
+    return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
+
+
+def _coords4_hyperboloid(ux, uy, s, w, C):
+    P, tot, D, routed = _quad_disk(ux, uy, s, C)
+    q = s / tot                                   # lambda^P S_j / s
+    return (C.S0 * P[0]) * q, (C.S1 * P[1]) * q, (C.S2 * P[2]) * q, (C.S3 * P[3]) * q, routed | ~_finite(q)
+
+
+def _coords4_klein(ux, uy, s, w, C):
+    P, tot, D, routed = _quad_disk(ux, uy, s, C)
+    q = (s * w) / tot                             # lambda^P (2 - S_j) / (2 - s), w = s / (2 - s)
+    return ((2.0 - C.S0) * P[0]) * q, ((2.0 - C.S1) * P[1]) * q, ((2.0 - C.S2) * P[2]) * q, \
+        ((2.0 - C.S3) * P[3]) * q, routed | ~_finite(q)
+
+
+def _coords4_euclidean(x, y, s, w, C):
+    P, tot, routed = _quad_plane(x, y, C)
+    q = 2.0 / tot
+    return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
+
+
+def _load_klein_disk(pts, i):
+    """:func:`_load_klein` with the polygon kernel's conversion (three quotients, as
+    formulas.to_disk): the disk point the careful path takes, to the last bit, so that the
+    two paths differ by their formulas only, not by this conversion's rounding (which is
+    eps |u| over the polygon's size)."""
+    x, y, q2, _, fin, good = _load_klein_point(pts, i)
+    q = np.sqrt(_where(good, q2, 1.0))
+    return x / (1.0 + q), y / (1.0 + q), (2.0 * q) / (1.0 + q), q, fin, good
+
+
+#: The models of the four-vertex path (the sphere keeps the polygon kernel).
+POLYGON4_MODELS = ("poincare", "hyperboloid", "klein", "euclidean")
+_LOAD4 = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_disk",
+          "euclidean": "_load_euclidean"}
+
+
+def polygon4_constants(Z, S, model):
+    """:data:`Polygon4` of the validated polygon ``Z (4, 2)`` of the polygon path (disk
+    vertices and ``S = 1 - |Z|^2``; ``"euclidean"``: the planar vertices, ``S`` unused).
+    The orientation is the sign of the (Klein or planar) polygon's area."""
+    Z = np.asarray(Z, dtype=np.float64)
+    S = np.ones(4) if model == "euclidean" else np.asarray(S, dtype=np.float64)
+    K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
+    area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
+    return Polygon4(*map(float, [*Z.ravel(), *S, np.sign(area2)]))
+
+
+#: The four-vertex formulas the family does not change, and those that call the family's
+#: (``_quad_kind``, bound per family: NumPy in :func:`polygon4_coordinates`, numba in
+#: :func:`_polygon4_for`).
+_QUAD_FORMULAS = ("_load_klein_disk", "_plane_image", "_quad_terms", "_quad_routed", "_quad_against", "_half_tangent",
+                  "_quad_mean_value", "_quad_wachspress", "_quad_discrete_harmonic", "_finite")
+_QUAD_PER_KIND = ("_quad_disk", "_quad_plane", "_coords4_poincare", "_coords4_hyperboloid", "_coords4_klein",
+                  "_coords4_euclidean")
+
+
+def polygon4_coordinates(X, C, kind, model):
+    """The formulas of the compiled four-vertex path, on arrays (NumPy): the coordinates of
+    the raw model points ``X (m, d)`` and whether each row is settled (the others go to the
+    polygon kernel).  The reference the kernel is held to."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    g = dict(globals(), _angle_error=_kernels._mvc_angle_error_py, _cheap_bound=_kernels._mvc_cheap_bound_py)
+    for name in _QUAD_FORMULAS + _QUAD_PER_KIND:
+        g[name] = types.FunctionType(globals()[name].__code__, g, name)
+    g["_quad_kind"] = g["_quad_" + kind]
+    with np.errstate(all="ignore"):
+        a, b, c, w, fin, good = g[_LOAD4[model]](X.reshape(-1), np.arange(len(X)))
+        *lam, routed = g["_coords4_" + model](a, b, c, w, C)
+    return np.stack(lam, axis=-1), fin & good & ~routed
+
+
 # ---------------------------------------------------------------- the compiled kernel
 
 def _load_hyperboloid(pts, i):
@@ -750,6 +995,41 @@ def _polygon3_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, coun
         counts[b, 0] += hi - lo - left          # the settled rows, beside the careful path's good ones
 
 
+def _polygon4_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, counts):
+    """:func:`_polygon3_kernel_py` for a polygon of four vertices (:func:`polygon4_coordinates`,
+    with the family bound to ``_quad_kind``)."""
+    m = out.shape[0]
+    nb = (m + _BLOCK - 1) // _BLOCK
+    for b in _prange(nb):
+        lo = b * _BLOCK
+        hi = min(m, lo + _BLOCK)
+        care = np.empty(hi - lo, dtype=np.uint8)
+        left = _polygon4_rows(flat[lo * _DIM:hi * _DIM], C, oflat[4 * lo:4 * hi], care)
+        for i in range(hi - lo):
+            flags[lo + i] = 0
+        for k in range(4):
+            counts[b, k] = 0
+        counts[b, 4] = left
+        if left:
+            _careful_rows(pts, lo, hi, care, Z, S, kind, model, out, flags, counts[b])
+        counts[b, 0] += hi - lo - left
+
+
+def _polygon4_rows_py(pts, C, out, care):
+    n_care = 0
+    for i in range(care.shape[0]):
+        a, b, c, w, fin, good = _load(pts, i)
+        l0, l1, l2, l3, routed = _coords(a, b, c, w, C)
+        ok = fin & good & (not routed)
+        out[4 * i] = l0
+        out[4 * i + 1] = l1
+        out[4 * i + 2] = l2
+        out[4 * i + 3] = l3
+        care[i] = _where(ok, 0, 1)
+        n_care += _where(ok, 0, 1)
+    return n_care
+
+
 def _polygon3_rows_py(pts, C, out, care):
     n_care = 0
     for i in range(care.shape[0]):
@@ -797,7 +1077,10 @@ def _build(numba):
     g = dict(globals())
     g["_where"] = numba.njit(inline="always")(_where_scalar)
     g["_prange"] = numba.prange
-    for name in _FORMULAS:
+    _kernels.compiled()
+    g["_angle_error"] = _kernels._mvc_angle_error
+    g["_cheap_bound"] = _kernels._mvc_cheap_bound
+    for name in _FORMULAS + _QUAD_FORMULAS:
         fn = globals()[name]
         g[name] = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
             types.FunctionType(fn.__code__, g, name, fn.__defaults__))
@@ -872,5 +1155,41 @@ def polygon3_kernel(points, C, Z, S, kind, model, out):
             _polygon3_for(model)(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
                                  np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
                                  _kernels.MODEL_ID[model], out, out.reshape(-1), flags, counts)
+    total = counts.sum(axis=0)
+    return flags, total[:4], int(total[4])
+
+
+def _polygon4_for(kind, model):
+    """The compiled four-vertex kernel of one family and model (copies of
+    :func:`_polygon4_kernel_py` and of the formulas that call the family, with it frozen)."""
+    key = ("polygon4", kind, model)
+    if key not in _compiled:
+        g = dict(_numba_globals)
+        for name in _QUAD_PER_KIND:
+            c = types.FunctionType(globals()[name].__code__, g, name, None)
+            c.__qualname__ = f"{name}_{kind}"
+            g[name] = numba_module().njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
+        g["_quad_kind"] = g["_quad_" + kind]
+        g.update(_DIM=3 if model == "hyperboloid" else 2, _load=g[_LOAD4[model]], _coords=g["_coords4_" + model],
+                 _careful_rows=_kernels._careful_rows)
+        g["_polygon4_rows"] = _copy(_polygon4_rows_py, g, f"_polygon4_rows_{kind}_{model}")
+        _compiled[key] = _copy(_polygon4_kernel_py, g, f"_polygon4_kernel_{kind}_{model}", parallel=True)
+    return _compiled[key]
+
+
+def polygon4_kernel(points, C, Z, S, kind, model, out):
+    """:func:`polygon3_kernel` for a polygon of four vertices (``C``: its
+    :func:`polygon4_constants`; ``model`` one of :data:`POLYGON4_MODELS`)."""
+    if not compiled():
+        raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
+                          "(and a backend other than 'numpy')")
+    m = points.shape[0]
+    flags = np.empty(m, dtype=np.uint8)
+    counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 5), dtype=np.int64)
+    if m:
+        with np.errstate(all="ignore"):
+            _polygon4_for(kind, model)(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
+                                       np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
+                                       _kernels.MODEL_ID[model], out, out.reshape(-1), flags, counts)
     total = counts.sum(axis=0)
     return flags, total[:4], int(total[4])

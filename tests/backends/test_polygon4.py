@@ -1,0 +1,217 @@
+"""Polygon coordinates of a quadrilateral on the compiled path (triangle_kernels.polygon4_*).
+
+For n = 4 the compiled path computes each family in a form without the gnomonic
+division (five divisions per point) and leaves to the polygon kernel every row where
+that kernel has a boundary value, NaN or an error bound to apply.  Held here: the kernel
+to its NumPy statement (bit for bit), the results to the general polygon path (NumPy
+backend) in every model and family, the routing to cover every vertex, edge, outside and
+bad row, and the accuracy to a 50-digit evaluation of the definition near the rim.
+"""
+
+import numpy as np
+import pytest
+
+import hyperbary as hb
+from hyperbary._backends import kernels as _kernels, triangle_kernels as tk
+from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
+
+pytestmark = pytest.mark.skipif(not _kernels.available(), reason="numba is part of the [test] extra")
+
+MODELS = tk.POLYGON4_MODELS
+
+
+def _ngon(radius, angles, centre=(0.0, 0.0)):
+    a = np.asarray(angles)
+    return radius * np.c_[np.cos(a), np.sin(a)] + centre
+
+
+QUADS = {
+    "square": _ngon(0.5, [0.2, 1.77, 3.34, 4.91]),
+    "kite": np.array([[0.6, 0.0], [0.05, 0.35], [-0.3, 0.02], [0.0, -0.4]]),
+    "clockwise": _ngon(0.4, [0.3, -1.5, -3.0, -4.4], (0.1, 0.2)),
+    "small": _ngon(1e-5, [0.0, 1.4, 3.1, 4.6], (0.3, -0.2)),
+}
+DART = np.array([[0.5, 0.0], [-0.3, 0.4], [0.0, 0.0], [-0.3, -0.4]])     # not convex (mean value only)
+
+
+def _in_model(Q, X, model):
+    if model in ("poincare", "euclidean"):
+        return Q, X
+    return hb.convert(Q, "poincare", model), hb.convert(X, "poincare", model)
+
+
+def _arguments(P, model, convex=True):
+    if model == "euclidean":
+        Z = check_planar_polygon(P, "polygon", convex)
+        return Z, Z[:, 0]
+    return check_polygon(P, model, convex)
+
+
+def _constants(P, model, convex=True):
+    return tk.polygon4_constants(*_arguments(P, model, convex), model)
+
+
+def _sample(rng, Q, model):
+    """Interior points (convex combinations in the model's straight chart: Klein, plane),
+    points on the edges and at the vertices, a few within 1e-9 of an edge, and outside
+    points; as disk points (the plane's as planar points)."""
+    K = Q if model == "euclidean" else hb.convert(Q, "poincare", "klein")
+    w = rng.dirichlet([1.0] * 4, 400)
+    t = rng.uniform(0, 1, (60, 1))
+    j = rng.integers(0, 4, 60)
+    edge = (1 - t) * K[j] + t * K[(j + 1) % 4]
+    thin = edge + 1e-9 * np.ptp(K, axis=0).max() * rng.standard_normal(edge.shape)
+    c = K.mean(axis=0)
+    out = c + (K[rng.integers(0, 4, 40)] - c) * rng.uniform(1.05, 1.3, (40, 1))
+    big = np.hypot(*out.T) > 0.99
+    out[big] *= 0.99 / np.hypot(*out[big].T)[:, None]
+    pts = np.vstack([w @ K, edge, thin, K, out])
+    return pts if model == "euclidean" else hb.convert(pts, "klein", "poincare")
+
+
+@pytest.mark.parametrize("shape", sorted(QUADS))
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("model", MODELS)
+def test_kernel_is_its_numpy_statement(rng, model, kind, shape):
+    Q, X = _in_model(QUADS[shape], _sample(rng, QUADS[shape], model), model)
+    C = _constants(Q, model)
+    ref, settled = tk.polygon4_coordinates(X, C, kind, model)
+    out = np.empty((len(X), 4))
+    Z, S = _arguments(Q, model)
+    flags, counts, left = tk.polygon4_kernel(np.ascontiguousarray(X), C, Z, S, kind, model, out)
+    np.testing.assert_array_equal(flags == 0, settled)
+    assert left == np.count_nonzero(~settled) == np.count_nonzero(flags & _kernels.CAREFUL)
+    assert counts[0] == len(X) and not counts[1:].any()
+    np.testing.assert_array_equal(out[settled], ref[settled])
+    assert settled[:400].mean() > 0.9                 # the interior sample takes the four-vertex path
+    assert not settled[400:524].any()                 # every edge, near-edge and vertex point is left
+    if kind != "mean_value":
+        assert not settled[524:].any()                # and, for these families, every outside point
+
+
+@pytest.mark.parametrize("shape", sorted(QUADS))
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("model", MODELS)
+def test_every_family_is_the_polygon_paths(rng, model, kind, shape):
+    Q, X = _in_model(QUADS[shape], _sample(rng, QUADS[shape], model), model)
+    got = hb.barycentric_coordinates(X, Q, kind, model)
+    with hb.use_backend("numpy"):
+        ref = hb.barycentric_coordinates(X, Q, kind, model)
+    # the rows left to the polygon kernel are its values, NaN included
+    Z, S = _arguments(Q, model)
+    _, settled = tk.polygon4_coordinates(X, _constants(Q, model), kind, model)
+    general = _kernels.coordinates_kernel(X[~settled], Z, S, kind, model)[0]
+    np.testing.assert_array_equal(got[~settled], general)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
+    fin = np.isfinite(ref).all(axis=1)
+    scale = np.abs(ref[fin]).max(axis=1, keepdims=True)
+    assert (np.abs(got[fin] - ref[fin]) / scale).max() <= 2e-14
+    if model == "euclidean":
+        np.testing.assert_allclose(got[settled] @ Q, X[settled], rtol=0, atol=1e-14)
+        np.testing.assert_allclose(got[settled].sum(axis=1), 1.0, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_a_non_convex_quadrilateral_takes_mean_value_coordinates(rng, model):
+    Q, X = _in_model(DART, rng.uniform(-0.6, 0.6, (3000, 2)), model)
+    got = hb.mean_value_coordinates(X, Q, model)
+    with hb.use_backend("numpy"):
+        ref = hb.mean_value_coordinates(X, Q, model)
+    _, settled = tk.polygon4_coordinates(X, _constants(Q, model, convex=False), "mean_value", model)
+    assert settled.mean() > 0.9                       # the reflex vertex does not send rows away
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
+    fin = np.isfinite(ref).all(axis=1)
+    # the weights of a reflex quadrilateral cancel (sum |w| / |sum w| up to 3 here): each path
+    # is within ~1e-14 of a 50-digit evaluation on its worst rows, so they differ by up to twice that
+    assert (np.abs(got[fin] - ref[fin]) / np.abs(ref[fin]).max(axis=1, keepdims=True)).max() <= 5e-14
+
+
+def test_boundary_values_and_nan_come_from_the_polygon_kernel():
+    Q = QUADS["square"]
+    K = hb.convert(Q, "poincare", "klein")
+    mid = hb.convert(0.5 * (K[0] + K[1]), "klein", "poincare")[None]
+    outside = np.array([[0.0, -0.7]])
+    for kind in hb.KINDS:
+        np.testing.assert_array_equal(hb.barycentric_coordinates(Q, Q, kind), np.eye(4))    # Lagrange, exactly
+        on = hb.barycentric_coordinates(mid, Q, kind)[0]
+        assert on[2] == on[3] == 0.0 and abs(on[0] - on[1]) < 1e-15     # the edge's segment values
+    assert np.isnan(hb.wachspress_coordinates(outside, Q)).all()
+    assert np.isnan(hb.discrete_harmonic_coordinates(outside, Q)).all()
+    with hb.use_backend("numpy"):
+        ref = hb.mean_value_coordinates(outside, Q)
+    assert np.isfinite(ref).all()
+    np.testing.assert_allclose(hb.mean_value_coordinates(outside, Q), ref, rtol=0, atol=1e-14)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_bad_points_raise_the_polygon_paths_error(model):
+    Q, X = _in_model(QUADS["square"], np.array([[0.0, 0.0], [0.1, 0.1]]), model)
+    bad = X.copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(ValueError, match="points contains NaN"):
+        hb.mean_value_coordinates(bad, Q, model=model)
+    if model in ("poincare", "klein"):
+        with pytest.raises(ValueError, match="points"):
+            hb.wachspress_coordinates(np.array([[0.0, 0.0], [1.2, 0.0]]), Q, model=model)
+
+
+def test_the_sphere_keeps_the_polygon_kernel():
+    V = np.c_[QUADS["kite"], np.ones(4)]
+    V /= np.linalg.norm(V, axis=1)[:, None]
+    X = np.c_[np.random.default_rng(2).uniform(-0.1, 0.1, (500, 2)), np.ones(500)]
+    X /= np.linalg.norm(X, axis=1)[:, None]
+    Z, centre = check_sphere_polygon(V, return_centre=True)
+    for kind in hb.KINDS:
+        np.testing.assert_array_equal(hb.barycentric_coordinates(X, V, kind, "sphere"),
+                                      _kernels.coordinates_kernel(X, Z, centre, kind, "sphere")[0])
+
+
+def _reference(mp, X, Q, kind):
+    """The definition in 50 digits (eq. 9, the planar families of the gnomonic images of the
+    exact disk inputs, eq. 15), per point."""
+    P = [(mp.mpf(float(x)), mp.mpf(float(y))) for x, y in Q]
+    res = []
+    for ux, uy in X:
+        u = mp.mpc(float(ux), float(uy))
+        s = 1 - abs(u) ** 2
+        k, c = [], []
+        for x, y in P:
+            z = mp.mpc(x, y)
+            w = (z - u) / (1 - mp.conj(u) * z)                  # the Moebius translate taking u to 0
+            k.append(2 * w / (1 + abs(w) ** 2))                 # its Klein (gnomonic) image
+            c.append(1 / (abs(1 - mp.conj(u) * z) ** 2 + abs(z - u) ** 2))
+        n = len(k)
+        r = [abs(kj) for kj in k]
+        X_ = [(mp.conj(k[j]) * k[(j + 1) % n]).imag for j in range(n)]
+        D_ = [(mp.conj(k[j]) * k[(j + 1) % n]).real for j in range(n)]
+        if kind == "mean_value":
+            t = [mp.tan(mp.atan2(X_[j], D_[j]) / 2) for j in range(n)]
+            w = [(t[j - 1] + t[j]) / r[j] for j in range(n)]
+        elif kind == "wachspress":
+            w = [(mp.conj(k[j] - k[j - 1]) * (k[(j + 1) % n] - k[j])).imag / (X_[j - 1] * X_[j]) for j in range(n)]
+        else:
+            w = [(r[j - 1] ** 2 - D_[j - 1]) / X_[j - 1] + (r[(j + 1) % n] ** 2 - D_[j]) / X_[j] for j in range(n)]
+        W = sum(w)
+        res.append([float(w[j] / W * s * s * c[j]) for j in range(n)])
+    return np.array(res)
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("d", [0.0, 5.0, 15.0])
+def test_accuracy_against_a_50_digit_evaluation(kind, d):
+    mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
+    rng = np.random.default_rng(11)
+    a = np.tanh(d / 2) * np.exp(0.7j)
+    m = hb.Mobius(1 / np.sqrt(1 - abs(a) ** 2), a / np.sqrt(1 - abs(a) ** 2))      # takes 0 to a
+    Q = m(QUADS["kite"])
+    X = m(hb.convert(rng.dirichlet([1.0] * 4, 40) @ hb.convert(QUADS["kite"], "poincare", "klein"),
+                     "klein", "poincare"))
+    with mp.workdps(50):
+        ref = _reference(mp, X, Q, kind)
+    got = hb.barycentric_coordinates(X, Q, kind)
+    with hb.use_backend("numpy"):
+        general = hb.barycentric_coordinates(X, Q, kind)
+    rel = np.abs(got - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    rel_general = np.abs(general - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    # as accurate as the general path (tests/test_accuracy.py holds it to 1e-14 at the rim)
+    assert rel.max() <= max(2.0 * rel_general.max(), 1e-15) and rel.max() <= 1e-14
