@@ -591,8 +591,10 @@ def polygon3_coordinates(X, C, model):
 #
 # and eq. (9) with eq. (15) makes the Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l
 # (the hyperboloid's times S_j / s, Klein's times (2 - S_j) / (2 - s)).  The plane is the
-# same with m_j = p_j - x, D_j = 2 and s^2 = 2 (then k_j = m_j).  Five divisions and (mean
-# value) four square roots per point, against the polygon kernel's 17 and 5.  Rows are left
+# same with m_j = p_j - x, D_j = 2 and s^2 = 2 (then k_j = m_j).  Wachspress and discrete
+# harmonic take five divisions per point and no square root, mean value thirteen and four
+# (its half tangents, 1 / (2 |m_j|) and its error bound), against the polygon kernel's
+# 17-19 and 5 (its gnomonic images, weights, normalisation, frame lengths).  Rows are left
 # to the polygon kernel's careful path by the tests of polygons of three vertices (a sine
 # at most POLYGON3_SINE between consecutive images, an image within POLYGON3_NEAR of the
 # query relative to another, within POLYGON3_BLUR times the input rounding) and, per
@@ -604,6 +606,18 @@ def polygon3_coordinates(X, C, model):
 #: (disk or plane), their ``1 - |z|^2`` (disk) and the orientation.
 Polygon4 = namedtuple("Polygon4", ["p0x", "p0y", "p1x", "p1y", "p2x", "p2y", "p3x", "p3y",
                                    "S0", "S1", "S2", "S3", "sg"])
+
+
+def _blur_disk(A, D, s, ux, uy, zx, zy):
+    """Whether the image is within POLYGON3_BLUR times the input rounding of the query (as
+    :func:`_routed_disk`: ``r_j <= BLUR T_j`` implies ``A_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2``)."""
+    s2 = s * s
+    return A * s2 <= (POLYGON3_BLUR * _EPSI) ** 2 * ((D + s2) * (D + s2))
+
+
+def _blur_plane(A, D, s, x, y, px, py):
+    """:func:`_blur_disk` in the plane (``T_j = eps (|x| + |p_j|)``, as :func:`numerators_plane`)."""
+    return A <= 2.0 * (POLYGON3_BLUR * _EPSI) ** 2 * ((x * x + y * y) + (px * px + py * py))
 
 
 def _plane_image(px, py, x, y):
@@ -650,6 +664,31 @@ def _half_tangent(X, D, rr):
     return _where(pos, X, rr - D) / _where(pos, rr + D, X)
 
 
+def _p_mean_value(tp, t, nm):
+    """Mean value ``P_j`` from the half tangents of the edges before and after vertex ``j`` and
+    ``|m_j|``, with ``1 / (2 |m_j|)`` (``D_j`` times it is ``1 / r_j``)."""
+    h = 0.5 / nm
+    return (tp + t) * h, h
+
+
+def _g_wachspress(D, Dn, Mx):
+    return 1.0 / Mx
+
+
+def _p_wachspress(Dp, D, Dn, Mxp, Mx, Y, gp, g):
+    """Wachspress ``P_j`` (``Y = m_{j-1} x m_{j+1}``, ``g = 1 / Mx`` of the edges at ``j``)."""
+    return ((Dn * Mxp + Dp * Mx) - D * Y) * (gp * g)
+
+
+def _g_discrete_harmonic(D, Dn, Mx):
+    return 1.0 / ((D * Dn) * Mx)
+
+
+def _p_discrete_harmonic(Ap, An, Dp, D, Dn, Mdp, Md, gp, g):
+    """Discrete harmonic ``P_j`` (``g = 1 / (D_e D_{e+1} Mx_e)`` of the edges at ``j``)."""
+    return (Ap * D - Mdp * Dp) * gp + (An * D - Md * Dn) * g
+
+
 def _quad_mean_value(m, D, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the mean value weights (``routed``: the cheap error
     bound of the polygon kernel's fast path does not prove the row accurate)."""
@@ -658,8 +697,11 @@ def _quad_mean_value(m, D, A, Mx, Md, C):
     t1 = _half_tangent(Mx[1], Md[1], n1 * n2)
     t2 = _half_tangent(Mx[2], Md[2], n2 * n3)
     t3 = _half_tangent(Mx[3], Md[3], n3 * n0)
-    h0, h1, h2, h3 = 0.5 / n0, 0.5 / n1, 0.5 / n2, 0.5 / n3           # 1 / (2 |m_j|)
-    P = ((t3 + t0) * h0, (t0 + t1) * h1, (t1 + t2) * h2, (t2 + t3) * h3)
+    P0, h0 = _p_mean_value(t3, t0, n0)
+    P1, h1 = _p_mean_value(t0, t1, n1)
+    P2, h2 = _p_mean_value(t1, t2, n2)
+    P3, h3 = _p_mean_value(t2, t3, n3)
+    P = (P0, P1, P2, P3)
     w0, w1, w2, w3 = P[0] * D[0], P[1] * D[1], P[2] * D[2], P[3] * D[3]     # the planar weights
     tot = ((w0 + w1) + w2) + w3
     atot = ((np.abs(w0) + np.abs(w1)) + np.abs(w2)) + np.abs(w3)
@@ -677,25 +719,24 @@ def _quad_wachspress(m, D, A, Mx, Md, C):
     Y1 = _cross(m[0], m[1], m[4], m[5])
     Y2 = _cross(m[2], m[3], m[6], m[7])
     Y3 = _cross(m[4], m[5], m[0], m[1])
-    g0, g1, g2, g3 = 1.0 / Mx[0], 1.0 / Mx[1], 1.0 / Mx[2], 1.0 / Mx[3]
-    P = ((((D[1] * Mx[3] + D[3] * Mx[0]) - D[0] * Y0) * (g3 * g0)),
-         (((D[2] * Mx[0] + D[0] * Mx[1]) - D[1] * Y1) * (g0 * g1)),
-         (((D[3] * Mx[1] + D[1] * Mx[2]) - D[2] * Y2) * (g1 * g2)),
-         (((D[0] * Mx[2] + D[2] * Mx[3]) - D[3] * Y3) * (g2 * g3)))
+    g0, g1 = _g_wachspress(D[0], D[1], Mx[0]), _g_wachspress(D[1], D[2], Mx[1])
+    g2, g3 = _g_wachspress(D[2], D[3], Mx[2]), _g_wachspress(D[3], D[0], Mx[3])
+    P = (_p_wachspress(D[3], D[0], D[1], Mx[3], Mx[0], Y0, g3, g0),
+         _p_wachspress(D[0], D[1], D[2], Mx[0], Mx[1], Y1, g0, g1),
+         _p_wachspress(D[1], D[2], D[3], Mx[1], Mx[2], Y2, g1, g2),
+         _p_wachspress(D[2], D[3], D[0], Mx[2], Mx[3], Y3, g2, g3))
     tot = ((P[0] * D[0] + P[1] * D[1]) + P[2] * D[2]) + P[3] * D[3]
     return P, tot, _quad_against(Mx, C)
 
 
 def _quad_discrete_harmonic(m, D, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the discrete harmonic weights."""
-    g0 = 1.0 / ((D[0] * D[1]) * Mx[0])
-    g1 = 1.0 / ((D[1] * D[2]) * Mx[1])
-    g2 = 1.0 / ((D[2] * D[3]) * Mx[2])
-    g3 = 1.0 / ((D[3] * D[0]) * Mx[3])
-    P = ((A[3] * D[0] - Md[3] * D[3]) * g3 + (A[1] * D[0] - Md[0] * D[1]) * g0,
-         (A[0] * D[1] - Md[0] * D[0]) * g0 + (A[2] * D[1] - Md[1] * D[2]) * g1,
-         (A[1] * D[2] - Md[1] * D[1]) * g1 + (A[3] * D[2] - Md[2] * D[3]) * g2,
-         (A[2] * D[3] - Md[2] * D[2]) * g2 + (A[0] * D[3] - Md[3] * D[0]) * g3)
+    g0, g1 = _g_discrete_harmonic(D[0], D[1], Mx[0]), _g_discrete_harmonic(D[1], D[2], Mx[1])
+    g2, g3 = _g_discrete_harmonic(D[2], D[3], Mx[2]), _g_discrete_harmonic(D[3], D[0], Mx[3])
+    P = (_p_discrete_harmonic(A[3], A[1], D[3], D[0], D[1], Md[3], Md[0], g3, g0),
+         _p_discrete_harmonic(A[0], A[2], D[0], D[1], D[2], Md[0], Md[1], g0, g1),
+         _p_discrete_harmonic(A[1], A[3], D[1], D[2], D[3], Md[1], Md[2], g1, g2),
+         _p_discrete_harmonic(A[2], A[0], D[2], D[3], D[0], Md[2], Md[3], g2, g3))
     tot = ((P[0] * D[0] + P[1] * D[1]) + P[2] * D[2]) + P[3] * D[3]
     return P, tot, _quad_against(Mx, C)
 
@@ -712,11 +753,9 @@ def _quad_disk(ux, uy, s, C):
     # r_j = 2 |m_j| / D_j: r_j^2 proportional to A_j times the other D_k^2
     D01, D23 = D0 * D1, D2 * D3
     R = (A[0] * (D1 * D23) ** 2, A[1] * (D0 * D23) ** 2, A[2] * (D01 * D3) ** 2, A[3] * (D01 * D2) ** 2)
-    s2 = s * s
-    blur = (POLYGON3_BLUR * _EPSI) ** 2         # as _routed_disk: r_j <= BLUR T_j implies these
     routed = (routed | _quad_routed(A, Mx, R)
-              | (A[0] * s2 <= blur * ((D0 + s2) * (D0 + s2))) | (A[1] * s2 <= blur * ((D1 + s2) * (D1 + s2)))
-              | (A[2] * s2 <= blur * ((D2 + s2) * (D2 + s2))) | (A[3] * s2 <= blur * ((D3 + s2) * (D3 + s2))))
+              | _blur_disk(A[0], D0, s, ux, uy, C.p0x, C.p0y) | _blur_disk(A[1], D1, s, ux, uy, C.p1x, C.p1y)
+              | _blur_disk(A[2], D2, s, ux, uy, C.p2x, C.p2y) | _blur_disk(A[3], D3, s, ux, uy, C.p3x, C.p3y))
     return P, tot, (D0, D1, D2, D3), routed
 
 
@@ -728,13 +767,9 @@ def _quad_plane(x, y, C):
     m3x, m3y, D3 = _plane_image(C.p3x, C.p3y, x, y)
     A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
     P, tot, routed = _quad_kind((m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y), (D0, D1, D2, D3), A, Mx, Md, C)
-    blur = 2.0 * (POLYGON3_BLUR * _EPSI) ** 2
-    nx = x * x + y * y
     routed = (routed | _quad_routed(A, Mx, A)
-              | (A[0] <= blur * (nx + (C.p0x * C.p0x + C.p0y * C.p0y)))
-              | (A[1] <= blur * (nx + (C.p1x * C.p1x + C.p1y * C.p1y)))
-              | (A[2] <= blur * (nx + (C.p2x * C.p2x + C.p2y * C.p2y)))
-              | (A[3] <= blur * (nx + (C.p3x * C.p3x + C.p3y * C.p3y))))
+              | _blur_plane(A[0], D0, 1.0, x, y, C.p0x, C.p0y) | _blur_plane(A[1], D1, 1.0, x, y, C.p1x, C.p1y)
+              | _blur_plane(A[2], D2, 1.0, x, y, C.p2x, C.p2y) | _blur_plane(A[3], D3, 1.0, x, y, C.p3x, C.p3y))
     return P, tot, routed
 
 
@@ -797,7 +832,8 @@ def polygon4_constants(Z, S, model):
 #: The four-vertex formulas the family does not change, and those that call the family's
 #: (``_quad_kind``, bound per family: NumPy in :func:`polygon4_coordinates`, numba in
 #: :func:`_polygon4_for`).
-_QUAD_FORMULAS = ("_load_klein_disk", "_plane_image", "_quad_terms", "_quad_routed", "_quad_against", "_half_tangent",
+_QUAD_FORMULAS = ("_load_klein_disk", "_blur_disk", "_blur_plane", "_p_mean_value", "_g_wachspress",
+                  "_p_wachspress", "_g_discrete_harmonic", "_p_discrete_harmonic", "_plane_image", "_quad_terms", "_quad_routed", "_quad_against", "_half_tangent",
                   "_quad_mean_value", "_quad_wachspress", "_quad_discrete_harmonic", "_finite")
 _QUAD_PER_KIND = ("_quad_disk", "_quad_plane", "_coords4_poincare", "_coords4_hyperboloid", "_coords4_klein",
                   "_coords4_euclidean")
