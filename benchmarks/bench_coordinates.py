@@ -211,7 +211,7 @@ def main():
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
             if n in (3, 4) and hb.get_backend() == "numba":
                 shape = "triangles" if n == 3 else "quadrilaterals"
-                path = "triangle path" if n == 3 else "four-vertex path (the sphere's keeps it)"
+                path = "triangle path" if n == 3 else "four-vertex path"
                 print(f"  the polygon kernel on the same {shape} (what n = {n} ran before the {path}; "
                       "ns/pt, ratio (b) with out=):")
                 for model in MODELS:

@@ -250,7 +250,7 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     points; others are converted block by block); it checks and computes in one pass and
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
     triangle kernel first (every family is then the barycentric coordinates), a
-    quadrilateral (but on the sphere) the four-vertex kernel (each family without the
+    quadrilateral the four-vertex kernel (each family without the
     gnomonic division): only the rows they leave (boundary, outside, bad input) run
     through the polygon kernel (``vertices``: the polygon as given, which the Klein model's
     triangle formula takes)."""

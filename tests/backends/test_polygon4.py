@@ -34,13 +34,24 @@ QUADS = {
 DART = np.array([[0.5, 0.0], [-0.3, 0.4], [0.0, 0.0], [-0.3, -0.4]])     # not convex (mean value only)
 
 
+def _on_sphere(A):
+    S = np.c_[A, np.ones(len(A))]
+    return S / np.linalg.norm(S, axis=1)[:, None]
+
+
 def _in_model(Q, X, model):
+    """The disk quadrilateral ``Q`` and disk points ``X`` in ``model`` (the plane and the
+    sphere take them as planar points, the sphere through the gnomonic chart at the pole)."""
+    if model == "sphere":
+        return _on_sphere(Q), _on_sphere(X)
     if model in ("poincare", "euclidean"):
         return Q, X
     return hb.convert(Q, "poincare", model), hb.convert(X, "poincare", model)
 
 
 def _arguments(P, model, convex=True):
+    if model == "sphere":
+        return check_sphere_polygon(P, convex, return_centre=True)
     if model == "euclidean":
         Z = check_planar_polygon(P, "polygon", convex)
         return Z, Z[:, 0]
@@ -52,10 +63,11 @@ def _constants(P, model, convex=True):
 
 
 def _sample(rng, Q, model):
-    """Interior points (convex combinations in the model's straight chart: Klein, plane),
-    points on the edges and at the vertices, a few within 1e-9 of an edge, and outside
-    points; as disk points (the plane's as planar points)."""
-    K = Q if model == "euclidean" else hb.convert(Q, "poincare", "klein")
+    """Interior points (convex combinations in the model's straight chart: Klein, plane,
+    gnomonic), points on the edges and at the vertices, a few within 1e-9 of an edge, and
+    outside points; as disk points (the plane's and the sphere's as planar points)."""
+    flat = model in ("euclidean", "sphere")
+    K = Q if flat else hb.convert(Q, "poincare", "klein")
     w = rng.dirichlet([1.0] * 4, 400)
     t = rng.uniform(0, 1, (60, 1))
     j = rng.integers(0, 4, 60)
@@ -66,7 +78,7 @@ def _sample(rng, Q, model):
     big = np.hypot(*out.T) > 0.99
     out[big] *= 0.99 / np.hypot(*out[big].T)[:, None]
     pts = np.vstack([w @ K, edge, thin, K, out])
-    return pts if model == "euclidean" else hb.convert(pts, "klein", "poincare")
+    return pts if flat else hb.convert(pts, "klein", "poincare")
 
 
 @pytest.mark.parametrize("shape", sorted(QUADS))
@@ -106,8 +118,9 @@ def test_every_family_is_the_polygon_paths(rng, model, kind, shape):
     fin = np.isfinite(ref).all(axis=1)
     scale = np.abs(ref[fin]).max(axis=1, keepdims=True)
     assert (np.abs(got[fin] - ref[fin]) / scale).max() <= 2e-14
-    if model == "euclidean":
+    if model in ("euclidean", "sphere"):                 # sum lambda_j v_j = v
         np.testing.assert_allclose(got[settled] @ Q, X[settled], rtol=0, atol=1e-14)
+    if model == "euclidean":
         np.testing.assert_allclose(got[settled].sum(axis=1), 1.0, rtol=0, atol=1e-14)
 
 
@@ -155,15 +168,25 @@ def test_bad_points_raise_the_polygon_paths_error(model):
             hb.wachspress_coordinates(np.array([[0.0, 0.0], [1.2, 0.0]]), Q, model=model)
 
 
-def test_the_sphere_keeps_the_polygon_kernel():
-    V = np.c_[QUADS["kite"], np.ones(4)]
-    V /= np.linalg.norm(V, axis=1)[:, None]
-    X = np.c_[np.random.default_rng(2).uniform(-0.1, 0.1, (500, 2)), np.ones(500)]
-    X /= np.linalg.norm(X, axis=1)[:, None]
+def _direction(polar, azimuth):
+    return np.array([np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth), np.cos(polar)])
+
+
+def test_the_sphere_leaves_queries_near_its_horizon():
+    # a vertex within arccos(POLYGON4_SPHERE_COS) of 90 degrees from the query: the polygon
+    # kernel's own images are too far from the gnomonic ones for the routing's margin
+    t = np.array([0.0, 1.57, 3.14, 4.71])
+    V = np.stack([_direction(np.radians(60), a) for a in t])
     Z, centre = check_sphere_polygon(V, return_centre=True)
+    C = tk.polygon4_constants(Z, centre, "sphere")
+    near = np.stack([_direction(np.radians(25), 0.0)])            # 85 degrees from the opposite vertex
+    inner = np.stack([_direction(np.radians(10), 0.0)])           # 70 degrees
+    assert np.arccos(near @ V[2]) > np.arccos(tk.POLYGON4_SPHERE_COS) > np.arccos(inner @ V[2])
     for kind in hb.KINDS:
-        np.testing.assert_array_equal(hb.barycentric_coordinates(X, V, kind, "sphere"),
-                                      _kernels.coordinates_kernel(X, Z, centre, kind, "sphere")[0])
+        assert not tk.polygon4_coordinates(near, C, kind, "sphere")[1].any()
+        assert tk.polygon4_coordinates(inner, C, kind, "sphere")[1].all()
+        np.testing.assert_array_equal(hb.barycentric_coordinates(near, V, kind, "sphere"),
+                                      _kernels.coordinates_kernel(near, Z, centre, kind, "sphere")[0])
 
 
 def _reference(mp, X, Q, kind):

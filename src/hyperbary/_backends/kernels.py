@@ -23,10 +23,13 @@ arithmetic as written; ``error_model="numpy"`` drops the zero-division checks
 that would put a branch in every lane loop.  tests/backends/test_kernels.py
 holds the two tiers to each other.
 
-Triangles (n = 3) do not come here first: :func:`hyperbary.coordinates` runs them
-through :func:`hyperbary._backends.triangle_kernels.polygon3_kernel` (every family
-is then the barycentric coordinates, one quotient per point) and sends here only
-the rows that kernel leaves: boundary, outside, bad input.
+Triangles and quadrilaterals (n = 3, 4) do not come here first:
+:func:`hyperbary.coordinates` runs them through
+:func:`hyperbary._backends.triangle_kernels.polygon3_kernel` (every family is then the
+barycentric coordinates, one quotient per point) and
+:func:`hyperbary._backends.triangle_kernels.polygon4_kernel` (each family without the
+gnomonic division), which send here only the rows they leave: boundary, outside, bad
+input.
 """
 
 from __future__ import annotations

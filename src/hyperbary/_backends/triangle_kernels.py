@@ -44,8 +44,8 @@ from collections import namedtuple
 import numpy as np
 
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
-from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_ERROR_TOL, POLYGON3_BLUR, POLYGON3_NEAR,
-                           POLYGON3_SINE, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
+from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
+                           POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -605,7 +605,8 @@ def polygon3_coordinates(X, C, model):
 #: The constants of a polygon of four vertices (:func:`polygon4_constants`): the vertices
 #: (disk or plane), their ``1 - |z|^2`` (disk) and the orientation.
 Polygon4 = namedtuple("Polygon4", ["p0x", "p0y", "p1x", "p1y", "p2x", "p2y", "p3x", "p3y",
-                                   "S0", "S1", "S2", "S3", "sg"])
+                                   "S0", "S1", "S2", "S3", "sg",
+                                   "p0z", "p1z", "p2z", "p3z", "mx", "my", "mz"])   # the sphere's
 
 
 def _blur_disk(A, D, s, ux, uy, zx, zy):
@@ -632,6 +633,13 @@ def _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y):
           _cross(m3x, m3y, m0x, m0y))
     Md = (m0x * m1x + m0y * m1y, m1x * m2x + m1y * m2y, m2x * m3x + m2y * m3y, m3x * m0x + m3y * m0y)
     return A, Mx, Md
+
+
+def _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y):
+    """``Y_j = m_{j-1} x m_{j+1}`` (Wachspress; unused by the other families, and dropped
+    by the compiler there)."""
+    return (_cross(m3x, m3y, m1x, m1y), _cross(m0x, m0y, m2x, m2y), _cross(m1x, m1y, m3x, m3y),
+            _cross(m2x, m2y, m0x, m0y))
 
 
 def _quad_routed(A, Mx, R):
@@ -689,9 +697,11 @@ def _p_discrete_harmonic(Ap, An, Dp, D, Dn, Mdp, Md, gp, g):
     return (Ap * D - Mdp * Dp) * gp + (An * D - Md * Dn) * g
 
 
-def _quad_mean_value(m, D, A, Mx, Md, C):
+def _quad_mean_value(Y, D, B, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the mean value weights (``routed``: the cheap error
-    bound of the polygon kernel's fast path does not prove the row accurate)."""
+    bound of the polygon kernel's fast path does not prove the row accurate; ``B_j``: the
+    weights it is taken on are ``P_j B_j``, the images' lengths ``2 |m_j| / B_j``: ``B = D``
+    the gnomonic images, ``B = 1`` the sphere's undivided tangent images)."""
     n0, n1, n2, n3 = np.sqrt(A[0]), np.sqrt(A[1]), np.sqrt(A[2]), np.sqrt(A[3])
     t0 = _half_tangent(Mx[0], Md[0], n0 * n1)
     t1 = _half_tangent(Mx[1], Md[1], n1 * n2)
@@ -702,23 +712,21 @@ def _quad_mean_value(m, D, A, Mx, Md, C):
     P2, h2 = _p_mean_value(t1, t2, n2)
     P3, h3 = _p_mean_value(t2, t3, n3)
     P = (P0, P1, P2, P3)
-    w0, w1, w2, w3 = P[0] * D[0], P[1] * D[1], P[2] * D[2], P[3] * D[3]     # the planar weights
-    tot = ((w0 + w1) + w2) + w3
+    w0, w1, w2, w3 = P0 * B[0], P1 * B[1], P2 * B[2], P3 * B[3]         # the planar weights
+    wsum = ((w0 + w1) + w2) + w3
     atot = ((np.abs(w0) + np.abs(w1)) + np.abs(w2)) + np.abs(w3)
     esum = ((_angle_error(t0) + _angle_error(t1)) + _angle_error(t2)) + _angle_error(t3)
-    i0, i1, i2, i3 = D[0] * h0, D[1] * h1, D[2] * h2, D[3] * h3        # 1 / r_j
+    i0, i1, i2, i3 = B[0] * h0, B[1] * h1, B[2] * h2, B[3] * h3        # 1 / r_j
     a = _where(i0 > i1, i0, i1)
     b = _where(i2 > i3, i2, i3)
-    bound = _cheap_bound(tot, atot, esum, 1.0 / _where(a > b, a, b), 4.0)
+    bound = _cheap_bound(wsum, atot, esum, 1.0 / _where(a > b, a, b), 4.0)
+    tot = ((P0 * D[0] + P1 * D[1]) + P2 * D[2]) + P3 * D[3]
     return P, tot, ~(bound <= 0.5 * MVC_ERROR_TOL)
 
 
-def _quad_wachspress(m, D, A, Mx, Md, C):
-    """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights."""
-    Y0 = _cross(m[6], m[7], m[2], m[3])          # m_{j-1} x m_{j+1}
-    Y1 = _cross(m[0], m[1], m[4], m[5])
-    Y2 = _cross(m[2], m[3], m[6], m[7])
-    Y3 = _cross(m[4], m[5], m[0], m[1])
+def _quad_wachspress(Y, D, B, A, Mx, Md, C):
+    """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights (``Y_j = m_{j-1} x m_{j+1}``)."""
+    Y0, Y1, Y2, Y3 = Y
     g0, g1 = _g_wachspress(D[0], D[1], Mx[0]), _g_wachspress(D[1], D[2], Mx[1])
     g2, g3 = _g_wachspress(D[2], D[3], Mx[2]), _g_wachspress(D[3], D[0], Mx[3])
     P = (_p_wachspress(D[3], D[0], D[1], Mx[3], Mx[0], Y0, g3, g0),
@@ -729,7 +737,7 @@ def _quad_wachspress(m, D, A, Mx, Md, C):
     return P, tot, _quad_against(Mx, C)
 
 
-def _quad_discrete_harmonic(m, D, A, Mx, Md, C):
+def _quad_discrete_harmonic(Y, D, B, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the discrete harmonic weights."""
     g0, g1 = _g_discrete_harmonic(D[0], D[1], Mx[0]), _g_discrete_harmonic(D[1], D[2], Mx[1])
     g2, g3 = _g_discrete_harmonic(D[2], D[3], Mx[2]), _g_discrete_harmonic(D[3], D[0], Mx[3])
@@ -749,7 +757,9 @@ def _quad_disk(ux, uy, s, C):
     m2x, m2y, D2 = _disk_image(C.p2x, C.p2y, C.S2, ux, uy, s)
     m3x, m3y, D3 = _disk_image(C.p3x, C.p3y, C.S3, ux, uy, s)
     A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
-    P, tot, routed = _quad_kind((m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y), (D0, D1, D2, D3), A, Mx, Md, C)
+    Y = _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
+    D = (D0, D1, D2, D3)
+    P, tot, routed = _quad_kind(Y, D, D, A, Mx, Md, C)
     # r_j = 2 |m_j| / D_j: r_j^2 proportional to A_j times the other D_k^2
     D01, D23 = D0 * D1, D2 * D3
     R = (A[0] * (D1 * D23) ** 2, A[1] * (D0 * D23) ** 2, A[2] * (D01 * D3) ** 2, A[3] * (D01 * D2) ** 2)
@@ -766,7 +776,9 @@ def _quad_plane(x, y, C):
     m2x, m2y, D2 = _plane_image(C.p2x, C.p2y, x, y)
     m3x, m3y, D3 = _plane_image(C.p3x, C.p3y, x, y)
     A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
-    P, tot, routed = _quad_kind((m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y), (D0, D1, D2, D3), A, Mx, Md, C)
+    Y = _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
+    D = (D0, D1, D2, D3)
+    P, tot, routed = _quad_kind(Y, D, D, A, Mx, Md, C)
     routed = (routed | _quad_routed(A, Mx, A)
               | _blur_plane(A[0], D0, 1.0, x, y, C.p0x, C.p0y) | _blur_plane(A[1], D1, 1.0, x, y, C.p1x, C.p1y)
               | _blur_plane(A[2], D2, 1.0, x, y, C.p2x, C.p2y) | _blur_plane(A[3], D3, 1.0, x, y, C.p3x, C.p3y))
@@ -775,6 +787,58 @@ def _quad_plane(x, y, C):
 
 def _finite(q):
     return (q - q) == 0.0
+
+
+#: The sphere's four-vertex path leaves every query with a vertex, or the polygon's
+#: hemisphere centre, within arccos(POLYGON4_SPHERE_COS) of 90 degrees: there the images the
+#: polygon kernel tests (the undivided tangent images, mean value; the chart at the centre,
+#: Wachspress) and the gnomonic ones tested here differ in relative length and angle by
+#: up to 1 / POLYGON4_SPHERE_COS^2, far inside the routing margin (POLYGON3_SINE against
+#: the kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
+POLYGON4_SPHERE_COS = 0.1
+
+
+def _quad_sphere(x, y, z, C):
+    """:func:`_quad_disk` on the sphere, without a tangent frame: with ``m_j = |v| t_j``
+    (``t_j`` the tangent part of ``delta_j = v_j - v``, as formulas.sphere_tangent),
+    ``m_j x m_k = |v| v . (delta_j x delta_k)``, ``m_j . m_k = |v|^2 delta_j . delta_k -
+    (delta_j . v)(delta_k . v)``, and ``D_j = 2 <v, v_j>`` (the gnomonic image is
+    ``m_j / <v, v_j>``); the mean value bound on the undivided images (``B = 1``), as the
+    polygon kernel's.  Also returns ``|v|^2``."""
+    nv2 = (x * x + y * y) + z * z
+    nv = np.sqrt(nv2)
+    d0x, d0y, d0z, c0 = _sphere_offset(C.p0x, C.p0y, C.p0z, x, y, z)
+    d1x, d1y, d1z, c1 = _sphere_offset(C.p1x, C.p1y, C.p1z, x, y, z)
+    d2x, d2y, d2z, c2 = _sphere_offset(C.p2x, C.p2y, C.p2z, x, y, z)
+    d3x, d3y, d3z, c3 = _sphere_offset(C.p3x, C.p3y, C.p3z, x, y, z)
+    e0 = (d0x * x + d0y * y) + d0z * z
+    e1 = (d1x * x + d1y * y) + d1z * z
+    e2 = (d2x * x + d2y * y) + d2z * z
+    e3 = (d3x * x + d3y * y) + d3z * z
+    A = (nv2 * ((d0x * d0x + d0y * d0y) + d0z * d0z) - e0 * e0, nv2 * ((d1x * d1x + d1y * d1y) + d1z * d1z) - e1 * e1,
+         nv2 * ((d2x * d2x + d2y * d2y) + d2z * d2z) - e2 * e2, nv2 * ((d3x * d3x + d3y * d3y) + d3z * d3z) - e3 * e3)
+    Mx = (nv * _triple(x, y, z, d0x, d0y, d0z, d1x, d1y, d1z), nv * _triple(x, y, z, d1x, d1y, d1z, d2x, d2y, d2z),
+          nv * _triple(x, y, z, d2x, d2y, d2z, d3x, d3y, d3z), nv * _triple(x, y, z, d3x, d3y, d3z, d0x, d0y, d0z))
+    Md = (nv2 * ((d0x * d1x + d0y * d1y) + d0z * d1z) - e0 * e1, nv2 * ((d1x * d2x + d1y * d2y) + d1z * d2z) - e1 * e2,
+          nv2 * ((d2x * d3x + d2y * d3y) + d2z * d3z) - e2 * e3, nv2 * ((d3x * d0x + d3y * d0y) + d3z * d0z) - e3 * e0)
+    Y = (nv * _triple(x, y, z, d3x, d3y, d3z, d1x, d1y, d1z), nv * _triple(x, y, z, d0x, d0y, d0z, d2x, d2y, d2z),
+         nv * _triple(x, y, z, d1x, d1y, d1z, d3x, d3y, d3z), nv * _triple(x, y, z, d2x, d2y, d2z, d0x, d0y, d0z))
+    D0, D1, D2, D3 = 2.0 * c0, 2.0 * c1, 2.0 * c2, 2.0 * c3
+    P, tot, routed = _quad_kind(Y, (D0, D1, D2, D3), (1.0, 1.0, 1.0, 1.0), A, Mx, Md, C)
+    D01, D23 = D0 * D1, D2 * D3
+    R = (A[0] * (D1 * D23) ** 2, A[1] * (D0 * D23) ** 2, A[2] * (D01 * D3) ** 2, A[3] * (D01 * D2) ** 2)
+    far = POLYGON4_SPHERE_COS * nv
+    # the polygon kernel's mean value cancellation test (the sum of lambda_hat_j <v, v_j>)
+    aden = ((np.abs(P[0] * D0) + np.abs(P[1] * D1)) + np.abs(P[2] * D2)) + np.abs(P[3] * D3)
+    routed = (routed | _quad_routed(A, Mx, R) | (c0 <= far) | (c1 <= far) | (c2 <= far) | (c3 <= far)
+              | ((x * C.mx + y * C.my) + z * C.mz <= far) | ~(np.abs(tot) > MVC_CANCELLATION_TOL * aden))
+    return P, tot, nv2, routed
+
+
+def _coords4_sphere(x, y, z, w, C):
+    P, tot, nv2, routed = _quad_sphere(x, y, z, C)
+    q = (2.0 * nv2) / tot                         # lambda_hat_j |v|^2 / <v, v_j>
+    return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
 
 
 def _coords4_poincare(ux, uy, s, w, C):
@@ -812,31 +876,37 @@ def _load_klein_disk(pts, i):
     return x / (1.0 + q), y / (1.0 + q), (2.0 * q) / (1.0 + q), q, fin, good
 
 
-#: The models of the four-vertex path (the sphere keeps the polygon kernel).
-POLYGON4_MODELS = ("poincare", "hyperboloid", "klein", "euclidean")
+#: The models of the four-vertex path.
+POLYGON4_MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
 _LOAD4 = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_disk",
-          "euclidean": "_load_euclidean"}
+          "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
 
 
 def polygon4_constants(Z, S, model):
-    """:data:`Polygon4` of the validated polygon ``Z (4, 2)`` of the polygon path (disk
-    vertices and ``S = 1 - |Z|^2``; ``"euclidean"``: the planar vertices, ``S`` unused).
-    The orientation is the sign of the (Klein or planar) polygon's area."""
+    """:data:`Polygon4` of the validated polygon ``Z (4, d)`` of the polygon path (disk
+    vertices and ``S = 1 - |Z|^2``; ``"euclidean"``: the planar vertices, ``S`` unused;
+    ``"sphere"``: the vertices on the sphere and ``S`` its hemisphere's centre).  The
+    orientation is the sign of the (Klein or planar) polygon's area, on the sphere of
+    ``sum_j m . (v_j x v_{j+1})`` (counter-clockwise seen from outside: +1)."""
     Z = np.asarray(Z, dtype=np.float64)
+    if model == "sphere":
+        m = np.asarray(S, dtype=np.float64)
+        area = float(np.sum(np.cross(Z, np.roll(Z, -1, axis=0)) @ m))
+        return Polygon4(*map(float, [*Z[:, :2].ravel(), 1.0, 1.0, 1.0, 1.0, np.sign(area), *Z[:, 2], *m]))
     S = np.ones(4) if model == "euclidean" else np.asarray(S, dtype=np.float64)
     K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
     area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
-    return Polygon4(*map(float, [*Z.ravel(), *S, np.sign(area2)]))
+    return Polygon4(*map(float, [*Z.ravel(), *S, np.sign(area2), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
 
 
 #: The four-vertex formulas the family does not change, and those that call the family's
 #: (``_quad_kind``, bound per family: NumPy in :func:`polygon4_coordinates`, numba in
 #: :func:`_polygon4_for`).
-_QUAD_FORMULAS = ("_load_klein_disk", "_blur_disk", "_blur_plane", "_p_mean_value", "_g_wachspress",
+_QUAD_FORMULAS = ("_load_klein_disk", "_quad_diagonals", "_blur_disk", "_blur_plane", "_p_mean_value", "_g_wachspress",
                   "_p_wachspress", "_g_discrete_harmonic", "_p_discrete_harmonic", "_plane_image", "_quad_terms", "_quad_routed", "_quad_against", "_half_tangent",
                   "_quad_mean_value", "_quad_wachspress", "_quad_discrete_harmonic", "_finite")
-_QUAD_PER_KIND = ("_quad_disk", "_quad_plane", "_coords4_poincare", "_coords4_hyperboloid", "_coords4_klein",
-                  "_coords4_euclidean")
+_QUAD_PER_KIND = ("_quad_disk", "_quad_plane", "_quad_sphere", "_coords4_poincare", "_coords4_hyperboloid",
+                  "_coords4_klein", "_coords4_euclidean", "_coords4_sphere")
 
 
 def polygon4_coordinates(X, C, kind, model):
@@ -1206,7 +1276,8 @@ def _polygon4_for(kind, model):
             c.__qualname__ = f"{name}_{kind}"
             g[name] = numba_module().njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
         g["_quad_kind"] = g["_quad_" + kind]
-        g.update(_DIM=3 if model == "hyperboloid" else 2, _load=g[_LOAD4[model]], _coords=g["_coords4_" + model],
+        g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD4[model]],
+                 _coords=g["_coords4_" + model],
                  _careful_rows=_kernels._careful_rows)
         g["_polygon4_rows"] = _copy(_polygon4_rows_py, g, f"_polygon4_rows_{kind}_{model}")
         _compiled[key] = _copy(_polygon4_kernel_py, g, f"_polygon4_kernel_{kind}_{model}", parallel=True)
