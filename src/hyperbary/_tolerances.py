@@ -386,6 +386,15 @@ POLYGON3_SINE = 1e-4
 POLYGON3_NEAR = 1e-5
 POLYGON3_BLUR = 4.0 / POLYGON3_SINE
 
+#: Quadrilaterals (n = 4) take the same tests (triangle_kernels.polygon4_coordinates).  On
+#: the sphere they also leave every query with a vertex, or the polygon's hemisphere
+#: centre, within arccos(POLYGON4_SPHERE_COS) of 90 degrees: there the images the polygon
+#: kernel tests (the undivided tangent images for mean value, the chart at the centre for
+#: Wachspress) and the gnomonic ones tested here differ in relative length and angle by up
+#: to 1 / POLYGON4_SPHERE_COS^2, far inside the margin above (POLYGON3_SINE against the
+#: kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
+POLYGON4_SPHERE_COS = 0.1
+
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest
 #: edge squared: the sweep's fold and touch tests work at 1e-15.

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import hyperbary as hb
+from hyperbary import _tolerances as tol
 from hyperbary._backends import kernels as _kernels, triangle_kernels as tk
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -181,7 +182,7 @@ def test_the_sphere_leaves_queries_near_its_horizon():
     C = tk.polygon4_constants(Z, centre, "sphere")
     near = np.stack([_direction(np.radians(25), 0.0)])            # 85 degrees from the opposite vertex
     inner = np.stack([_direction(np.radians(10), 0.0)])           # 70 degrees
-    assert np.arccos(near @ V[2]) > np.arccos(tk.POLYGON4_SPHERE_COS) > np.arccos(inner @ V[2])
+    assert np.arccos(near @ V[2]) > np.arccos(tol.POLYGON4_SPHERE_COS) > np.arccos(inner @ V[2])
     for kind in hb.KINDS:
         assert not tk.polygon4_coordinates(near, C, kind, "sphere")[1].any()
         assert tk.polygon4_coordinates(inner, C, kind, "sphere")[1].all()

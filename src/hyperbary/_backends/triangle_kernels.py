@@ -45,7 +45,8 @@ import numpy as np
 
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
 from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
-                           POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
+                           POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, POLYGON4_SPHERE_COS, SPHERE_TOL,
+                           TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -787,15 +788,6 @@ def _quad_plane(x, y, C):
 
 def _finite(q):
     return (q - q) == 0.0
-
-
-#: The sphere's four-vertex path leaves every query with a vertex, or the polygon's
-#: hemisphere centre, within arccos(POLYGON4_SPHERE_COS) of 90 degrees: there the images the
-#: polygon kernel tests (the undivided tangent images, mean value; the chart at the centre,
-#: Wachspress) and the gnomonic ones tested here differ in relative length and angle by
-#: up to 1 / POLYGON4_SPHERE_COS^2, far inside the routing margin (POLYGON3_SINE against
-#: the kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
-POLYGON4_SPHERE_COS = 0.1
 
 
 def _quad_sphere(x, y, z, C):
