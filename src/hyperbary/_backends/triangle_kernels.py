@@ -1067,22 +1067,23 @@ def _rows_py(pts, C, out):
     return bad_f, bad_d, bad_o
 
 
-def _polygon3_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, counts):
-    """Polygon coordinates of a triangle (:func:`polygon3_coordinates`) of the raw model
-    points ``pts (m, d)`` into ``out (m, 3)``, for the model bound to ``_load``,
-    ``_coords``; the rows it leaves run, in the same pass, through the polygon kernel's
-    careful path (``_careful_rows`` of :mod:`hyperbary._backends.kernels`, with ``Z, S,
-    kind, model`` as there), which sets their ``flags`` as that kernel does (1 non-finite,
-    2 outside the domain, 3 below the upper sheet, plus ``CAREFUL`` = 4; 0 on the rows the
-    triangle formula settled); ``counts[b, f]`` the rows of block ``b`` with flag ``f``
-    (``counts[b, 4]``: the rows left to the careful path)."""
+def _small_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, counts):
+    """Polygon coordinates of a triangle or a quadrilateral (``_N`` = 3, 4 vertices:
+    :func:`polygon3_coordinates`, :func:`polygon4_coordinates`) of the raw model points
+    ``pts (m, d)`` into ``out (m, _N)``, for the rows function bound to ``_rows`` (with its
+    model, and family); the rows it leaves run, in the same pass, through the polygon
+    kernel's careful path (``_careful_rows`` of :mod:`hyperbary._backends.kernels`, with
+    ``Z, S, kind, model`` as there), which sets their ``flags`` as that kernel does (1
+    non-finite, 2 outside the domain, 3 below the upper sheet, plus ``CAREFUL`` = 4; 0 on
+    the rows the formula settled); ``counts[b, f]`` the rows of block ``b`` with flag
+    ``f`` (``counts[b, 4]``: the rows left to the careful path)."""
     m = out.shape[0]
     nb = (m + _BLOCK - 1) // _BLOCK
     for b in _prange(nb):
         lo = b * _BLOCK
         hi = min(m, lo + _BLOCK)
         care = np.empty(hi - lo, dtype=np.uint8)
-        left = _polygon3_rows(flat[lo * _DIM:hi * _DIM], C, oflat[3 * lo:3 * hi], care)
+        left = _rows(flat[lo * _DIM:hi * _DIM], C, oflat[_N * lo:_N * hi], care)
         for i in range(hi - lo):
             flags[lo + i] = 0
         for k in range(4):
@@ -1091,26 +1092,6 @@ def _polygon3_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, coun
         if left:
             _careful_rows(pts, lo, hi, care, Z, S, kind, model, out, flags, counts[b])
         counts[b, 0] += hi - lo - left          # the settled rows, beside the careful path's good ones
-
-
-def _polygon4_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, counts):
-    """:func:`_polygon3_kernel_py` for a polygon of four vertices (:func:`polygon4_coordinates`,
-    with the family bound to ``_quad_kind``)."""
-    m = out.shape[0]
-    nb = (m + _BLOCK - 1) // _BLOCK
-    for b in _prange(nb):
-        lo = b * _BLOCK
-        hi = min(m, lo + _BLOCK)
-        care = np.empty(hi - lo, dtype=np.uint8)
-        left = _polygon4_rows(flat[lo * _DIM:hi * _DIM], C, oflat[4 * lo:4 * hi], care)
-        for i in range(hi - lo):
-            flags[lo + i] = 0
-        for k in range(4):
-            counts[b, k] = 0
-        counts[b, 4] = left
-        if left:
-            _careful_rows(pts, lo, hi, care, Z, S, kind, model, out, flags, counts[b])
-        counts[b, 0] += hi - lo - left
 
 
 def _polygon4_rows_py(pts, C, out, care):
@@ -1223,15 +1204,15 @@ def triangle_kernel(points, C, method, model, out):
 
 def _polygon3_for(model):
     """The compiled polygon-of-three kernel of one model (a copy of
-    :func:`_polygon3_kernel_py` with its loader and formula frozen)."""
+    :func:`_small_kernel_py` with its loader and formula frozen)."""
     key = ("polygon3", model)
     if key not in _compiled:
         _kernels.compiled()
         g = dict(_numba_globals, _DIM=3 if model in ("hyperboloid", "sphere") else 2,
                  _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]],
                  _careful_rows=_kernels._careful_rows)
-        g["_polygon3_rows"] = _copy(_polygon3_rows_py, g, f"_polygon3_rows_{model}")
-        _compiled[key] = _copy(_polygon3_kernel_py, g, f"_polygon3_kernel_{model}", parallel=True)
+        g.update(_N=3, _rows=_copy(_polygon3_rows_py, g, f"_polygon3_rows_{model}"))
+        _compiled[key] = _copy(_small_kernel_py, g, f"_polygon3_kernel_{model}", parallel=True)
     return _compiled[key]
 
 
@@ -1259,7 +1240,7 @@ def polygon3_kernel(points, C, Z, S, kind, model, out):
 
 def _polygon4_for(kind, model):
     """The compiled four-vertex kernel of one family and model (copies of
-    :func:`_polygon4_kernel_py` and of the formulas that call the family, with it frozen)."""
+    :func:`_small_kernel_py` and of the formulas that call the family, with it frozen)."""
     key = ("polygon4", kind, model)
     if key not in _compiled:
         g = dict(_numba_globals)
@@ -1271,8 +1252,8 @@ def _polygon4_for(kind, model):
         g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD4[model]],
                  _coords=g["_coords4_" + model],
                  _careful_rows=_kernels._careful_rows)
-        g["_polygon4_rows"] = _copy(_polygon4_rows_py, g, f"_polygon4_rows_{kind}_{model}")
-        _compiled[key] = _copy(_polygon4_kernel_py, g, f"_polygon4_kernel_{kind}_{model}", parallel=True)
+        g.update(_N=4, _rows=_copy(_polygon4_rows_py, g, f"_polygon4_rows_{kind}_{model}"))
+        _compiled[key] = _copy(_small_kernel_py, g, f"_polygon4_kernel_{kind}_{model}", parallel=True)
     return _compiled[key]
 
 
