@@ -595,7 +595,7 @@ def polygon3_coordinates(X, C, model):
 # same with m_j = p_j - x, D_j = 2 and s^2 = 2 (then k_j = m_j).  Wachspress and discrete
 # harmonic take five divisions per point and no square root, mean value thirteen and four
 # (its half tangents, 1 / (2 |m_j|) and its error bound), against the polygon kernel's
-# 17-19 and 5 (its gnomonic images, weights, normalisation, frame lengths).  Rows are left
+# 12-19 and 5 (its gnomonic images, weights, normalisation, frame lengths).  Rows are left
 # to the polygon kernel's careful path by the tests of polygons of three vertices (a sine
 # at most POLYGON3_SINE between consecutive images, an image within POLYGON3_NEAR of the
 # query relative to another, within POLYGON3_BLUR times the input rounding) and, per
@@ -1223,6 +1223,12 @@ def polygon3_kernel(points, C, Z, S, kind, model, out):
     ``out (m, 3)``: the triangle formula where it settles the row, the polygon kernel's
     careful path elsewhere.  Returns ``(flags, counts)`` as that kernel does (``counts``:
     rows with flag 0..3) and the number of rows the careful path took."""
+    return _run_small(lambda: _polygon3_for(model), points, C, Z, S, kind, model, out)
+
+
+def _run_small(kernel, points, C, Z, S, kind, model, out):
+    """Run the compiled small-polygon kernel that ``kernel()`` returns (compiling it on
+    first use); ``(flags, counts, left)`` as :func:`polygon3_kernel` documents."""
     if not compiled():
         raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
                           "(and a backend other than 'numpy')")
@@ -1231,9 +1237,9 @@ def polygon3_kernel(points, C, Z, S, kind, model, out):
     counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 5), dtype=np.int64)
     if m:
         with np.errstate(all="ignore"):
-            _polygon3_for(model)(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
-                                 np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
-                                 _kernels.MODEL_ID[model], out, out.reshape(-1), flags, counts)
+            kernel()(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
+                     np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind], _kernels.MODEL_ID[model],
+                     out, out.reshape(-1), flags, counts)
     total = counts.sum(axis=0)
     return flags, total[:4], int(total[4])
 
@@ -1250,8 +1256,7 @@ def _polygon4_for(kind, model):
             g[name] = numba_module().njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
         g["_quad_kind"] = g["_quad_" + kind]
         g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD4[model]],
-                 _coords=g["_coords4_" + model],
-                 _careful_rows=_kernels._careful_rows)
+                 _coords=g["_coords4_" + model], _careful_rows=_kernels._careful_rows)
         g.update(_N=4, _rows=_copy(_polygon4_rows_py, g, f"_polygon4_rows_{kind}_{model}"))
         _compiled[key] = _copy(_small_kernel_py, g, f"_polygon4_kernel_{kind}_{model}", parallel=True)
     return _compiled[key]
@@ -1260,16 +1265,4 @@ def _polygon4_for(kind, model):
 def polygon4_kernel(points, C, Z, S, kind, model, out):
     """:func:`polygon3_kernel` for a polygon of four vertices (``C``: its
     :func:`polygon4_constants`; ``model`` one of :data:`POLYGON4_MODELS`)."""
-    if not compiled():
-        raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
-                          "(and a backend other than 'numpy')")
-    m = points.shape[0]
-    flags = np.empty(m, dtype=np.uint8)
-    counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 5), dtype=np.int64)
-    if m:
-        with np.errstate(all="ignore"):
-            _polygon4_for(kind, model)(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
-                                       np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
-                                       _kernels.MODEL_ID[model], out, out.reshape(-1), flags, counts)
-    total = counts.sum(axis=0)
-    return flags, total[:4], int(total[4])
+    return _run_small(lambda: _polygon4_for(kind, model), points, C, Z, S, kind, model, out)
