@@ -681,6 +681,7 @@ def _p_mean_value(tp, t, nm):
 
 
 def _g_wachspress(D, Dn, Mx):
+    """The Wachspress edge term ``1 / Mx_e`` (the arguments of every family's edge term)."""
     return 1.0 / Mx
 
 
@@ -690,6 +691,7 @@ def _p_wachspress(Dp, D, Dn, Mxp, Mx, Y, gp, g):
 
 
 def _g_discrete_harmonic(D, Dn, Mx):
+    """The discrete harmonic edge term ``1 / (D_e D_{e+1} Mx_e)``."""
     return 1.0 / ((D * Dn) * Mx)
 
 
@@ -767,7 +769,7 @@ def _quad_disk(ux, uy, s, C):
     routed = (routed | _quad_routed(A, Mx, R)
               | _blur_disk(A[0], D0, s, ux, uy, C.p0x, C.p0y) | _blur_disk(A[1], D1, s, ux, uy, C.p1x, C.p1y)
               | _blur_disk(A[2], D2, s, ux, uy, C.p2x, C.p2y) | _blur_disk(A[3], D3, s, ux, uy, C.p3x, C.p3y))
-    return P, tot, (D0, D1, D2, D3), routed
+    return P, tot, routed
 
 
 def _quad_plane(x, y, C):
@@ -834,19 +836,19 @@ def _coords4_sphere(x, y, z, w, C):
 
 
 def _coords4_poincare(ux, uy, s, w, C):
-    P, tot, D, routed = _quad_disk(ux, uy, s, C)
+    P, tot, routed = _quad_disk(ux, uy, s, C)
     q = (s * s) / tot
     return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
 
 
 def _coords4_hyperboloid(ux, uy, s, w, C):
-    P, tot, D, routed = _quad_disk(ux, uy, s, C)
+    P, tot, routed = _quad_disk(ux, uy, s, C)
     q = s / tot                                   # lambda^P S_j / s
     return (C.S0 * P[0]) * q, (C.S1 * P[1]) * q, (C.S2 * P[2]) * q, (C.S3 * P[3]) * q, routed | ~_finite(q)
 
 
 def _coords4_klein(ux, uy, s, w, C):
-    P, tot, D, routed = _quad_disk(ux, uy, s, C)
+    P, tot, routed = _quad_disk(ux, uy, s, C)
     q = (s * w) / tot                             # lambda^P (2 - S_j) / (2 - s), w = s / (2 - s)
     return ((2.0 - C.S0) * P[0]) * q, ((2.0 - C.S1) * P[1]) * q, ((2.0 - C.S2) * P[2]) * q, \
         ((2.0 - C.S3) * P[3]) * q, routed | ~_finite(q)
