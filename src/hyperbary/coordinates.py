@@ -255,31 +255,31 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     through the polygon kernel (``vertices``: the polygon as given, which the Klein model's
     triangle formula takes)."""
     if len(Z) == 3:
-        tri = _tk.polygon3_constants(Z, S, model, vertices)
-    elif len(Z) == 4 and model in _tk.POLYGON4_MODELS:
-        tri = _tk.polygon4_constants(Z, S, model)
+        small = _tk.polygon3_kernel, _tk.polygon3_constants(Z, S, model, vertices)
+    elif len(Z) == 4:
+        small = _tk.polygon4_kernel, _tk.polygon4_constants(Z, S, model)
     else:
-        tri = None
+        small = None
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
-        bad += _kernel_rows(flat, Z, S, kind, model, out, tri)
+        bad += _kernel_rows(flat, Z, S, kind, model, out, small)
     else:       # converted block by block: the copies stay O(BLOCK_ROWS)
         for lo, hi in blocks(len(flat)):
             bad += _kernel_rows(np.ascontiguousarray(flat[lo:hi], dtype=np.float64), Z, S, kind, model,
-                                out[lo:hi], tri)
+                                out[lo:hi], small)
     if bad[1:].any():
         _raise_bad_points(bad, flat, model)
     return out
 
 
-def _kernel_rows(pts, Z, S, kind, model, out, tri):
+def _kernel_rows(pts, Z, S, kind, model, out, small):
     """The counts of :func:`hyperbary._backends.kernels.coordinates_kernel` for the rows
-    ``pts`` (float64, C-contiguous), written into ``out``."""
-    if tri is None:
+    ``pts`` (float64, C-contiguous), written into ``out`` (``small``: the triangle or
+    quadrilateral kernel and its constants, which run first)."""
+    if small is None:
         return _kernels.coordinates_kernel(pts, Z, S, kind, model, out=out)[2]
-    if len(Z) == 4:
-        return _tk.polygon4_kernel(pts, tri, Z, S, kind, model, out)[1]
-    return _tk.polygon3_kernel(pts, tri, Z, S, kind, model, out)[1]
+    kernel, C = small
+    return kernel(pts, C, Z, S, kind, model, out)[1]
 
 
 def lift_planar(planar_fn, convex=False, *, _kind=None):

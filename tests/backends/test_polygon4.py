@@ -18,7 +18,7 @@ from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sph
 
 pytestmark = pytest.mark.skipif(not _kernels.available(), reason="numba is part of the [test] extra")
 
-MODELS = tk.POLYGON4_MODELS
+MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
 
 
 def _ngon(radius, angles, centre=(0.0, 0.0)):

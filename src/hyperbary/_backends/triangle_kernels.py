@@ -54,7 +54,7 @@ _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon 
 __all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
            "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL",
            "Polygon3", "polygon3_constants", "polygon3_coordinates", "polygon3_kernel",
-           "Polygon4", "POLYGON4_MODELS", "polygon4_constants", "polygon4_coordinates", "polygon4_kernel"]
+           "Polygon4", "polygon4_constants", "polygon4_coordinates", "polygon4_kernel"]
 
 METHOD_ID = {"cramer": 0, "sinh": 1, "area": 2}
 MODEL_ID = {"hyperboloid": 1, "poincare": 2, "klein": 3}
@@ -343,6 +343,10 @@ def _disk_image(zx, zy, S, ux, uy, s):
     return dx * re + dy * im, dy * re - dx * im, D
 
 
+def _finite(q):
+    return (q - q) == 0.0
+
+
 def _cross(ax, ay, bx, by):
     return ax * by - ay * bx
 
@@ -388,14 +392,11 @@ def _planar_numerators(x, y, C):
 def numerators_plane(x, y, C):
     """``(M_0, M_1, M_2, routed)`` of a planar query."""
     M0, M1, M2, a0, a1, a2 = _planar_numerators(x, y, C)
-    # the input rounding T_j = eps (|x| + |p_j|) <= eps sqrt(2 (|x|^2 + |p_j|^2))
-    blur = 2.0 * (POLYGON3_BLUR * _EPSI) ** 2
     nx = x * x + y * y
     routed = (_thin(M0, a1, a2) | _thin(M1, a2, a0) | _thin(M2, a0, a1)
               | _near_vertex(a0, a1, a2) | _near_vertex(a1, a2, a0) | _near_vertex(a2, a0, a1)
-              | (a0 <= blur * (nx + (C.p0x * C.p0x + C.p0y * C.p0y)))
-              | (a1 <= blur * (nx + (C.p1x * C.p1x + C.p1y * C.p1y)))
-              | (a2 <= blur * (nx + (C.p2x * C.p2x + C.p2y * C.p2y)))
+              | _blur_plane(a0, nx, C.p0x, C.p0y) | _blur_plane(a1, nx, C.p1x, C.p1y)
+              | _blur_plane(a2, nx, C.p2x, C.p2y)
               | (M0 * C.sg <= 0.0) | (M1 * C.sg <= 0.0) | (M2 * C.sg <= 0.0))
     return M0, M1, M2, routed
 
@@ -476,8 +477,7 @@ def _coords_hyperboloid(x, y, z, C):
     m2x, m2y, D2 = _hyperboloid_image(C.p2x, C.p2y, C.S2, x, y, p)
     M0, M1, M2 = _crosses(m0x, m0y, m1x, m1y, m2x, m2y)
     den = (M0 * D0 + M1 * D1) + M2 * D2
-    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, 4.0, p, C) | ~(
-        (den - den) == 0.0)
+    routed = _routed_disk(m0x, m0y, m1x, m1y, m2x, m2y, D0, D1, D2, M0, M1, M2, 4.0, p, C) | ~_finite(den)
     q = (2.0 * p) / den
     return (C.S0 * M0) * q, (C.S1 * M1) * q, (C.S2 * M2) * q, routed
 
@@ -610,16 +610,17 @@ Polygon4 = namedtuple("Polygon4", ["p0x", "p0y", "p1x", "p1y", "p2x", "p2y", "p3
                                    "p0z", "p1z", "p2z", "p3z", "mx", "my", "mz"])   # the sphere's
 
 
-def _blur_disk(A, D, s, ux, uy, zx, zy):
+def _blur_disk(A, D, s):
     """Whether the image is within POLYGON3_BLUR times the input rounding of the query (as
     :func:`_routed_disk`: ``r_j <= BLUR T_j`` implies ``A_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2``)."""
     s2 = s * s
     return A * s2 <= (POLYGON3_BLUR * _EPSI) ** 2 * ((D + s2) * (D + s2))
 
 
-def _blur_plane(A, D, s, x, y, px, py):
-    """:func:`_blur_disk` in the plane (``T_j = eps (|x| + |p_j|)``, as :func:`numerators_plane`)."""
-    return A <= 2.0 * (POLYGON3_BLUR * _EPSI) ** 2 * ((x * x + y * y) + (px * px + py * py))
+def _blur_plane(A, nx, px, py):
+    """:func:`_blur_disk` in the plane (``nx = |x|^2``): the input rounding
+    ``T_j = eps (|x| + |p_j|) <= eps sqrt(2 (|x|^2 + |p_j|^2))``."""
+    return A <= 2.0 * (POLYGON3_BLUR * _EPSI) ** 2 * (nx + (px * px + py * py))
 
 
 def _plane_image(px, py, x, y):
@@ -641,6 +642,13 @@ def _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y):
     by the compiler there)."""
     return (_cross(m3x, m3y, m1x, m1y), _cross(m0x, m0y, m2x, m2y), _cross(m1x, m1y, m3x, m3y),
             _cross(m2x, m2y, m0x, m0y))
+
+
+def _relative_lengths(A, D):
+    """``R_j``, proportional to the squared lengths of the images ``2 m_j / D_j``: ``A_j``
+    times the other ``D_k^2`` (no division)."""
+    D01, D23 = D[0] * D[1], D[2] * D[3]
+    return (A[0] * (D[1] * D23) ** 2, A[1] * (D[0] * D23) ** 2, A[2] * (D01 * D[3]) ** 2, A[3] * (D01 * D[2]) ** 2)
 
 
 def _quad_routed(A, Mx, R):
@@ -678,11 +686,6 @@ def _p_mean_value(tp, t, nm):
     ``|m_j|``, with ``1 / (2 |m_j|)`` (``D_j`` times it is ``1 / r_j``)."""
     h = 0.5 / nm
     return (tp + t) * h, h
-
-
-def _g_wachspress(D, Dn, Mx):
-    """The Wachspress edge term ``1 / Mx_e`` (the arguments of every family's edge term)."""
-    return 1.0 / Mx
 
 
 def _p_wachspress(Dp, D, Dn, Mxp, Mx, Y, gp, g):
@@ -730,8 +733,7 @@ def _quad_mean_value(Y, D, B, A, Mx, Md, C):
 def _quad_wachspress(Y, D, B, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights (``Y_j = m_{j-1} x m_{j+1}``)."""
     Y0, Y1, Y2, Y3 = Y
-    g0, g1 = _g_wachspress(D[0], D[1], Mx[0]), _g_wachspress(D[1], D[2], Mx[1])
-    g2, g3 = _g_wachspress(D[2], D[3], Mx[2]), _g_wachspress(D[3], D[0], Mx[3])
+    g0, g1, g2, g3 = 1.0 / Mx[0], 1.0 / Mx[1], 1.0 / Mx[2], 1.0 / Mx[3]
     P = (_p_wachspress(D[3], D[0], D[1], Mx[3], Mx[0], Y0, g3, g0),
          _p_wachspress(D[0], D[1], D[2], Mx[0], Mx[1], Y1, g0, g1),
          _p_wachspress(D[1], D[2], D[3], Mx[1], Mx[2], Y2, g1, g2),
@@ -763,12 +765,8 @@ def _quad_disk(ux, uy, s, C):
     Y = _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
     D = (D0, D1, D2, D3)
     P, tot, routed = _quad_kind(Y, D, D, A, Mx, Md, C)
-    # r_j = 2 |m_j| / D_j: r_j^2 proportional to A_j times the other D_k^2
-    D01, D23 = D0 * D1, D2 * D3
-    R = (A[0] * (D1 * D23) ** 2, A[1] * (D0 * D23) ** 2, A[2] * (D01 * D3) ** 2, A[3] * (D01 * D2) ** 2)
-    routed = (routed | _quad_routed(A, Mx, R)
-              | _blur_disk(A[0], D0, s, ux, uy, C.p0x, C.p0y) | _blur_disk(A[1], D1, s, ux, uy, C.p1x, C.p1y)
-              | _blur_disk(A[2], D2, s, ux, uy, C.p2x, C.p2y) | _blur_disk(A[3], D3, s, ux, uy, C.p3x, C.p3y))
+    routed = (routed | _quad_routed(A, Mx, _relative_lengths(A, D))
+              | _blur_disk(A[0], D0, s) | _blur_disk(A[1], D1, s) | _blur_disk(A[2], D2, s) | _blur_disk(A[3], D3, s))
     return P, tot, routed
 
 
@@ -782,14 +780,11 @@ def _quad_plane(x, y, C):
     Y = _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
     D = (D0, D1, D2, D3)
     P, tot, routed = _quad_kind(Y, D, D, A, Mx, Md, C)
+    nx = x * x + y * y
     routed = (routed | _quad_routed(A, Mx, A)
-              | _blur_plane(A[0], D0, 1.0, x, y, C.p0x, C.p0y) | _blur_plane(A[1], D1, 1.0, x, y, C.p1x, C.p1y)
-              | _blur_plane(A[2], D2, 1.0, x, y, C.p2x, C.p2y) | _blur_plane(A[3], D3, 1.0, x, y, C.p3x, C.p3y))
+              | _blur_plane(A[0], nx, C.p0x, C.p0y) | _blur_plane(A[1], nx, C.p1x, C.p1y)
+              | _blur_plane(A[2], nx, C.p2x, C.p2y) | _blur_plane(A[3], nx, C.p3x, C.p3y))
     return P, tot, routed
-
-
-def _finite(q):
-    return (q - q) == 0.0
 
 
 def _quad_sphere(x, y, z, C):
@@ -818,13 +813,13 @@ def _quad_sphere(x, y, z, C):
     Y = (nv * _triple(x, y, z, d3x, d3y, d3z, d1x, d1y, d1z), nv * _triple(x, y, z, d0x, d0y, d0z, d2x, d2y, d2z),
          nv * _triple(x, y, z, d1x, d1y, d1z, d3x, d3y, d3z), nv * _triple(x, y, z, d2x, d2y, d2z, d0x, d0y, d0z))
     D0, D1, D2, D3 = 2.0 * c0, 2.0 * c1, 2.0 * c2, 2.0 * c3
-    P, tot, routed = _quad_kind(Y, (D0, D1, D2, D3), (1.0, 1.0, 1.0, 1.0), A, Mx, Md, C)
-    D01, D23 = D0 * D1, D2 * D3
-    R = (A[0] * (D1 * D23) ** 2, A[1] * (D0 * D23) ** 2, A[2] * (D01 * D3) ** 2, A[3] * (D01 * D2) ** 2)
+    D = (D0, D1, D2, D3)
+    P, tot, routed = _quad_kind(Y, D, (1.0, 1.0, 1.0, 1.0), A, Mx, Md, C)
     far = POLYGON4_SPHERE_COS * nv
     # the polygon kernel's mean value cancellation test (the sum of lambda_hat_j <v, v_j>)
     aden = ((np.abs(P[0] * D0) + np.abs(P[1] * D1)) + np.abs(P[2] * D2)) + np.abs(P[3] * D3)
-    routed = (routed | _quad_routed(A, Mx, R) | (c0 <= far) | (c1 <= far) | (c2 <= far) | (c3 <= far)
+    routed = (routed | _quad_routed(A, Mx, _relative_lengths(A, D))
+              | (c0 <= far) | (c1 <= far) | (c2 <= far) | (c3 <= far)
               | ((x * C.mx + y * C.my) + z * C.mz <= far) | ~(np.abs(tot) > MVC_CANCELLATION_TOL * aden))
     return P, tot, nv2, routed
 
@@ -870,8 +865,6 @@ def _load_klein_disk(pts, i):
     return x / (1.0 + q), y / (1.0 + q), (2.0 * q) / (1.0 + q), q, fin, good
 
 
-#: The models of the four-vertex path.
-POLYGON4_MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
 _LOAD4 = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_disk",
           "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
 
@@ -896,9 +889,10 @@ def polygon4_constants(Z, S, model):
 #: The four-vertex formulas the family does not change, and those that call the family's
 #: (``_quad_kind``, bound per family: NumPy in :func:`polygon4_coordinates`, numba in
 #: :func:`_polygon4_for`).
-_QUAD_FORMULAS = ("_load_klein_disk", "_quad_diagonals", "_blur_disk", "_blur_plane", "_p_mean_value", "_g_wachspress",
-                  "_p_wachspress", "_g_discrete_harmonic", "_p_discrete_harmonic", "_plane_image", "_quad_terms", "_quad_routed", "_quad_against", "_half_tangent",
-                  "_quad_mean_value", "_quad_wachspress", "_quad_discrete_harmonic", "_finite")
+_QUAD_FORMULAS = ("_load_klein_disk", "_plane_image", "_quad_terms", "_quad_diagonals", "_relative_lengths",
+                  "_quad_routed", "_quad_against", "_half_tangent", "_p_mean_value", "_p_wachspress",
+                  "_g_discrete_harmonic", "_p_discrete_harmonic", "_quad_mean_value", "_quad_wachspress",
+                  "_quad_discrete_harmonic")
 _QUAD_PER_KIND = ("_quad_disk", "_quad_plane", "_quad_sphere", "_coords4_poincare", "_coords4_hyperboloid",
                   "_coords4_klein", "_coords4_euclidean", "_coords4_sphere")
 
@@ -1132,11 +1126,13 @@ _numba_globals = None
 _built = False
 _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame", "cramer", "_sinh_one",
              "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_method", "rescale",
-             "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer",
-             "_method_sinh", "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
-             "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere", "_disk_image", "_cross", "_crosses", "_thin",
-             "numerators_disk", "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane", "_sphere_offset", "_triple", "numerators_sphere",
-             "_coords_hyperboloid", "_coords_poincare", "_coords_klein", "_coords_euclidean", "_coords_sphere")
+             "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer", "_method_sinh",
+             "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
+             "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere",
+             "_disk_image", "_finite", "_blur_disk", "_blur_plane", "_cross", "_crosses", "_thin", "numerators_disk",
+             "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane",
+             "_sphere_offset", "_triple", "numerators_sphere", "_coords_hyperboloid", "_coords_poincare",
+             "_coords_klein", "_coords_euclidean", "_coords_sphere")
 
 
 def compiled():
@@ -1266,5 +1262,5 @@ def _polygon4_for(kind, model):
 
 def polygon4_kernel(points, C, Z, S, kind, model, out):
     """:func:`polygon3_kernel` for a polygon of four vertices (``C``: its
-    :func:`polygon4_constants`; ``model`` one of :data:`POLYGON4_MODELS`)."""
+    :func:`polygon4_constants`)."""
     return _run_small(lambda: _polygon4_for(kind, model), points, C, Z, S, kind, model, out)
