@@ -29,6 +29,7 @@ import numpy as np
 import hyperbary as hb
 from _timing import best_of
 from hyperbary._backends import kernels as _kernels
+from hyperbary._tolerances import SMALL_POLYGON_MAX_VERTICES
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
 MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
@@ -209,9 +210,9 @@ def main():
                         line += f" {t2 / m * 1e9:10.1f} {t2 / write:6.2f}"
                     print(line)
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
-            if n in (3, 4) and hb.get_backend() == "numba":
-                shape = "triangles" if n == 3 else "quadrilaterals"
-                path = "triangle path" if n == 3 else "four-vertex path"
+            if n <= SMALL_POLYGON_MAX_VERTICES and hb.get_backend() == "numba":
+                shape = "triangles" if n == 3 else f"{n}-gons"
+                path = "triangle path" if n == 3 else "small-polygon path"
                 print(f"  the polygon kernel on the same {shape} (what n = {n} ran before the {path}; "
                       "ns/pt, ratio (b) with out=):")
                 for model in MODELS:

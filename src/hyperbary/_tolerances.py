@@ -386,14 +386,21 @@ POLYGON3_SINE = 1e-4
 POLYGON3_NEAR = 1e-5
 POLYGON3_BLUR = 4.0 / POLYGON3_SINE
 
-#: Quadrilaterals (n = 4) take the same tests (triangle_kernels.polygon4_coordinates).  On
-#: the sphere they also leave every query with a vertex, or the polygon's hemisphere
-#: centre, within arccos(POLYGON4_SPHERE_COS) of 90 degrees: there the images the polygon
-#: kernel tests (the undivided tangent images for mean value, the chart at the centre for
-#: Wachspress) and the gnomonic ones tested here differ in relative length and angle by up
-#: to 1 / POLYGON4_SPHERE_COS^2, far inside the margin above (POLYGON3_SINE against the
-#: kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
-POLYGON4_SPHERE_COS = 0.1
+#: Polygons of 4 to SMALL_POLYGON_MAX_VERTICES vertices take the same tests
+#: (triangle_kernels.small_polygon_coordinates: each family without the gnomonic division,
+#: in straight-line code per point).  On the sphere they also leave every query with a
+#: vertex, or the polygon's hemisphere centre, within arccos(SMALL_POLYGON_SPHERE_COS) of
+#: 90 degrees: there the images the polygon kernel tests (the undivided tangent images for
+#: mean value, the chart at the centre for Wachspress) and the gnomonic ones tested here
+#: differ in relative length and angle by up to 1 / SMALL_POLYGON_SPHERE_COS^2, far inside
+#: the margin above (POLYGON3_SINE against the kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
+SMALL_POLYGON_SPHERE_COS = 0.1
+#: Past this many vertices the polygon kernel takes every row: the straight-line code
+#: grows with n (compile time, registers), and its lead over the lanes shrinks.
+SMALL_POLYGON_MAX_VERTICES = 8
+#: LLVM's full-unroll size threshold while the small-polygon kernels compile (default 300
+#: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES.
+SMALL_POLYGON_UNROLL = 4000
 
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest

@@ -93,8 +93,7 @@ from ._backends import kernels as _kernels, triangle_kernels as _tk, xp as _arra
 from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
 from ._backends.formulas import (sphere_chart_offsets, sphere_discrete_harmonic, sphere_gnomonic, sphere_mean_value,
                                  sphere_tangent)
-from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL
-from ._tolerances import SPHERE_HEMISPHERE_TOL
+from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL, SMALL_POLYGON_MAX_VERTICES, SPHERE_HEMISPHERE_TOL
 from ._validate import (
     DIM,
     as_float_array,
@@ -249,15 +248,15 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
     points; others are converted block by block); it checks and computes in one pass and
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
-    triangle kernel first (every family is then the barycentric coordinates), a
-    quadrilateral the four-vertex kernel (each family without the
-    gnomonic division): only the rows they leave (boundary, outside, bad input) run
+    triangle kernel first (every family is then the barycentric coordinates), a polygon of
+    4 to SMALL_POLYGON_MAX_VERTICES vertices the small-polygon kernel (each family without
+    the gnomonic division, in straight-line code): only the rows they leave (boundary, outside, bad input) run
     through the polygon kernel (``vertices``: the polygon as given, which the Klein model's
     triangle formula takes)."""
     if len(Z) == 3:
         small = _tk.polygon3_kernel, _tk.polygon3_constants(Z, S, model, vertices)
-    elif len(Z) == 4:
-        small = _tk.polygon4_kernel, _tk.polygon4_constants(Z, S, model)
+    elif len(Z) <= SMALL_POLYGON_MAX_VERTICES:
+        small = _tk.small_polygon_kernel, _tk.small_polygon_constants(Z, S, model)
     else:
         small = None
     bad = np.zeros(4, dtype=np.int64)
@@ -275,7 +274,7 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
 def _kernel_rows(pts, Z, S, kind, model, out, small):
     """The counts of :func:`hyperbary._backends.kernels.coordinates_kernel` for the rows
     ``pts`` (float64, C-contiguous), written into ``out`` (``small``: the triangle or
-    quadrilateral kernel and its constants, which run first)."""
+    small-polygon kernel and its constants, which run first)."""
     if small is None:
         return _kernels.coordinates_kernel(pts, Z, S, kind, model, out=out)[2]
     kernel, C = small

@@ -155,7 +155,12 @@ def test_rim(case):
     P, X = in_model(Pd, model), in_model(Xd, model)
     c = path.coords(X, P, kind, model)
     assert np.isfinite(c).all()
-    np.testing.assert_allclose(c, reference(X, P, kind, model), rtol=1e-13)
+    # relative to each row's largest coordinate, the accuracy measure of tests/test_accuracy.py:
+    # a small coordinate that cancels (discrete harmonic, -5e-4 here) is ~1e-13 from its 50-digit
+    # value in its own terms on every path (8e-14 NumPy, 1.6e-13 the small-polygon path), ~1e-15
+    # in the row's
+    ref = reference(X, P, kind, model)
+    assert (np.abs(c - ref) / np.abs(ref).max(axis=1, keepdims=True)).max() <= 1e-14
     # in the disk the points reproduce to rounding; on the hyperboloid (|<X, X> + 1| ~ eps z^2) and
     # in Klein (radially compressed) the rounded inputs themselves leave ~1e-12: accuracy there is
     # tests/test_accuracy.py's business (against mpmath)

@@ -37,7 +37,14 @@ def test_kernel_matches_numpy(rng, kind, model):
     a = _with("numba", _LIFTED[kind], X, P, model)
     b = _with("numpy", _LIFTED[kind], X, P, model)
     np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
-    np.testing.assert_allclose(a, b, rtol=0, atol=1e-13, equal_nan=True)
+    # relative to each row's largest coordinate; the heptagon takes the small-polygon path
+    # (other formulas than the NumPy path's): outside, near the rim, the mean value weights
+    # cancel and each path is ~1e-12 from a 50-digit evaluation (the small path held to the
+    # general one's accuracy there: tests/backends/test_small_polygon.py), so they differ by that
+    fin = np.isfinite(b).all(axis=1)
+    rel = np.abs(a[fin] - b[fin]).max(axis=1) / np.abs(b[fin]).max(axis=1)
+    assert rel[:500].max() <= 1e-13                      # the interior sample
+    assert rel.max() <= (1e-11 if kind == "mean_value" else 1e-13)
     if kind != "mean_value":
         assert np.isnan(a).any()           # outside points exist in the sample
     assert np.isfinite(a[:500]).all()      # the interior sample

@@ -23,13 +23,13 @@ arithmetic as written; ``error_model="numpy"`` drops the zero-division checks
 that would put a branch in every lane loop.  tests/backends/test_kernels.py
 holds the two tiers to each other.
 
-Triangles and quadrilaterals (n = 3, 4) do not come here first:
+Polygons of 3 to SMALL_POLYGON_MAX_VERTICES vertices do not come here first:
 :func:`hyperbary.coordinates` runs them through
 :func:`hyperbary._backends.triangle_kernels.polygon3_kernel` (every family is then the
 barycentric coordinates, one quotient per point) and
-:func:`hyperbary._backends.triangle_kernels.polygon4_kernel` (each family without the
-gnomonic division), which send here only the rows they leave: boundary, outside, bad
-input.
+:func:`hyperbary._backends.triangle_kernels.small_polygon_kernel` (each family without the
+gnomonic division, straight-line code per point), which send here only the rows they
+leave: boundary, outside, bad input.
 """
 
 from __future__ import annotations

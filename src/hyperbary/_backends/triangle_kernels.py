@@ -38,6 +38,8 @@ The methods (see :mod:`hyperbary.triangle` for their statements):
 
 from __future__ import annotations
 
+import contextlib
+import importlib
 import types
 from collections import namedtuple
 
@@ -45,8 +47,8 @@ import numpy as np
 
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
 from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
-                           POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, POLYGON4_SPHERE_COS, SPHERE_TOL,
-                           TRIANGLE_KERNEL_BLOCK_ROWS)
+                           POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
+                           SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_UNROLL, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -54,7 +56,7 @@ _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon 
 __all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
            "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL",
            "Polygon3", "polygon3_constants", "polygon3_coordinates", "polygon3_kernel",
-           "Polygon4", "polygon4_constants", "polygon4_coordinates", "polygon4_kernel"]
+           "small_polygon_constants", "small_polygon_coordinates", "small_polygon_kernel"]
 
 METHOD_ID = {"cramer": 0, "sinh": 1, "area": 2}
 MODEL_ID = {"hyperboloid": 1, "poincare": 2, "klein": 3}
@@ -100,6 +102,18 @@ def _where(c, a, b):
 
 def _where_scalar(c, a, b):
     return a if c else b
+
+
+def _u(k):
+    """An index as it is (NumPy path; compiled: :func:`_u_scalar`)."""
+    return k
+
+
+def _u_scalar(k):
+    """An index as unsigned: numba then indexes without its wraparound select for negative
+    indices, which LLVM did not always remove in the longest loop bodies (and an address
+    with a select in it keeps the loop from vectorising)."""
+    return np.uint64(k)
 
 
 # ---------------------------------------------------------------- the formulas, per point
@@ -575,39 +589,94 @@ def polygon3_coordinates(X, C, model):
     return np.stack([l0, l1, l2], axis=-1), fin & good & ~routed
 
 
-# ---------------------------------------------------------------- polygons of four vertices
+# ---------------------------------------------------------------- polygons of four to eight vertices
 #
-# A quadrilateral has no uniqueness to lean on (the three families differ), but each has
-# a form without the gnomonic division.  With the images of _disk_image (the query at the
-# origin, vertex j at k_j = 2 m_j / D_j), A_j = |m_j|^2 and, for the edge e from vertex e
-# to e + 1, Mx_e = m_e x m_{e+1}, Md_e = m_e . m_{e+1} (so k_e x k_{e+1} = 4 Mx_e / (D_e D_{e+1})),
+# Past the triangle the three families differ, but each has a form without the gnomonic
+# division.  With the images of _disk_image (the query at the origin, vertex j at
+# k_j = 2 m_j / D_j), A_j = |m_j|^2 and, for the edge e from vertex e to e + 1,
+# Mx_e = m_e x m_{e+1}, Md_e = m_e . m_{e+1} (so k_e x k_{e+1} = 4 Mx_e / (D_e D_{e+1})),
 # the planar weights of formulas.planar_weights over D_j, P_j = w_j / D_j, are
 #
 #   mean value         (t_{j-1} + t_j) / (2 |m_j|),  t_e = tan(alpha_e / 2) from Mx_e, Md_e
 #                      and |m_e| |m_{e+1}| (the two forms of formulas._half_tangents)
-#   Wachspress         (D_{j+1} Mx_{j-1} + D_{j-1} Mx_j - D_j m_{j-1} x m_{j+1}) / (Mx_{j-1} Mx_j)
-#                      (times 1/4, which cancels)
+#   Wachspress         (D_{j+1} Mx_{j-1} + D_{j-1} Mx_j - D_j Y_j) / (Mx_{j-1} Mx_j),
+#                      Y_j = m_{j-1} x m_{j+1} (times 1/4, which cancels)
 #   discrete harmonic  (A_{j-1} D_j - Md_{j-1} D_{j-1}) g_{j-1} + (A_{j+1} D_j - Md_j D_{j+1}) g_j,
 #                      g_e = 1 / (D_e D_{e+1} Mx_e)
 #
-# and eq. (9) with eq. (15) makes the Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l
-# (the hyperboloid's times S_j / s, Klein's times (2 - S_j) / (2 - s)).  The plane is the
-# same with m_j = p_j - x, D_j = 2 and s^2 = 2 (then k_j = m_j).  Wachspress and discrete
-# harmonic take five divisions per point and no square root, mean value thirteen and four
-# (its half tangents, 1 / (2 |m_j|) and its error bound), against the polygon kernel's
-# 12-19 and 5 (its gnomonic images, weights, normalisation, frame lengths).  Rows are left
-# to the polygon kernel's careful path by the tests of polygons of three vertices (a sine
-# at most POLYGON3_SINE between consecutive images, an image within POLYGON3_NEAR of the
-# query relative to another, within POLYGON3_BLUR times the input rounding) and, per
-# family, a consecutive pair of images turning against the polygon's orientation
-# (Wachspress, discrete harmonic: outside, or a reflex vertex) or a mean value error
-# bound (kernels._mvc_cheap_bound_py, from these t_e and r_j) above MVC_ERROR_TOL / 2.
+# each a function of vertex j and its two neighbours, and eq. (9) with eq. (15) makes the
+# Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l (the hyperboloid's times S_j / s,
+# Klein's times (2 - S_j) / (2 - s)).  The plane is the same with m_j = p_j - x, D_j = 2 and
+# s^2 = 2 (then k_j = m_j).  Wachspress and discrete harmonic take 2 n + 1 divisions per
+# point (n of them for the routing's lengths) and no square root, mean value 3 n + 2 and n
+# (its half tangents, 1 / (2 |m_j|) and its error bound), against the polygon kernel's 3-5
+# per vertex; vectorised over the points, per point the work is ~3x smaller than the
+# polygon kernel's (n = 8: 8-25 ns against 28-60, both cores).  Rows are left to the polygon
+# kernel's careful path by the tests of polygons of three vertices (a sine at most
+# POLYGON3_SINE between consecutive images, an image within POLYGON3_NEAR of the query
+# relative to another, within POLYGON3_BLUR times the input rounding) and, per family, a
+# consecutive pair of images turning against the polygon's orientation (Wachspress,
+# discrete harmonic: outside, or a reflex vertex) or a mean value error bound
+# (kernels._mvc_cheap_bound_py, from these t_e and r_j) above MVC_ERROR_TOL / 2.
+#
+# The statements loop over the vertices (``for j in range(_N)``, with ``_N`` and the tuples
+# ``_ZERO``, ``_ONE``, ``_TWO`` of that length frozen per compiled copy) and keep every
+# per-vertex quantity in a tuple (``_set``: a tuple with one item replaced).  Compiled with
+# LLVM's full unrolling allowed past its default size (:func:`_unrolled`), each loop
+# becomes straight-line code with every quantity in registers, and the loop over the
+# points is vectorised (the polygon kernel's lanes, many arrays each, LLVM mostly cannot
+# vectorise: a runtime overlap check per pair).  What it took, checked on LLVM's
+# vectorisation remarks: the constants as tuples, not an array passed down the inlined
+# calls; the images' lengths for the routing as quotients (a tuple of prefix products
+# built in two loops kept one from unrolling); unsigned indices (:func:`_u_scalar`).
 
-#: The constants of a polygon of four vertices (:func:`polygon4_constants`): the vertices
-#: (disk or plane), their ``1 - |z|^2`` (disk) and the orientation.
-Polygon4 = namedtuple("Polygon4", ["p0x", "p0y", "p1x", "p1y", "p2x", "p2y", "p3x", "p3y",
-                                   "S0", "S1", "S2", "S3", "sg",
-                                   "p0z", "p1z", "p2z", "p3z", "mx", "my", "mz"])   # the sphere's
+def _vertices(C):
+    """The constants of :func:`small_polygon_constants` as the formulas read them: ``(px,
+    py, pz, S, sg, mx, my, mz)``, the
+    per-vertex ones as tuples (values, in registers once the loops are unrolled)."""
+    px, py, pz, S = _ZERO, _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        px, py = _set(px, j, C[j]), _set(py, j, C[_N + j])
+        pz, S = _set(pz, j, C[2 * _N + j]), _set(S, j, C[3 * _N + j])
+    return px, py, pz, S, C[4 * _N], C[4 * _N + 1], C[4 * _N + 2], C[4 * _N + 3]
+
+
+def _px(V, j):
+    return V[0][j]
+
+
+def _py(V, j):
+    return V[1][j]
+
+
+def _pz(V, j):
+    return V[2][j]
+
+
+def _pS(V, j):
+    return V[3][j]
+
+
+def _sg(V):
+    return V[4]
+
+
+def _centre(V):
+    return V[5], V[6], V[7]
+
+
+def _set_py(t, j, v):
+    """The tuple ``t`` with item ``j`` replaced by ``v`` (NumPy path; compiled:
+    numba's ``tuple_setitem``)."""
+    return t[:j] + (v,) + t[j + 1:]
+
+
+def _prev(j):
+    return j - 1 if j > 0 else _N - 1
+
+
+def _next(j):
+    return j + 1 if j + 1 < _N else 0
 
 
 def _blur_disk(A, D, s):
@@ -623,55 +692,44 @@ def _blur_plane(A, nx, px, py):
     return A <= 2.0 * (POLYGON3_BLUR * _EPSI) ** 2 * (nx + (px * px + py * py))
 
 
-def _plane_image(px, py, x, y):
-    """The plane's ``m = p - x`` (its ``D = 2``: :func:`_disk_image`'s conventions)."""
-    return px - x, py - y, 2.0
+def _small_terms(mx, my):
+    """``A_j = |m_j|^2``, the edges' cross and dot products ``Mx_e``, ``Md_e`` and the
+    Wachspress ``Y_j = m_{j-1} x m_{j+1}`` (unused by the other families, and dropped by
+    the compiler there)."""
+    A, Mx, Md, Y = _ZERO, _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        k, p = _next(j), _prev(j)
+        A = _set(A, j, mx[j] * mx[j] + my[j] * my[j])
+        Mx = _set(Mx, j, _cross(mx[j], my[j], mx[k], my[k]))
+        Md = _set(Md, j, mx[j] * mx[k] + my[j] * my[k])
+        Y = _set(Y, j, _cross(mx[p], my[p], mx[k], my[k]))
+    return A, Mx, Md, Y
 
 
-def _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y):
-    """``A_j = |m_j|^2`` and the edges' cross and dot products ``Mx_e``, ``Md_e``."""
-    A = (m0x * m0x + m0y * m0y, m1x * m1x + m1y * m1y, m2x * m2x + m2y * m2y, m3x * m3x + m3y * m3y)
-    Mx = (_cross(m0x, m0y, m1x, m1y), _cross(m1x, m1y, m2x, m2y), _cross(m2x, m2y, m3x, m3y),
-          _cross(m3x, m3y, m0x, m0y))
-    Md = (m0x * m1x + m0y * m1y, m1x * m2x + m1y * m2y, m2x * m3x + m2y * m3y, m3x * m0x + m3y * m0y)
-    return A, Mx, Md
-
-
-def _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y):
-    """``Y_j = m_{j-1} x m_{j+1}`` (Wachspress; unused by the other families, and dropped
-    by the compiler there)."""
-    return (_cross(m3x, m3y, m1x, m1y), _cross(m0x, m0y, m2x, m2y), _cross(m1x, m1y, m3x, m3y),
-            _cross(m2x, m2y, m0x, m0y))
-
-
-def _relative_lengths(A, D):
-    """``R_j``, proportional to the squared lengths of the images ``2 m_j / D_j``: ``A_j``
-    times the other ``D_k^2`` (no division)."""
-    D01, D23 = D[0] * D[1], D[2] * D[3]
-    return (A[0] * (D[1] * D23) ** 2, A[1] * (D[0] * D23) ** 2, A[2] * (D01 * D[3]) ** 2, A[3] * (D01 * D[2]) ** 2)
-
-
-def _quad_routed(A, Mx, R):
-    """Thin (a sine at most POLYGON3_SINE between consecutive images) or near a vertex
-    (``R_j``, proportional to the images' squared lengths: the least within
+def _small_routed(A, Mx, D):
+    """Thin (a sine at most POLYGON3_SINE between consecutive images) or near a vertex (the
+    least of ``A_j / D_j^2``, a quarter of the images' squared lengths, within
     POLYGON3_NEAR^2 of the largest)."""
     sine2 = POLYGON3_SINE * POLYGON3_SINE
-    lo = _where(R[0] < R[1], R[0], R[1])
-    lo2 = _where(R[2] < R[3], R[2], R[3])
-    hi = _where(R[0] > R[1], R[0], R[1])
-    hi2 = _where(R[2] > R[3], R[2], R[3])
-    rmin = _where(lo < lo2, lo, lo2)
-    rmax = _where(hi > hi2, hi, hi2)
-    return ((Mx[0] * Mx[0] <= sine2 * (A[0] * A[1])) | (Mx[1] * Mx[1] <= sine2 * (A[1] * A[2]))
-            | (Mx[2] * Mx[2] <= sine2 * (A[2] * A[3])) | (Mx[3] * Mx[3] <= sine2 * (A[3] * A[0]))
-            | ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax))
+    thin = Mx[_N - 1] * Mx[_N - 1] <= sine2 * (A[_N - 1] * A[0])
+    rmin = A[_N - 1] / (D[_N - 1] * D[_N - 1])
+    rmax = rmin
+    for j in range(_N - 1):
+        thin = thin | (Mx[j] * Mx[j] <= sine2 * (A[j] * A[j + 1]))
+        r = A[j] / (D[j] * D[j])
+        rmin = _where(r < rmin, r, rmin)
+        rmax = _where(r > rmax, r, rmax)
+    return thin | ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax)
 
 
-def _quad_against(Mx, C):
+def _small_against(Mx, C):
     """A consecutive pair of images turning against the orientation (Wachspress and discrete
     harmonic: outside, or on an edge's line; with no thin pair, the polygon kernel's sign
     tests are then definite and agree)."""
-    return (Mx[0] * C.sg <= 0.0) | (Mx[1] * C.sg <= 0.0) | (Mx[2] * C.sg <= 0.0) | (Mx[3] * C.sg <= 0.0)
+    against = Mx[0] * _sg(C) <= 0.0
+    for j in range(1, _N):
+        against = against | (Mx[j] * _sg(C) <= 0.0)
+    return against
 
 
 def _half_tangent(X, D, rr):
@@ -681,114 +739,92 @@ def _half_tangent(X, D, rr):
     return _where(pos, X, rr - D) / _where(pos, rr + D, X)
 
 
-def _p_mean_value(tp, t, nm):
-    """Mean value ``P_j`` from the half tangents of the edges before and after vertex ``j`` and
-    ``|m_j|``, with ``1 / (2 |m_j|)`` (``D_j`` times it is ``1 / r_j``)."""
-    h = 0.5 / nm
-    return (tp + t) * h, h
-
-
-def _p_wachspress(Dp, D, Dn, Mxp, Mx, Y, gp, g):
-    """Wachspress ``P_j`` (``Y = m_{j-1} x m_{j+1}``, ``g = 1 / Mx`` of the edges at ``j``)."""
-    return ((Dn * Mxp + Dp * Mx) - D * Y) * (gp * g)
-
-
-def _g_discrete_harmonic(D, Dn, Mx):
-    """The discrete harmonic edge term ``1 / (D_e D_{e+1} Mx_e)``."""
-    return 1.0 / ((D * Dn) * Mx)
-
-
-def _p_discrete_harmonic(Ap, An, Dp, D, Dn, Mdp, Md, gp, g):
-    """Discrete harmonic ``P_j`` (``g = 1 / (D_e D_{e+1} Mx_e)`` of the edges at ``j``)."""
-    return (Ap * D - Mdp * Dp) * gp + (An * D - Md * Dn) * g
-
-
-def _quad_mean_value(Y, D, B, A, Mx, Md, C):
+def _small_mean_value(Y, D, B, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the mean value weights (``routed``: the cheap error
     bound of the polygon kernel's fast path does not prove the row accurate; ``B_j``: the
     weights it is taken on are ``P_j B_j``, the images' lengths ``2 |m_j| / B_j``: ``B = D``
     the gnomonic images, ``B = 1`` the sphere's undivided tangent images)."""
-    n0, n1, n2, n3 = np.sqrt(A[0]), np.sqrt(A[1]), np.sqrt(A[2]), np.sqrt(A[3])
-    t0 = _half_tangent(Mx[0], Md[0], n0 * n1)
-    t1 = _half_tangent(Mx[1], Md[1], n1 * n2)
-    t2 = _half_tangent(Mx[2], Md[2], n2 * n3)
-    t3 = _half_tangent(Mx[3], Md[3], n3 * n0)
-    P0, h0 = _p_mean_value(t3, t0, n0)
-    P1, h1 = _p_mean_value(t0, t1, n1)
-    P2, h2 = _p_mean_value(t1, t2, n2)
-    P3, h3 = _p_mean_value(t2, t3, n3)
-    P = (P0, P1, P2, P3)
-    w0, w1, w2, w3 = P0 * B[0], P1 * B[1], P2 * B[2], P3 * B[3]         # the planar weights
-    wsum = ((w0 + w1) + w2) + w3
-    atot = ((np.abs(w0) + np.abs(w1)) + np.abs(w2)) + np.abs(w3)
-    esum = ((_angle_error(t0) + _angle_error(t1)) + _angle_error(t2)) + _angle_error(t3)
-    i0, i1, i2, i3 = B[0] * h0, B[1] * h1, B[2] * h2, B[3] * h3        # 1 / r_j
-    a = _where(i0 > i1, i0, i1)
-    b = _where(i2 > i3, i2, i3)
-    bound = _cheap_bound(wsum, atot, esum, 1.0 / _where(a > b, a, b), 4.0)
-    tot = ((P0 * D[0] + P1 * D[1]) + P2 * D[2]) + P3 * D[3]
+    nm, t, P = _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        nm = _set(nm, j, np.sqrt(A[j]))
+    for j in range(_N):
+        t = _set(t, j, _half_tangent(Mx[j], Md[j], nm[j] * nm[_next(j)]))
+    wsum, atot, esum, imax, tot = 0.0, 0.0, 0.0, 0.0, 0.0
+    for j in range(_N):
+        h = 0.5 / nm[j]                    # 1 / (2 |m_j|): D_j times it is 1 / r_j
+        Pj = (t[_prev(j)] + t[j]) * h
+        P = _set(P, j, Pj)
+        w = Pj * B[j]                      # the planar weight
+        wsum = wsum + w
+        atot = atot + np.abs(w)
+        esum = esum + _angle_error(t[j])
+        ij = B[j] * h
+        imax = _where(ij > imax, ij, imax)
+        tot = tot + Pj * D[j]
+    bound = _cheap_bound(wsum, atot, esum, 1.0 / imax, float(_N))
     return P, tot, ~(bound <= 0.5 * MVC_ERROR_TOL)
 
 
-def _quad_wachspress(Y, D, B, A, Mx, Md, C):
-    """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights (``Y_j = m_{j-1} x m_{j+1}``)."""
-    Y0, Y1, Y2, Y3 = Y
-    g0, g1, g2, g3 = 1.0 / Mx[0], 1.0 / Mx[1], 1.0 / Mx[2], 1.0 / Mx[3]
-    P = (_p_wachspress(D[3], D[0], D[1], Mx[3], Mx[0], Y0, g3, g0),
-         _p_wachspress(D[0], D[1], D[2], Mx[0], Mx[1], Y1, g0, g1),
-         _p_wachspress(D[1], D[2], D[3], Mx[1], Mx[2], Y2, g1, g2),
-         _p_wachspress(D[2], D[3], D[0], Mx[2], Mx[3], Y3, g2, g3))
-    tot = ((P[0] * D[0] + P[1] * D[1]) + P[2] * D[2]) + P[3] * D[3]
-    return P, tot, _quad_against(Mx, C)
+def _small_wachspress(Y, D, B, A, Mx, Md, C):
+    """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights."""
+    g = _ZERO
+    for j in range(_N):
+        g = _set(g, j, 1.0 / Mx[j])
+    P = _ZERO
+    tot = 0.0
+    for j in range(_N):
+        k, p = _next(j), _prev(j)
+        Pj = ((D[k] * Mx[p] + D[p] * Mx[j]) - D[j] * Y[j]) * (g[p] * g[j])
+        P = _set(P, j, Pj)
+        tot = tot + Pj * D[j]
+    return P, tot, _small_against(Mx, C)
 
 
-def _quad_discrete_harmonic(Y, D, B, A, Mx, Md, C):
+def _small_discrete_harmonic(Y, D, B, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the discrete harmonic weights."""
-    g0, g1 = _g_discrete_harmonic(D[0], D[1], Mx[0]), _g_discrete_harmonic(D[1], D[2], Mx[1])
-    g2, g3 = _g_discrete_harmonic(D[2], D[3], Mx[2]), _g_discrete_harmonic(D[3], D[0], Mx[3])
-    P = (_p_discrete_harmonic(A[3], A[1], D[3], D[0], D[1], Md[3], Md[0], g3, g0),
-         _p_discrete_harmonic(A[0], A[2], D[0], D[1], D[2], Md[0], Md[1], g0, g1),
-         _p_discrete_harmonic(A[1], A[3], D[1], D[2], D[3], Md[1], Md[2], g1, g2),
-         _p_discrete_harmonic(A[2], A[0], D[2], D[3], D[0], Md[2], Md[3], g2, g3))
-    tot = ((P[0] * D[0] + P[1] * D[1]) + P[2] * D[2]) + P[3] * D[3]
-    return P, tot, _quad_against(Mx, C)
+    g, P = _ZERO, _ZERO
+    for j in range(_N):
+        g = _set(g, j, 1.0 / ((D[j] * D[_next(j)]) * Mx[j]))
+    tot = 0.0
+    for j in range(_N):
+        k, p = _next(j), _prev(j)
+        Pj = (A[p] * D[j] - Md[p] * D[p]) * g[p] + (A[k] * D[j] - Md[j] * D[k]) * g[j]
+        P = _set(P, j, Pj)
+        tot = tot + Pj * D[j]
+    return P, tot, _small_against(Mx, C)
 
 
-def _quad_disk(ux, uy, s, C):
-    """The weights of the frozen family (``_quad_kind``) at a disk query: ``(P, tot,
+def _small_disk(ux, uy, s, C):
+    """The weights of the frozen family (``_small_kind``) at a disk query: ``(P, tot,
     routed)`` with the disk's routing tests (those of :func:`_routed_disk`)."""
-    m0x, m0y, D0 = _disk_image(C.p0x, C.p0y, C.S0, ux, uy, s)
-    m1x, m1y, D1 = _disk_image(C.p1x, C.p1y, C.S1, ux, uy, s)
-    m2x, m2y, D2 = _disk_image(C.p2x, C.p2y, C.S2, ux, uy, s)
-    m3x, m3y, D3 = _disk_image(C.p3x, C.p3y, C.S3, ux, uy, s)
-    A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
-    Y = _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
-    D = (D0, D1, D2, D3)
-    P, tot, routed = _quad_kind(Y, D, D, A, Mx, Md, C)
-    routed = (routed | _quad_routed(A, Mx, _relative_lengths(A, D))
-              | _blur_disk(A[0], D0, s) | _blur_disk(A[1], D1, s) | _blur_disk(A[2], D2, s) | _blur_disk(A[3], D3, s))
+    mx, my, D = _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        a, b, d = _disk_image(_px(C, j), _py(C, j), _pS(C, j), ux, uy, s)
+        mx, my, D = _set(mx, j, a), _set(my, j, b), _set(D, j, d)
+    A, Mx, Md, Y = _small_terms(mx, my)
+    P, tot, routed = _small_kind(Y, D, D, A, Mx, Md, C)
+    routed = routed | _small_routed(A, Mx, D)
+    for j in range(_N):
+        routed = routed | _blur_disk(A[j], D[j], s)
     return P, tot, routed
 
 
-def _quad_plane(x, y, C):
-    """:func:`_quad_disk` for a planar query (the plane's tests: :func:`numerators_plane`)."""
-    m0x, m0y, D0 = _plane_image(C.p0x, C.p0y, x, y)
-    m1x, m1y, D1 = _plane_image(C.p1x, C.p1y, x, y)
-    m2x, m2y, D2 = _plane_image(C.p2x, C.p2y, x, y)
-    m3x, m3y, D3 = _plane_image(C.p3x, C.p3y, x, y)
-    A, Mx, Md = _quad_terms(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
-    Y = _quad_diagonals(m0x, m0y, m1x, m1y, m2x, m2y, m3x, m3y)
-    D = (D0, D1, D2, D3)
-    P, tot, routed = _quad_kind(Y, D, D, A, Mx, Md, C)
+def _small_plane(x, y, C):
+    """:func:`_small_disk` for a planar query (the plane's tests: :func:`numerators_plane`)."""
+    mx, my = _ZERO, _ZERO
+    for j in range(_N):
+        mx, my = _set(mx, j, _px(C, j) - x), _set(my, j, _py(C, j) - y)
+    A, Mx, Md, Y = _small_terms(mx, my)
+    P, tot, routed = _small_kind(Y, _TWO, _TWO, A, Mx, Md, C)
+    routed = routed | _small_routed(A, Mx, _TWO)
     nx = x * x + y * y
-    routed = (routed | _quad_routed(A, Mx, A)
-              | _blur_plane(A[0], nx, C.p0x, C.p0y) | _blur_plane(A[1], nx, C.p1x, C.p1y)
-              | _blur_plane(A[2], nx, C.p2x, C.p2y) | _blur_plane(A[3], nx, C.p3x, C.p3y))
+    for j in range(_N):
+        routed = routed | _blur_plane(A[j], nx, _px(C, j), _py(C, j))
     return P, tot, routed
 
 
-def _quad_sphere(x, y, z, C):
-    """:func:`_quad_disk` on the sphere, without a tangent frame: with ``m_j = |v| t_j``
+def _small_sphere(x, y, z, C):
+    """:func:`_small_disk` on the sphere, without a tangent frame: with ``m_j = |v| t_j``
     (``t_j`` the tangent part of ``delta_j = v_j - v``, as formulas.sphere_tangent),
     ``m_j x m_k = |v| v . (delta_j x delta_k)``, ``m_j . m_k = |v|^2 delta_j . delta_k -
     (delta_j . v)(delta_k . v)``, and ``D_j = 2 <v, v_j>`` (the gnomonic image is
@@ -796,63 +832,72 @@ def _quad_sphere(x, y, z, C):
     polygon kernel's.  Also returns ``|v|^2``."""
     nv2 = (x * x + y * y) + z * z
     nv = np.sqrt(nv2)
-    d0x, d0y, d0z, c0 = _sphere_offset(C.p0x, C.p0y, C.p0z, x, y, z)
-    d1x, d1y, d1z, c1 = _sphere_offset(C.p1x, C.p1y, C.p1z, x, y, z)
-    d2x, d2y, d2z, c2 = _sphere_offset(C.p2x, C.p2y, C.p2z, x, y, z)
-    d3x, d3y, d3z, c3 = _sphere_offset(C.p3x, C.p3y, C.p3z, x, y, z)
-    e0 = (d0x * x + d0y * y) + d0z * z
-    e1 = (d1x * x + d1y * y) + d1z * z
-    e2 = (d2x * x + d2y * y) + d2z * z
-    e3 = (d3x * x + d3y * y) + d3z * z
-    A = (nv2 * ((d0x * d0x + d0y * d0y) + d0z * d0z) - e0 * e0, nv2 * ((d1x * d1x + d1y * d1y) + d1z * d1z) - e1 * e1,
-         nv2 * ((d2x * d2x + d2y * d2y) + d2z * d2z) - e2 * e2, nv2 * ((d3x * d3x + d3y * d3y) + d3z * d3z) - e3 * e3)
-    Mx = (nv * _triple(x, y, z, d0x, d0y, d0z, d1x, d1y, d1z), nv * _triple(x, y, z, d1x, d1y, d1z, d2x, d2y, d2z),
-          nv * _triple(x, y, z, d2x, d2y, d2z, d3x, d3y, d3z), nv * _triple(x, y, z, d3x, d3y, d3z, d0x, d0y, d0z))
-    Md = (nv2 * ((d0x * d1x + d0y * d1y) + d0z * d1z) - e0 * e1, nv2 * ((d1x * d2x + d1y * d2y) + d1z * d2z) - e1 * e2,
-          nv2 * ((d2x * d3x + d2y * d3y) + d2z * d3z) - e2 * e3, nv2 * ((d3x * d0x + d3y * d0y) + d3z * d0z) - e3 * e0)
-    Y = (nv * _triple(x, y, z, d3x, d3y, d3z, d1x, d1y, d1z), nv * _triple(x, y, z, d0x, d0y, d0z, d2x, d2y, d2z),
-         nv * _triple(x, y, z, d1x, d1y, d1z, d3x, d3y, d3z), nv * _triple(x, y, z, d2x, d2y, d2z, d0x, d0y, d0z))
-    D0, D1, D2, D3 = 2.0 * c0, 2.0 * c1, 2.0 * c2, 2.0 * c3
-    D = (D0, D1, D2, D3)
-    P, tot, routed = _quad_kind(Y, D, (1.0, 1.0, 1.0, 1.0), A, Mx, Md, C)
-    far = POLYGON4_SPHERE_COS * nv
+    dx, dy, dz, c, e = _ZERO, _ZERO, _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        a0, a1, a2, cj = _sphere_offset(_px(C, j), _py(C, j), _pz(C, j), x, y, z)
+        dx, dy, dz, c = _set(dx, j, a0), _set(dy, j, a1), _set(dz, j, a2), _set(c, j, cj)
+        e = _set(e, j, (a0 * x + a1 * y) + a2 * z)
+    A, Mx, Md, Y, D = _ZERO, _ZERO, _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        k, p = _next(j), _prev(j)
+        A = _set(A, j, nv2 * ((dx[j] * dx[j] + dy[j] * dy[j]) + dz[j] * dz[j]) - e[j] * e[j])
+        Mx = _set(Mx, j, nv * _triple(x, y, z, dx[j], dy[j], dz[j], dx[k], dy[k], dz[k]))
+        Md = _set(Md, j, nv2 * ((dx[j] * dx[k] + dy[j] * dy[k]) + dz[j] * dz[k]) - e[j] * e[k])
+        Y = _set(Y, j, nv * _triple(x, y, z, dx[p], dy[p], dz[p], dx[k], dy[k], dz[k]))
+        D = _set(D, j, 2.0 * c[j])
+    P, tot, routed = _small_kind(Y, D, _ONE, A, Mx, Md, C)
+    far = SMALL_POLYGON_SPHERE_COS * nv
+    mx, my, mz = _centre(C)
+    routed = routed | _small_routed(A, Mx, D) | ((x * mx + y * my) + z * mz <= far)
     # the polygon kernel's mean value cancellation test (the sum of lambda_hat_j <v, v_j>)
-    aden = ((np.abs(P[0] * D0) + np.abs(P[1] * D1)) + np.abs(P[2] * D2)) + np.abs(P[3] * D3)
-    routed = (routed | _quad_routed(A, Mx, _relative_lengths(A, D))
-              | (c0 <= far) | (c1 <= far) | (c2 <= far) | (c3 <= far)
-              | ((x * C.mx + y * C.my) + z * C.mz <= far) | ~(np.abs(tot) > MVC_CANCELLATION_TOL * aden))
-    return P, tot, nv2, routed
+    aden = 0.0
+    for j in range(_N):
+        routed = routed | (c[j] <= far)
+        aden = aden + np.abs(P[j] * D[j])
+    return P, tot, nv2, routed | ~(np.abs(tot) > MVC_CANCELLATION_TOL * aden)
 
 
-def _coords4_sphere(x, y, z, w, C):
-    P, tot, nv2, routed = _quad_sphere(x, y, z, C)
+def _scaled(P, q):
+    lam = _ZERO
+    for j in range(_N):
+        lam = _set(lam, j, P[j] * q)
+    return lam
+
+
+def _small_coords_sphere(x, y, z, w, C):
+    P, tot, nv2, routed = _small_sphere(x, y, z, C)
     q = (2.0 * nv2) / tot                         # lambda_hat_j |v|^2 / <v, v_j>
-    return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
+    return _scaled(P, q), routed | ~_finite(q)
 
 
-def _coords4_poincare(ux, uy, s, w, C):
-    P, tot, routed = _quad_disk(ux, uy, s, C)
+def _small_coords_poincare(ux, uy, s, w, C):
+    P, tot, routed = _small_disk(ux, uy, s, C)
     q = (s * s) / tot
-    return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
+    return _scaled(P, q), routed | ~_finite(q)
 
 
-def _coords4_hyperboloid(ux, uy, s, w, C):
-    P, tot, routed = _quad_disk(ux, uy, s, C)
+def _small_coords_hyperboloid(ux, uy, s, w, C):
+    P, tot, routed = _small_disk(ux, uy, s, C)
     q = s / tot                                   # lambda^P S_j / s
-    return (C.S0 * P[0]) * q, (C.S1 * P[1]) * q, (C.S2 * P[2]) * q, (C.S3 * P[3]) * q, routed | ~_finite(q)
+    lam = _ZERO
+    for j in range(_N):
+        lam = _set(lam, j, (_pS(C, j) * P[j]) * q)
+    return lam, routed | ~_finite(q)
 
 
-def _coords4_klein(ux, uy, s, w, C):
-    P, tot, routed = _quad_disk(ux, uy, s, C)
+def _small_coords_klein(ux, uy, s, w, C):
+    P, tot, routed = _small_disk(ux, uy, s, C)
     q = (s * w) / tot                             # lambda^P (2 - S_j) / (2 - s), w = s / (2 - s)
-    return ((2.0 - C.S0) * P[0]) * q, ((2.0 - C.S1) * P[1]) * q, ((2.0 - C.S2) * P[2]) * q, \
-        ((2.0 - C.S3) * P[3]) * q, routed | ~_finite(q)
+    lam = _ZERO
+    for j in range(_N):
+        lam = _set(lam, j, ((2.0 - _pS(C, j)) * P[j]) * q)
+    return lam, routed | ~_finite(q)
 
 
-def _coords4_euclidean(x, y, s, w, C):
-    P, tot, routed = _quad_plane(x, y, C)
+def _small_coords_euclidean(x, y, s, w, C):
+    P, tot, routed = _small_plane(x, y, C)
     q = 2.0 / tot
-    return P[0] * q, P[1] * q, P[2] * q, P[3] * q, routed | ~_finite(q)
+    return _scaled(P, q), routed | ~_finite(q)
 
 
 def _load_klein_disk(pts, i):
@@ -865,51 +910,64 @@ def _load_klein_disk(pts, i):
     return x / (1.0 + q), y / (1.0 + q), (2.0 * q) / (1.0 + q), q, fin, good
 
 
-_LOAD4 = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_disk",
-          "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
+_LOAD_SMALL = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_disk",
+               "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
 
 
-def polygon4_constants(Z, S, model):
-    """:data:`Polygon4` of the validated polygon ``Z (4, d)`` of the polygon path (disk
-    vertices and ``S = 1 - |Z|^2``; ``"euclidean"``: the planar vertices, ``S`` unused;
-    ``"sphere"``: the vertices on the sphere and ``S`` its hemisphere's centre).  The
-    orientation is the sign of the (Klein or planar) polygon's area, on the sphere of
-    ``sum_j m . (v_j x v_{j+1})`` (counter-clockwise seen from outside: +1)."""
+def small_polygon_constants(Z, S, model):
+    """The constants of the validated polygon ``Z (n, d)`` of the polygon path, ``4 <= n <=
+    SMALL_POLYGON_MAX_VERTICES`` (disk vertices and ``S = 1 - |Z|^2``; ``"euclidean"``:
+    the planar vertices, ``S`` unused; ``"sphere"``: the vertices on the sphere and ``S``
+    its hemisphere's centre), as one flat tuple of ``4 n + 4`` floats (numba passes it to
+    a parallel kernel as one value, and caches kernels by its type): the vertices' ``x``,
+    ``y``, ``z`` (zeros off the sphere), their ``1 - |z|^2`` (ones off the disk), the
+    orientation, and the hemisphere centre (zeros off the sphere).  The orientation is the
+    sign of the (Klein or planar) polygon's area, on the sphere of ``sum_j m . (v_j x
+    v_{j+1})`` (counter-clockwise seen from outside: +1)."""
     Z = np.asarray(Z, dtype=np.float64)
+    n = len(Z)
+    if not 4 <= n <= SMALL_POLYGON_MAX_VERTICES:
+        raise ValueError(f"Z must have 4 to {SMALL_POLYGON_MAX_VERTICES} vertices; got {n}")
     if model == "sphere":
         m = np.asarray(S, dtype=np.float64)
         area = float(np.sum(np.cross(Z, np.roll(Z, -1, axis=0)) @ m))
-        return Polygon4(*map(float, [*Z[:, :2].ravel(), 1.0, 1.0, 1.0, 1.0, np.sign(area), *Z[:, 2], *m]))
-    S = np.ones(4) if model == "euclidean" else np.asarray(S, dtype=np.float64)
+        return tuple(map(float, [*Z.T.ravel(), *np.ones(n), np.sign(area), *m]))
+    S = np.ones(n) if model == "euclidean" else np.asarray(S, dtype=np.float64)
     K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
     area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
-    return Polygon4(*map(float, [*Z.ravel(), *S, np.sign(area2), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    return tuple(map(float, [*Z.T.ravel(), *np.zeros(n), *S, np.sign(area2), 0.0, 0.0, 0.0]))
 
 
-#: The four-vertex formulas the family does not change, and those that call the family's
-#: (``_quad_kind``, bound per family: NumPy in :func:`polygon4_coordinates`, numba in
-#: :func:`_polygon4_for`).
-_QUAD_FORMULAS = ("_load_klein_disk", "_plane_image", "_quad_terms", "_quad_diagonals", "_relative_lengths",
-                  "_quad_routed", "_quad_against", "_half_tangent", "_p_mean_value", "_p_wachspress",
-                  "_g_discrete_harmonic", "_p_discrete_harmonic", "_quad_mean_value", "_quad_wachspress",
-                  "_quad_discrete_harmonic")
-_QUAD_PER_KIND = ("_quad_disk", "_quad_plane", "_quad_sphere", "_coords4_poincare", "_coords4_hyperboloid",
-                  "_coords4_klein", "_coords4_euclidean", "_coords4_sphere")
+#: The small-polygon formulas the family does not change, and those that call the family's
+#: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
+#: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
+_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_prev", "_next", "_small_terms", "_small_routed", "_small_against",
+                   "_half_tangent", "_small_mean_value", "_small_wachspress", "_small_discrete_harmonic",
+                   "_scaled")
+_SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_coords_poincare",
+                   "_small_coords_hyperboloid", "_small_coords_klein", "_small_coords_euclidean",
+                   "_small_coords_sphere")
 
 
-def polygon4_coordinates(X, C, kind, model):
-    """The formulas of the compiled four-vertex path, on arrays (NumPy): the coordinates of
-    the raw model points ``X (m, d)`` and whether each row is settled (the others go to the
-    polygon kernel).  The reference the kernel is held to."""
+def _sized(n):
+    """The globals that size the small-polygon statements to ``n`` vertices."""
+    return {"_N": n, "_ZERO": (0.0,) * n, "_ONE": (1.0,) * n, "_TWO": (2.0,) * n}
+
+
+def small_polygon_coordinates(X, C, kind, model):
+    """The formulas of the compiled small-polygon path, on arrays (NumPy): the coordinates
+    of the raw model points ``X (m, d)`` and whether each row is settled (the others go to
+    the polygon kernel).  The reference the kernel is held to."""
     X = np.ascontiguousarray(X, dtype=np.float64)
-    g = dict(globals(), _angle_error=_kernels._mvc_angle_error_py, _cheap_bound=_kernels._mvc_cheap_bound_py)
-    for name in _QUAD_FORMULAS + _QUAD_PER_KIND:
+    g = dict(globals(), _angle_error=_kernels._mvc_angle_error_py, _cheap_bound=_kernels._mvc_cheap_bound_py,
+             _set=_set_py, **_sized(len(C) // 4 - 1))
+    for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
         g[name] = types.FunctionType(globals()[name].__code__, g, name)
-    g["_quad_kind"] = g["_quad_" + kind]
+    g["_small_kind"] = g["_small_" + kind]
     with np.errstate(all="ignore"):
-        a, b, c, w, fin, good = g[_LOAD4[model]](X.reshape(-1), np.arange(len(X)))
-        *lam, routed = g["_coords4_" + model](a, b, c, w, C)
-    return np.stack(lam, axis=-1), fin & good & ~routed
+        a, b, c, w, fin, good = g[_LOAD_SMALL[model]](X.reshape(-1), np.arange(len(X)))
+        lam, routed = g["_small_coords_" + model](a, b, c, w, g["_vertices"](C))
+    return np.stack(np.broadcast_arrays(*lam), axis=-1), fin & good & ~routed
 
 
 # ---------------------------------------------------------------- the compiled kernel
@@ -929,7 +987,7 @@ def _load_klein(pts, i):
 
 
 def _load_poincare(pts, i):
-    x, y = pts[2 * i], pts[2 * i + 1]
+    x, y = pts[_u(2 * i)], pts[_u(2 * i + 1)]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     s = one_minus_norm2(x, y)
     return x, y, s, s, fin, s > 0.0
@@ -937,7 +995,7 @@ def _load_poincare(pts, i):
 
 def _load_klein_point(pts, i):
     """A Klein point as it is, with ``1 - |x|^2`` (the domain test)."""
-    x, y = pts[2 * i], pts[2 * i + 1]
+    x, y = pts[_u(2 * i)], pts[_u(2 * i + 1)]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     q2 = one_minus_norm2(x, y)
     return x, y, q2, 1.0, fin, q2 > 0.0
@@ -945,7 +1003,7 @@ def _load_klein_point(pts, i):
 
 def _load_hyperboloid_point(pts, i):
     """A hyperboloid point as it is, with the polygon kernel's domain test."""
-    x, y, z = pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]
+    x, y, z = pts[_u(3 * i)], pts[_u(3 * i + 1)], pts[_u(3 * i + 2)]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
     good = (np.abs(x * x + y * y - z * z + 1.0) <= HYPERBOLOID_TOL * (1.0 + z * z)) & (z > 0.0)
     return x, y, z, 1.0, fin, good
@@ -953,14 +1011,14 @@ def _load_hyperboloid_point(pts, i):
 
 def _load_euclidean(pts, i):
     """A planar point; every finite one is in the domain (``fin | True``: of ``fin``'s shape)."""
-    x, y = pts[2 * i], pts[2 * i + 1]
+    x, y = pts[_u(2 * i)], pts[_u(2 * i + 1)]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0)
     return x, y, 1.0, 1.0, fin, fin | True
 
 
 def _load_sphere(pts, i):
     """The point itself, finite, within SPHERE_TOL of the unit sphere (as the polygon kernel)."""
-    x, y, z = pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]
+    x, y, z = pts[_u(3 * i)], pts[_u(3 * i + 1)], pts[_u(3 * i + 2)]
     fin = ((x - x) == 0.0) & ((y - y) == 0.0) & ((z - z) == 0.0)
     return x, y, z, 1.0, fin, np.abs(((x * x + y * y) + z * z) - 1.0) <= SPHERE_TOL
 
@@ -1063,44 +1121,56 @@ def _rows_py(pts, C, out):
     return bad_f, bad_d, bad_o
 
 
-def _small_kernel_py(pts, flat, C, Z, S, kind, model, out, oflat, flags, counts):
-    """Polygon coordinates of a triangle or a quadrilateral (``_N`` = 3, 4 vertices:
-    :func:`polygon3_coordinates`, :func:`polygon4_coordinates`) of the raw model points
-    ``pts (m, d)`` into ``out (m, _N)``, for the rows function bound to ``_rows`` (with its
-    model, and family); the rows it leaves run, in the same pass, through the polygon
-    kernel's careful path (``_careful_rows`` of :mod:`hyperbary._backends.kernels`, with
-    ``Z, S, kind, model`` as there), which sets their ``flags`` as that kernel does (1
-    non-finite, 2 outside the domain, 3 below the upper sheet, plus ``CAREFUL`` = 4; 0 on
-    the rows the formula settled); ``counts[b, f]`` the rows of block ``b`` with flag
-    ``f`` (``counts[b, 4]``: the rows left to the careful path)."""
-    m = out.shape[0]
+def _small_kernel_py(flat, C, oflat, flags, counts):
+    """Polygon coordinates of a triangle or a small polygon (``_N`` = 3 vertices:
+    :func:`polygon3_coordinates`; 4 to SMALL_POLYGON_MAX_VERTICES:
+    :func:`small_polygon_coordinates`) of the raw model points ``flat (m d,)`` into ``oflat
+    (m _N,)``, for the rows function bound to ``_rows`` (with its model, and family).
+    ``flags[i]`` gets 0 where the formula settled the row, ``LEFT`` where it leaves it to
+    :func:`_careful_pass_py`; ``counts[b, 0]`` and ``counts[b, 4]`` the rows of block ``b``
+    settled and left."""
+    m = flags.shape[0]
     nb = (m + _BLOCK - 1) // _BLOCK
     for b in _prange(nb):
         lo = b * _BLOCK
         hi = min(m, lo + _BLOCK)
-        care = np.empty(hi - lo, dtype=np.uint8)
-        left = _rows(flat[lo * _DIM:hi * _DIM], C, oflat[_N * lo:_N * hi], care)
-        for i in range(hi - lo):
-            flags[lo + i] = 0
-        for k in range(4):
+        left = _rows(flat[lo * _DIM:hi * _DIM], C, oflat[_N * lo:_N * hi], flags[lo:hi])
+        for k in range(5):
             counts[b, k] = 0
+        counts[b, 0] = hi - lo - left
         counts[b, 4] = left
-        if left:
-            _careful_rows(pts, lo, hi, care, Z, S, kind, model, out, flags, counts[b])
-        counts[b, 0] += hi - lo - left          # the settled rows, beside the careful path's good ones
 
 
-def _polygon4_rows_py(pts, C, out, care):
+LEFT = 1        # flags of :func:`_small_kernel_py`: a row for the careful path
+
+
+def _careful_pass_py(pts, Z, S, kind, model, out, flags, counts):
+    """The rows :func:`_small_kernel_py` left (``flags == LEFT``) through the polygon kernel's
+    careful path (``_careful_rows`` of :mod:`hyperbary._backends.kernels`, with ``Z, S,
+    kind, model`` as there), which sets their ``flags`` as that kernel does (1 non-finite,
+    2 outside the domain, 3 below the upper sheet, plus ``CAREFUL`` = 4) and adds to
+    ``counts[b, f]`` the rows of block ``b`` with flag ``f``.  One compiled function for
+    every small kernel: linked into each of them, the careful path doubled their compile
+    time."""
+    m = flags.shape[0]
+    nb = (m + _BLOCK - 1) // _BLOCK
+    for b in _prange(nb):
+        lo = b * _BLOCK
+        hi = min(m, lo + _BLOCK)
+        if counts[b, 4]:
+            _careful_rows(pts, lo, hi, flags[lo:hi], Z, S, kind, model, out, flags, counts[b])
+
+
+def _small_rows_py(pts, C, out, care):
+    K = _vertices(C)
     n_care = 0
     for i in range(care.shape[0]):
         a, b, c, w, fin, good = _load(pts, i)
-        l0, l1, l2, l3, routed = _coords(a, b, c, w, C)
+        lam, routed = _coords(a, b, c, w, K)
         ok = fin & good & (not routed)
-        out[4 * i] = l0
-        out[4 * i + 1] = l1
-        out[4 * i + 2] = l2
-        out[4 * i + 3] = l3
-        care[i] = _where(ok, 0, 1)
+        for j in range(_N):
+            out[_u(_N * i + j)] = lam[j]
+        care[_u(i)] = _where(ok, 0, 1)
         n_care += _where(ok, 0, 1)
     return n_care
 
@@ -1132,7 +1202,7 @@ _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame",
              "_disk_image", "_finite", "_blur_disk", "_blur_plane", "_cross", "_crosses", "_thin", "numerators_disk",
              "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane",
              "_sphere_offset", "_triple", "numerators_sphere", "_coords_hyperboloid", "_coords_poincare",
-             "_coords_klein", "_coords_euclidean", "_coords_sphere")
+             "_coords_klein", "_coords_euclidean", "_coords_sphere", "_load_klein_disk")
 
 
 def compiled():
@@ -1153,11 +1223,13 @@ def _build(numba):
     global _numba_globals, _built
     g = dict(globals())
     g["_where"] = numba.njit(inline="always")(_where_scalar)
+    g["_u"] = numba.njit(inline="always")(_u_scalar)
     g["_prange"] = numba.prange
+    g["_set"] = importlib.import_module("numba.cpython.unsafe.tuple").tuple_setitem
     _kernels.compiled()
     g["_angle_error"] = _kernels._mvc_angle_error
     g["_cheap_bound"] = _kernels._mvc_cheap_bound
-    for name in _FORMULAS + _QUAD_FORMULAS:
+    for name in _FORMULAS:
         fn = globals()[name]
         g[name] = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
             types.FunctionType(fn.__code__, g, name, fn.__defaults__))
@@ -1207,8 +1279,7 @@ def _polygon3_for(model):
     if key not in _compiled:
         _kernels.compiled()
         g = dict(_numba_globals, _DIM=3 if model in ("hyperboloid", "sphere") else 2,
-                 _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]],
-                 _careful_rows=_kernels._careful_rows)
+                 _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]])
         g.update(_N=3, _rows=_copy(_polygon3_rows_py, g, f"_polygon3_rows_{model}"))
         _compiled[key] = _copy(_small_kernel_py, g, f"_polygon3_kernel_{model}", parallel=True)
     return _compiled[key]
@@ -1235,32 +1306,69 @@ def _run_small(kernel, points, C, Z, S, kind, model, out):
     counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 5), dtype=np.int64)
     if m:
         with np.errstate(all="ignore"):
-            kernel()(points, points.reshape(-1), C, np.ascontiguousarray(Z, dtype=np.float64),
-                     np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind], _kernels.MODEL_ID[model],
-                     out, out.reshape(-1), flags, counts)
+            kernel()(points.reshape(-1), C, out.reshape(-1), flags, counts)
+            if counts[:, 4].any():
+                _careful_pass()(points, np.ascontiguousarray(Z, dtype=np.float64),
+                                np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
+                                _kernels.MODEL_ID[model], out, flags, counts)
     total = counts.sum(axis=0)
     return flags, total[:4], int(total[4])
 
 
-def _polygon4_for(kind, model):
-    """The compiled four-vertex kernel of one family and model (copies of
-    :func:`_small_kernel_py` and of the formulas that call the family, with it frozen)."""
-    key = ("polygon4", kind, model)
+def _careful_pass():
+    """The compiled :func:`_careful_pass_py` (one for every small kernel)."""
+    if "careful" not in _compiled:
+        _kernels.compiled()
+        g = dict(_numba_globals, _careful_rows=_kernels._careful_rows)
+        _compiled["careful"] = _copy(_careful_pass_py, g, "_careful_pass", parallel=True)
+    return _compiled["careful"]
+
+
+def _small_polygon_for(n, kind, model):
+    """The compiled kernel of polygons of ``n`` vertices, one family and model (copies of
+    :func:`_small_kernel_py` and of the small-polygon formulas, with ``n`` and the family
+    frozen)."""
+    key = ("small", n, kind, model)
     if key not in _compiled:
-        g = dict(_numba_globals)
-        for name in _QUAD_PER_KIND:
+        g = dict(_numba_globals, **_sized(n))
+        njit = numba_module().njit
+        for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
             c = types.FunctionType(globals()[name].__code__, g, name, None)
-            c.__qualname__ = f"{name}_{kind}"
-            g[name] = numba_module().njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
-        g["_quad_kind"] = g["_quad_" + kind]
-        g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD4[model]],
-                 _coords=g["_coords4_" + model], _careful_rows=_kernels._careful_rows)
-        g.update(_N=4, _rows=_copy(_polygon4_rows_py, g, f"_polygon4_rows_{kind}_{model}"))
-        _compiled[key] = _copy(_small_kernel_py, g, f"_polygon4_kernel_{kind}_{model}", parallel=True)
+            c.__qualname__ = f"{name}_{n}_{kind}"
+            g[name] = njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
+        g["_small_kind"] = g["_small_" + kind]
+        g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD_SMALL[model]],
+                 _coords=g["_small_coords_" + model])
+        g["_rows"] = _copy(_small_rows_py, g, f"_small_rows_{n}_{kind}_{model}")
+        _compiled[key] = _copy(_small_kernel_py, g, f"_small_kernel_{n}_{kind}_{model}", parallel=True)
     return _compiled[key]
 
 
-def polygon4_kernel(points, C, Z, S, kind, model, out):
-    """:func:`polygon3_kernel` for a polygon of four vertices (``C``: its
-    :func:`polygon4_constants`)."""
-    return _run_small(lambda: _polygon4_for(kind, model), points, C, Z, S, kind, model, out)
+@contextlib.contextmanager
+def _unrolled():
+    """LLVM's full unrolling allowed up to SMALL_POLYGON_UNROLL (its default at -O3: 300)
+    while the block is compiled: the small-polygon statements' loops over the vertices must
+    become straight-line code for the loop over the points to be vectorised (without it,
+    n = 8 runs 10x slower).  The option is LLVM's, process-wide; it is restored after."""
+    llvm = importlib.import_module("llvmlite.binding")
+    llvm.set_option("", f"-unroll-threshold={SMALL_POLYGON_UNROLL}")
+    try:
+        yield
+    finally:
+        llvm.set_option("", "-unroll-threshold=300")
+
+
+_unrolled_keys = set()      # the small-polygon kernels called (so compiled or loaded) in this process
+
+
+def small_polygon_kernel(points, C, Z, S, kind, model, out):
+    """:func:`polygon3_kernel` for a polygon of 4 to SMALL_POLYGON_MAX_VERTICES vertices
+    (``C``: its :func:`small_polygon_constants`)."""
+    n = len(C) // 4 - 1
+    key = (n, kind, model)
+    if key in _unrolled_keys or not len(points):
+        return _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out)
+    with _unrolled():       # the first call compiles the kernel (or loads it from numba's cache)
+        res = _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out)
+    _unrolled_keys.add(key)
+    return res

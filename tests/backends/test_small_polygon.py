@@ -1,11 +1,12 @@
-"""Polygon coordinates of a quadrilateral on the compiled path (triangle_kernels.polygon4_*).
+"""Polygon coordinates of small polygons on the compiled path (triangle_kernels.small_polygon_*).
 
-For n = 4 the compiled path computes each family in a form without the gnomonic
-division (five divisions per point) and leaves to the polygon kernel every row where
-that kernel has a boundary value, NaN or an error bound to apply.  Held here: the kernel
-to its NumPy statement (bit for bit), the results to the general polygon path (NumPy
-backend) in every model and family, the routing to cover every vertex, edge, outside and
-bad row, and the accuracy to a 50-digit evaluation of the definition near the rim.
+For 4 <= n <= SMALL_POLYGON_MAX_VERTICES the compiled path computes each family in a
+form without the gnomonic division, in straight-line code per point, and leaves to the
+polygon kernel every row where that kernel has a boundary value, NaN or an error bound to
+apply.  Held here, for n = 4 and the largest n in every family and model and for the n
+between in some: the kernel to its NumPy statement (bit for bit), the results to the
+general polygon path (NumPy backend), the routing to cover every vertex, edge, outside
+and bad row, and the accuracy to a 50-digit evaluation of the definition near the rim.
 """
 
 import numpy as np
@@ -26,12 +27,36 @@ def _ngon(radius, angles, centre=(0.0, 0.0)):
     return radius * np.c_[np.cos(a), np.sin(a)] + centre
 
 
+NMAX = tol.SMALL_POLYGON_MAX_VERTICES
+
+
+def _jittered(n, radius, centre=(0.0, 0.0), seed=0, clockwise=False):
+    """A convex polygon of n vertices on a circle, at jittered angles."""
+    a = np.sort(2 * np.pi * (np.arange(n) + np.random.default_rng(seed).uniform(-0.3, 0.3, n)) / n)
+    return _ngon(radius, -a if clockwise else a, centre)
+
+
 QUADS = {
     "square": _ngon(0.5, [0.2, 1.77, 3.34, 4.91]),
     "kite": np.array([[0.6, 0.0], [0.05, 0.35], [-0.3, 0.02], [0.0, -0.4]]),
     "clockwise": _ngon(0.4, [0.3, -1.5, -3.0, -4.4], (0.1, 0.2)),
     "small": _ngon(1e-5, [0.0, 1.4, 3.1, 4.6], (0.3, -0.2)),
 }
+# the largest n: a regular polygon, an irregular one (not on a circle), clockwise, small
+LARGEST = {
+    "regular": _ngon(0.6, np.arange(NMAX) * 2 * np.pi / NMAX + 0.1),
+    "irregular": _jittered(NMAX, 0.5, (0.05, -0.1), seed=1) * np.linspace(1.0, 0.8, NMAX)[:, None],
+    "clockwise": _jittered(NMAX, 0.4, (0.1, 0.2), seed=2, clockwise=True),
+    "small": _jittered(NMAX, 1e-5, (0.3, -0.2), seed=3),
+}
+POLYGONS = {**{(4, k): v for k, v in QUADS.items()}, **{(NMAX, k): v for k, v in LARGEST.items()}}
+# Each (n, kind, model) is a kernel of its own, ~10 s to compile at n = 8: n = 4 is held in
+# every family and model, the largest n in every family (Poincare) and every model, and each
+# n between in one model and family; the statements are the same loops for every n.
+AT_NMAX = {"poincare": hb.KINDS, "hyperboloid": ("mean_value",), "klein": ("wachspress",),
+           "euclidean": ("discrete_harmonic", "mean_value"), "sphere": ("mean_value", "wachspress")}
+BETWEEN = [(5, "poincare", "mean_value"), (6, "euclidean", "wachspress"), (7, "sphere", "discrete_harmonic")]
+BETWEEN = [c for c in BETWEEN if c[0] < NMAX]
 DART = np.array([[0.5, 0.0], [-0.3, 0.4], [0.0, 0.0], [-0.3, -0.4]])     # not convex (mean value only)
 
 
@@ -41,7 +66,7 @@ def _on_sphere(A):
 
 
 def _in_model(Q, X, model):
-    """The disk quadrilateral ``Q`` and disk points ``X`` in ``model`` (the plane and the
+    """The disk polygon ``Q`` and disk points ``X`` in ``model`` (the plane and the
     sphere take them as planar points, the sphere through the gnomonic chart at the pole)."""
     if model == "sphere":
         return _on_sphere(Q), _on_sphere(X)
@@ -60,7 +85,7 @@ def _arguments(P, model, convex=True):
 
 
 def _constants(P, model, convex=True):
-    return tk.polygon4_constants(*_arguments(P, model, convex), model)
+    return tk.small_polygon_constants(*_arguments(P, model, convex), model)
 
 
 def _sample(rng, Q, model):
@@ -69,50 +94,59 @@ def _sample(rng, Q, model):
     outside points; as disk points (the plane's and the sphere's as planar points)."""
     flat = model in ("euclidean", "sphere")
     K = Q if flat else hb.convert(Q, "poincare", "klein")
-    w = rng.dirichlet([1.0] * 4, 400)
+    n = len(Q)
+    w = rng.dirichlet([1.0] * n, 400)
     t = rng.uniform(0, 1, (60, 1))
-    j = rng.integers(0, 4, 60)
-    edge = (1 - t) * K[j] + t * K[(j + 1) % 4]
+    j = rng.integers(0, n, 60)
+    edge = (1 - t) * K[j] + t * K[(j + 1) % n]
     thin = edge + 1e-9 * np.ptp(K, axis=0).max() * rng.standard_normal(edge.shape)
     c = K.mean(axis=0)
-    out = c + (K[rng.integers(0, 4, 40)] - c) * rng.uniform(1.05, 1.3, (40, 1))
+    out = c + (K[rng.integers(0, n, 40)] - c) * rng.uniform(1.05, 1.3, (40, 1))
     big = np.hypot(*out.T) > 0.99
     out[big] *= 0.99 / np.hypot(*out[big].T)[:, None]
     pts = np.vstack([w @ K, edge, thin, K, out])
     return pts if flat else hb.convert(pts, "klein", "poincare")
 
 
-@pytest.mark.parametrize("shape", sorted(QUADS))
-@pytest.mark.parametrize("kind", hb.KINDS)
-@pytest.mark.parametrize("model", MODELS)
-def test_kernel_is_its_numpy_statement(rng, model, kind, shape):
-    Q, X = _in_model(QUADS[shape], _sample(rng, QUADS[shape], model), model)
+CASES = ([(4, shape, model, kind) for shape in sorted(QUADS) for model in MODELS for kind in hb.KINDS]
+         + [(NMAX, shape, model, kind) for shape in sorted(LARGEST) for model in MODELS for kind in AT_NMAX[model]]
+         + [(n, "jittered", model, kind) for n, model, kind in BETWEEN])
+
+
+def _polygon(n, shape):
+    return POLYGONS[n, shape] if (n, shape) in POLYGONS else _jittered(n, 0.5, (0.1, 0.0), seed=n)
+
+
+@pytest.mark.parametrize("n, shape, model, kind", CASES)
+def test_kernel_is_its_numpy_statement(rng, n, shape, model, kind):
+    P = _polygon(n, shape)
+    Q, X = _in_model(P, _sample(rng, P, model), model)
     C = _constants(Q, model)
-    ref, settled = tk.polygon4_coordinates(X, C, kind, model)
-    out = np.empty((len(X), 4))
+    ref, settled = tk.small_polygon_coordinates(X, C, kind, model)
+    out = np.empty((len(X), n))
     Z, S = _arguments(Q, model)
-    flags, counts, left = tk.polygon4_kernel(np.ascontiguousarray(X), C, Z, S, kind, model, out)
+    flags, counts, left = tk.small_polygon_kernel(np.ascontiguousarray(X), C, Z, S, kind, model, out)
     np.testing.assert_array_equal(flags == 0, settled)
     assert left == np.count_nonzero(~settled) == np.count_nonzero(flags & _kernels.CAREFUL)
     assert counts[0] == len(X) and not counts[1:].any()
     np.testing.assert_array_equal(out[settled], ref[settled])
-    assert settled[:400].mean() > 0.9                 # the interior sample takes the four-vertex path
-    assert not settled[400:524].any()                 # every edge, near-edge and vertex point is left
+    assert settled[:400].mean() > 0.9                 # the interior sample takes the small-polygon path
+    assert not settled[400:520 + n].any()             # every edge, near-edge and vertex point is left
     if kind != "mean_value":
-        assert not settled[524:].any()                # and, for these families, every outside point
+        assert not settled[520 + n:].any()            # and, for these families, every outside point
 
 
-@pytest.mark.parametrize("shape", sorted(QUADS))
-@pytest.mark.parametrize("kind", hb.KINDS)
-@pytest.mark.parametrize("model", MODELS)
-def test_every_family_is_the_polygon_paths(rng, model, kind, shape):
-    Q, X = _in_model(QUADS[shape], _sample(rng, QUADS[shape], model), model)
+@pytest.mark.parametrize("n, shape, model, kind", CASES)
+def test_every_family_is_the_polygon_paths(rng, n, shape, model, kind):
+    P = _polygon(n, shape)
+    Q, X = _in_model(P, _sample(rng, P, model), model)
     got = hb.barycentric_coordinates(X, Q, kind, model)
     with hb.use_backend("numpy"):
         ref = hb.barycentric_coordinates(X, Q, kind, model)
     # the rows left to the polygon kernel are its values, NaN included
     Z, S = _arguments(Q, model)
-    _, settled = tk.polygon4_coordinates(X, _constants(Q, model), kind, model)
+    _, settled = tk.small_polygon_coordinates(X, _constants(Q, model), kind, model)
+    assert settled.mean() > 0.5
     general = _kernels.coordinates_kernel(X[~settled], Z, S, kind, model)[0]
     np.testing.assert_array_equal(got[~settled], general)
     np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
@@ -131,7 +165,7 @@ def test_a_non_convex_quadrilateral_takes_mean_value_coordinates(rng, model):
     got = hb.mean_value_coordinates(X, Q, model)
     with hb.use_backend("numpy"):
         ref = hb.mean_value_coordinates(X, Q, model)
-    _, settled = tk.polygon4_coordinates(X, _constants(Q, model, convex=False), "mean_value", model)
+    _, settled = tk.small_polygon_coordinates(X, _constants(Q, model, convex=False), "mean_value", model)
     assert settled.mean() > 0.9                       # the reflex vertex does not send rows away
     np.testing.assert_array_equal(np.isnan(got), np.isnan(ref))
     fin = np.isfinite(ref).all(axis=1)
@@ -140,15 +174,16 @@ def test_a_non_convex_quadrilateral_takes_mean_value_coordinates(rng, model):
     assert (np.abs(got[fin] - ref[fin]) / np.abs(ref[fin]).max(axis=1, keepdims=True)).max() <= 5e-14
 
 
-def test_boundary_values_and_nan_come_from_the_polygon_kernel():
-    Q = QUADS["square"]
+@pytest.mark.parametrize("Q", [QUADS["square"], LARGEST["regular"]], ids=["n=4", f"n={NMAX}"])
+def test_boundary_values_and_nan_come_from_the_polygon_kernel(Q):
+    n = len(Q)
     K = hb.convert(Q, "poincare", "klein")
     mid = hb.convert(0.5 * (K[0] + K[1]), "klein", "poincare")[None]
     outside = np.array([[0.0, -0.7]])
     for kind in hb.KINDS:
-        np.testing.assert_array_equal(hb.barycentric_coordinates(Q, Q, kind), np.eye(4))    # Lagrange, exactly
+        np.testing.assert_array_equal(hb.barycentric_coordinates(Q, Q, kind), np.eye(n))    # Lagrange, exactly
         on = hb.barycentric_coordinates(mid, Q, kind)[0]
-        assert on[2] == on[3] == 0.0 and abs(on[0] - on[1]) < 1e-15     # the edge's segment values
+        assert not on[2:].any() and abs(on[0] - on[1]) < 1e-15     # the edge's segment values
     assert np.isnan(hb.wachspress_coordinates(outside, Q)).all()
     assert np.isnan(hb.discrete_harmonic_coordinates(outside, Q)).all()
     with hb.use_backend("numpy"):
@@ -174,18 +209,18 @@ def _direction(polar, azimuth):
 
 
 def test_the_sphere_leaves_queries_near_its_horizon():
-    # a vertex within arccos(POLYGON4_SPHERE_COS) of 90 degrees from the query: the polygon
+    # a vertex within arccos(SMALL_POLYGON_SPHERE_COS) of 90 degrees from the query: the polygon
     # kernel's own images are too far from the gnomonic ones for the routing's margin
     t = np.array([0.0, 1.57, 3.14, 4.71])
     V = np.stack([_direction(np.radians(60), a) for a in t])
     Z, centre = check_sphere_polygon(V, return_centre=True)
-    C = tk.polygon4_constants(Z, centre, "sphere")
+    C = tk.small_polygon_constants(Z, centre, "sphere")
     near = np.stack([_direction(np.radians(25), 0.0)])            # 85 degrees from the opposite vertex
     inner = np.stack([_direction(np.radians(10), 0.0)])           # 70 degrees
-    assert np.arccos(near @ V[2]) > np.arccos(tol.POLYGON4_SPHERE_COS) > np.arccos(inner @ V[2])
+    assert np.arccos(near @ V[2]) > np.arccos(tol.SMALL_POLYGON_SPHERE_COS) > np.arccos(inner @ V[2])
     for kind in hb.KINDS:
-        assert not tk.polygon4_coordinates(near, C, kind, "sphere")[1].any()
-        assert tk.polygon4_coordinates(inner, C, kind, "sphere")[1].all()
+        assert not tk.small_polygon_coordinates(near, C, kind, "sphere")[1].any()
+        assert tk.small_polygon_coordinates(inner, C, kind, "sphere")[1].all()
         np.testing.assert_array_equal(hb.barycentric_coordinates(near, V, kind, "sphere"),
                                       _kernels.coordinates_kernel(near, Z, centre, kind, "sphere")[0])
 
@@ -222,14 +257,14 @@ def _reference(mp, X, Q, kind):
 
 @pytest.mark.parametrize("kind", hb.KINDS)
 @pytest.mark.parametrize("d", [0.0, 5.0, 15.0])
-def test_accuracy_against_a_50_digit_evaluation(kind, d):
+@pytest.mark.parametrize("P", [QUADS["kite"], LARGEST["irregular"]], ids=["kite", f"irregular {NMAX}-gon"])
+def test_accuracy_against_a_50_digit_evaluation(P, kind, d):
     mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
     rng = np.random.default_rng(11)
     a = np.tanh(d / 2) * np.exp(0.7j)
     m = hb.Mobius(1 / np.sqrt(1 - abs(a) ** 2), a / np.sqrt(1 - abs(a) ** 2))      # takes 0 to a
-    Q = m(QUADS["kite"])
-    X = m(hb.convert(rng.dirichlet([1.0] * 4, 40) @ hb.convert(QUADS["kite"], "poincare", "klein"),
-                     "klein", "poincare"))
+    Q = m(P)
+    X = m(hb.convert(rng.dirichlet([1.0] * len(P), 40) @ hb.convert(P, "poincare", "klein"), "klein", "poincare"))
     with mp.workdps(50):
         ref = _reference(mp, X, Q, kind)
     got = hb.barycentric_coordinates(X, Q, kind)
@@ -239,3 +274,41 @@ def test_accuracy_against_a_50_digit_evaluation(kind, d):
     rel_general = np.abs(general - ref).max(axis=1) / np.abs(ref).max(axis=1)
     # as accurate as the general path (tests/test_accuracy.py holds it to 1e-14 at the rim)
     assert rel.max() <= max(2.0 * rel_general.max(), 1e-15) and rel.max() <= 1e-14
+
+
+def test_the_constants_take_four_to_the_largest_n_vertices():
+    for n in (3, NMAX + 1):
+        Z = _ngon(0.5, np.arange(n) * 2 * np.pi / n)
+        with pytest.raises(ValueError, match=f"Z must have 4 to {NMAX} vertices; got {n}"):
+            tk.small_polygon_constants(*_arguments(Z, "poincare"), "poincare")
+    C = tk.small_polygon_constants(*_arguments(LARGEST["regular"], "poincare"), "poincare")
+    assert len(C) == 4 * NMAX + 4 and C[4 * NMAX] == 1.0          # counter-clockwise
+
+
+def test_mean_value_outside_is_as_accurate_as_the_polygon_paths():
+    # outside, near the rim, the weights cancel and every path keeps ~1e-13-1e-12 of the row
+    # (the fast paths' error bound allows up to MVC_ERROR_TOL / 2): the small-polygon path
+    # within a small factor of the general path's worst row, against a 50-digit evaluation
+    mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
+    P = LARGEST["irregular"]
+    X = np.random.default_rng(5).uniform(-0.99, 0.99, (400, 2))
+    X = X[np.hypot(*X.T) < 0.99]
+    X = X[~_inside(hb.convert(X, "poincare", "klein"), hb.convert(P, "poincare", "klein"))][:120]
+    got = hb.mean_value_coordinates(X, P)
+    with hb.use_backend("numpy"):
+        general = hb.mean_value_coordinates(X, P)
+    fin = np.isfinite(general).all(axis=1)
+    assert np.array_equal(np.isfinite(got).all(axis=1), fin) and fin.mean() > 0.9
+    with mp.workdps(50):
+        ref = _reference(mp, X[fin], P, "mean_value")
+    scale = np.abs(ref).max(axis=1)
+    rel = np.abs(got[fin] - ref).max(axis=1) / scale
+    rel_general = np.abs(general[fin] - ref).max(axis=1) / scale
+    assert rel.max() <= 3.0 * rel_general.max() and rel.max() <= 1e-11
+
+
+def _inside(X, K):
+    """Whether the planar points ``X`` are inside the convex counter-clockwise polygon ``K``."""
+    e = np.roll(K, -1, axis=0) - K
+    d = X[:, None, :] - K[None]
+    return ((e[None, :, 0] * d[..., 1] - e[None, :, 1] * d[..., 0]) > 0).all(axis=1)
