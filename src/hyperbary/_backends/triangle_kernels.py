@@ -38,7 +38,9 @@ The methods (see :mod:`hyperbary.triangle` for their statements):
 
 from __future__ import annotations
 
+import concurrent.futures
 import contextlib
+import functools
 import importlib
 import types
 from collections import namedtuple
@@ -1121,17 +1123,18 @@ def _rows_py(pts, C, out):
     return bad_f, bad_d, bad_o
 
 
-def _small_kernel_py(flat, C, oflat, flags, counts):
+def _small_kernel_py(flat, C, oflat, flags, counts, b0, b1):
     """Polygon coordinates of a triangle or a small polygon (``_N`` = 3 vertices:
     :func:`polygon3_coordinates`; 4 to SMALL_POLYGON_MAX_VERTICES:
     :func:`small_polygon_coordinates`) of the raw model points ``flat (m d,)`` into ``oflat
     (m _N,)``, for the rows function bound to ``_rows`` (with its model, and family).
     ``flags[i]`` gets 0 where the formula settled the row, ``LEFT`` where it leaves it to
     :func:`_careful_pass_py`; ``counts[b, 0]`` and ``counts[b, 4]`` the rows of block ``b``
-    settled and left."""
+    settled and left; the blocks ``b0 <= b < b1`` only (:func:`_run_small` runs ranges of
+    them on Python threads: the kernel releases the GIL, and a numba parallel loop here
+    took a third of each kernel's compile time, paid again for every n, family and model)."""
     m = flags.shape[0]
-    nb = (m + _BLOCK - 1) // _BLOCK
-    for b in _prange(nb):
+    for b in range(b0, b1):
         lo = b * _BLOCK
         hi = min(m, lo + _BLOCK)
         left = _rows(flat[lo * _DIM:hi * _DIM], C, oflat[_N * lo:_N * hi], flags[lo:hi])
@@ -1281,7 +1284,7 @@ def _polygon3_for(model):
         g = dict(_numba_globals, _DIM=3 if model in ("hyperboloid", "sphere") else 2,
                  _load=_numba_globals[_LOAD[model]], _coords=_numba_globals[_COORDS[model]])
         g.update(_N=3, _rows=_copy(_polygon3_rows_py, g, f"_polygon3_rows_{model}"))
-        _compiled[key] = _copy(_small_kernel_py, g, f"_polygon3_kernel_{model}", parallel=True)
+        _compiled[key] = _copy(_small_kernel_py, g, f"_polygon3_kernel_{model}")
     return _compiled[key]
 
 
@@ -1303,16 +1306,34 @@ def _run_small(kernel, points, C, Z, S, kind, model, out):
                           "(and a backend other than 'numpy')")
     m = points.shape[0]
     flags = np.empty(m, dtype=np.uint8)
-    counts = np.zeros(((m + _BLOCK - 1) // _BLOCK, 5), dtype=np.int64)
+    nb = (m + _BLOCK - 1) // _BLOCK
+    counts = np.zeros((nb, 5), dtype=np.int64)
     if m:
         with np.errstate(all="ignore"):
-            kernel()(points.reshape(-1), C, out.reshape(-1), flags, counts)
+            run = functools.partial(kernel(), points.reshape(-1), C, out.reshape(-1), flags, counts)
+            cuts = np.linspace(0, nb, min(nb, numba_module().get_num_threads()) + 1).astype(int)
+            if len(cuts) > 2:
+                list(_threads().map(run, cuts[:-1], cuts[1:]))
+            else:
+                run(0, nb)
             if counts[:, 4].any():
                 _careful_pass()(points, np.ascontiguousarray(Z, dtype=np.float64),
                                 np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
                                 _kernels.MODEL_ID[model], out, flags, counts)
     total = counts.sum(axis=0)
     return flags, total[:4], int(total[4])
+
+
+_pool = None
+
+
+def _threads():
+    """The threads the small kernels run on (as many as numba's, made on first use)."""
+    global _pool
+    if _pool is None:
+        _pool = concurrent.futures.ThreadPoolExecutor(numba_module().config.NUMBA_NUM_THREADS,
+                                                      thread_name_prefix="hyperbary")
+    return _pool
 
 
 def _careful_pass():
@@ -1340,7 +1361,7 @@ def _small_polygon_for(n, kind, model):
         g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD_SMALL[model]],
                  _coords=g["_small_coords_" + model])
         g["_rows"] = _copy(_small_rows_py, g, f"_small_rows_{n}_{kind}_{model}")
-        _compiled[key] = _copy(_small_kernel_py, g, f"_small_kernel_{n}_{kind}_{model}", parallel=True)
+        _compiled[key] = _copy(_small_kernel_py, g, f"_small_kernel_{n}_{kind}_{model}")
     return _compiled[key]
 
 
