@@ -312,3 +312,17 @@ def _inside(X, K):
     e = np.roll(K, -1, axis=0) - K
     d = X[:, None, :] - K[None]
     return ((e[None, :, 0] * d[..., 1] - e[None, :, 1] * d[..., 0]) > 0).all(axis=1)
+
+
+def test_a_forked_child_runs_the_small_kernels():
+    # the kernels run on a thread pool: a child forked after the parent used it has none of
+    # its threads, and must make its own (not wait on the parent's forever)
+    import multiprocessing
+
+    P = LARGEST["regular"]
+    X = np.random.default_rng(2).uniform(-0.2, 0.2, (3 * 4096, 2))      # three blocks: the pool runs
+    want = hb.wachspress_coordinates(X, P)
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        got = pool.apply_async(hb.wachspress_coordinates, (X, P)).get(timeout=120)
+    np.testing.assert_array_equal(got, want)

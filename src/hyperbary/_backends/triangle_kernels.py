@@ -42,6 +42,7 @@ import concurrent.futures
 import contextlib
 import functools
 import importlib
+import os
 import types
 from collections import namedtuple
 
@@ -1324,16 +1325,17 @@ def _run_small(kernel, points, C, Z, S, kind, model, out):
     return flags, total[:4], int(total[4])
 
 
-_pool = None
+_pool = (None, None)        # (process id, executor)
 
 
 def _threads():
-    """The threads the small kernels run on (as many as numba's, made on first use)."""
+    """The threads the small kernels run on (as many as numba's, made on first use, and made
+    again in a forked child, where the parent's threads do not exist)."""
     global _pool
-    if _pool is None:
-        _pool = concurrent.futures.ThreadPoolExecutor(numba_module().config.NUMBA_NUM_THREADS,
-                                                      thread_name_prefix="hyperbary")
-    return _pool
+    if _pool[0] != os.getpid():
+        _pool = os.getpid(), concurrent.futures.ThreadPoolExecutor(numba_module().config.NUMBA_NUM_THREADS,
+                                                                   thread_name_prefix="hyperbary")
+    return _pool[1]
 
 
 def _careful_pass():
