@@ -250,9 +250,9 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
     triangle kernel first (every family is then the barycentric coordinates), a polygon of
     4 to SMALL_POLYGON_MAX_VERTICES vertices the small-polygon kernel (each family without
-    the gnomonic division, in straight-line code): only the rows they leave (boundary, outside, bad input) run
-    through the polygon kernel (``vertices``: the polygon as given, which the Klein model's
-    triangle formula takes)."""
+    the gnomonic division, in straight-line code): only the rows they leave (boundary,
+    outside, bad input) run through the polygon kernel (``vertices``: the polygon as given,
+    which the Klein model's triangle formula takes)."""
     if len(Z) == 3:
         small = _tk.polygon3_kernel, _tk.polygon3_constants(Z, S, model, vertices)
     elif len(Z) <= SMALL_POLYGON_MAX_VERTICES:

@@ -634,9 +634,9 @@ def polygon3_coordinates(X, C, model):
 # built in two loops kept one from unrolling); unsigned indices (:func:`_u_scalar`).
 
 def _vertices(C):
-    """The constants of :func:`small_polygon_constants` as the formulas read them: ``(px,
-    py, pz, S, sg, mx, my, mz)``, the
-    per-vertex ones as tuples (values, in registers once the loops are unrolled)."""
+    """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
+    py, pz, S, sg, mx, my, mz)``: the per-vertex ones as tuples (values, in registers once
+    the loops are unrolled)."""
     px, py, pz, S = _ZERO, _ZERO, _ZERO, _ZERO
     for j in range(_N):
         px, py = _set(px, j, C[j]), _set(py, j, C[_N + j])
@@ -770,10 +770,9 @@ def _small_mean_value(Y, D, B, A, Mx, Md, C):
 
 def _small_wachspress(Y, D, B, A, Mx, Md, C):
     """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights."""
-    g = _ZERO
+    g, P = _ZERO, _ZERO
     for j in range(_N):
         g = _set(g, j, 1.0 / Mx[j])
-    P = _ZERO
     tot = 0.0
     for j in range(_N):
         k, p = _next(j), _prev(j)
@@ -921,8 +920,8 @@ def small_polygon_constants(Z, S, model):
     """The constants of the validated polygon ``Z (n, d)`` of the polygon path, ``4 <= n <=
     SMALL_POLYGON_MAX_VERTICES`` (disk vertices and ``S = 1 - |Z|^2``; ``"euclidean"``:
     the planar vertices, ``S`` unused; ``"sphere"``: the vertices on the sphere and ``S``
-    its hemisphere's centre), as one flat tuple of ``4 n + 4`` floats (numba passes it to
-    a parallel kernel as one value, and caches kernels by its type): the vertices' ``x``,
+    its hemisphere's centre), as one flat tuple of ``4 n + 4`` floats (numba passes it as
+    one value, and caches kernels by its type): the vertices' ``x``,
     ``y``, ``z`` (zeros off the sphere), their ``1 - |z|^2`` (ones off the disk), the
     orientation, and the hemisphere centre (zeros off the sphere).  The orientation is the
     sign of the (Klein or planar) polygon's area, on the sphere of ``sum_j m . (v_j x
@@ -944,9 +943,9 @@ def small_polygon_constants(Z, S, model):
 #: The small-polygon formulas the family does not change, and those that call the family's
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
-_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_prev", "_next", "_small_terms", "_small_routed", "_small_against",
-                   "_half_tangent", "_small_mean_value", "_small_wachspress", "_small_discrete_harmonic",
-                   "_scaled")
+_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_prev", "_next", "_small_terms",
+                   "_small_routed", "_small_against", "_half_tangent", "_small_mean_value", "_small_wachspress",
+                   "_small_discrete_harmonic", "_scaled")
 _SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_coords_poincare",
                    "_small_coords_hyperboloid", "_small_coords_klein", "_small_coords_euclidean",
                    "_small_coords_sphere")
@@ -1174,7 +1173,7 @@ def _small_rows_py(pts, C, out, care):
         ok = fin & good & (not routed)
         for j in range(_N):
             out[_u(_N * i + j)] = lam[j]
-        care[_u(i)] = _where(ok, 0, 1)
+        care[_u(i)] = _where(ok, 0, LEFT)
         n_care += _where(ok, 0, 1)
     return n_care
 
@@ -1188,7 +1187,7 @@ def _polygon3_rows_py(pts, C, out, care):
         out[3 * i] = l0
         out[3 * i + 1] = l1
         out[3 * i + 2] = l2
-        care[i] = _where(ok, 0, 1)
+        care[i] = _where(ok, 0, LEFT)
         n_care += _where(ok, 0, 1)
     return n_care
 
@@ -1299,9 +1298,10 @@ def polygon3_kernel(points, C, Z, S, kind, model, out):
     return _run_small(lambda: _polygon3_for(model), points, C, Z, S, kind, model, out)
 
 
-def _run_small(kernel, points, C, Z, S, kind, model, out):
+def _run_small(kernel, points, C, Z, S, kind, model, out, compiling=contextlib.nullcontext):
     """Run the compiled small-polygon kernel that ``kernel()`` returns (compiling it on
-    first use); ``(flags, counts, left)`` as :func:`polygon3_kernel` documents."""
+    first use, inside ``compiling()``); ``(flags, counts, left)`` as :func:`polygon3_kernel`
+    documents."""
     if not compiled():
         raise ImportError("the compiled kernels need numba: pip install 'hyperbary[fast]' "
                           "(and a backend other than 'numpy')")
@@ -1310,13 +1310,16 @@ def _run_small(kernel, points, C, Z, S, kind, model, out):
     nb = (m + _BLOCK - 1) // _BLOCK
     counts = np.zeros((nb, 5), dtype=np.int64)
     if m:
+        k = kernel()
+        run = functools.partial(k, points.reshape(-1), C, out.reshape(-1), flags, counts)
+        cuts = np.linspace(0, nb, min(nb, numba_module().get_num_threads()) + 1).astype(int)
         with np.errstate(all="ignore"):
-            run = functools.partial(kernel(), points.reshape(-1), C, out.reshape(-1), flags, counts)
-            cuts = np.linspace(0, nb, min(nb, numba_module().get_num_threads()) + 1).astype(int)
-            if len(cuts) > 2:
-                list(_threads().map(run, cuts[:-1], cuts[1:]))
-            else:
-                run(0, nb)
+            # the first call compiles the kernel, or loads it from numba's cache
+            with contextlib.nullcontext() if k.signatures else compiling():
+                if len(cuts) > 2:
+                    list(_threads().map(run, cuts[:-1], cuts[1:]))
+                else:
+                    run(0, nb)
             if counts[:, 4].any():
                 _careful_pass()(points, np.ascontiguousarray(Z, dtype=np.float64),
                                 np.ascontiguousarray(S, dtype=np.float64), _kernels.KIND_ID[kind],
@@ -1372,7 +1375,8 @@ def _unrolled():
     """LLVM's full unrolling allowed up to SMALL_POLYGON_UNROLL (its default at -O3: 300)
     while the block is compiled: the small-polygon statements' loops over the vertices must
     become straight-line code for the loop over the points to be vectorised (without it,
-    n = 8 runs 10x slower).  The option is LLVM's, process-wide; it is restored after."""
+    n = 8 runs 10x slower).  The option is LLVM's, process-wide; it is restored after, to
+    numba's -O3 default."""
     llvm = importlib.import_module("llvmlite.binding")
     llvm.set_option("", f"-unroll-threshold={SMALL_POLYGON_UNROLL}")
     try:
@@ -1381,17 +1385,9 @@ def _unrolled():
         llvm.set_option("", "-unroll-threshold=300")
 
 
-_unrolled_keys = set()      # the small-polygon kernels called (so compiled or loaded) in this process
-
-
 def small_polygon_kernel(points, C, Z, S, kind, model, out):
     """:func:`polygon3_kernel` for a polygon of 4 to SMALL_POLYGON_MAX_VERTICES vertices
     (``C``: its :func:`small_polygon_constants`)."""
     n = len(C) // 4 - 1
-    key = (n, kind, model)
-    if key in _unrolled_keys or not len(points):
-        return _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out)
-    with _unrolled():       # the first call compiles the kernel (or loads it from numba's cache)
-        res = _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out)
-    _unrolled_keys.add(key)
-    return res
+    return _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out,
+                      compiling=_unrolled)
