@@ -1,5 +1,10 @@
 """The coordinate families on arrays of other array-API libraries: same
-results as NumPy, same library and device back, gradients through autograd."""
+results as NumPy, same library and device back, gradients through autograd.
+
+The references are the NumPy path's (``use_backend("numpy")``): the array-API path is the
+same statements on other arrays, and the compiled path is held to NumPy in test_backends.py
+(a compiled reference here would compile a kernel per family and model for this hexagon
+alone)."""
 
 import numpy as np
 import pytest
@@ -33,7 +38,8 @@ def test_same_results_and_library(rng, backend, kind, model):
     P = HEX
     if model in ("hyperboloid", "klein"):
         X, P = hb.convert(X, "poincare", model), hb.convert(P, "poincare", model)
-    ref = hb.barycentric_coordinates(X, P, kind, model)
+    with hb.use_backend("numpy"):
+        ref = hb.barycentric_coordinates(X, P, kind, model)
     got = hb.barycentric_coordinates(to(X), to(P), kind, model)
     assert mod(got) == mod(to(X))
     g = back(got)
@@ -49,7 +55,9 @@ def test_float32_stays_float32(rng):
     X = torch.asarray(rng.uniform(-0.3, 0.3, (50, 2)), dtype=torch.float32)
     c = hb.mean_value_coordinates(X, torch.asarray(HEX, dtype=torch.float32))
     assert c.dtype == torch.float32
-    np.testing.assert_allclose(c.numpy(), hb.mean_value_coordinates(X.double().numpy(), HEX), atol=1e-5)
+    with hb.use_backend("numpy"):
+        ref = hb.mean_value_coordinates(X.double().numpy(), HEX)
+    np.testing.assert_allclose(c.numpy(), ref, atol=1e-5)
 
 
 def test_errors_on_foreign_arrays():
@@ -72,7 +80,8 @@ def test_autograd_matches_finite_differences(rng, kind, model):
     weights = rng.normal(size=(5, 6))
 
     def loss_np(X, P):
-        return float((hb.barycentric_coordinates(X, P, kind, model) * weights).sum())
+        with hb.use_backend("numpy"):
+            return float((hb.barycentric_coordinates(X, P, kind, model) * weights).sum())
 
     X = torch.tensor(X0, requires_grad=True)
     P = torch.tensor(P0, requires_grad=True)

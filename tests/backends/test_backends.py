@@ -176,8 +176,7 @@ def test_cancellation_far_outside_is_nan(case):
     path, kind, model = case
     if model in ("euclidean", "sphere"):
         pytest.skip("the plane and the sphere have no query far enough for float64 to flag")
-    t = np.linspace(0, 2 * np.pi, 5, endpoint=False) + 0.3
-    P = in_model(0.3 * np.c_[np.cos(t), np.sin(t)], model)
+    P = in_model(0.5 * polygon(), model)      # the heptagon: its compiled kernels are built above
     x = FAR[model] * np.array([[np.cos(2.0), np.sin(2.0)]])
     X = x if model == "klein" else in_model(x, model)       # the Klein point is given in Klein
     c = path.coords(X, P, kind, model)
