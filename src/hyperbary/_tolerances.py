@@ -395,12 +395,17 @@ POLYGON3_BLUR = 4.0 / POLYGON3_SINE
 #: differ in relative length and angle by up to 1 / SMALL_POLYGON_SPHERE_COS^2, far inside
 #: the margin above (POLYGON3_SINE against the kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
 SMALL_POLYGON_SPHERE_COS = 0.1
-#: Past this many vertices the polygon kernel takes every row: the straight-line code
-#: grows with n (compile time, registers), and its lead over the lanes shrinks.
+#: Past this many vertices the straight-line code would grow with n (compile time,
+#: registers): larger polygons take the same statements over windows of this many vertices.
 SMALL_POLYGON_MAX_VERTICES = 8
 #: LLVM's full-unroll size threshold while the small-polygon kernels compile (default 300
 #: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES.
 SMALL_POLYGON_UNROLL = 4000
+#: Larger polygons take the same statements over windows of SMALL_POLYGON_MAX_VERTICES
+#: vertices (triangle_kernels.chunked_polygon_coordinates), runs of this many rows at a
+#: time: the weights of a run (n of them per row) stay in L1 between the windows and the
+#: finish (64: 190 ns per point at n = 64 on one core, 270 at 256).
+SMALL_POLYGON_SUB_ROWS = 64
 
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest

@@ -250,7 +250,8 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
     triangle kernel first (every family is then the barycentric coordinates), a polygon of
     4 to SMALL_POLYGON_MAX_VERTICES vertices the small-polygon kernel (each family without
-    the gnomonic division, in straight-line code): only the rows they leave (boundary,
+    the gnomonic division, in straight-line code), a larger one the same statements over
+    windows of that many vertices: only the rows they leave (boundary,
     outside, bad input) run through the polygon kernel (``vertices``: the polygon as given,
     which the Klein model's triangle formula takes)."""
     if len(Z) == 3:
@@ -258,7 +259,7 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     elif len(Z) <= SMALL_POLYGON_MAX_VERTICES:
         small = _tk.small_polygon_kernel, _tk.small_polygon_constants(Z, S, model)
     else:
-        small = None
+        small = _tk.chunked_polygon_kernel, _tk.chunked_polygon_constants(Z, S, model)
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
         bad += _kernel_rows(flat, Z, S, kind, model, out, small)

@@ -1,10 +1,12 @@
-"""Polygon coordinates of small polygons on the compiled path (triangle_kernels.small_polygon_*).
+"""Polygon coordinates of small polygons on the compiled path (triangle_kernels.small_polygon_*),
+and of larger ones over windows of that size (triangle_kernels.chunked_polygon_*).
 
 For 4 <= n <= SMALL_POLYGON_MAX_VERTICES the compiled path computes each family in a
 form without the gnomonic division, in straight-line code per point, and leaves to the
 polygon kernel every row where that kernel has a boundary value, NaN or an error bound to
-apply.  Held here, for n = 4 and the largest n in every family and model and for the n
-between in some: the kernel to its NumPy statement (bit for bit), the results to the
+apply; past it, the same statements over windows.  Held here, for n = 4 and the largest n
+in every family and model, for the n between in some, for n = 13 (overlapping windows) in
+every family and model and n = 16 as the largest n: the kernel to its NumPy statement (bit for bit), the results to the
 general polygon path (NumPy backend), the routing to cover every vertex, edge, outside
 and bad row, and the accuracy to a 50-digit evaluation of the definition near the rim.
 """
@@ -85,7 +87,19 @@ def _arguments(P, model, convex=True):
 
 
 def _constants(P, model, convex=True):
-    return tk.small_polygon_constants(*_arguments(P, model, convex), model)
+    make = tk.small_polygon_constants if len(P) <= NMAX else tk.chunked_polygon_constants
+    return make(*_arguments(P, model, convex), model)
+
+
+def _statement(X, C, kind, model):
+    """The NumPy statement of the small path (n <= NMAX) or of the windowed one."""
+    f = tk.small_polygon_coordinates if isinstance(C, tuple) and np.isscalar(C[0]) else tk.chunked_polygon_coordinates
+    return f(X, C, kind, model)
+
+
+def _kernel(X, C, Z, S, kind, model, out):
+    f = tk.small_polygon_kernel if isinstance(C, tuple) and np.isscalar(C[0]) else tk.chunked_polygon_kernel
+    return f(X, C, Z, S, kind, model, out)
 
 
 def _sample(rng, Q, model):
@@ -108,9 +122,20 @@ def _sample(rng, Q, model):
     return pts if flat else hb.convert(pts, "klein", "poincare")
 
 
+# Past NMAX the windowed path: one kernel per family and model for every n, held in all of
+# them at n = 13 (its last window overlaps the one before) and in the four shapes at n = 16.
+WINDOWED = {
+    "regular": _ngon(0.6, np.arange(16) * 2 * np.pi / 16 + 0.1),
+    "irregular": _jittered(16, 0.5, (0.05, -0.1), seed=4),
+    "clockwise": _jittered(16, 0.4, (0.1, 0.2), seed=5, clockwise=True),
+    "small": _jittered(16, 1e-5, (0.3, -0.2), seed=6),
+}
+POLYGONS.update({(16, k): v for k, v in WINDOWED.items()})
 CASES = ([(4, shape, model, kind) for shape in sorted(QUADS) for model in MODELS for kind in hb.KINDS]
          + [(NMAX, shape, model, kind) for shape in sorted(LARGEST) for model in MODELS for kind in AT_NMAX[model]]
-         + [(n, "jittered", model, kind) for n, model, kind in BETWEEN])
+         + [(n, "jittered", model, kind) for n, model, kind in BETWEEN]
+         + [(13, "jittered", model, kind) for model in MODELS for kind in hb.KINDS]
+         + [(16, shape, model, kind) for shape in sorted(WINDOWED) for model in MODELS for kind in AT_NMAX[model]])
 
 
 def _polygon(n, shape):
@@ -122,10 +147,10 @@ def test_kernel_is_its_numpy_statement(rng, n, shape, model, kind):
     P = _polygon(n, shape)
     Q, X = _in_model(P, _sample(rng, P, model), model)
     C = _constants(Q, model)
-    ref, settled = tk.small_polygon_coordinates(X, C, kind, model)
+    ref, settled = _statement(X, C, kind, model)
     out = np.empty((len(X), n))
     Z, S = _arguments(Q, model)
-    flags, counts, left = tk.small_polygon_kernel(np.ascontiguousarray(X), C, Z, S, kind, model, out)
+    flags, counts, left = _kernel(np.ascontiguousarray(X), C, Z, S, kind, model, out)
     np.testing.assert_array_equal(flags == 0, settled)
     assert left == np.count_nonzero(~settled) == np.count_nonzero(flags & _kernels.CAREFUL)
     assert counts[0] == len(X) and not counts[1:].any()
@@ -145,7 +170,7 @@ def test_every_family_is_the_polygon_paths(rng, n, shape, model, kind):
         ref = hb.barycentric_coordinates(X, Q, kind, model)
     # the rows left to the polygon kernel are its values, NaN included
     Z, S = _arguments(Q, model)
-    _, settled = tk.small_polygon_coordinates(X, _constants(Q, model), kind, model)
+    _, settled = _statement(X, _constants(Q, model), kind, model)
     assert settled.mean() > 0.5
     general = _kernels.coordinates_kernel(X[~settled], Z, S, kind, model)[0]
     np.testing.assert_array_equal(got[~settled], general)
@@ -174,7 +199,8 @@ def test_a_non_convex_quadrilateral_takes_mean_value_coordinates(rng, model):
     assert (np.abs(got[fin] - ref[fin]) / np.abs(ref[fin]).max(axis=1, keepdims=True)).max() <= 5e-14
 
 
-@pytest.mark.parametrize("Q", [QUADS["square"], LARGEST["regular"]], ids=["n=4", f"n={NMAX}"])
+@pytest.mark.parametrize("Q", [QUADS["square"], LARGEST["regular"], WINDOWED["regular"]],
+                         ids=["n=4", f"n={NMAX}", "n=16"])
 def test_boundary_values_and_nan_come_from_the_polygon_kernel(Q):
     n = len(Q)
     K = hb.convert(Q, "poincare", "klein")
@@ -326,3 +352,95 @@ def test_a_forked_child_runs_the_small_kernels():
     with ctx.Pool(1) as pool:
         got = pool.apply_async(hb.wachspress_coordinates, (X, P)).get(timeout=120)
     np.testing.assert_array_equal(got, want)
+
+
+# ---------------------------------------------------------------- the windowed path (n > NMAX)
+
+@pytest.mark.parametrize("n", [NMAX + 1, 13, 16, 64])
+def test_the_windows_count_every_vertex_once(n):
+    Z, S = _arguments(hb.convert(_jittered(n, 0.5, seed=n), "poincare", "hyperboloid"), "hyperboloid")
+    Cw, F = tk.chunked_polygon_constants(Z, S, "hyperboloid")
+    k, w = NMAX, NMAX + 2
+    assert Cw.shape == (-(-n // k), 5 * w + 5)
+    base = Cw[:, -1].astype(int)
+    counts = Cw[:, 4 * w + 4:5 * w + 4]
+    idx = (base[:, None] - 1 + np.arange(w)) % n
+    np.testing.assert_array_equal(Cw[:, :w], Z[idx, 0])              # the window's vertices, in order
+    times = np.bincount(idx.ravel(), weights=counts.ravel(), minlength=n)
+    np.testing.assert_array_equal(times, 1.0)                         # each vertex (and its edge) once
+    assert not counts[:, [0, w - 1]].any()                            # the neighbours only give images
+    np.testing.assert_array_equal(F, S)                               # the hyperboloid's factors S_j
+    with pytest.raises(ValueError, match=f"Z must have more than {NMAX} vertices; got {NMAX}"):
+        tk.chunked_polygon_constants(*_arguments(Z[:NMAX], "poincare"), "poincare")
+
+
+def _sphere_reference(mp, X, Q, kind):
+    """The definition on the sphere in 50 digits: the planar family of the gnomonic images in
+    the tangent plane at the query, ``lambda_j = w_j / <v, v_j>`` (then sum lambda_j v_j = v)."""
+    res = []
+    for x in X:
+        v = [mp.mpf(float(c)) for c in x]
+        nv = mp.sqrt(sum(c * c for c in v))
+        v = [c / nv for c in v]
+        a = [1, 0, 0] if abs(v[0]) < 0.9 else [0, 1, 0]
+        e1 = [a[i] - sum(a[k] * v[k] for k in range(3)) * v[i] for i in range(3)]
+        e1 = [c / mp.sqrt(sum(c * c for c in e1)) for c in e1]
+        e2 = [v[1] * e1[2] - v[2] * e1[1], v[2] * e1[0] - v[0] * e1[2], v[0] * e1[1] - v[1] * e1[0]]
+        V = [[mp.mpf(float(c)) for c in p] for p in Q]
+        c = [sum(p[i] * v[i] for i in range(3)) for p in V]
+        k = [mp.mpc(*[sum((p[i] / cj - v[i]) * e[i] for i in range(3)) for e in (e1, e2)]) for p, cj in zip(V, c)]
+        w = _planar_reference(k, kind)
+        res.append([float(wj / cj) for wj, cj in zip(w, c)])
+    return np.array(res)
+
+
+def _planar_reference(k, kind):
+    n = len(k)
+    X_ = [(k[j].conjugate() * k[(j + 1) % n]).imag for j in range(n)]
+    D_ = [(k[j].conjugate() * k[(j + 1) % n]).real for j in range(n)]
+    r = [abs(kj) for kj in k]
+    if kind == "mean_value":
+        import mpmath as mp
+        t = [mp.tan(mp.atan2(X_[j], D_[j]) / 2) for j in range(n)]
+        w = [(t[j - 1] + t[j]) / r[j] for j in range(n)]
+    elif kind == "wachspress":
+        w = [((k[j] - k[j - 1]).conjugate() * (k[(j + 1) % n] - k[j])).imag / (X_[j - 1] * X_[j]) for j in range(n)]
+    else:
+        w = [(r[j - 1] ** 2 - D_[j - 1]) / X_[j - 1] + (r[(j + 1) % n] ** 2 - D_[j]) / X_[j] for j in range(n)]
+    W = sum(w)
+    return [x / W for x in w]
+
+
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("n", [16, 64])
+@pytest.mark.parametrize("where", ["disk d=0", "disk d=5", "sphere"])
+def test_the_windowed_path_is_as_accurate_as_the_polygon_paths(where, n, kind):
+    # against 50 digits, relative to the row's largest coordinate: the general path keeps
+    # ~5e-15 at n = 16 and ~1e-13 at n = 64 (Wachspress and discrete harmonic: thin
+    # triangles of consecutive images); the windowed path as well, within a factor 2
+    mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
+    P = _jittered(n, 0.5, (0.05, -0.1), seed=1)
+    W = np.random.default_rng(11).dirichlet([1.0] * n, 30)
+    if where == "sphere":
+        Q, X = _on_sphere(P), _on_sphere(W @ P)
+        with mp.workdps(50):
+            ref = _sphere_reference(mp, X, Q, kind)
+        model = "sphere"
+    else:
+        a = np.tanh(float(where[-1]) / 2) * np.exp(0.7j)
+        m = hb.Mobius(1 / np.sqrt(1 - abs(a) ** 2), a / np.sqrt(1 - abs(a) ** 2))      # takes 0 to a
+        Q = m(P)
+        X = m(hb.convert(W @ hb.convert(P, "poincare", "klein"), "klein", "poincare"))
+        with mp.workdps(50):
+            ref = _reference(mp, X, Q, kind)
+        model = "poincare"
+    got = hb.barycentric_coordinates(X, Q, kind, model)
+    _, settled = _statement(X, _constants(Q, model), kind, model)
+    assert settled.all()                                   # every row is the windowed path's
+    with hb.use_backend("numpy"):
+        general = hb.barycentric_coordinates(X, Q, kind, model)
+    rel = np.abs(got - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    rel_general = np.abs(general - ref).max(axis=1) / np.abs(ref).max(axis=1)
+    assert rel.max() <= 2.0 * rel_general.max() and rel.max() <= (1e-14 if n == 16 else 3e-13)
+    if model == "sphere":
+        np.testing.assert_allclose(got @ Q, X, rtol=0, atol=1e-14)

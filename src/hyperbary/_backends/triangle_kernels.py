@@ -51,7 +51,8 @@ import numpy as np
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
 from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
-                           SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_UNROLL, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
+                           SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS, SMALL_POLYGON_UNROLL,
+                           SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -59,7 +60,8 @@ _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon 
 __all__ = ["available", "compiled", "triangle_kernel", "METHOD_ID", "MODEL_ID", "constants",
            "Constants", "to_disk", "frame", "cramer", "sinh_method", "area_method", "rescale", "OUTSIDE_TOL",
            "Polygon3", "polygon3_constants", "polygon3_coordinates", "polygon3_kernel",
-           "small_polygon_constants", "small_polygon_coordinates", "small_polygon_kernel"]
+           "small_polygon_constants", "small_polygon_coordinates", "small_polygon_kernel",
+           "chunked_polygon_constants", "chunked_polygon_coordinates", "chunked_polygon_kernel"]
 
 METHOD_ID = {"cramer": 0, "sinh": 1, "area": 2}
 MODEL_ID = {"hyperboloid": 1, "poincare": 2, "klein": 3}
@@ -592,7 +594,7 @@ def polygon3_coordinates(X, C, model):
     return np.stack([l0, l1, l2], axis=-1), fin & good & ~routed
 
 
-# ---------------------------------------------------------------- polygons of four to eight vertices
+# ---------------------------------------------------------------- polygons of four vertices and more
 #
 # Past the triangle the three families differ, but each has a form without the gnomonic
 # division.  With the images of _disk_image (the query at the origin, vertex j at
@@ -602,8 +604,9 @@ def polygon3_coordinates(X, C, model):
 #
 #   mean value         (t_{j-1} + t_j) / (2 |m_j|),  t_e = tan(alpha_e / 2) from Mx_e, Md_e
 #                      and |m_e| |m_{e+1}| (the two forms of formulas._half_tangents)
-#   Wachspress         (D_{j+1} Mx_{j-1} + D_{j-1} Mx_j - D_j Y_j) / (Mx_{j-1} Mx_j),
-#                      Y_j = m_{j-1} x m_{j+1} (times 1/4, which cancels)
+#   Wachspress         H_j / (Mx_{j-1} Mx_j), H_j = D_{j+1} Mx_{j-1} + D_{j-1} Mx_j - D_j Y_j,
+#                      Y_j = m_{j-1} x m_{j+1} (times 1/4, which cancels; H_j from the
+#                      differences of the images: _wachspress_numerators)
 #   discrete harmonic  (A_{j-1} D_j - Md_{j-1} D_{j-1}) g_{j-1} + (A_{j+1} D_j - Md_j D_{j+1}) g_j,
 #                      g_e = 1 / (D_e D_{e+1} Mx_e)
 #
@@ -632,16 +635,33 @@ def polygon3_coordinates(X, C, model):
 # vectorisation remarks: the constants as tuples, not an array passed down the inlined
 # calls; the images' lengths for the routing as quotients (a tuple of prefix products
 # built in two loops kept one from unrolling); unsigned indices (:func:`_u_scalar`).
+#
+# Past SMALL_POLYGON_MAX_VERTICES = K the straight-line code would grow with n (a prototype
+# at n = 16 took 60-75 s to compile): the same statements run over windows of K + 2
+# consecutive vertices (:func:`chunked_polygon_constants`), of which the middle K are the
+# window's own (``_OWN``: the reductions over vertices and edges skip the two neighbours,
+# whose images only serve their weights).  A run of SMALL_POLYGON_SUB_ROWS rows goes
+# through every window, the weights kept vertex-major and the sums (``part``) combined
+# (:func:`_combined`); the model's finish then takes the whole polygon's sums.  The last
+# window overlaps the one before when K does not divide n: its weights are written again
+# with the same bits (a weight reads its own vertex and its neighbours only), and the
+# counts (``_cnt``) keep the vertices already summed out of the sums.  One kernel per
+# family and model serves every n (n = 64: 2-2.3x the polygon kernel).
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
-    py, pz, S, sg, mx, my, mz)``: the per-vertex ones as tuples (values, in registers once
-    the loops are unrolled)."""
+    py, pz, S, sg, mx, my, mz, cnt)``: the per-vertex ones as tuples (values, in registers
+    once the loops are unrolled); ``cnt[j]``: whether vertex ``j`` and its edge to ``j + 1``
+    enter the sums (``_OWN``; in a window of :func:`chunked_polygon_constants` also not
+    counted by an earlier window)."""
     px, py, pz, S = _ZERO, _ZERO, _ZERO, _ZERO
+    cnt = _OWN
     for j in range(_N):
         px, py = _set(px, j, C[j]), _set(py, j, C[_N + j])
         pz, S = _set(pz, j, C[2 * _N + j]), _set(S, j, C[3 * _N + j])
-    return px, py, pz, S, C[4 * _N], C[4 * _N + 1], C[4 * _N + 2], C[4 * _N + 3]
+        if _WINDOW:
+            cnt = _set(cnt, j, _OWN[j] & (C[4 * _N + 4 + j] > 0.5))
+    return px, py, pz, S, C[4 * _N], C[4 * _N + 1], C[4 * _N + 2], C[4 * _N + 3], cnt
 
 
 def _px(V, j):
@@ -666,6 +686,10 @@ def _sg(V):
 
 def _centre(V):
     return V[5], V[6], V[7]
+
+
+def _cnt(V, j):
+    return V[8][j]
 
 
 def _set_py(t, j, v):
@@ -695,43 +719,61 @@ def _blur_plane(A, nx, px, py):
     return A <= 2.0 * (POLYGON3_BLUR * _EPSI) ** 2 * (nx + (px * px + py * py))
 
 
-def _small_terms(mx, my):
+def _small_terms(mx, my, D):
     """``A_j = |m_j|^2``, the edges' cross and dot products ``Mx_e``, ``Md_e`` and the
-    Wachspress ``Y_j = m_{j-1} x m_{j+1}`` (unused by the other families, and dropped by
-    the compiler there)."""
-    A, Mx, Md, Y = _ZERO, _ZERO, _ZERO, _ZERO
+    Wachspress numerators ``H_j`` of :func:`_wachspress_numerators` (unused by the other
+    families, and dropped by the compiler there)."""
+    A, Mx, Md = _ZERO, _ZERO, _ZERO
     for j in range(_N):
-        k, p = _next(j), _prev(j)
+        k = _next(j)
         A = _set(A, j, mx[j] * mx[j] + my[j] * my[j])
         Mx = _set(Mx, j, _cross(mx[j], my[j], mx[k], my[k]))
         Md = _set(Md, j, mx[j] * mx[k] + my[j] * my[k])
-        Y = _set(Y, j, _cross(mx[p], my[p], mx[k], my[k]))
-    return A, Mx, Md, Y
+    return A, Mx, Md, _wachspress_numerators(mx, my, D)
+
+
+def _wachspress_numerators(mx, my, D):
+    """``H_j = (D_{j+1} Mx_{j-1} + D_{j-1} Mx_j - D_j Y_j)``, ``Y_j = m_{j-1} x m_{j+1}``,
+    as ``D_{j-1} D_j D_{j+1} (k_j - k_{j-1}) x (k_{j+1} - k_j)`` with ``k_j = m_j / D_j``:
+    the differences of the images first (as formulas.planar_weights), whose rounding is
+    relative to the edges; the three products summed lose more where the triangle of
+    three consecutive images is thin (at n = 64, twice the error)."""
+    kx, ky, H = _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        kx, ky = _set(kx, j, mx[j] / D[j]), _set(ky, j, my[j] / D[j])
+    for j in range(_N):
+        k, p = _next(j), _prev(j)
+        c = _cross(kx[j] - kx[p], ky[j] - ky[p], kx[k] - kx[j], ky[k] - ky[j])
+        H = _set(H, j, c * ((D[p] * D[j]) * D[k]))
+    return H
 
 
 def _small_routed(A, Mx, D):
-    """Thin (a sine at most POLYGON3_SINE between consecutive images) or near a vertex (the
-    least of ``A_j / D_j^2``, a quarter of the images' squared lengths, within
-    POLYGON3_NEAR^2 of the largest)."""
+    """``(thin, rmin, rmax)`` over the polygon's own vertices and edges (``_OWN``): whether a
+    sine between consecutive images is at most POLYGON3_SINE, and the least and largest
+    ``A_j / D_j^2``, a quarter of the images' squared lengths (:func:`_near` compares them)."""
     sine2 = POLYGON3_SINE * POLYGON3_SINE
-    thin = Mx[_N - 1] * Mx[_N - 1] <= sine2 * (A[_N - 1] * A[0])
-    rmin = A[_N - 1] / (D[_N - 1] * D[_N - 1])
-    rmax = rmin
-    for j in range(_N - 1):
-        thin = thin | (Mx[j] * Mx[j] <= sine2 * (A[j] * A[j + 1]))
+    thin, rmin, rmax = False, np.inf, 0.0
+    for j in range(_N):
+        thin = thin | (_OWN[j] & (Mx[j] * Mx[j] <= sine2 * (A[j] * A[_next(j)])))
         r = A[j] / (D[j] * D[j])
-        rmin = _where(r < rmin, r, rmin)
-        rmax = _where(r > rmax, r, rmax)
-    return thin | ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax)
+        rmin = _where(_OWN[j] & (r < rmin), r, rmin)
+        rmax = _where(_OWN[j] & (r > rmax), r, rmax)
+    return thin, rmin, rmax
+
+
+def _near(rmin, rmax):
+    """Near a vertex: the least image within POLYGON3_NEAR of the largest (NaN: near)."""
+    return ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax)
 
 
 def _small_against(Mx, C):
     """A consecutive pair of images turning against the orientation (Wachspress and discrete
     harmonic: outside, or on an edge's line; with no thin pair, the polygon kernel's sign
     tests are then definite and agree)."""
-    against = Mx[0] * _sg(C) <= 0.0
-    for j in range(1, _N):
-        against = against | (Mx[j] * _sg(C) <= 0.0)
+    against = False
+    for j in range(_N):
+        against = against | (_OWN[j] & (Mx[j] * _sg(C) <= 0.0))
     return against
 
 
@@ -742,11 +784,16 @@ def _half_tangent(X, D, rr):
     return _where(pos, X, rr - D) / _where(pos, rr + D, X)
 
 
-def _small_mean_value(Y, D, B, A, Mx, Md, C):
-    """``(P, sum_l P_l D_l, routed)`` of the mean value weights (``routed``: the cheap error
-    bound of the polygon kernel's fast path does not prove the row accurate; ``B_j``: the
-    weights it is taken on are ``P_j B_j``, the images' lengths ``2 |m_j| / B_j``: ``B = D``
-    the gnomonic images, ``B = 1`` the sphere's undivided tangent images)."""
+# Each family returns ``(P, tot, fam, routed)``: the weights over D_j, ``tot = sum_l P_l D_l``
+# and ``fam``, the family's other sums, over the counted vertices (``_cnt``), and the rows it
+# routes on its own; ``_small_done_<family>`` takes the sums over the whole polygon (a
+# window of :func:`chunked_polygon_constants` gives a part of them).
+
+def _small_mean_value(H, D, B, A, Mx, Md, C):
+    """The mean value weights (``fam``: the sum, the sum of moduli and the angle errors of
+    the weights ``P_j B_j`` the cheap error bound is taken on, and the largest ``B_j / (2
+    |m_j|)``, the inverse of the images' least length: ``B = D`` the gnomonic images,
+    ``B = 1`` the sphere's undivided tangent images)."""
     nm, t, P = _ZERO, _ZERO, _ZERO
     for j in range(_N):
         nm = _set(nm, j, np.sqrt(A[j]))
@@ -758,32 +805,37 @@ def _small_mean_value(Y, D, B, A, Mx, Md, C):
         Pj = (t[_prev(j)] + t[j]) * h
         P = _set(P, j, Pj)
         w = Pj * B[j]                      # the planar weight
-        wsum = wsum + w
-        atot = atot + np.abs(w)
-        esum = esum + _angle_error(t[j])
+        c = _cnt(C, j)
+        wsum = wsum + _where(c, w, 0.0)
+        atot = atot + _where(c, np.abs(w), 0.0)
+        esum = esum + _where(c, _angle_error(t[j]), 0.0)
         ij = B[j] * h
-        imax = _where(ij > imax, ij, imax)
-        tot = tot + Pj * D[j]
-    bound = _cheap_bound(wsum, atot, esum, 1.0 / imax, float(_N))
-    return P, tot, ~(bound <= 0.5 * MVC_ERROR_TOL)
+        imax = _where(_OWN[j] & (ij > imax), ij, imax)
+        tot = tot + _where(c, Pj * D[j], 0.0)
+    return P, tot, (wsum, atot, esum, imax), False
 
 
-def _small_wachspress(Y, D, B, A, Mx, Md, C):
-    """``(P, sum_l P_l D_l, routed)`` of the Wachspress weights."""
+def _small_done_mean_value(part, n):
+    """The polygon kernel's cheap error bound does not prove the row accurate."""
+    return ~(_cheap_bound(part[1], part[2], part[3], 1.0 / part[4], n) <= 0.5 * MVC_ERROR_TOL)
+
+
+def _small_wachspress(H, D, B, A, Mx, Md, C):
+    """The Wachspress weights (routed: :func:`_small_against`)."""
     g, P = _ZERO, _ZERO
     for j in range(_N):
         g = _set(g, j, 1.0 / Mx[j])
     tot = 0.0
     for j in range(_N):
         k, p = _next(j), _prev(j)
-        Pj = ((D[k] * Mx[p] + D[p] * Mx[j]) - D[j] * Y[j]) * (g[p] * g[j])
+        Pj = H[j] * (g[p] * g[j])
         P = _set(P, j, Pj)
-        tot = tot + Pj * D[j]
-    return P, tot, _small_against(Mx, C)
+        tot = tot + _where(_cnt(C, j), Pj * D[j], 0.0)
+    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C)
 
 
-def _small_discrete_harmonic(Y, D, B, A, Mx, Md, C):
-    """``(P, sum_l P_l D_l, routed)`` of the discrete harmonic weights."""
+def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
+    """The discrete harmonic weights (routed: :func:`_small_against`)."""
     g, P = _ZERO, _ZERO
     for j in range(_N):
         g = _set(g, j, 1.0 / ((D[j] * D[_next(j)]) * Mx[j]))
@@ -792,46 +844,54 @@ def _small_discrete_harmonic(Y, D, B, A, Mx, Md, C):
         k, p = _next(j), _prev(j)
         Pj = (A[p] * D[j] - Md[p] * D[p]) * g[p] + (A[k] * D[j] - Md[j] * D[k]) * g[j]
         P = _set(P, j, Pj)
-        tot = tot + Pj * D[j]
-    return P, tot, _small_against(Mx, C)
+        tot = tot + _where(_cnt(C, j), Pj * D[j], 0.0)
+    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C)
 
 
-def _small_disk(ux, uy, s, C):
-    """The weights of the frozen family (``_small_kind``) at a disk query: ``(P, tot,
-    routed)`` with the disk's routing tests (those of :func:`_routed_disk`)."""
+def _small_done_none(part, n):
+    return False
+
+
+# The geometries: ``(P, part, routed)`` of the frozen family (``_small_kind``) at the point
+# a loader gives, ``part = (tot, wsum, atot, esum, imax, rmin, rmax, aden)`` (the sums
+# :func:`_combined` adds over windows; ``aden``: the sphere's sum of ``|P_j D_j|``).
+
+def _small_disk(ux, uy, s, w, C):
+    """At a disk query, with the disk's routing tests (those of :func:`_routed_disk`)."""
     mx, my, D = _ZERO, _ZERO, _ZERO
     for j in range(_N):
         a, b, d = _disk_image(_px(C, j), _py(C, j), _pS(C, j), ux, uy, s)
         mx, my, D = _set(mx, j, a), _set(my, j, b), _set(D, j, d)
-    A, Mx, Md, Y = _small_terms(mx, my)
-    P, tot, routed = _small_kind(Y, D, D, A, Mx, Md, C)
-    routed = routed | _small_routed(A, Mx, D)
+    A, Mx, Md, H = _small_terms(mx, my, D)
+    P, tot, fam, routed = _small_kind(H, D, D, A, Mx, Md, C)
+    thin, rmin, rmax = _small_routed(A, Mx, D)
+    routed = routed | thin
     for j in range(_N):
-        routed = routed | _blur_disk(A[j], D[j], s)
-    return P, tot, routed
+        routed = routed | (_OWN[j] & _blur_disk(A[j], D[j], s))
+    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, 0.0), routed
 
 
-def _small_plane(x, y, C):
-    """:func:`_small_disk` for a planar query (the plane's tests: :func:`numerators_plane`)."""
+def _small_plane(x, y, s, w, C):
+    """At a planar query (the plane's tests: :func:`numerators_plane`)."""
     mx, my = _ZERO, _ZERO
     for j in range(_N):
         mx, my = _set(mx, j, _px(C, j) - x), _set(my, j, _py(C, j) - y)
-    A, Mx, Md, Y = _small_terms(mx, my)
-    P, tot, routed = _small_kind(Y, _TWO, _TWO, A, Mx, Md, C)
-    routed = routed | _small_routed(A, Mx, _TWO)
+    A, Mx, Md, H = _small_terms(mx, my, _TWO)
+    P, tot, fam, routed = _small_kind(H, _TWO, _TWO, A, Mx, Md, C)
+    thin, rmin, rmax = _small_routed(A, Mx, _TWO)
+    routed = routed | thin
     nx = x * x + y * y
     for j in range(_N):
-        routed = routed | _blur_plane(A[j], nx, _px(C, j), _py(C, j))
-    return P, tot, routed
+        routed = routed | (_OWN[j] & _blur_plane(A[j], nx, _px(C, j), _py(C, j)))
+    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, 0.0), routed
 
 
-def _small_sphere(x, y, z, C):
-    """:func:`_small_disk` on the sphere, without a tangent frame: with ``m_j = |v| t_j``
-    (``t_j`` the tangent part of ``delta_j = v_j - v``, as formulas.sphere_tangent),
-    ``m_j x m_k = |v| v . (delta_j x delta_k)``, ``m_j . m_k = |v|^2 delta_j . delta_k -
-    (delta_j . v)(delta_k . v)``, and ``D_j = 2 <v, v_j>`` (the gnomonic image is
-    ``m_j / <v, v_j>``); the mean value bound on the undivided images (``B = 1``), as the
-    polygon kernel's.  Also returns ``|v|^2``."""
+def _small_sphere(x, y, z, w, C):
+    """On the sphere, without a tangent frame: with ``m_j = |v| t_j`` (``t_j`` the tangent
+    part of ``delta_j = v_j - v``, as formulas.sphere_tangent), ``m_j x m_k = |v| v .
+    (delta_j x delta_k)``, ``m_j . m_k = |v|^2 delta_j . delta_k - (delta_j . v)(delta_k .
+    v)``, and ``D_j = 2 <v, v_j>`` (the gnomonic image is ``m_j / <v, v_j>``); the mean
+    value bound on the undivided images (``B = 1``), as the polygon kernel's."""
     nv2 = (x * x + y * y) + z * z
     nv = np.sqrt(nv2)
     dx, dy, dz, c, e = _ZERO, _ZERO, _ZERO, _ZERO, _ZERO
@@ -839,67 +899,100 @@ def _small_sphere(x, y, z, C):
         a0, a1, a2, cj = _sphere_offset(_px(C, j), _py(C, j), _pz(C, j), x, y, z)
         dx, dy, dz, c = _set(dx, j, a0), _set(dy, j, a1), _set(dz, j, a2), _set(c, j, cj)
         e = _set(e, j, (a0 * x + a1 * y) + a2 * z)
-    A, Mx, Md, Y, D = _ZERO, _ZERO, _ZERO, _ZERO, _ZERO
+    A, Mx, Md, D = _ZERO, _ZERO, _ZERO, _ZERO
     for j in range(_N):
-        k, p = _next(j), _prev(j)
+        k = _next(j)
         A = _set(A, j, nv2 * ((dx[j] * dx[j] + dy[j] * dy[j]) + dz[j] * dz[j]) - e[j] * e[j])
         Mx = _set(Mx, j, nv * _triple(x, y, z, dx[j], dy[j], dz[j], dx[k], dy[k], dz[k]))
         Md = _set(Md, j, nv2 * ((dx[j] * dx[k] + dy[j] * dy[k]) + dz[j] * dz[k]) - e[j] * e[k])
-        Y = _set(Y, j, nv * _triple(x, y, z, dx[p], dy[p], dz[p], dx[k], dy[k], dz[k]))
         D = _set(D, j, 2.0 * c[j])
-    P, tot, routed = _small_kind(Y, D, _ONE, A, Mx, Md, C)
+    # the Wachspress numerators as :func:`_wachspress_numerators`: v . (v x w) vanishes, so
+    # with g_j = delta_j / D_j, |v| v . ((g_j - g_{j-1}) x (g_{j+1} - g_j)) is
+    # H_j / (D_{j-1} D_j D_{j+1}) without projecting g_j on the tangent plane
+    gx, gy, gz, H = _ZERO, _ZERO, _ZERO, _ZERO
+    for j in range(_N):
+        gx, gy, gz = _set(gx, j, dx[j] / D[j]), _set(gy, j, dy[j] / D[j]), _set(gz, j, dz[j] / D[j])
+    for j in range(_N):
+        k, p = _next(j), _prev(j)
+        c3 = _triple(x, y, z, gx[j] - gx[p], gy[j] - gy[p], gz[j] - gz[p], gx[k] - gx[j], gy[k] - gy[j],
+                     gz[k] - gz[j])
+        H = _set(H, j, (nv * c3) * ((D[p] * D[j]) * D[k]))
+    P, tot, fam, routed = _small_kind(H, D, _ONE, A, Mx, Md, C)
     far = SMALL_POLYGON_SPHERE_COS * nv
     mx, my, mz = _centre(C)
-    routed = routed | _small_routed(A, Mx, D) | ((x * mx + y * my) + z * mz <= far)
-    # the polygon kernel's mean value cancellation test (the sum of lambda_hat_j <v, v_j>)
-    aden = 0.0
+    thin, rmin, rmax = _small_routed(A, Mx, D)
+    routed = routed | thin | ((x * mx + y * my) + z * mz <= far)
+    aden = 0.0          # the polygon kernel's mean value cancellation test: |sum_j lambda_hat_j <v, v_j>|
     for j in range(_N):
-        routed = routed | (c[j] <= far)
-        aden = aden + np.abs(P[j] * D[j])
-    return P, tot, nv2, routed | ~(np.abs(tot) > MVC_CANCELLATION_TOL * aden)
+        routed = routed | (_OWN[j] & (c[j] <= far))
+        aden = aden + _where(_cnt(C, j), np.abs(P[j] * D[j]), 0.0)
+    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, aden), routed
 
 
-def _scaled(P, q):
+def _combined(a, b):
+    """The ``part`` of two sets of vertices from theirs (sums, largest, least)."""
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], _where(b[4] > a[4], b[4], a[4]),
+            _where(b[5] < a[5], b[5], a[5]), _where(b[6] > a[6], b[6], a[6]), a[7] + b[7])
+
+
+#: :func:`_combined`'s identity (the ``part`` of no vertex).
+_NO_PART = (0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0, 0.0)
+
+
+def _small_done(part, n):
+    """The tests on the sums over the whole polygon of ``n`` vertices."""
+    return _near(part[5], part[6]) | _small_kind_done(part, n)
+
+
+# The models' finishes, ``(q, routed)``: ``lambda_j = (f_j P_j) q`` with the factor
+# ``f_j`` of :func:`_small_factor`, from the loader's point and the whole polygon's ``part``.
+
+def _small_finish_poincare(ux, uy, s, w, part, n):
+    q = (s * s) / part[0]
+    return q, _small_done(part, n) | ~_finite(q)
+
+
+def _small_finish_hyperboloid(ux, uy, s, w, part, n):
+    q = s / part[0]                               # lambda^P S_j / s
+    return q, _small_done(part, n) | ~_finite(q)
+
+
+def _small_finish_klein(ux, uy, s, w, part, n):
+    q = (s * w) / part[0]                         # lambda^P (2 - S_j) / (2 - s), w = s / (2 - s)
+    return q, _small_done(part, n) | ~_finite(q)
+
+
+def _small_finish_euclidean(x, y, s, w, part, n):
+    q = 2.0 / part[0]
+    return q, _small_done(part, n) | ~_finite(q)
+
+
+def _small_finish_sphere(x, y, z, w, part, n):
+    q = (2.0 * ((x * x + y * y) + z * z)) / part[0]      # lambda_hat_j |v|^2 / <v, v_j>
+    return q, _small_done(part, n) | ~_finite(q) | ~(np.abs(part[0]) > MVC_CANCELLATION_TOL * part[7])
+
+
+def _factor_one(S):
+    return 1.0
+
+
+def _factor_hyperboloid(S):
+    return S
+
+
+def _factor_klein(S):
+    return 2.0 - S
+
+
+def _small_coords(a, b, c, w, C):
+    """The coordinates of one point and whether the row is left (the frozen ``_geometry``,
+    ``_finish`` and ``_factor`` of a model)."""
+    P, part, routed = _geometry(a, b, c, w, C)
+    q, done = _finish(a, b, c, w, part, float(_N))
     lam = _ZERO
     for j in range(_N):
-        lam = _set(lam, j, P[j] * q)
-    return lam
-
-
-def _small_coords_sphere(x, y, z, w, C):
-    P, tot, nv2, routed = _small_sphere(x, y, z, C)
-    q = (2.0 * nv2) / tot                         # lambda_hat_j |v|^2 / <v, v_j>
-    return _scaled(P, q), routed | ~_finite(q)
-
-
-def _small_coords_poincare(ux, uy, s, w, C):
-    P, tot, routed = _small_disk(ux, uy, s, C)
-    q = (s * s) / tot
-    return _scaled(P, q), routed | ~_finite(q)
-
-
-def _small_coords_hyperboloid(ux, uy, s, w, C):
-    P, tot, routed = _small_disk(ux, uy, s, C)
-    q = s / tot                                   # lambda^P S_j / s
-    lam = _ZERO
-    for j in range(_N):
-        lam = _set(lam, j, (_pS(C, j) * P[j]) * q)
-    return lam, routed | ~_finite(q)
-
-
-def _small_coords_klein(ux, uy, s, w, C):
-    P, tot, routed = _small_disk(ux, uy, s, C)
-    q = (s * w) / tot                             # lambda^P (2 - S_j) / (2 - s), w = s / (2 - s)
-    lam = _ZERO
-    for j in range(_N):
-        lam = _set(lam, j, ((2.0 - _pS(C, j)) * P[j]) * q)
-    return lam, routed | ~_finite(q)
-
-
-def _small_coords_euclidean(x, y, s, w, C):
-    P, tot, routed = _small_plane(x, y, C)
-    q = 2.0 / tot
-    return _scaled(P, q), routed | ~_finite(q)
+        lam = _set(lam, j, (_factor(_pS(C, j)) * P[j]) * q)
+    return lam, routed | done
 
 
 def _load_klein_disk(pts, i):
@@ -914,6 +1007,24 @@ def _load_klein_disk(pts, i):
 
 _LOAD_SMALL = {"hyperboloid": "_load_hyperboloid", "poincare": "_load_poincare", "klein": "_load_klein_disk",
                "euclidean": "_load_euclidean", "sphere": "_load_sphere"}
+_GEOMETRY = {"hyperboloid": "_small_disk", "poincare": "_small_disk", "klein": "_small_disk",
+             "euclidean": "_small_plane", "sphere": "_small_sphere"}
+_FACTOR = {"hyperboloid": "_factor_hyperboloid", "klein": "_factor_klein"}
+
+
+def _polygon_layout(Z, S, model):
+    """The vertices' rows of :func:`small_polygon_constants` (``x``, ``y``, ``z``, ``1 -
+    |z|^2``: an array ``(4, n)``) and ``(sg, mx, my, mz)``."""
+    Z = np.asarray(Z, dtype=np.float64)
+    n = len(Z)
+    if model == "sphere":
+        m = np.asarray(S, dtype=np.float64)
+        area = float(np.sum(np.cross(Z, np.roll(Z, -1, axis=0)) @ m))
+        return np.vstack([Z.T, np.ones(n)]), (float(np.sign(area)), *map(float, m))
+    S = np.ones(n) if model == "euclidean" else np.asarray(S, dtype=np.float64)
+    K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
+    area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
+    return np.vstack([Z.T, np.zeros(n), S]), (float(np.sign(area2)), 0.0, 0.0, 0.0)
 
 
 def small_polygon_constants(Z, S, model):
@@ -926,34 +1037,74 @@ def small_polygon_constants(Z, S, model):
     orientation, and the hemisphere centre (zeros off the sphere).  The orientation is the
     sign of the (Klein or planar) polygon's area, on the sphere of ``sum_j m . (v_j x
     v_{j+1})`` (counter-clockwise seen from outside: +1)."""
-    Z = np.asarray(Z, dtype=np.float64)
     n = len(Z)
     if not 4 <= n <= SMALL_POLYGON_MAX_VERTICES:
         raise ValueError(f"Z must have 4 to {SMALL_POLYGON_MAX_VERTICES} vertices; got {n}")
-    if model == "sphere":
-        m = np.asarray(S, dtype=np.float64)
-        area = float(np.sum(np.cross(Z, np.roll(Z, -1, axis=0)) @ m))
-        return tuple(map(float, [*Z.T.ravel(), *np.ones(n), np.sign(area), *m]))
-    S = np.ones(n) if model == "euclidean" else np.asarray(S, dtype=np.float64)
-    K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
-    area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
-    return tuple(map(float, [*Z.T.ravel(), *np.zeros(n), *S, np.sign(area2), 0.0, 0.0, 0.0]))
+    rows, rest = _polygon_layout(Z, S, model)
+    return tuple(map(float, rows.ravel())) + rest
+
+
+def chunked_polygon_constants(Z, S, model):
+    """The constants of a polygon of more than SMALL_POLYGON_MAX_VERTICES = K vertices
+    (the arguments of :func:`small_polygon_constants`) for the windowed path: ``(Cw, F)``,
+    ``Cw (ceil(n / K), 5 (K + 2) + 5)`` one window per row (vertices ``b - 1 ... b + K``
+    of ``b = min(K c, n - K)``, in :func:`small_polygon_constants`' layout for ``K + 2``
+    vertices with the whole polygon's orientation and centre, then ``K + 2`` counts: 1 where
+    the vertex, and its edge to the next, is the window's own and no earlier window's, and
+    ``b``), and ``F (n,)`` the model's factors ``f_j`` of the coordinates."""
+    Z = np.asarray(Z, dtype=np.float64)
+    n, k = len(Z), SMALL_POLYGON_MAX_VERTICES
+    if n <= k:
+        raise ValueError(f"Z must have more than {k} vertices; got {n}")
+    rows, rest = _polygon_layout(Z, S, model)
+    nw = -(-n // k)
+    b = np.minimum(k * np.arange(nw), n - k)
+    idx = (b[:, None] - 1 + np.arange(k + 2)) % n                     # (windows, K + 2) vertices
+    own = (np.arange(k + 2) >= 1) & (np.arange(k + 2) <= k)
+    counted = own & (b[:, None] - 1 + np.arange(k + 2) >= k * np.arange(nw)[:, None])
+    Cw = np.concatenate([rows[:, idx].transpose(1, 0, 2).reshape(nw, -1), np.tile(rest, (nw, 1)),
+                         counted.astype(np.float64), b[:, None].astype(np.float64)], axis=1)
+    f = {"hyperboloid": _factor_hyperboloid, "klein": _factor_klein}.get(model, _factor_one)
+    F = np.broadcast_to(f(rows[3]), (n,)).astype(np.float64)
+    return np.ascontiguousarray(Cw), F
 
 
 #: The small-polygon formulas the family does not change, and those that call the family's
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
-_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_prev", "_next", "_small_terms",
-                   "_small_routed", "_small_against", "_half_tangent", "_small_mean_value", "_small_wachspress",
-                   "_small_discrete_harmonic", "_scaled")
-_SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_coords_poincare",
-                   "_small_coords_hyperboloid", "_small_coords_klein", "_small_coords_euclidean",
-                   "_small_coords_sphere")
+_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_cnt", "_prev", "_next",
+                   "_small_terms", "_wachspress_numerators", "_small_routed", "_near", "_small_against", "_half_tangent", "_small_mean_value",
+                   "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_none",
+                   "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein")
+_SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_done", "_small_finish_poincare",
+                   "_small_finish_hyperboloid", "_small_finish_klein", "_small_finish_euclidean",
+                   "_small_finish_sphere", "_small_coords")
 
 
-def _sized(n):
-    """The globals that size the small-polygon statements to ``n`` vertices."""
-    return {"_N": n, "_ZERO": (0.0,) * n, "_ONE": (1.0,) * n, "_TWO": (2.0,) * n}
+def _sized(n, window=False):
+    """The globals that size the small-polygon statements to ``n`` vertices (``window``:
+    the ``n = K + 2`` vertices of a window, the first and last not its own)."""
+    own = (False,) + (True,) * (n - 2) + (False,) if window else (True,) * n
+    return {"_N": n, "_ZERO": (0.0,) * n, "_ONE": (1.0,) * n, "_TWO": (2.0,) * n, "_OWN": own,
+            "_WINDOW": window}
+
+
+def _bound(g, kind, model):
+    """``g`` with the family and the model's statements frozen (each ``g[name]`` already a
+    copy reading ``g``)."""
+    g["_small_kind"] = g["_small_" + kind]
+    g["_small_kind_done"] = g["_small_done_mean_value" if kind == "mean_value" else "_small_done_none"]
+    g.update(_load=g[_LOAD_SMALL[model]], _geometry=g[_GEOMETRY[model]],
+             _finish=g["_small_finish_" + model], _factor=g[_FACTOR.get(model, "_factor_one")])
+    return g
+
+
+def _numpy_statements(n, kind, model, window=False):
+    g = dict(globals(), _angle_error=_kernels._mvc_angle_error_py, _cheap_bound=_kernels._mvc_cheap_bound_py,
+             _set=_set_py, **_sized(n, window))
+    for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
+        g[name] = types.FunctionType(globals()[name].__code__, g, name)
+    return _bound(g, kind, model)
 
 
 def small_polygon_coordinates(X, C, kind, model):
@@ -961,15 +1112,36 @@ def small_polygon_coordinates(X, C, kind, model):
     of the raw model points ``X (m, d)`` and whether each row is settled (the others go to
     the polygon kernel).  The reference the kernel is held to."""
     X = np.ascontiguousarray(X, dtype=np.float64)
-    g = dict(globals(), _angle_error=_kernels._mvc_angle_error_py, _cheap_bound=_kernels._mvc_cheap_bound_py,
-             _set=_set_py, **_sized(len(C) // 4 - 1))
-    for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
-        g[name] = types.FunctionType(globals()[name].__code__, g, name)
-    g["_small_kind"] = g["_small_" + kind]
+    g = _numpy_statements(len(C) // 4 - 1, kind, model)
     with np.errstate(all="ignore"):
-        a, b, c, w, fin, good = g[_LOAD_SMALL[model]](X.reshape(-1), np.arange(len(X)))
-        lam, routed = g["_small_coords_" + model](a, b, c, w, g["_vertices"](C))
+        a, b, c, w, fin, good = g["_load"](X.reshape(-1), np.arange(len(X)))
+        lam, routed = g["_small_coords"](a, b, c, w, g["_vertices"](C))
     return np.stack(np.broadcast_arrays(*lam), axis=-1), fin & good & ~routed
+
+
+def chunked_polygon_coordinates(X, C, kind, model):
+    """:func:`small_polygon_coordinates` for a polygon of more than
+    SMALL_POLYGON_MAX_VERTICES vertices (``C``: its :func:`chunked_polygon_constants`):
+    the same statements over each window, their sums combined (:func:`_combined`), the
+    finish on the whole polygon's.  The reference :func:`chunked_polygon_kernel` is held to."""
+    X = np.ascontiguousarray(X, dtype=np.float64)
+    Cw, F = C
+    nw = SMALL_POLYGON_MAX_VERTICES + 2
+    g = _numpy_statements(nw, kind, model, window=True)
+    with np.errstate(all="ignore"):
+        a, b, c, w, fin, good = g["_load"](X.reshape(-1), np.arange(len(X)))
+        P = np.empty((len(X), len(F)))
+        part, routed = _NO_PART, False
+        for k in range(len(Cw)):
+            V = g["_vertices"](Cw[k])
+            Pk, pk, rk = g["_geometry"](a, b, c, w, V)
+            base = int(Cw[k, -1])
+            for j in range(1, nw - 1):
+                P[:, base + j - 1] = Pk[j]
+            part, routed = g["_combined"](part, pk), routed | rk
+        q, done = g["_finish"](a, b, c, w, part, float(len(F)))
+        lam = (F * P) * np.broadcast_to(q, (len(X),))[:, None]
+    return lam, fin & good & ~(routed | done)
 
 
 # ---------------------------------------------------------------- the compiled kernel
@@ -1126,18 +1298,20 @@ def _rows_py(pts, C, out):
 def _small_kernel_py(flat, C, oflat, flags, counts, b0, b1):
     """Polygon coordinates of a triangle or a small polygon (``_N`` = 3 vertices:
     :func:`polygon3_coordinates`; 4 to SMALL_POLYGON_MAX_VERTICES:
-    :func:`small_polygon_coordinates`) of the raw model points ``flat (m d,)`` into ``oflat
-    (m _N,)``, for the rows function bound to ``_rows`` (with its model, and family).
+    :func:`small_polygon_coordinates`; more: :func:`chunked_polygon_coordinates`) of the
+    raw model points ``flat (m d,)`` into ``oflat (m n,)``, for the rows function bound to
+    ``_rows`` (with its model, and family).
     ``flags[i]`` gets 0 where the formula settled the row, ``LEFT`` where it leaves it to
     :func:`_careful_pass_py`; ``counts[b, 0]`` and ``counts[b, 4]`` the rows of block ``b``
     settled and left; the blocks ``b0 <= b < b1`` only (:func:`_run_small` runs ranges of
     them on Python threads: the kernel releases the GIL, and a numba parallel loop here
     took a third of each kernel's compile time, paid again for every n, family and model)."""
     m = flags.shape[0]
+    n = oflat.shape[0] // m                 # _N, or the polygon's vertices on the windowed path
     for b in range(b0, b1):
         lo = b * _BLOCK
         hi = min(m, lo + _BLOCK)
-        left = _rows(flat[lo * _DIM:hi * _DIM], C, oflat[_N * lo:_N * hi], flags[lo:hi])
+        left = _rows(flat[lo * _DIM:hi * _DIM], C, oflat[n * lo:n * hi], flags[lo:hi])
         for k in range(5):
             counts[b, k] = 0
         counts[b, 0] = hi - lo - left
@@ -1178,6 +1352,53 @@ def _small_rows_py(pts, C, out, care):
     return n_care
 
 
+def _chunk_rows_py(pts, C, out, care):
+    """:func:`_small_rows_py` on the windowed path (``C = (Cw, F)``, the
+    :func:`chunked_polygon_constants`): the rows in runs of SMALL_POLYGON_SUB_ROWS, each run
+    through every window in turn (the loop over its points vectorised, as the small path's),
+    the weights kept vertex-major in ``w`` and each row's ``part`` and routing in ``acc``
+    (both in L1: one slot of SMALL_POLYGON_SUB_ROWS per quantity, so that LLVM knows the
+    slots apart), then the finish on the whole polygon's sums, written row by row."""
+    Cw, F = C
+    n = F.shape[0]
+    m = care.shape[0]
+    w = np.empty(n * _SUB)
+    acc = np.empty(9 * _SUB)
+    n_care = 0
+    for lo in range(0, m, _SUB):
+        r = min(m - lo, _SUB)
+        for t in range(r):
+            for k in range(8):
+                acc[_u(k * _SUB + t)] = _NO_PART[k]
+            acc[_u(8 * _SUB + t)] = 0.0
+        for c in range(Cw.shape[0]):
+            K = _vertices(Cw[c])          # tuples: an array read in the loop below kept it scalar
+            base = int(Cw[c, 5 * _N + 4])
+            for t in range(r):
+                a, b, cc, ww, fin, good = _load(pts, lo + t)
+                P, part, routed = _geometry(a, b, cc, ww, K)
+                for j in range(1, _N - 1):
+                    w[_u((base + j - 1) * _SUB + t)] = P[j]
+                old = (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
+                       acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
+                new = _combined(old, part)
+                for k in range(8):
+                    acc[_u(k * _SUB + t)] = new[k]
+                acc[_u(8 * _SUB + t)] = _where(routed, 1.0, acc[_u(8 * _SUB + t)])
+        for t in range(r):
+            a, b, cc, ww, fin, good = _load(pts, lo + t)
+            part = (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
+                    acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
+            q, done = _finish(a, b, cc, ww, part, float(n))
+            ok = fin & good & (not (acc[_u(8 * _SUB + t)] > 0.0)) & (not done)
+            i = lo + t
+            for j in range(n):
+                out[_u(n * i + j)] = (F[j] * w[_u(j * _SUB + t)]) * q
+            care[_u(i)] = _where(ok, 0, LEFT)
+            n_care += _where(ok, 0, 1)
+    return n_care
+
+
 def _polygon3_rows_py(pts, C, out, care):
     n_care = 0
     for i in range(care.shape[0]):
@@ -1193,6 +1414,7 @@ def _polygon3_rows_py(pts, C, out, care):
 
 
 _BLOCK = TRIANGLE_KERNEL_BLOCK_ROWS
+_SUB = SMALL_POLYGON_SUB_ROWS
 _prange = range
 _compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
 _numba_globals = None
@@ -1356,18 +1578,38 @@ def _small_polygon_for(n, kind, model):
     frozen)."""
     key = ("small", n, kind, model)
     if key not in _compiled:
-        g = dict(_numba_globals, **_sized(n))
-        njit = numba_module().njit
-        for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
-            c = types.FunctionType(globals()[name].__code__, g, name, None)
-            c.__qualname__ = f"{name}_{n}_{kind}"
-            g[name] = njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
-        g["_small_kind"] = g["_small_" + kind]
-        g.update(_DIM=3 if model in ("hyperboloid", "sphere") else 2, _load=g[_LOAD_SMALL[model]],
-                 _coords=g["_small_coords_" + model])
+        g = _compiled_statements(n, kind, model)
         g["_rows"] = _copy(_small_rows_py, g, f"_small_rows_{n}_{kind}_{model}")
         _compiled[key] = _copy(_small_kernel_py, g, f"_small_kernel_{n}_{kind}_{model}")
     return _compiled[key]
+
+
+def _chunked_polygon_for(kind, model):
+    """The compiled kernel of the windowed path, one family and model (copies of
+    :func:`_small_kernel_py`, :func:`_chunk_rows_py` and the formulas for windows of
+    SMALL_POLYGON_MAX_VERTICES + 2 vertices)."""
+    key = ("chunked", kind, model)
+    if key not in _compiled:
+        n = SMALL_POLYGON_MAX_VERTICES + 2
+        g = _compiled_statements(n, kind, model, window=True)
+        g["_rows"] = _copy(_chunk_rows_py, g, f"_chunk_rows_{kind}_{model}")
+        _compiled[key] = _copy(_small_kernel_py, g, f"_chunk_kernel_{kind}_{model}")
+    return _compiled[key]
+
+
+def _compiled_statements(n, kind, model, window=False):
+    """The globals of a small-polygon kernel: compiled copies of the formulas for ``n``
+    vertices (a window's, with ``window``), the family and model frozen."""
+    g = dict(_numba_globals, **_sized(n, window), _DIM=3 if model in ("hyperboloid", "sphere") else 2)
+    njit = numba_module().njit
+    tag = f"{n}w" if window else n
+    for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
+        c = types.FunctionType(globals()[name].__code__, g, name, None)
+        c.__qualname__ = f"{name}_{tag}_{kind}_{model}"
+        g[name] = njit(cache=True, nogil=True, inline="always", error_model="numpy")(c)
+    g = _bound(g, kind, model)
+    g["_coords"] = g["_small_coords"]
+    return g
 
 
 @contextlib.contextmanager
@@ -1390,4 +1632,11 @@ def small_polygon_kernel(points, C, Z, S, kind, model, out):
     (``C``: its :func:`small_polygon_constants`)."""
     n = len(C) // 4 - 1
     return _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out,
+                      compiling=_unrolled)
+
+
+def chunked_polygon_kernel(points, C, Z, S, kind, model, out):
+    """:func:`polygon3_kernel` for a polygon of more than SMALL_POLYGON_MAX_VERTICES
+    vertices (``C``: its :func:`chunked_polygon_constants`)."""
+    return _run_small(lambda: _chunked_polygon_for(kind, model), points, C, Z, S, kind, model, out,
                       compiling=_unrolled)
