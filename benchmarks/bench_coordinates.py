@@ -29,7 +29,6 @@ import numpy as np
 import hyperbary as hb
 from _timing import best_of
 from hyperbary._backends import kernels as _kernels
-from hyperbary._tolerances import SMALL_POLYGON_MAX_VERTICES
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
 MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
@@ -196,9 +195,12 @@ def main():
             print(f"\nn = {n}: floor (a) np.ones((m, n)) {alloc / m * 1e9:.2f} ns/pt, "
                   f"(b) buf.fill {write / m * 1e9:.2f} ns/pt")
             head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6}"
-            print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else ""))
+            kernel = has_out and hb.get_backend() == "numba"
+            print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else "")
+                  + (f" {'polygon kernel':>14} {'gain':>6}" if kernel else ""))
             for model in MODELS:
                 P, X = in_model(poly, pts, model)
+                Z, S = polygon_arguments(P, model)
                 for kind in hb.KINDS:
                     hb.barycentric_coordinates(X[:10], P, kind, model)           # compile outside the timing
                     t = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat).wall
@@ -208,21 +210,15 @@ def main():
                         t2 = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model, out=o),
                                      args.repeat).wall
                         line += f" {t2 / m * 1e9:10.1f} {t2 / write:6.2f}"
+                    if kernel:
+                        # what every n ran before the triangle, small-polygon and windowed paths:
+                        # the polygon kernel alone, with out=, timed beside them (the noise of this
+                        # machine shifts both alike)
+                        t3 = best_of(lambda: _kernels.coordinates_kernel(X, Z, S, kind, model, out=o),
+                                     args.repeat, warmup=1).wall
+                        line += f" {t3 / m * 1e9:14.1f} {t3 / t2:5.2f}x"
                     print(line)
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
-            if n <= SMALL_POLYGON_MAX_VERTICES and hb.get_backend() == "numba":
-                shape = "triangles" if n == 3 else f"{n}-gons"
-                path = "triangle path" if n == 3 else "small-polygon path"
-                print(f"  the polygon kernel on the same {shape} (what n = {n} ran before the {path}; "
-                      "ns/pt, ratio (b) with out=):")
-                for model in MODELS:
-                    P, X = in_model(poly, pts, model)
-                    Z, S = polygon_arguments(P, model)
-                    o = np.empty((m, n))
-                    for kind in hb.KINDS:
-                        t = best_of(lambda: _kernels.coordinates_kernel(X, Z, S, kind, model, out=o),
-                                    args.repeat, warmup=1).wall
-                        print(f"  {kind:<18} {model:<12} {'':>8} {'':>6} {t / m * 1e9:10.1f} {t / write:6.2f}")
             ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
             if igl is not None:
                 ccw = np.ascontiguousarray(poly)
@@ -248,7 +244,8 @@ def main():
             ns, ts = np.array(pts_).T
             b, a = np.polyfit(ns, ts, 1, w=1.0 / ts)       # relative residuals: n = 64 does not drown n = 3
             print(f"  {kind:<18} {model:<12} {a:8.1f} {b:8.2f}")
-    print("\n(a) = time / np.ones((m, n)); (b) = time with out= / buf.fill; same process, same points; goal <= 3")
+    print("\n(a) = time / np.ones((m, n)); (b) = time with out= / buf.fill; gain = polygon kernel / out=; "
+          "same process, same points; goal <= 3")
 
 
 if __name__ == "__main__":

@@ -740,7 +740,8 @@ def _wachspress_numerators(mx, my, D):
     three consecutive images is thin (at n = 64, twice the error)."""
     kx, ky, H = _ZERO, _ZERO, _ZERO
     for j in range(_N):
-        kx, ky = _set(kx, j, mx[j] / D[j]), _set(ky, j, my[j] / D[j])
+        iD = 1.0 / D[j]                 # one division (the routing's quotient reuses it)
+        kx, ky = _set(kx, j, mx[j] * iD), _set(ky, j, my[j] * iD)
     for j in range(_N):
         k, p = _next(j), _prev(j)
         c = _cross(kx[j] - kx[p], ky[j] - ky[p], kx[k] - kx[j], ky[k] - ky[j])
@@ -756,7 +757,8 @@ def _small_routed(A, Mx, D):
     thin, rmin, rmax = False, np.inf, 0.0
     for j in range(_N):
         thin = thin | (_OWN[j] & (Mx[j] * Mx[j] <= sine2 * (A[j] * A[_next(j)])))
-        r = A[j] / (D[j] * D[j])
+        iD = 1.0 / D[j]
+        r = A[j] * (iD * iD)
         rmin = _where(_OWN[j] & (r < rmin), r, rmin)
         rmax = _where(_OWN[j] & (r > rmax), r, rmax)
     return thin, rmin, rmax
