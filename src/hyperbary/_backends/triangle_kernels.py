@@ -913,7 +913,8 @@ def _small_sphere(x, y, z, w, C):
     # H_j / (D_{j-1} D_j D_{j+1}) without projecting g_j on the tangent plane
     gx, gy, gz, H = _ZERO, _ZERO, _ZERO, _ZERO
     for j in range(_N):
-        gx, gy, gz = _set(gx, j, dx[j] / D[j]), _set(gy, j, dy[j] / D[j]), _set(gz, j, dz[j] / D[j])
+        iD = 1.0 / D[j]
+        gx, gy, gz = _set(gx, j, dx[j] * iD), _set(gy, j, dy[j] * iD), _set(gz, j, dz[j] * iD)
     for j in range(_N):
         k, p = _next(j), _prev(j)
         c3 = _triple(x, y, z, gx[j] - gx[p], gy[j] - gy[p], gz[j] - gz[p], gx[k] - gx[j], gy[k] - gy[j],
