@@ -43,3 +43,74 @@ def backend(request):
             pytest.skip("numba disabled (HYPERBARY_BACKEND=numpy)")
     with hb.use_backend(request.param):
         yield request.param
+
+
+# ---------------------------------------------------------------- compiling ahead, on the idle core
+#
+# The suite meets ~90 compiled kernels of the small-polygon and windowed paths (one per n,
+# family and model; 4-10 s each to compile on this project's 2-core CI machine) while it runs
+# on one core most of the time.  On a full run a second process compiles them into numba's
+# on-disk cache, in the order the suite meets them, so that the suite's own first call loads
+# them instead (the same code: what any user's second process does).  It stops before the
+# studio's browser tests (their frame rate wants both cores) and with the session.
+
+_WARM_SCRIPT = r"""
+import numpy as np, hyperbary as hb
+t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+def polygon(n):
+    a = 2 * np.pi * np.arange(n) / n
+    return 0.5 * np.c_[np.cos(a), np.sin(a)]
+X = 0.05 * np.c_[np.cos(t), np.sin(t)]
+def on_sphere(A):
+    S = np.c_[A, np.ones(len(A))]
+    return S / np.linalg.norm(S, axis=1)[:, None]
+ALL = [(m, k) for m in ("poincare", "hyperboloid", "klein", "euclidean", "sphere") for k in hb.KINDS]
+AT8 = [("poincare", k) for k in hb.KINDS] + [("hyperboloid", "mean_value"), ("klein", "wachspress"),
+       ("euclidean", "discrete_harmonic"), ("euclidean", "mean_value"), ("sphere", "mean_value"),
+       ("sphere", "wachspress")]
+PLAN = ([(4, mk) for mk in ALL] + [(8, mk) for mk in AT8]
+        + [(5, ("poincare", "mean_value")), (6, ("euclidean", "wachspress")), (7, ("sphere", "discrete_harmonic"))]
+        + [(13, mk) for mk in ALL] + [(3, (m, "mean_value")) for m, _ in ALL[::3]] + [(7, mk) for mk in ALL])
+for n, (model, kind) in PLAN:
+    P, Y = polygon(n), X
+    if model == "sphere":
+        P, Y = on_sphere(P), on_sphere(Y)
+    elif model in ("hyperboloid", "klein"):
+        P, Y = hb.convert(P, "poincare", model), hb.convert(Y, "poincare", model)
+    hb.barycentric_coordinates(Y, P, kind, model)
+"""
+_warmer = None
+
+
+def pytest_collection_finish(session):
+    """Start the compiling process on a full run (not for a few chosen tests)."""
+    global _warmer
+    import importlib.util
+    import os
+    import subprocess
+    import sys
+
+    if (len(session.items) < 1000 or os.environ.get("HYPERBARY_BACKEND") == "numpy"
+            or importlib.util.find_spec("numba") is None):
+        return
+    _warmer = subprocess.Popen([sys.executable, "-c", _WARM_SCRIPT], stdout=subprocess.DEVNULL,
+                               stderr=subprocess.DEVNULL, env=dict(os.environ, PYTHONPATH=os.pathsep.join(
+                                   [str(ROOT / "src")] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
+                                                          if p])))
+
+
+def _stop_warmer():
+    global _warmer
+    if _warmer is not None:
+        _warmer.kill()
+        _warmer.wait()
+        _warmer = None
+
+
+def pytest_runtest_setup(item):
+    if _warmer is not None and "studio" in item.path.parts:
+        _stop_warmer()
+
+
+def pytest_sessionfinish(session, exitstatus):
+    _stop_warmer()
