@@ -404,7 +404,7 @@ SMALL_POLYGON_UNROLL = 4000
 #: Larger polygons take the same statements over windows of SMALL_POLYGON_MAX_VERTICES
 #: vertices (triangle_kernels.chunked_polygon_coordinates), runs of this many rows at a
 #: time: the weights of a run (n of them per row) stay in L1 between the windows and the
-#: finish (64: 190 ns per point at n = 64 on one core, 270 at 256).
+#: finish (a prototype at n = 64 on one core: 190 ns per point with runs of 64, 270 with 256).
 SMALL_POLYGON_SUB_ROWS = 64
 
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the

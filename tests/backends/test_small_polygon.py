@@ -91,14 +91,19 @@ def _constants(P, model, convex=True):
     return make(*_arguments(P, model, convex), model)
 
 
+def _windowed(C):
+    """Whether ``C`` is of :func:`chunked_polygon_constants` (arrays), not of the small path (floats)."""
+    return not np.isscalar(C[0])
+
+
 def _statement(X, C, kind, model):
     """The NumPy statement of the small path (n <= NMAX) or of the windowed one."""
-    f = tk.small_polygon_coordinates if isinstance(C, tuple) and np.isscalar(C[0]) else tk.chunked_polygon_coordinates
+    f = tk.chunked_polygon_coordinates if _windowed(C) else tk.small_polygon_coordinates
     return f(X, C, kind, model)
 
 
 def _kernel(X, C, Z, S, kind, model, out):
-    f = tk.small_polygon_kernel if isinstance(C, tuple) and np.isscalar(C[0]) else tk.chunked_polygon_kernel
+    f = tk.chunked_polygon_kernel if _windowed(C) else tk.small_polygon_kernel
     return f(X, C, Z, S, kind, model, out)
 
 

@@ -646,7 +646,9 @@ def polygon3_coordinates(X, C, model):
 # window overlaps the one before when K does not divide n: its weights are written again
 # with the same bits (a weight reads its own vertex and its neighbours only), and the
 # counts (``_cnt``) keep the vertices already summed out of the sums.  One kernel per
-# family and model serves every n (n = 64: 2-2.3x the polygon kernel).
+# family and model serves every n (n = 64: Wachspress and discrete harmonic 1.3-2.3x the
+# polygon kernel, mean value about its speed: a square root and three divisions per vertex
+# in both).
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
@@ -1067,8 +1069,7 @@ def chunked_polygon_constants(Z, S, model):
     counted = own & (b[:, None] - 1 + np.arange(k + 2) >= k * np.arange(nw)[:, None])
     Cw = np.concatenate([rows[:, idx].transpose(1, 0, 2).reshape(nw, -1), np.tile(rest, (nw, 1)),
                          counted.astype(np.float64), b[:, None].astype(np.float64)], axis=1)
-    f = {"hyperboloid": _factor_hyperboloid, "klein": _factor_klein}.get(model, _factor_one)
-    F = np.broadcast_to(f(rows[3]), (n,)).astype(np.float64)
+    F = np.broadcast_to(globals()[_FACTOR.get(model, "_factor_one")](rows[3]), (n,)).astype(np.float64)
     return np.ascontiguousarray(Cw), F
 
 
@@ -1076,9 +1077,10 @@ def chunked_polygon_constants(Z, S, model):
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
 _SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_cnt", "_prev", "_next",
-                   "_small_terms", "_wachspress_numerators", "_small_routed", "_near", "_small_against", "_half_tangent", "_small_mean_value",
+                   "_small_terms", "_wachspress_numerators", "_small_routed", "_near", "_small_against",
+                   "_half_tangent", "_small_mean_value",
                    "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_none",
-                   "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein")
+                   "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein", "_part_at")
 _SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_done", "_small_finish_poincare",
                    "_small_finish_hyperboloid", "_small_finish_klein", "_small_finish_euclidean",
                    "_small_finish_sphere", "_small_coords")
@@ -1129,8 +1131,8 @@ def chunked_polygon_coordinates(X, C, kind, model):
     finish on the whole polygon's.  The reference :func:`chunked_polygon_kernel` is held to."""
     X = np.ascontiguousarray(X, dtype=np.float64)
     Cw, F = C
-    nw = SMALL_POLYGON_MAX_VERTICES + 2
-    g = _numpy_statements(nw, kind, model, window=True)
+    size = SMALL_POLYGON_MAX_VERTICES + 2         # a window's vertices
+    g = _numpy_statements(size, kind, model, window=True)
     with np.errstate(all="ignore"):
         a, b, c, w, fin, good = g["_load"](X.reshape(-1), np.arange(len(X)))
         P = np.empty((len(X), len(F)))
@@ -1139,7 +1141,7 @@ def chunked_polygon_coordinates(X, C, kind, model):
             V = g["_vertices"](Cw[k])
             Pk, pk, rk = g["_geometry"](a, b, c, w, V)
             base = int(Cw[k, -1])
-            for j in range(1, nw - 1):
+            for j in range(1, size - 1):
                 P[:, base + j - 1] = Pk[j]
             part, routed = g["_combined"](part, pk), routed | rk
         q, done = g["_finish"](a, b, c, w, part, float(len(F)))
@@ -1382,17 +1384,13 @@ def _chunk_rows_py(pts, C, out, care):
                 P, part, routed = _geometry(a, b, cc, ww, K)
                 for j in range(1, _N - 1):
                     w[_u((base + j - 1) * _SUB + t)] = P[j]
-                old = (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
-                       acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
-                new = _combined(old, part)
+                new = _combined(_part_at(acc, t), part)
                 for k in range(8):
                     acc[_u(k * _SUB + t)] = new[k]
                 acc[_u(8 * _SUB + t)] = _where(routed, 1.0, acc[_u(8 * _SUB + t)])
         for t in range(r):
             a, b, cc, ww, fin, good = _load(pts, lo + t)
-            part = (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
-                    acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
-            q, done = _finish(a, b, cc, ww, part, float(n))
+            q, done = _finish(a, b, cc, ww, _part_at(acc, t), float(n))
             ok = fin & good & (not (acc[_u(8 * _SUB + t)] > 0.0)) & (not done)
             i = lo + t
             for j in range(n):
@@ -1400,6 +1398,12 @@ def _chunk_rows_py(pts, C, out, care):
             care[_u(i)] = _where(ok, 0, LEFT)
             n_care += _where(ok, 0, 1)
     return n_care
+
+
+def _part_at(acc, t):
+    """Row ``t``'s ``part`` in the slots of :func:`_chunk_rows_py`'s ``acc``."""
+    return (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
+            acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
 
 
 def _polygon3_rows_py(pts, C, out, care):
