@@ -614,8 +614,9 @@ def polygon3_coordinates(X, C, model):
 # Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l (the hyperboloid's times S_j / s,
 # Klein's times (2 - S_j) / (2 - s)).  The plane is the same with m_j = p_j - x, D_j = 2 and
 # s^2 = 2 (then k_j = m_j).  Wachspress and discrete harmonic take 2 n + 1 divisions per
-# point (n of them for the routing's lengths) and no square root, mean value 3 n + 2 and n
-# (its half tangents, 1 / (2 |m_j|) and its error bound), against the polygon kernel's 3-5
+# point (n of them for the routing's lengths) and no square root, mean value 2 n + 2 and n
+# (its half tangents, 1 / (2 |m_j|), which its near-vertex test reads as the inverse
+# lengths, and its error bound), against the polygon kernel's 3-5
 # per vertex; vectorised over the points, per point the work is ~3x smaller than the
 # polygon kernel's (n = 8: 8-25 ns against 28-60, both cores).  Rows are left to the polygon
 # kernel's careful path by the tests of polygons of three vertices (a sine at most
@@ -751,23 +752,32 @@ def _wachspress_numerators(mx, my, D):
     return H
 
 
-def _small_routed(A, Mx, D):
-    """``(thin, rmin, rmax)`` over the polygon's own vertices and edges (``_OWN``): whether a
-    sine between consecutive images is at most POLYGON3_SINE, and the least and largest
-    ``A_j / D_j^2``, a quarter of the images' squared lengths (:func:`_near` compares them)."""
+def _small_thin(A, Mx):
+    """Whether a sine between consecutive images is at most POLYGON3_SINE, over the
+    polygon's own edges (``_OWN``)."""
     sine2 = POLYGON3_SINE * POLYGON3_SINE
-    thin, rmin, rmax = False, np.inf, 0.0
+    thin = False
     for j in range(_N):
         thin = thin | (_OWN[j] & (Mx[j] * Mx[j] <= sine2 * (A[j] * A[_next(j)])))
-        iD = 1.0 / D[j]
+    return thin
+
+
+def _small_lengths(A, D):
+    """``(rmin, rmax)``, the least and largest ``A_j / D_j^2`` over the own vertices, a
+    quarter of the images' squared lengths (:func:`_near` compares them)."""
+    rmin, rmax = np.inf, 0.0
+    for j in range(_N):
+        iD = 1.0 / D[j]                 # the Wachspress numerators' quotient (one division for both)
         r = A[j] * (iD * iD)
         rmin = _where(_OWN[j] & (r < rmin), r, rmin)
         rmax = _where(_OWN[j] & (r > rmax), r, rmax)
-    return thin, rmin, rmax
+    return rmin, rmax
 
 
 def _near(rmin, rmax):
-    """Near a vertex: the least image within POLYGON3_NEAR of the largest (NaN: near)."""
+    """Near a vertex: the least image within POLYGON3_NEAR of the largest (NaN: near).  The
+    test is the same on the inverse lengths (their least is the inverse of the largest
+    length): ``rmin``, ``rmax`` may be the least and largest of either."""
     return ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax)
 
 
@@ -788,10 +798,11 @@ def _half_tangent(X, D, rr):
     return _where(pos, X, rr - D) / _where(pos, rr + D, X)
 
 
-# Each family returns ``(P, tot, fam, routed)``: the weights over D_j, ``tot = sum_l P_l D_l``
-# and ``fam``, the family's other sums, over the counted vertices (``_cnt``), and the rows it
-# routes on its own; ``_small_done_<family>`` takes the sums over the whole polygon (a
-# window of :func:`chunked_polygon_constants` gives a part of them).
+# Each family returns ``(P, tot, fam, routed, near)``: the weights over D_j, ``tot = sum_l
+# P_l D_l`` and ``fam``, the family's other sums, over the counted vertices (``_cnt``), the
+# rows it routes on its own and the pair :func:`_near` tests; ``_small_done_<family>`` takes
+# the sums over the whole polygon (a window of :func:`chunked_polygon_constants` gives a
+# part of them).
 
 def _small_mean_value(H, D, B, A, Mx, Md, C):
     """The mean value weights (``fam``: the sum, the sum of moduli and the angle errors of
@@ -804,8 +815,12 @@ def _small_mean_value(H, D, B, A, Mx, Md, C):
     for j in range(_N):
         t = _set(t, j, _half_tangent(Mx[j], Md[j], nm[j] * nm[_next(j)]))
     wsum, atot, esum, imax, tot = 0.0, 0.0, 0.0, 0.0, 0.0
+    lo, hi = np.inf, 0.0
     for j in range(_N):
         h = 0.5 / nm[j]                    # 1 / (2 |m_j|): D_j times it is 1 / r_j
+        rho = (D[j] * h) * (D[j] * h)      # D_j^2 / (4 A_j): the near test without 1 / D_j
+        lo = _where(_OWN[j] & (rho < lo), rho, lo)
+        hi = _where(_OWN[j] & (rho > hi), rho, hi)
         Pj = (t[_prev(j)] + t[j]) * h
         P = _set(P, j, Pj)
         w = Pj * B[j]                      # the planar weight
@@ -816,7 +831,7 @@ def _small_mean_value(H, D, B, A, Mx, Md, C):
         ij = B[j] * h
         imax = _where(_OWN[j] & (ij > imax), ij, imax)
         tot = tot + _where(c, Pj * D[j], 0.0)
-    return P, tot, (wsum, atot, esum, imax), False
+    return P, tot, (wsum, atot, esum, imax), False, (lo, hi)
 
 
 def _small_done_mean_value(part, n):
@@ -835,7 +850,7 @@ def _small_wachspress(H, D, B, A, Mx, Md, C):
         Pj = H[j] * (g[p] * g[j])
         P = _set(P, j, Pj)
         tot = tot + _where(_cnt(C, j), Pj * D[j], 0.0)
-    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C)
+    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C), _small_lengths(A, D)
 
 
 def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
@@ -849,7 +864,7 @@ def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
         Pj = (A[p] * D[j] - Md[p] * D[p]) * g[p] + (A[k] * D[j] - Md[j] * D[k]) * g[j]
         P = _set(P, j, Pj)
         tot = tot + _where(_cnt(C, j), Pj * D[j], 0.0)
-    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C)
+    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C), _small_lengths(A, D)
 
 
 def _small_done_none(part, n):
@@ -867,9 +882,8 @@ def _small_disk(ux, uy, s, w, C):
         a, b, d = _disk_image(_px(C, j), _py(C, j), _pS(C, j), ux, uy, s)
         mx, my, D = _set(mx, j, a), _set(my, j, b), _set(D, j, d)
     A, Mx, Md, H = _small_terms(mx, my, D)
-    P, tot, fam, routed = _small_kind(H, D, D, A, Mx, Md, C)
-    thin, rmin, rmax = _small_routed(A, Mx, D)
-    routed = routed | thin
+    P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, D, A, Mx, Md, C)
+    routed = routed | _small_thin(A, Mx)
     for j in range(_N):
         routed = routed | (_OWN[j] & _blur_disk(A[j], D[j], s))
     return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, 0.0), routed
@@ -881,9 +895,8 @@ def _small_plane(x, y, s, w, C):
     for j in range(_N):
         mx, my = _set(mx, j, _px(C, j) - x), _set(my, j, _py(C, j) - y)
     A, Mx, Md, H = _small_terms(mx, my, _TWO)
-    P, tot, fam, routed = _small_kind(H, _TWO, _TWO, A, Mx, Md, C)
-    thin, rmin, rmax = _small_routed(A, Mx, _TWO)
-    routed = routed | thin
+    P, tot, fam, routed, (rmin, rmax) = _small_kind(H, _TWO, _TWO, A, Mx, Md, C)
+    routed = routed | _small_thin(A, Mx)
     nx = x * x + y * y
     for j in range(_N):
         routed = routed | (_OWN[j] & _blur_plane(A[j], nx, _px(C, j), _py(C, j)))
@@ -922,11 +935,10 @@ def _small_sphere(x, y, z, w, C):
         c3 = _triple(x, y, z, gx[j] - gx[p], gy[j] - gy[p], gz[j] - gz[p], gx[k] - gx[j], gy[k] - gy[j],
                      gz[k] - gz[j])
         H = _set(H, j, (nv * c3) * ((D[p] * D[j]) * D[k]))
-    P, tot, fam, routed = _small_kind(H, D, _ONE, A, Mx, Md, C)
+    P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, _ONE, A, Mx, Md, C)
     far = SMALL_POLYGON_SPHERE_COS * nv
     mx, my, mz = _centre(C)
-    thin, rmin, rmax = _small_routed(A, Mx, D)
-    routed = routed | thin | ((x * mx + y * my) + z * mz <= far)
+    routed = routed | _small_thin(A, Mx) | ((x * mx + y * my) + z * mz <= far)
     aden = 0.0          # the polygon kernel's mean value cancellation test: |sum_j lambda_hat_j <v, v_j>|
     for j in range(_N):
         routed = routed | (_OWN[j] & (c[j] <= far))
@@ -1077,10 +1089,11 @@ def chunked_polygon_constants(Z, S, model):
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
 _SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_cnt", "_prev", "_next",
-                   "_small_terms", "_wachspress_numerators", "_small_routed", "_near", "_small_against",
+                   "_small_terms", "_wachspress_numerators", "_small_thin", "_small_lengths", "_near", "_small_against",
                    "_half_tangent", "_small_mean_value",
                    "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_none",
-                   "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein", "_part_at")
+                   "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein", "_part_at",
+                   "_point_at")
 _SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_done", "_small_finish_poincare",
                    "_small_finish_hyperboloid", "_small_finish_klein", "_small_finish_euclidean",
                    "_small_finish_sphere", "_small_coords")
@@ -1361,26 +1374,33 @@ def _chunk_rows_py(pts, C, out, care):
     """:func:`_small_rows_py` on the windowed path (``C = (Cw, F)``, the
     :func:`chunked_polygon_constants`): the rows in runs of SMALL_POLYGON_SUB_ROWS, each run
     through every window in turn (the loop over its points vectorised, as the small path's),
-    the weights kept vertex-major in ``w`` and each row's ``part`` and routing in ``acc``
-    (both in L1: one slot of SMALL_POLYGON_SUB_ROWS per quantity, so that LLVM knows the
-    slots apart), then the finish on the whole polygon's sums, written row by row."""
+    the weights kept vertex-major in ``w`` and each row's ``part``, routing and loaded point
+    in ``acc`` (both in L1: one slot of SMALL_POLYGON_SUB_ROWS per quantity, so that LLVM
+    knows the slots apart), then the finish on the whole polygon's sums, written row by row.
+    The point is loaded once per run (the Klein and hyperboloid loaders take a square root
+    or divisions: once per window, they cost Klein a sixth of its time at n = 64)."""
     Cw, F = C
     n = F.shape[0]
     m = care.shape[0]
     w = np.empty(n * _SUB)
-    acc = np.empty(9 * _SUB)
+    acc = np.empty(13 * _SUB)
     n_care = 0
     for lo in range(0, m, _SUB):
         r = min(m - lo, _SUB)
         for t in range(r):
             for k in range(8):
                 acc[_u(k * _SUB + t)] = _NO_PART[k]
-            acc[_u(8 * _SUB + t)] = 0.0
+            a, b, cc, ww, fin, good = _load(pts, lo + t)
+            acc[_u(8 * _SUB + t)] = _where(fin & good, 0.0, 1.0)
+            acc[_u(9 * _SUB + t)] = a
+            acc[_u(10 * _SUB + t)] = b
+            acc[_u(11 * _SUB + t)] = cc
+            acc[_u(12 * _SUB + t)] = ww
         for c in range(Cw.shape[0]):
             K = _vertices(Cw[c])          # tuples: an array read in the loop below kept it scalar
             base = int(Cw[c, 5 * _N + 4])
             for t in range(r):
-                a, b, cc, ww, fin, good = _load(pts, lo + t)
+                a, b, cc, ww = _point_at(acc, t)
                 P, part, routed = _geometry(a, b, cc, ww, K)
                 for j in range(1, _N - 1):
                     w[_u((base + j - 1) * _SUB + t)] = P[j]
@@ -1389,9 +1409,9 @@ def _chunk_rows_py(pts, C, out, care):
                     acc[_u(k * _SUB + t)] = new[k]
                 acc[_u(8 * _SUB + t)] = _where(routed, 1.0, acc[_u(8 * _SUB + t)])
         for t in range(r):
-            a, b, cc, ww, fin, good = _load(pts, lo + t)
+            a, b, cc, ww = _point_at(acc, t)
             q, done = _finish(a, b, cc, ww, _part_at(acc, t), float(n))
-            ok = fin & good & (not (acc[_u(8 * _SUB + t)] > 0.0)) & (not done)
+            ok = (not (acc[_u(8 * _SUB + t)] > 0.0)) & (not done)
             i = lo + t
             for j in range(n):
                 out[_u(n * i + j)] = (F[j] * w[_u(j * _SUB + t)]) * q
@@ -1404,6 +1424,11 @@ def _part_at(acc, t):
     """Row ``t``'s ``part`` in the slots of :func:`_chunk_rows_py`'s ``acc``."""
     return (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
             acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
+
+
+def _point_at(acc, t):
+    """Row ``t``'s loaded point in the slots of :func:`_chunk_rows_py`'s ``acc``."""
+    return acc[_u(9 * _SUB + t)], acc[_u(10 * _SUB + t)], acc[_u(11 * _SUB + t)], acc[_u(12 * _SUB + t)]
 
 
 def _polygon3_rows_py(pts, C, out, care):
