@@ -55,37 +55,56 @@ def backend(request):
 # studio's browser tests (their frame rate wants both cores) and with the session.
 
 _WARM_SCRIPT = r"""
+import json, sys
 import numpy as np, hyperbary as hb
 t = np.linspace(0, 2 * np.pi, 64, endpoint=False)
-def polygon(n):
-    a = 2 * np.pi * np.arange(n) / n
-    return 0.5 * np.c_[np.cos(a), np.sin(a)]
 X = 0.05 * np.c_[np.cos(t), np.sin(t)]
 def on_sphere(A):
     S = np.c_[A, np.ones(len(A))]
     return S / np.linalg.norm(S, axis=1)[:, None]
-ALL = [(m, k) for m in ("poincare", "hyperboloid", "klein", "euclidean", "sphere") for k in hb.KINDS]
-AT8 = [("poincare", k) for k in hb.KINDS] + [("hyperboloid", "mean_value"), ("klein", "wachspress"),
-       ("euclidean", "discrete_harmonic"), ("euclidean", "mean_value"), ("sphere", "mean_value"),
-       ("sphere", "wachspress")]
-PLAN = ([(4, mk) for mk in ALL] + [(8, mk) for mk in AT8]
-        + [(5, ("poincare", "mean_value")), (6, ("euclidean", "wachspress")), (7, ("sphere", "discrete_harmonic"))]
-        + [(13, mk) for mk in ALL] + [(3, (m, "mean_value")) for m, _ in ALL[::3]] + [(7, mk) for mk in ALL])
-for n, (model, kind) in PLAN:
-    P, Y = polygon(n), X
+for n, model, kind in json.loads(sys.argv[1]):
+    a = 2 * np.pi * np.arange(n) / n
+    P, Y = 0.5 * np.c_[np.cos(a), np.sin(a)], X
     if model == "sphere":
         P, Y = on_sphere(P), on_sphere(Y)
     elif model in ("hyperboloid", "klein"):
         P, Y = hb.convert(P, "poincare", model), hb.convert(Y, "poincare", model)
     hb.barycentric_coordinates(Y, P, kind, model)
 """
+
+#: Kernels the suite meets beyond those test_small_polygon.py names: the triangles' (one per
+#: model) and the heptagons of test_coordinates and the fuzz tests (every family and model).
+_MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
+_WARM_EXTRA = ([(3, model, "mean_value") for model in _MODELS]
+               + [(7, model, kind) for model in _MODELS for kind in ("mean_value", "wachspress", "discrete_harmonic")])
 _warmer = None
+
+
+def _kernel_plan(items):
+    """The compiled kernels the collected tests of test_small_polygon.py name in their ``n,
+    model, kind`` parameters, in the order the suite meets them, then ``_WARM_EXTRA``; each
+    once: ``(n, model, kind)`` (a triangle's kernel is one per model, the windowed path's
+    one per family and model for every n > 8)."""
+    from hyperbary._tolerances import SMALL_POLYGON_MAX_VERTICES as K
+
+    named, plan, seen = [], [], set()
+    for item in items:
+        p = getattr(getattr(item, "callspec", None), "params", {})
+        if item.path.name == "test_small_polygon.py" and {"n", "model", "kind"} <= p.keys():
+            named.append((p["n"], p["model"], p["kind"]))
+    for n, model, kind in named + _WARM_EXTRA:
+        key = (model,) if n == 3 else (n, model, kind) if n <= K else ("windowed", model, kind)
+        if key not in seen:
+            seen.add(key)
+            plan.append((n, model, kind))
+    return plan
 
 
 def pytest_collection_finish(session):
     """Start the compiling process on a full run (not for a few chosen tests)."""
     global _warmer
     import importlib.util
+    import json
     import os
     import subprocess
     import sys
@@ -93,7 +112,8 @@ def pytest_collection_finish(session):
     if (len(session.items) < 1000 or os.environ.get("HYPERBARY_BACKEND") == "numpy"
             or importlib.util.find_spec("numba") is None):
         return
-    _warmer = subprocess.Popen([sys.executable, "-c", _WARM_SCRIPT], stdout=subprocess.DEVNULL,
+    plan = json.dumps(_kernel_plan(session.items))
+    _warmer = subprocess.Popen([sys.executable, "-c", _WARM_SCRIPT, plan], stdout=subprocess.DEVNULL,
                                stderr=subprocess.DEVNULL, env=dict(os.environ, PYTHONPATH=os.pathsep.join(
                                    [str(ROOT / "src")] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep)
                                                           if p])))
