@@ -3,7 +3,8 @@
 For n = 3, 4, 8, 16, 64 vertices (a regular n-gon, the same random points inside it for
 every code), every kind x model: nanoseconds per point and the ratio to
 
-(a) the floor of allocating and writing the same (m, n) output (``np.ones((m, n))``), and
+(a) the floor of allocating and writing the same (m, n) output (``np.ones((m, n))``, timed
+    in turn with the call: ``_timing.interleaved``), and
 (b) with ``out=`` reused (where the function takes it), the floor of writing into an
     existing buffer (``buf.fill(1.0)``),
 
@@ -27,7 +28,7 @@ import tempfile
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of
+from _timing import best_of, interleaved
 from hyperbary._backends import kernels as _kernels
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -190,11 +191,12 @@ def main():
         for n in args.sizes:
             poly, pts = inside_ngon(rng, m, n)
             alloc = best_of(lambda: np.ones((m, n)), args.repeat, warmup=1).wall
+            rows = []
             buf = np.empty((m, n))
             write = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
             print(f"\nn = {n}: floor (a) np.ones((m, n)) {alloc / m * 1e9:.2f} ns/pt, "
                   f"(b) buf.fill {write / m * 1e9:.2f} ns/pt")
-            head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6}"
+            head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6} {'floor':>7}"
             kernel = has_out and hb.get_backend() == "numba"
             print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else "")
                   + (f" {'polygon kernel':>14} {'gain':>6}" if kernel else ""))
@@ -202,13 +204,16 @@ def main():
                 P, X = in_model(poly, pts, model)
                 Z, S = polygon_arguments(P, model)
                 for kind in hb.KINDS:
-                    hb.barycentric_coordinates(X[:10], P, kind, model)           # compile outside the timing
-                    t = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model), args.repeat).wall
-                    line = f"  {kind:<18} {model:<12} {t / m * 1e9:8.1f} {t / alloc:6.2f}"
+                    # compile outside the timing; on this VM the first calls on new inputs run up to
+                    # 2x slower (n = 3: 10.9 ns per point, then 6.1; the cause not established)
+                    hb.barycentric_coordinates(X, P, kind, model)
+                    t, floor = interleaved(lambda: hb.barycentric_coordinates(X, P, kind, model),
+                                           lambda: np.ones((m, n)), args.repeat)
+                    line = f"  {kind:<18} {model:<12} {t / m * 1e9:8.1f} {t / floor:6.2f} {floor / m * 1e9:7.2f}"
                     if has_out:
                         o = np.empty((m, n))
                         t2 = best_of(lambda: hb.barycentric_coordinates(X, P, kind, model, out=o),
-                                     args.repeat).wall
+                                     args.repeat, warmup=1).wall
                         line += f" {t2 / m * 1e9:10.1f} {t2 / write:6.2f}"
                     if kernel:
                         # what every n ran before the triangle, small-polygon and windowed paths:
@@ -219,6 +224,15 @@ def main():
                         line += f" {t3 / m * 1e9:14.1f} {t3 / t2:5.2f}x"
                     print(line)
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
+                    rows.append((t, floor))
+            # the least of every floor timed at this n: fresh pages the host still backs (the
+            # memory's own speed, as on bare metal), the strictest floor
+            strict = min([alloc] + [f for _, f in rows])
+            paired = np.array([t / f for t, f in rows])
+            to_strict = np.array([t for t, _ in rows]) / strict
+            print(f"  within 3: {np.sum(paired <= 3)} of {len(rows)} against the floor timed in turn (a); "
+                  f"{np.sum(to_strict <= 3)} of {len(rows)} against the least floor, {strict / m * 1e9:.2f} ns/pt "
+                  f"(ratios {to_strict.min():.2f}-{to_strict.max():.2f})")
             ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
             if igl is not None:
                 ccw = np.ascontiguousarray(poly)
@@ -244,7 +258,8 @@ def main():
             ns, ts = np.array(pts_).T
             b, a = np.polyfit(ns, ts, 1, w=1.0 / ts)       # relative residuals: n = 64 does not drown n = 3
             print(f"  {kind:<18} {model:<12} {a:8.1f} {b:8.2f}")
-    print("\n(a) = time / np.ones((m, n)); (b) = time with out= / buf.fill; gain = polygon kernel / out=; "
+    print("\n(a) = time / np.ones((m, n)) timed in turn with it (its floor column: 2-3x apart as the host "
+          "backs the pages or not); (b) = time with out= / buf.fill; gain = polygon kernel / out=; "
           "same process, same points; goal <= 3")
 
 

@@ -1,5 +1,6 @@
 """triangle_coordinates throughput: nanoseconds per point and the ratio to the floor of
-allocating and writing the (m, 3) output (``np.ones((m, 3))``), timed in the same process;
+allocating and writing the (m, 3) output (``np.ones((m, 3))``), timed in the same process, in
+turn with the call (``_timing.interleaved``: both meet the same state of the memory pool);
 with ``out=`` reused, the ratio to the floor of writing into an existing buffer (``buf.fill``).
 ``cpu/pt``: process time per point (all threads together; on a loaded machine, or with
 ``NUMBA_NUM_THREADS=1``, the steadier figure of the work itself).
@@ -17,7 +18,7 @@ import os
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of
+from _timing import best_of, interleaved
 
 TK = np.array([[0.7, 0.05], [-0.3, 0.6], [-0.35, -0.55]])     # the Klein triangle of the tests
 
@@ -45,8 +46,9 @@ def main():
                 paths.append(name)
         except ImportError:
             print(f"backend {name!r} is not installed")
-    head = f"{'method':<7} {'model':<12} {'backend':<7} {'ns/pt':>8} {'ratio':>6} {'cpu/pt':>7}"
+    head = f"{'method':<7} {'model':<12} {'backend':<7} {'ns/pt':>8} {'ratio':>6} {'floor':>7} {'cpu/pt':>7}"
     print(head + (f" {'out= ns/pt':>10} {'ratio':>6}" if has_out else ""))
+    rows = []
     for model in ("hyperboloid", "poincare", "klein"):
         X, T = hb.convert(K, "klein", model), hb.convert(TK, "klein", model)
         for method in ("cramer", "sinh", "area"):
@@ -54,15 +56,24 @@ def main():
                 with hb.use_backend(name):
                     hb.triangle_coordinates(X[:10], T, method, model)          # compile outside the timing
                     tt = best_of(lambda: hb.triangle_coordinates(X, T, method, model), args.repeat)
-                    t = tt.wall
-                    line = (f"{method:<7} {model:<12} {name:<7} {t / m * 1e9:8.1f} {t / floor:6.2f} "
-                            f"{tt.cpu / m * 1e9:7.1f}")
+                    t, fl = interleaved(lambda: hb.triangle_coordinates(X, T, method, model),
+                                        lambda: np.ones((m, 3)), args.repeat)
+                    line = (f"{method:<7} {model:<12} {name:<7} {t / m * 1e9:8.1f} {t / fl:6.2f} "
+                            f"{fl / m * 1e9:7.2f} {tt.cpu / m * 1e9:7.1f}")
+                    rows.append((name, t, fl))
                     if has_out:
                         o = np.empty((m, 3))
                         t2 = best_of(lambda: hb.triangle_coordinates(X, T, method, model, out=o), args.repeat).wall
                         line += f" {t2 / m * 1e9:10.1f} {t2 / floor_out:6.2f}"
                 print(line)
-    print("ratio = time / floor (np.ones((m, 3)); with out=: buf.fill), same process; goal <= 3")
+    for name in paths:
+        mine = [(t, fl) for p, t, fl in rows if p == name]
+        strict = min([floor] + [fl for _, fl in mine])        # the least floor: pages the host still backs
+        r = np.array([t for t, _ in mine]) / strict
+        print(f"{name}: {sum(t / fl <= 3 for t, fl in mine)} of {len(mine)} within 3 against the floor timed in turn; "
+              f"{np.sum(r <= 3)} against the least floor, {strict / m * 1e9:.2f} ns/pt (ratios {r.min():.2f}-{r.max():.2f})")
+    print("ratio = time / np.ones((m, 3)) timed in turn with it (its floor column; _timing.interleaved); "
+          "with out=: / buf.fill; cpu/pt from a best_of run; same process; goal <= 3")
 
 
 if __name__ == "__main__":
