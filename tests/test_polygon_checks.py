@@ -139,3 +139,34 @@ def test_near_degenerate_polygons():
     t = np.linspace(0, 2 * np.pi, 1024, endpoint=False)
     rim = hb.convert(np.c_[1e-6 * np.cos(t) + 0.99999, 1e-6 * np.sin(t)], "klein", "poincare")
     check_polygon(rim, "poincare", convex=True)
+
+
+def test_the_turn_shortcut_only_accepts_what_the_sweep_accepts(rng):
+    """planar._proper_convex (turns alone) against the self-intersection sweep and the strict
+    turn test: wherever it says "simple and strictly convex", both agree; stars, a pentagram
+    (every turn one way, two full turns) and flat turns go to the sweep."""
+    cases = []
+    for n in (3, 4, 5, 16, 300):
+        t = np.sort(rng.uniform(0, 2 * np.pi, n))
+        cases.append(np.c_[np.cos(t), np.sin(t)] * rng.uniform(0.1, 2.0))          # convex, random
+        cases.append(np.c_[np.cos(t), 0.05 * np.sin(t)][::-1])                        # thin, clockwise
+        cases.append(star(rng, max(n, 5)))
+    t = 2 * np.pi * np.arange(5) / 5
+    pentagram = np.c_[np.cos(t), np.sin(t)][[0, 2, 4, 1, 3]]
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    flat = np.insert(square, 1, [0.5, 1e-13], axis=0)                        # a turn of sine ~1e-13
+    tiny_edge = np.array([[0.0, 0.0], [1.0 - 1e-11, 0.0], [1.0, 1e-11], [1.0, 1.0], [0.0, 1.0]])  # a cut corner
+    cases += [pentagram, flat, tiny_edge]
+    proved = []
+    for P in cases:
+        if planar._proper_convex(P):
+            proved.append(len(P))
+            assert len(planar.polygon_self_intersections(P)) == 0
+            assert planar._convex_turns(P, strict=True)
+            check_planar_polygon(P, "polygon", convex=True)
+    assert len(proved) == 11                       # the random convex and thin ones, and tiny_edge
+    assert not planar._proper_convex(pentagram) and not planar._proper_convex(flat)
+    with pytest.raises(ValueError, match="self-intersecting"):
+        check_planar_polygon(pentagram)
+    with pytest.raises(ValueError, match="strictly convex"):
+        check_planar_polygon(flat, "polygon", convex=True)

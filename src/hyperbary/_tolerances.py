@@ -412,6 +412,13 @@ SMALL_POLYGON_SUB_ROWS = 64
 #: edge squared: the sweep's fold and touch tests work at 1e-15.
 TRIANGLE_PROPER_AREA = 1e-9
 
+#: A polygon (planar, or in the Klein frame) is simple and strictly convex without the
+#: general self-intersection sweep when every turn has its sine above this (relative to its
+#: two edges), all one way, and the turns sum to one full turn: a closed polyline turning
+#: one way through 2 pi is a convex polygon (through 4 pi or more, a star crossing itself).
+#: Far above CONVEXITY_TOL, so that the strict convexity test agrees.
+PROPER_TURN_SINE = 1e-9
+
 # --------------------------------------------------------------------------
 # dh15: discrete harmonic coordinates on the sphere beyond 90 degrees
 

@@ -16,7 +16,8 @@ from __future__ import annotations
 import numpy as np
 
 from ._backends.formulas import KINDS, planar_offset_rounding, planar_weights
-from ._tolerances import BLOCK_ELEMS, CLOSE_PAIRS_SWEEP_LIMIT, CONVEXITY_TOL, REPEATED_VERTEX_TOL, TRIANGLE_PROPER_AREA
+from ._tolerances import (BLOCK_ELEMS, CLOSE_PAIRS_SWEEP_LIMIT, CONVEXITY_TOL, PROPER_TURN_SINE, REPEATED_VERTEX_TOL,
+                          TRIANGLE_PROPER_AREA)
 from ._validate import as_float_array
 
 __all__ = [
@@ -211,6 +212,21 @@ def _convex_turns(P, strict=True):
     return bool(np.all(sg > 0) or np.all(sg < 0))
 
 
+def _proper_convex(P):
+    """Whether the polygon ``P (n, 2)`` is proved simple and strictly convex by its turns
+    alone: every turn one way with a sine above PROPER_TURN_SINE, summing to one full turn
+    (each turn's angle in (0, pi), so the sum is 2 pi k; k = 1 is a convex polygon, k >= 2
+    a star).  The self-intersection sweep, most of a check's time, is then not needed."""
+    u = P - np.roll(P, 1, axis=0)
+    v = np.roll(P, -1, axis=0) - P
+    cr = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    margin = PROPER_TURN_SINE * (np.hypot(u[:, 0], u[:, 1]) * np.hypot(v[:, 0], v[:, 1]))
+    if not ((cr > margin).all() or (cr < -margin).all()):
+        return False
+    turning = np.arctan2(cr, u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]).sum()
+    return abs(abs(turning) - 2.0 * np.pi) < np.pi
+
+
 def check_planar_polygon(polygon, name="polygon", convex=False):
     """Validate a planar polygon (n, 2): n >= 3, finite, distinct vertices, simple, convex if asked."""
     P = as_float_array(polygon, name, last_dim=2, ndim=2, shape_desc="(n, 2)")
@@ -280,6 +296,8 @@ def check_simple_and_convex(P2, name, convex):
         size2 = max(float(e1 @ e1), float(e2 @ e2), float(e3 @ e3))
         if abs(float(e1[0] * e2[1] - e1[1] * e2[0])) > TRIANGLE_PROPER_AREA * size2:
             return
+    if _proper_convex(P2):
+        return
     hits = polygon_self_intersections(P2)
     if len(hits):
         i, j = hits[0]
