@@ -170,3 +170,33 @@ def test_the_turn_shortcut_only_accepts_what_the_sweep_accepts(rng):
         check_planar_polygon(pentagram)
     with pytest.raises(ValueError, match="strictly convex"):
         check_planar_polygon(flat, "polygon", convex=True)
+
+
+def test_folds_are_the_adjacent_pairs_that_turn_back(rng):
+    """planar._folds (on the vertex arrays) against the definition pair by pair: adjacent
+    edges fold where, at their shared vertex, the far ends lie on one ray (integer-grid
+    polylines: many collinear turns, both ways)."""
+    found = 0
+    for _ in range(200):
+        n = int(rng.integers(3, 12))
+        P = np.cumsum(rng.choice([-1, 0, 1], (n, 2)), axis=0).astype(float)
+        if (np.diff(P, axis=0) == 0).all(axis=1).any() or (P[0] == P[-1]).all():
+            continue                                  # a repeated vertex: no turn to speak of
+        for closed in (True, False):
+            ne = n if closed else n - 1
+            ref = []
+            for i in range(ne):
+                for j in range(i + 1, ne):
+                    if j == i + 1:
+                        sv, ea, eb = P[j], P[i], P[(j + 1) % n]
+                    elif closed and i == 0 and j == ne - 1:
+                        sv, ea, eb = P[0], P[1], P[ne - 1]
+                    else:
+                        continue
+                    u, v = ea - sv, eb - sv
+                    if u[0] * v[1] - u[1] * v[0] == 0 and u @ v > 0:       # exact on the grid
+                        ref.append((i, j))
+            i, j = planar._folds(P, ne, closed)
+            assert list(zip(i.tolist(), j.tolist())) == sorted(set(ref))
+            found += len(ref)
+    assert found > 20

@@ -125,6 +125,25 @@ def _box_overlapping_pairs(A, B):
     return i[srt], j[srt]
 
 
+def _folds(P, ne, closed):
+    """The pairs ``(i, j)``, ``i < j``, of adjacent edges of the polyline ``P`` (``ne``
+    edges) that fold back onto each other at their shared vertex (a turn of ~180 degrees:
+    cross product within CONVEXITY_TOL of the edges' lengths, positive dot product), sorted."""
+    n = len(P)
+    k = np.arange(n) if closed else np.arange(1, ne)        # the shared vertices
+    u = P[k - 1] - P[k]
+    v = P[(k + 1) % n] - P[k]
+    cr = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    dt = u[:, 0] * v[:, 0] + u[:, 1] * v[:, 1]
+    fold = (np.abs(cr) <= CONVEXITY_TOL * (np.hypot(u[:, 0], u[:, 1]) * np.hypot(v[:, 0], v[:, 1]))) & (dt > 0)
+    k = k[fold]
+    if not len(k):
+        return k, k
+    # vertex k joins edges k - 1 and k; vertex 0 of a closed polyline edges 0 and ne - 1
+    pairs = np.unique(np.stack([np.where(k > 0, k - 1, 0), np.where(k > 0, k, ne - 1)], axis=1), axis=0)
+    return pairs[:, 0], pairs[:, 1]
+
+
 def polygon_self_intersections(polygon, closed=True):
     """Pairs ``(i, j)``, ``i < j``, of edges of a planar polyline that cross or touch.
 
@@ -149,20 +168,14 @@ def polygon_self_intersections(polygon, closed=True):
     A, B = P[:ne], np.roll(P, -1, axis=0)[:ne]
     i, j = _box_overlapping_pairs(A, B)
     adjacent = (j == i + 1) | (closed & (i == 0) & (j == ne - 1))
-    # adjacent edges share a vertex (their boxes always overlap): they intersect only if they
-    # fold back onto each other, a test of the shared vertex alone; the crossing tests below
-    # run on the other candidate pairs only (few: in a polygon of edges of similar lengths,
-    # about none)
-    ia, ja = i[adjacent], j[adjacent]
-    nxt = ja == ia + 1
-    ea = np.where(nxt[:, None], A[ia], B[ia])          # far end of edge i
-    eb = np.where(nxt[:, None], B[ja], A[ja])          # far end of edge j
-    sv = np.where(nxt[:, None], B[ia], A[ia])          # shared vertex
-    u, v = ea - sv, eb - sv
-    cr = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-    dt = (u * v).sum(axis=1)
-    fold = (np.abs(cr) <= CONVEXITY_TOL * np.hypot(*u.T) * np.hypot(*v.T)) & (dt > 0)
+    # adjacent edges share a vertex (their boxes always overlap, so every adjacent pair is a
+    # candidate): they intersect only if they fold back onto each other, a test of the
+    # shared vertex alone, taken on the vertex arrays; the crossing tests below run on the
+    # other candidate pairs only (few: in a polygon of edges of similar lengths, about none)
+    ia, ja = _folds(P, ne, closed)
     i, j = i[~adjacent], j[~adjacent]
+    if not len(i):              # no other candidates (the usual polygon): the folds decide
+        return np.stack([ia, ja], axis=1)
     a, b, c, d = A[i], B[i], A[j], B[j]
     o1, s1 = _orient(a, b, c)
     o2, s2 = _orient(a, b, d)
@@ -179,7 +192,7 @@ def polygon_self_intersections(polygon, closed=True):
     touch = (_on_segment(a, b, c, z1) | _on_segment(a, b, d, z2)
              | _on_segment(c, d, a, z3) | _on_segment(c, d, b, z4))
     hit = proper | touch
-    hi_, hj = np.concatenate([ia[fold], i[hit]]), np.concatenate([ja[fold], j[hit]])
+    hi_, hj = np.concatenate([ia, i[hit]]), np.concatenate([ja, j[hit]])
     srt = np.lexsort((hj, hi_))
     return np.stack([hi_[srt], hj[srt]], axis=1)
 
