@@ -472,10 +472,11 @@ def _check_sphere(polygon, convex, name):
     # sorted sweep (twice the radius, for rounding), the exact distance decides; antipodal
     # pairs are the close pairs of U and -U
     i, j = close_pairs(U, 2.0 * REPEATED_VERTEX_TOL)
-    dist = sphere_distance(P[i], P[j])
-    if len(i) and dist.min() <= REPEATED_VERTEX_TOL:
-        k = int(np.argmin(dist))
-        raise ValueError(f"{name} has repeated vertices ({i[k]} and {j[k]})")
+    if len(i):
+        dist = sphere_distance(P[i], P[j])
+        if dist.min() <= REPEATED_VERTEX_TOL:
+            k = int(np.argmin(dist))
+            raise ValueError(f"{name} has repeated vertices ({i[k]} and {j[k]})")
     # an antipodal pair (|u_i + u_j| <= tol) has <m, u_i> + <m, u_j> <= tol for every unit m:
     # none when the mean direction sees every vertex well above that (the usual case)
     m = U.sum(axis=0)

@@ -278,6 +278,8 @@ def close_pairs(P, radius):
         total = int(counts.sum())
         if best is None or total < best[0]:
             best = (total, order, counts)
+        if total < n:                       # fewer than one per point: not worth another sort
+            break
     total, order, counts = best
     if total > CLOSE_PAIRS_SWEEP_LIMIT * n:
         from scipy.spatial import cKDTree
