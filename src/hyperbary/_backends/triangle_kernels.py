@@ -647,9 +647,9 @@ def polygon3_coordinates(X, C, model):
 # window overlaps the one before when K does not divide n: its weights are written again
 # with the same bits (a weight reads its own vertex and its neighbours only), and the
 # counts (``_cnt``) keep the vertices already summed out of the sums.  One kernel per
-# family and model serves every n (n = 64: Wachspress and discrete harmonic 1.3-2.3x the
-# polygon kernel, mean value about its speed: a square root and three divisions per vertex
-# in both).
+# family and model serves every n (n = 64: Wachspress and discrete harmonic 1.6-2.5x the
+# polygon kernel, mean value 1.2-1.6x: a square root and two divisions per vertex, about
+# 70 operations by count, a third of them the routing tests and the error bound's sums).
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
@@ -1378,7 +1378,7 @@ def _chunk_rows_py(pts, C, out, care):
     in ``acc`` (both in L1: one slot of SMALL_POLYGON_SUB_ROWS per quantity, so that LLVM
     knows the slots apart), then the finish on the whole polygon's sums, written row by row.
     The point is loaded once per run (the Klein and hyperboloid loaders take a square root
-    or divisions: once per window, they cost Klein a sixth of its time at n = 64)."""
+    or divisions: once per window, they cost Klein a third of its time at n = 64)."""
     Cw, F = C
     n = F.shape[0]
     m = care.shape[0]
