@@ -274,10 +274,9 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
 
 def _kernel_rows(pts, Z, S, kind, model, out, small):
     """The counts of :func:`hyperbary._backends.kernels.coordinates_kernel` for the rows
-    ``pts`` (float64, C-contiguous), written into ``out`` (``small``: the triangle or
-    small-polygon kernel and its constants, which run first)."""
-    if small is None:
-        return _kernels.coordinates_kernel(pts, Z, S, kind, model, out=out)[2]
+    ``pts`` (float64, C-contiguous), written into ``out`` (``small``: the triangle,
+    small-polygon or windowed kernel and its constants, which run first and leave the
+    polygon kernel the rows they do not settle)."""
     kernel, C = small
     return kernel(pts, C, Z, S, kind, model, out)[1]
 
