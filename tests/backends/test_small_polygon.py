@@ -270,19 +270,8 @@ def _reference(mp, X, Q, kind):
             w = (z - u) / (1 - mp.conj(u) * z)                  # the Moebius translate taking u to 0
             k.append(2 * w / (1 + abs(w) ** 2))                 # its Klein (gnomonic) image
             c.append(1 / (abs(1 - mp.conj(u) * z) ** 2 + abs(z - u) ** 2))
-        n = len(k)
-        r = [abs(kj) for kj in k]
-        X_ = [(mp.conj(k[j]) * k[(j + 1) % n]).imag for j in range(n)]
-        D_ = [(mp.conj(k[j]) * k[(j + 1) % n]).real for j in range(n)]
-        if kind == "mean_value":
-            t = [mp.tan(mp.atan2(X_[j], D_[j]) / 2) for j in range(n)]
-            w = [(t[j - 1] + t[j]) / r[j] for j in range(n)]
-        elif kind == "wachspress":
-            w = [(mp.conj(k[j] - k[j - 1]) * (k[(j + 1) % n] - k[j])).imag / (X_[j - 1] * X_[j]) for j in range(n)]
-        else:
-            w = [(r[j - 1] ** 2 - D_[j - 1]) / X_[j - 1] + (r[(j + 1) % n] ** 2 - D_[j]) / X_[j] for j in range(n)]
-        W = sum(w)
-        res.append([float(w[j] / W * s * s * c[j]) for j in range(n)])
+        lam = _planar_reference(mp, k, kind)
+        res.append([float(lam[j] * s * s * c[j]) for j in range(len(k))])
     return np.array(res)
 
 
@@ -394,22 +383,23 @@ def _sphere_reference(mp, X, Q, kind):
         V = [[mp.mpf(float(c)) for c in p] for p in Q]
         c = [sum(p[i] * v[i] for i in range(3)) for p in V]
         k = [mp.mpc(*[sum((p[i] / cj - v[i]) * e[i] for i in range(3)) for e in (e1, e2)]) for p, cj in zip(V, c)]
-        w = _planar_reference(k, kind)
+        w = _planar_reference(mp, k, kind)
         res.append([float(wj / cj) for wj, cj in zip(w, c)])
     return np.array(res)
 
 
-def _planar_reference(k, kind):
+def _planar_reference(mp, k, kind):
+    """The planar family's coordinates of the origin w.r.t. the polygon ``k`` (mpc), in the
+    working precision of ``mp``: the definitions, one term per vertex."""
     n = len(k)
-    X_ = [(k[j].conjugate() * k[(j + 1) % n]).imag for j in range(n)]
-    D_ = [(k[j].conjugate() * k[(j + 1) % n]).real for j in range(n)]
+    X_ = [(mp.conj(k[j]) * k[(j + 1) % n]).imag for j in range(n)]
+    D_ = [(mp.conj(k[j]) * k[(j + 1) % n]).real for j in range(n)]
     r = [abs(kj) for kj in k]
     if kind == "mean_value":
-        import mpmath as mp
         t = [mp.tan(mp.atan2(X_[j], D_[j]) / 2) for j in range(n)]
         w = [(t[j - 1] + t[j]) / r[j] for j in range(n)]
     elif kind == "wachspress":
-        w = [((k[j] - k[j - 1]).conjugate() * (k[(j + 1) % n] - k[j])).imag / (X_[j - 1] * X_[j]) for j in range(n)]
+        w = [(mp.conj(k[j] - k[j - 1]) * (k[(j + 1) % n] - k[j])).imag / (X_[j - 1] * X_[j]) for j in range(n)]
     else:
         w = [(r[j - 1] ** 2 - D_[j - 1]) / X_[j - 1] + (r[(j + 1) % n] ** 2 - D_[j]) / X_[j] for j in range(n)]
     W = sum(w)
