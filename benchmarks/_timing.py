@@ -45,23 +45,24 @@ def best_of(fn, repeat=3, warmup=0):
 
 
 def interleaved(fn, floor, repeat=3):
-    """The best wall seconds of ``fn()`` and of ``floor()``, called in turn ``repeat`` times,
-    each result dropped before the next call, so that both allocate from the same state of
-    the memory pool.  On this project's VM the balloon's free page reporting hands memory
+    """``(Timing of fn, best wall seconds of floor)``, the two called in turn ``repeat``
+    times, each result dropped before the next call, so that both allocate from the same
+    state of the memory pool (the Timing's ``result`` is None).  On this project's VM the balloon's free page reporting hands memory
     freed for about 2 s back to the host, and touching it again costs 4-7x (128 MB of
     ``np.ones``: 22 ms right after a free, 165 ms 4 s after); a floor timed apart from the
     call it divides can meet the other state."""
-    best_fn = best_floor = float("inf")
+    wall = cpu = best_floor = float("inf")
     for _ in range(max(1, int(repeat))):
         t = time.perf_counter()
         r = floor()
         best_floor = min(best_floor, time.perf_counter() - t)
         del r
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         r = fn()
-        best_fn = min(best_fn, time.perf_counter() - t)
+        wall = min(wall, time.perf_counter() - t)
+        cpu = min(cpu, time.process_time() - c)
         del r
-    return best_fn, best_floor
+    return Timing(wall, cpu), best_floor
 
 
 def ratio(a, b):

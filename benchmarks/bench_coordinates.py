@@ -209,6 +209,7 @@ def main():
                     hb.barycentric_coordinates(X, P, kind, model)
                     t, floor = interleaved(lambda: hb.barycentric_coordinates(X, P, kind, model),
                                            lambda: np.ones((m, n)), args.repeat)
+                    t = t.wall
                     line = f"  {kind:<18} {model:<12} {t / m * 1e9:8.1f} {t / floor:6.2f} {floor / m * 1e9:7.2f}"
                     if has_out:
                         o = np.empty((m, n))

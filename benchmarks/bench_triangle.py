@@ -55,9 +55,9 @@ def main():
             for name in paths:
                 with hb.use_backend(name):
                     hb.triangle_coordinates(X[:10], T, method, model)          # compile outside the timing
-                    tt = best_of(lambda: hb.triangle_coordinates(X, T, method, model), args.repeat)
-                    t, fl = interleaved(lambda: hb.triangle_coordinates(X, T, method, model),
-                                        lambda: np.ones((m, 3)), args.repeat)
+                    tt, fl = interleaved(lambda: hb.triangle_coordinates(X, T, method, model),
+                                         lambda: np.ones((m, 3)), args.repeat)
+                    t = tt.wall
                     line = (f"{method:<7} {model:<12} {name:<7} {t / m * 1e9:8.1f} {t / fl:6.2f} "
                             f"{fl / m * 1e9:7.2f} {tt.cpu / m * 1e9:7.1f}")
                     rows.append((name, t, fl))
@@ -73,7 +73,7 @@ def main():
         print(f"{name}: {sum(t / fl <= 3 for t, fl in mine)} of {len(mine)} within 3 against the floor timed in turn; "
               f"{np.sum(r <= 3)} against the least floor, {strict / m * 1e9:.2f} ns/pt (ratios {r.min():.2f}-{r.max():.2f})")
     print("ratio = time / np.ones((m, 3)) timed in turn with it (its floor column; _timing.interleaved); "
-          "with out=: / buf.fill; cpu/pt from a best_of run; same process; goal <= 3")
+          "with out=: / buf.fill; same process; goal <= 3")
 
 
 if __name__ == "__main__":
