@@ -29,9 +29,13 @@ from . import get_backend, numba_module
 __all__ = ["MeshKernels", "active", "compiled"]
 
 
-def _py_disk(F, n):
+def _py_disk(F, n, offsets, fill, out, head, twin, bnext, seen, stack):
     """Whether the faces ``F`` (m, 3) (checked: indices in range(n), none repeated
     within a face) form a topological disk, and its half-edge structure.
+
+    The arrays after ``n`` are the work space (:func:`_disk`): ``offsets`` (n + 1,)
+    zeros, ``bnext`` (n,) -1, and ``fill`` (n,), ``out``, ``head``, ``twin`` (3m,),
+    ``seen`` (m,) bool, ``stack`` (m,) of any contents.
 
     Returns ``(ok, twin, loop, offsets, out)``: ``twin`` (3m,) as in
     :class:`hyperbary.mesh.DiskMesh`; ``loop`` the boundary loop from its smallest
@@ -52,24 +56,19 @@ def _py_disk(F, n):
     """
     m = F.shape[0]
     H = 3 * m
-    offsets = np.zeros(n + 1, dtype=np.int64)
     for f in range(m):
         for c in range(3):
             offsets[F[f, c] + 1] += 1
     for v in range(n):
         offsets[v + 1] += offsets[v]
-    fill = offsets[:n].copy()
-    out = np.empty(H, dtype=np.int64)
-    head = np.empty(H, dtype=np.int64)           # head of out[k], beside it: the scans read one run
-    for f in range(m):
+        fill[v] = offsets[v]
+    for f in range(m):                           # head[k]: the head of out[k], so the scans read one run
         for c in range(3):
             v = F[f, c]
             k = fill[v]
             out[k] = 3 * f + c
             head[k] = F[f, c + 1] if c < 2 else F[f, 0]
             fill[v] = k + 1
-    twin = np.empty(H, dtype=np.int64)
-    bnext = np.full(n, -1, dtype=np.int64)
     loop = np.empty(0, dtype=np.int64)
     chunk = 4096
     bad = 0
@@ -117,8 +116,7 @@ def _py_disk(F, n):
         v = bnext[v]
     if v != start:
         return False, twin, loop, offsets, out
-    seen = np.zeros(m, dtype=np.bool_)                 # (e): depth-first over faces
-    stack = np.empty(m, dtype=np.int64)
+    seen[:] = False                                    # (e): depth-first over faces
     stack[0] = 0
     seen[0] = True
     top = 1
@@ -138,10 +136,11 @@ def _py_disk(F, n):
     return count == m, twin, loop, offsets, out
 
 
-def _py_mean_value(U, F, twin, offsets, out, interior):
+def _py_mean_value(U, F, twin, offsets, out, interior, start, ii, jj, ww):
     """Mean value weights ``(tan(a/2) + tan(b/2)) / |v_j - v_i|`` of the half-edges
     leaving the interior vertices (``interior`` (k,), increasing), row by row,
-    each row normalised to 1.
+    each row normalised to 1, written into ``ii``, ``jj``, ``ww`` (nnz,): row ``r``'s
+    entries at ``start[r]:start[r + 1]`` (``start`` (k + 1,), :func:`_mean_value`).
 
     ``U`` is ``V`` in the unit frame of
     :func:`hyperbary.param.weights._corner_geometry`, whose arithmetic finds the
@@ -153,15 +152,6 @@ def _py_mean_value(U, F, twin, offsets, out, interior):
     """
     m = F.shape[0]
     k = interior.shape[0]
-    start = np.empty(k + 1, dtype=np.int64)
-    start[0] = 0
-    for r in range(k):
-        v = interior[r]
-        start[r + 1] = start[r] + offsets[v + 1] - offsets[v]
-    nnz = start[k]
-    ii = np.empty(nnz, dtype=np.int64)
-    jj = np.empty(nnz, dtype=np.int64)
-    ww = np.empty(nnz, dtype=np.float64)
     chunk = 4096
     bad = 0
     for ch in _prange((m + chunk - 1) // chunk):
@@ -224,15 +214,16 @@ def _py_mean_value(U, F, twin, offsets, out, interior):
     return ii, jj, ww, bad > 0
 
 
-def _py_tutte_csr(k, i, j, w, pos, bpos):
+def _py_tutte_csr(k, i, j, w, pos, bpos, mp, mi, md, bp, bi, bd):
     """The CSR arrays of ``M = I - W_II`` (k, k) and ``W_IB`` (k, L) from the
     weights ``(i, j, w)`` (no repeated ``(i, j)``): ``pos`` (n,) is the row of
     each interior vertex (-1 for the others), ``bpos`` (n,) the column of each
     boundary vertex in ``W_IB`` (-1 for the others); entries in the columns of
-    vertices that are neither are dropped.  Columns sorted within each row."""
+    vertices that are neither are dropped.  Columns sorted within each row.
+
+    Written into ``mp``, ``bp`` (k + 1,) zeros and ``mi``, ``md`` (at least e + k),
+    ``bi``, ``bd`` (at least e) (:func:`_tutte_csr`, which cuts them to length)."""
     e = i.shape[0]
-    mp = np.zeros(k + 1, dtype=np.int64)
-    bp = np.zeros(k + 1, dtype=np.int64)
     for q in range(e):
         r = pos[i[q]]
         if pos[j[q]] >= 0:
@@ -242,29 +233,30 @@ def _py_tutte_csr(k, i, j, w, pos, bpos):
     for r in range(k):
         mp[r + 1] += mp[r] + 1                         # + the diagonal
         bp[r + 1] += bp[r]
-    mi = np.empty(mp[k], dtype=np.int32)
-    md = np.empty(mp[k], dtype=np.float64)
-    bi = np.empty(bp[k], dtype=np.int32)
-    bd = np.empty(bp[k], dtype=np.float64)
-    mf = mp[:k].copy()
-    bf = bp[:k].copy()
+    # mp[r], bp[r] are row r's fill cursors, which end at the next row's start:
+    # shifted back by one row after (no copy of them)
     for r in range(k):
-        mi[mf[r]] = r
-        md[mf[r]] = 1.0
-        mf[r] += 1
+        mi[mp[r]] = r
+        md[mp[r]] = 1.0
+        mp[r] += 1
     for q in range(e):
         r = pos[i[q]]
         c = pos[j[q]]
         if c >= 0:
-            p = mf[r]
+            p = mp[r]
             mi[p] = c
             md[p] = -w[q]
-            mf[r] = p + 1
+            mp[r] = p + 1
         elif bpos[j[q]] >= 0:
-            p = bf[r]
+            p = bp[r]
             bi[p] = bpos[j[q]]
             bd[p] = w[q]
-            bf[r] = p + 1
+            bp[r] = p + 1
+    for r in range(k, 0, -1):
+        mp[r] = mp[r - 1]
+        bp[r] = bp[r - 1]
+    mp[0] = 0
+    bp[0] = 0
     for which in range(2):                             # insertion sort: rows are short
         ptr = mp if which == 0 else bp
         idx = mi if which == 0 else bi
@@ -284,6 +276,46 @@ def _py_tutte_csr(k, i, j, w, pos, bpos):
     return mp, mi, md, bp, bi, bd
 
 
+# The work and result arrays are NumPy's, made here and passed in: NumPy asks for
+# transparent huge pages for its large arrays, numba's allocator does not, and a first
+# write to memory mapped in 4 KiB pages took 5x as long (200 MB: 130 ms against 25 on
+# the 2-core benchmark machine; about 0.2 s of a cold 1e6-vertex parameterize).
+
+def _disk(kernel):
+    def disk(F, n):
+        m = F.shape[0]
+        return kernel(F, n, np.zeros(n + 1, dtype=np.int64), np.empty(n, dtype=np.int64),
+                      np.empty(3 * m, dtype=np.int64), np.empty(3 * m, dtype=np.int64),
+                      np.empty(3 * m, dtype=np.int64), np.full(n, -1, dtype=np.int64),
+                      np.empty(m, dtype=np.bool_), np.empty(m, dtype=np.int64))
+    disk.__doc__ = _py_disk.__doc__
+    return disk
+
+
+def _mean_value(kernel):
+    def mean_value(U, F, twin, offsets, out, interior):
+        start = np.zeros(len(interior) + 1, dtype=np.int64)
+        np.cumsum(offsets[interior + 1] - offsets[interior], out=start[1:])
+        nnz = int(start[-1])
+        return kernel(U, F, twin, offsets, out, interior, start, np.empty(nnz, dtype=np.int64),
+                      np.empty(nnz, dtype=np.int64), np.empty(nnz))
+    mean_value.__doc__ = _py_mean_value.__doc__
+    return mean_value
+
+
+def _tutte_csr(kernel):
+    def tutte_csr(k, i, j, w, pos, bpos):
+        e = len(i)
+        # upper bounds (every entry inner, or every entry on the boundary): the pages
+        # never written are never mapped
+        mp, mi, md, bp, bi, bd = kernel(
+            k, i, j, w, pos, bpos, np.zeros(k + 1, dtype=np.int64), np.empty(e + k, dtype=np.int32),
+            np.empty(e + k), np.zeros(k + 1, dtype=np.int64), np.empty(e, dtype=np.int32), np.empty(e))
+        return mp, mi[:mp[k]], md[:mp[k]], bp, bi[:bp[k]], bd[:bp[k]]
+    tutte_csr.__doc__ = _py_tutte_csr.__doc__
+    return tutte_csr
+
+
 MeshKernels = namedtuple("MeshKernels", "disk mean_value tutte_csr")
 _COMPILED = None
 _prange = range
@@ -299,8 +331,9 @@ def compiled():
         else:
             _prange = numba.prange
             opts = dict(cache=True, nogil=True, parallel=True)
-            _COMPILED = MeshKernels(numba.njit(**opts)(_py_disk), numba.njit(**opts)(_py_mean_value),
-                                    numba.njit(**opts)(_py_tutte_csr))
+            _COMPILED = MeshKernels(_disk(numba.njit(**opts)(_py_disk)),
+                                    _mean_value(numba.njit(**opts)(_py_mean_value)),
+                                    _tutte_csr(numba.njit(**opts)(_py_tutte_csr)))
     return _COMPILED or None
 
 
