@@ -137,19 +137,20 @@ def _py_disk(F, n, offsets, fill, out, head, twin, bnext, seen, queue):
     return count == m, twin, loop, offsets, out
 
 
-def _py_mean_value(U, F, twin, offsets, out, interior, start, ii, jj, ww):
-    """Mean value weights ``(tan(a/2) + tan(b/2)) / |v_j - v_i|`` of the half-edges
-    leaving the interior vertices (``interior`` (k,), increasing), row by row,
-    each row normalised to 1, written into ``ii``, ``jj``, ``ww`` (nnz,): row ``r``'s
-    entries at ``start[r]:start[r + 1]`` (``start`` (k + 1,), :func:`_mean_value`).
+def _py_mean_value(U, F, twin, offsets, out, interior, start, th, ii, jj, ww):
+    """Mean value weights ``tan(a/2) / |v_j - v_i| + tan(b/2) / |v_i - v_j|`` of the
+    half-edges leaving the interior vertices (``interior`` (k,), increasing), row by
+    row, each row normalised to 1, written into ``ii``, ``jj``, ``ww`` (nnz,): row
+    ``r``'s entries at ``start[r]:start[r + 1]`` (``start`` (k + 1,), :func:`_mean_value`);
+    ``th`` (3m,) is work space: the half-angle tangents of the corners.
 
-    ``U`` is ``V`` in the unit frame of
-    :func:`hyperbary.param.weights._corner_geometry`, whose arithmetic finds the
-    degenerate faces here too, so that both refuse the same meshes;
-    ``tan(a/2) = |e1 x e2| / (|e1| |e2| + e1 . e2)``.  Returns ``(i, j, w,
-    bad)``, the entries grouped by interior vertex, and ``bad`` True where a face
-    is degenerate or a row sums to <= 0 (the caller then lets the NumPy path
-    say which).
+    ``U`` is ``V`` in the unit frame of :func:`hyperbary.param.weights._corner_geometry`,
+    whose statement this is, corner by corner (the face's doubled area ``|d_0 x d_1|``,
+    ``tan(a/2) = |d_0 x d_1| / (l_1 l_2 + dot)``, a corner's tangent computed once for
+    both half-edges beside it), so that both refuse the same degenerate faces.  Returns
+    ``(i, j, w, bad)``, the entries grouped by interior vertex, and ``bad`` True where a
+    face is degenerate or a row sums to <= 0 (the caller then lets the NumPy path say
+    which).
     """
     m = F.shape[0]
     k = interior.shape[0]
@@ -158,17 +159,27 @@ def _py_mean_value(U, F, twin, offsets, out, interior, start, ii, jj, ww):
     for ch in _prange((m + chunk - 1) // chunk):
         for f in range(ch * chunk, min(m, (ch + 1) * chunk)):
             p0, p1, p2 = F[f, 0], F[f, 1], F[f, 2]
-            ax = U[p1, 0] - U[p0, 0]
+            ax = U[p1, 0] - U[p0, 0]                   # edge c runs F[f, c] -> F[f, c + 1]
             ay = U[p1, 1] - U[p0, 1]
             az = U[p1, 2] - U[p0, 2]
             bx = U[p2, 0] - U[p1, 0]
             by = U[p2, 1] - U[p1, 1]
             bz = U[p2, 2] - U[p1, 2]
+            cx = U[p0, 0] - U[p2, 0]
+            cy = U[p0, 1] - U[p2, 1]
+            cz = U[p0, 2] - U[p2, 2]
             nx = ay * bz - az * by
             ny = az * bx - ax * bz
             nz = ax * by - ay * bx
-            if not np.sqrt(nx * nx + ny * ny + nz * nz) > 0.0:
+            cr = np.sqrt(nx * nx + ny * ny + nz * nz)
+            if not cr > 0.0:
                 bad += 1
+            la = np.sqrt(ax * ax + ay * ay + az * az)
+            lb = np.sqrt(bx * bx + by * by + bz * bz)
+            lc = np.sqrt(cx * cx + cy * cy + cz * cz)
+            th[3 * f] = cr / (la * lc - (ax * cx + ay * cy + az * cz))
+            th[3 * f + 1] = cr / (lb * la - (bx * ax + by * ay + bz * az))
+            th[3 * f + 2] = cr / (lc * lb - (cx * bx + cy * by + cz * bz))
     if bad:
         return ii, jj, ww, True
     for ch in _prange((k + chunk - 1) // chunk):
@@ -182,31 +193,19 @@ def _py_mean_value(U, F, twin, offsets, out, interior, start, ii, jj, ww):
                 f = h // 3
                 c = h - 3 * f
                 b = F[f, c + 1] if c < 2 else F[f, 0]
-                o = F[f, c + 2] if c == 0 else F[f, c - 1]      # the third vertex of h's face
-                g = twin[h]
+                g = twin[h]                                # b -> v; the twin face's corner at v:
                 fg = g // 3
                 cg = g - 3 * fg
-                o2 = F[fg, cg + 2] if cg == 0 else F[fg, cg - 1]   # the third vertex of the twin's face
+                gv = g + 1 if cg < 2 else 3 * fg          # the half-edge after it
                 ux = U[b, 0] - px
                 uy = U[b, 1] - py
                 uz = U[b, 2] - pz
                 lu = np.sqrt(ux * ux + uy * uy + uz * uz)
-                t = 0.0
-                for side in range(2):
-                    w = o if side == 0 else o2
-                    sx = U[w, 0] - px
-                    sy = U[w, 1] - py
-                    sz = U[w, 2] - pz
-                    ls = np.sqrt(sx * sx + sy * sy + sz * sz)
-                    nx = uy * sz - uz * sy
-                    ny = uz * sx - ux * sz
-                    nz = ux * sy - uy * sx
-                    cr = np.sqrt(nx * nx + ny * ny + nz * nz)
-                    t += cr / (lu * ls + (ux * sx + uy * sy + uz * sz))
+                w = th[h] / lu + th[gv] / lu
                 ii[e] = v
                 jj[e] = b
-                ww[e] = t / lu
-                total += t / lu
+                ww[e] = w
+                total += w
                 e += 1
             if not total > 0.0:
                 bad += 1
@@ -298,8 +297,8 @@ def _mean_value(kernel):
         start = np.zeros(len(interior) + 1, dtype=np.int64)
         np.cumsum(offsets[interior + 1] - offsets[interior], out=start[1:])
         nnz = int(start[-1])
-        return kernel(U, F, twin, offsets, out, interior, start, np.empty(nnz, dtype=np.int64),
-                      np.empty(nnz, dtype=np.int64), np.empty(nnz))
+        return kernel(U, F, twin, offsets, out, interior, start, np.empty(3 * F.shape[0]),
+                      np.empty(nnz, dtype=np.int64), np.empty(nnz, dtype=np.int64), np.empty(nnz))
     mean_value.__doc__ = _py_mean_value.__doc__
     return mean_value
 
