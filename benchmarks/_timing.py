@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Timing", "best_of", "interleaved", "ratio", "cotan_laplacian"]
+__all__ = ["Timing", "best_of", "interleaved", "ratio", "cache_note", "cotan_laplacian"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,37 @@ def interleaved(fn, floor, repeat=3):
         cpu = min(cpu, time.process_time() - c)
         del r
     return Timing(wall, cpu), best_floor
+
+
+def _last_level_cache_bytes():
+    """The size of the CPU's last-level cache (Linux sysfs), or None."""
+    import glob
+
+    best = (0, None)
+    for d in glob.glob("/sys/devices/system/cpu/cpu0/cache/index*"):
+        try:
+            with open(f"{d}/level") as f:
+                level = int(f.read())
+            with open(f"{d}/size") as f:
+                text = f.read().strip()
+        except (OSError, ValueError):
+            continue
+        unit = {"K": 2 ** 10, "M": 2 ** 20, "G": 2 ** 30}.get(text[-1:], 1)
+        size = int(text.rstrip("KMG")) * unit
+        best = max(best, (level, size))
+    return best[1]
+
+
+def cache_note(nbytes):
+    """A line to print when an output of ``nbytes`` fits in the last-level cache (else
+    ""): its allocating floor is then the cache's speed, not the memory's (on the 2-core
+    machine, 32 MiB of L3: np.ones((1e6, 3)) 1.1-1.5 ns/pt, (2e6, 3) 2.9-3.3, the same
+    triangle kernel 3.2-11 ns/pt at both sizes)."""
+    llc = _last_level_cache_bytes()
+    if llc is None or nbytes > llc:
+        return ""
+    return (f"note: the output ({nbytes / 2 ** 20:.0f} MiB) fits in the last-level cache "
+            f"({llc / 2 ** 20:.0f} MiB): the floor is the cache's, not the memory's; use more points")
 
 
 def ratio(a, b):

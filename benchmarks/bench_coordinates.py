@@ -28,7 +28,7 @@ import tempfile
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, interleaved
+from _timing import best_of, cache_note, interleaved
 from hyperbary._backends import kernels as _kernels
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -165,7 +165,7 @@ def polygon_arguments(P, model):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--points", type=int, default=2_000_000)     # outputs past malloc's mmap threshold: fresh pages
+    ap.add_argument("--points", type=int, default=2_000_000)     # issue 13: past the mmap threshold and a 32 MiB L3
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sizes", type=int, nargs="*", default=[3, 4, 8, 16, 64])
     ap.add_argument("--backend", default="auto", choices=("auto", "numba", "numpy"))
@@ -196,6 +196,8 @@ def main():
             write = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
             print(f"\nn = {n}: floor (a) np.ones((m, n)) {alloc / m * 1e9:.2f} ns/pt, "
                   f"(b) buf.fill {write / m * 1e9:.2f} ns/pt")
+            if cache_note(8 * m * n):
+                print(cache_note(8 * m * n))
             head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6} {'floor':>7}"
             kernel = has_out and hb.get_backend() == "numba"
             print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else "")

@@ -18,7 +18,7 @@ import os
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, interleaved
+from _timing import best_of, cache_note, interleaved
 
 TK = np.array([[0.7, 0.05], [-0.3, 0.6], [-0.35, -0.55]])     # the Klein triangle of the tests
 
@@ -37,6 +37,8 @@ def main():
     floor_out = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
     print(f"{m:.0e} points in a triangle; load {os.getloadavg()[0]:.2f}; floor np.ones((m, 3)): "
           f"{floor / m * 1e9:.2f} ns/point; buf.fill: {floor_out / m * 1e9:.2f} ns/point")
+    if cache_note(24 * m):
+        print(cache_note(24 * m))
     if not has_out:
         print("out= not available")
     paths = []
