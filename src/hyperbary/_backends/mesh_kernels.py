@@ -279,32 +279,33 @@ def _py_tutte_csr(k, i, j, w, pos, bpos, mp, mi, md, bp, bi, bd):
 # The work and result arrays are NumPy's, made here and passed in: NumPy asks for
 # transparent huge pages for its large arrays, numba's allocator does not, and a first
 # write to memory mapped in 4 KiB pages took 5x as long (200 MB: 130 ms against 25 on
-# the 2-core benchmark machine; about 0.2 s of a cold 1e6-vertex parameterize).
+# the 2-core benchmark machine; 0.2-0.4 s of a cold 1e6-vertex parameterize).
 
 def _disk(kernel):
     def disk(F, n):
+        """:func:`_py_disk` of ``F`` (m, 3) and ``n`` on work arrays made here."""
         m = F.shape[0]
         return kernel(F, n, np.zeros(n + 1, dtype=np.int64), np.empty(n, dtype=np.int64),
                       np.empty(3 * m, dtype=np.int64), np.empty(3 * m, dtype=np.int64),
                       np.empty(3 * m, dtype=np.int64), np.full(n, -1, dtype=np.int64),
                       np.empty(m, dtype=np.bool_), np.empty(m, dtype=np.int64))
-    disk.__doc__ = _py_disk.__doc__
     return disk
 
 
 def _mean_value(kernel):
     def mean_value(U, F, twin, offsets, out, interior):
+        """:func:`_py_mean_value`, its row starts and arrays made here."""
         start = np.zeros(len(interior) + 1, dtype=np.int64)
         np.cumsum(offsets[interior + 1] - offsets[interior], out=start[1:])
         nnz = int(start[-1])
         return kernel(U, F, twin, offsets, out, interior, start, np.empty(3 * F.shape[0]),
                       np.empty(nnz, dtype=np.int64), np.empty(nnz, dtype=np.int64), np.empty(nnz))
-    mean_value.__doc__ = _py_mean_value.__doc__
     return mean_value
 
 
 def _tutte_csr(kernel):
     def tutte_csr(k, i, j, w, pos, bpos):
+        """:func:`_py_tutte_csr` into arrays made here, cut to length."""
         e = len(i)
         # upper bounds (every entry inner, or every entry on the boundary): the pages
         # never written are never mapped
@@ -312,7 +313,6 @@ def _tutte_csr(kernel):
             k, i, j, w, pos, bpos, np.zeros(k + 1, dtype=np.int64), np.empty(e + k, dtype=np.int32),
             np.empty(e + k), np.zeros(k + 1, dtype=np.int64), np.empty(e, dtype=np.int32), np.empty(e))
         return mp, mi[:mp[k]], md[:mp[k]], bp, bi[:bp[k]], bd[:bp[k]]
-    tutte_csr.__doc__ = _py_tutte_csr.__doc__
     return tutte_csr
 
 
