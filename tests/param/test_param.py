@@ -680,6 +680,8 @@ def test_compiled_weights_and_system_equal_numpy(monkeypatch):
     Vs = np.empty_like(V)
     Vs[perm] = V
     V, F = Vs * 1e150, perm[F][rng.permutation(len(F))]      # huge coordinates: the unit frame
+    V = np.insert(V, [7, 700, len(V)], 1e150, axis=0)         # three vertices no face uses
+    F = F + (F >= 7) + (F >= 700)
     mats = {}
     for backend in ("numba", "numpy"):
         with use_backend(backend):
@@ -696,7 +698,10 @@ def test_compiled_weights_and_system_equal_numpy(monkeypatch):
         assert A.has_sorted_indices and A.shape == B.shape
         assert np.array_equal(A.indptr, B.indptr) and np.array_equal(A.indices, B.indices)
         assert np.abs(A.data - B.data).max() < 1e-14
-    assert np.abs(mats["numba_UV"] - mats["numpy_UV"]).max() < 1e-12
+    unused = np.isnan(mats["numpy_UV"][:, 0])
+    assert np.flatnonzero(unused).tolist() == [7, 701, len(V) - 1]
+    assert np.array_equal(np.isnan(mats["numba_UV"]), np.isnan(mats["numpy_UV"]))
+    assert np.abs(mats["numba_UV"][~unused] - mats["numpy_UV"][~unused]).max() < 1e-12
 
 
 def test_compiled_weights_refuse_degenerate_faces_as_numpy(monkeypatch):
