@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Timing", "best_of", "interleaved", "ratio", "cache_note", "cotan_laplacian"]
+__all__ = ["Timing", "best_of", "interleaved", "floor_summary", "ratio", "cache_note", "cotan_laplacian"]
 
 
 @dataclass(frozen=True)
@@ -47,10 +47,10 @@ def best_of(fn, repeat=3, warmup=0):
 def interleaved(fn, floor, repeat=3):
     """``(Timing of fn, best wall seconds of floor)``, the two called in turn ``repeat``
     times, each result dropped before the next call, so that both allocate from the same
-    state of the memory pool (the Timing's ``result`` is None).  On this project's VM the balloon's free page reporting hands memory
-    freed for about 2 s back to the host, and touching it again costs 4-7x (128 MB of
-    ``np.ones``: 22 ms right after a free, 165 ms 4 s after); a floor timed apart from the
-    call it divides can meet the other state."""
+    state of the memory pool (the Timing's ``result`` is None).  On this project's VM the
+    balloon's free page reporting hands memory freed for about 2 s back to the host, and
+    touching it again costs 4-7x (128 MB of ``np.ones``: 22 ms right after a free, 165 ms
+    4 s after); a floor timed apart from the call it divides can meet the other state."""
     wall = cpu = best_floor = float("inf")
     for _ in range(max(1, int(repeat))):
         t = time.perf_counter()
@@ -63,6 +63,19 @@ def interleaved(fn, floor, repeat=3):
         cpu = min(cpu, time.process_time() - c)
         del r
     return Timing(wall, cpu), best_floor
+
+
+def floor_summary(pairs, floor, m, goal=3.0):
+    """The goal's count over ``pairs`` of (call seconds, the floor timed in turn with it), and
+    against the least floor (the pairs' and ``floor``, one timed apart): the fresh pages the
+    host still backs, the memory's own speed and the strictest reading; ``m`` points."""
+    t = np.array([c for c, _ in pairs])
+    paired = t / np.array([f for _, f in pairs])
+    least = min([floor] + [f for _, f in pairs])
+    strict = t / least
+    return (f"{np.sum(paired <= goal)} of {len(t)} within {goal:g} against the floor timed in turn; "
+            f"{np.sum(strict <= goal)} against the least floor, {least / m * 1e9:.2f} ns/pt "
+            f"(ratios {strict.min():.2f}-{strict.max():.2f})")
 
 
 def _last_level_cache_bytes():

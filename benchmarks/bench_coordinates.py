@@ -28,7 +28,7 @@ import tempfile
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, cache_note, interleaved
+from _timing import best_of, cache_note, floor_summary, interleaved
 from hyperbary._backends import kernels as _kernels
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -196,8 +196,9 @@ def main():
             write = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
             print(f"\nn = {n}: floor (a) np.ones((m, n)) {alloc / m * 1e9:.2f} ns/pt, "
                   f"(b) buf.fill {write / m * 1e9:.2f} ns/pt")
-            if cache_note(8 * m * n):
-                print(cache_note(8 * m * n))
+            note = cache_note(8 * m * n)
+            if note:
+                print(note)
             head = f"  {'kind':<18} {'model':<12} {'ns/pt':>8} {'(a)':>6} {'floor':>7}"
             kernel = has_out and hb.get_backend() == "numba"
             print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else "")
@@ -228,14 +229,7 @@ def main():
                     print(line)
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
                     rows.append((t, floor))
-            # the least of every floor timed at this n: fresh pages the host still backs (the
-            # memory's own speed, as on bare metal), the strictest floor
-            strict = min([alloc] + [f for _, f in rows])
-            paired = np.array([t / f for t, f in rows])
-            to_strict = np.array([t for t, _ in rows]) / strict
-            print(f"  within 3: {np.sum(paired <= 3)} of {len(rows)} against the floor timed in turn (a); "
-                  f"{np.sum(to_strict <= 3)} of {len(rows)} against the least floor, {strict / m * 1e9:.2f} ns/pt "
-                  f"(ratios {to_strict.min():.2f}-{to_strict.max():.2f})")
+            print(f"  (a): {floor_summary(rows, alloc, m)}")
             ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
             if igl is not None:
                 ccw = np.ascontiguousarray(poly)

@@ -18,7 +18,7 @@ import os
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, cache_note, interleaved
+from _timing import best_of, cache_note, floor_summary, interleaved
 
 TK = np.array([[0.7, 0.05], [-0.3, 0.6], [-0.35, -0.55]])     # the Klein triangle of the tests
 
@@ -37,8 +37,9 @@ def main():
     floor_out = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
     print(f"{m:.0e} points in a triangle; load {os.getloadavg()[0]:.2f}; floor np.ones((m, 3)): "
           f"{floor / m * 1e9:.2f} ns/point; buf.fill: {floor_out / m * 1e9:.2f} ns/point")
-    if cache_note(24 * m):
-        print(cache_note(24 * m))
+    note = cache_note(24 * m)
+    if note:
+        print(note)
     if not has_out:
         print("out= not available")
     paths = []
@@ -69,11 +70,7 @@ def main():
                         line += f" {t2 / m * 1e9:10.1f} {t2 / floor_out:6.2f}"
                 print(line)
     for name in paths:
-        mine = [(t, fl) for p, t, fl in rows if p == name]
-        strict = min([floor] + [fl for _, fl in mine])        # the least floor: pages the host still backs
-        r = np.array([t for t, _ in mine]) / strict
-        print(f"{name}: {sum(t / fl <= 3 for t, fl in mine)} of {len(mine)} within 3 against the floor timed in turn; "
-              f"{np.sum(r <= 3)} against the least floor, {strict / m * 1e9:.2f} ns/pt (ratios {r.min():.2f}-{r.max():.2f})")
+        print(f"{name}: {floor_summary([(t, fl) for p, t, fl in rows if p == name], floor, m)}")
     print("ratio = time / np.ones((m, 3)) timed in turn with it (its floor column; _timing.interleaved); "
           "with out=: / buf.fill; same process; goal <= 3")
 
