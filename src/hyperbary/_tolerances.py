@@ -395,6 +395,12 @@ POLYGON3_BLUR = 4.0 / POLYGON3_SINE
 #: differ in relative length and angle by up to 1 / SMALL_POLYGON_SPHERE_COS^2, far inside
 #: the margin above (POLYGON3_SINE against the kernel's 2 ON_EDGE_TOL / POLYGON3_NEAR).
 SMALL_POLYGON_SPHERE_COS = 0.1
+#: The mean value family of the small-polygon path tests its error bound multiplied through
+#: by its denominators (a few weights and image lengths, no division): it settles a row only
+#: where every image length |k_j| lies within [1 / SMALL_POLYGON_SCALE, SMALL_POLYGON_SCALE],
+#: where none of those products can over- or underflow; the others (a query or polygon far
+#: beyond the unit's scale, in the plane) take the polygon kernel's careful path.
+SMALL_POLYGON_SCALE = 2.0 ** 120
 #: Past this many vertices the straight-line code would grow with n (compile time,
 #: registers): larger polygons take the same statements over windows of this many vertices.
 SMALL_POLYGON_MAX_VERTICES = 8

@@ -439,3 +439,51 @@ def test_the_windowed_path_is_as_accurate_as_the_polygon_paths(where, n, kind):
     assert rel.max() <= 2.0 * rel_general.max() and rel.max() <= (1e-14 if n == 16 else 3e-13)
     if model == "sphere":
         np.testing.assert_allclose(got @ Q, X, rtol=0, atol=1e-14)
+
+
+def test_the_bound_without_a_division_is_the_quotients():
+    # kernels._mvc_cheap_bound_within_py is _mvc_cheap_bound_py(...) <= MVC_ERROR_TOL / 2
+    # multiplied through by its denominators: the same decision away from the threshold
+    rng = np.random.default_rng(11)
+    m = 200_000
+    n = rng.integers(3, 65, m).astype(float)
+    atot = 10.0 ** rng.uniform(-3, 3, m)
+    tot = atot * rng.choice([-1.0, 1.0], m) * 10.0 ** rng.uniform(-9, 0, m)     # |W| <= atot
+    imax = 10.0 ** rng.uniform(-2, 4, m)
+    escaled = n * 10.0 ** rng.uniform(0, 8, m)
+    unit = _kernels.ANGLE_ERROR_UNIT
+    bound = _kernels._mvc_cheap_bound_py(tot, atot, unit * escaled, 1.0 / imax, n)
+    within = _kernels._mvc_cheap_bound_within_py(tot, atot, escaled, 0.5, imax, n)
+    away = np.abs(bound / (0.5 * tol.MVC_ERROR_TOL) - 1.0) > 1e-12
+    assert 0.05 < within.mean() < 0.95                                 # both decisions are sampled
+    np.testing.assert_array_equal(within[away], (bound <= 0.5 * tol.MVC_ERROR_TOL)[away])
+    # a zero or NaN sum fails it, as the quotient's infinity or NaN fails the bound
+    assert not _kernels._mvc_cheap_bound_within_py(0.0, 1.0, 4.0, 0.5, 1.0, 4.0)
+    assert not _kernels._mvc_cheap_bound_within_py(np.nan, 1.0, 4.0, 0.5, 1.0, 4.0)
+    assert not _kernels._mvc_cheap_bound_within_py(1.0, 1.0, np.nan, 0.5, 1.0, 4.0)
+
+
+def test_the_scaled_angle_error_is_the_angle_error():
+    t = np.random.default_rng(12).standard_normal(10_000) * 10.0 ** np.random.default_rng(13).uniform(-8, 4, 10_000)
+    got = _kernels.ANGLE_ERROR_UNIT * _kernels._mvc_angle_error_scaled_py(np.abs(t))
+    want = _kernels._mvc_angle_error_py(t)
+    assert (np.abs(got - want) / want).max() <= 4 * np.finfo(float).eps
+
+
+@pytest.mark.parametrize("n", [4, 16])
+@pytest.mark.parametrize("exponent", [-140, 140])
+def test_a_plane_polygon_far_from_the_units_scale_takes_the_careful_path(rng, n, exponent):
+    # planar mean value coordinates do not change when the picture is scaled by a power of
+    # two (an exact scaling): at 2^(+-140) the image lengths leave SMALL_POLYGON_SCALE, the
+    # small path's products would over- or underflow, and every row takes the careful path
+    assert 2.0 ** abs(exponent) > tol.SMALL_POLYGON_SCALE
+    P = _jittered(n, 0.5, (0.1, 0.0), seed=n)
+    X = rng.dirichlet([1.0] * n, 500) @ P
+    C = _constants(P * 2.0 ** exponent, "euclidean")
+    _, settled = _statement(X * 2.0 ** exponent, C, "mean_value", "euclidean")
+    assert not settled.any()
+    assert _statement(X, _constants(P, "euclidean"), "mean_value", "euclidean")[1].mean() > 0.9
+    got = hb.mean_value_coordinates(X * 2.0 ** exponent, P * 2.0 ** exponent, "euclidean")
+    want = hb.mean_value_coordinates(X, P, "euclidean")
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(got.sum(axis=1), 1.0, rtol=0, atol=1e-14)

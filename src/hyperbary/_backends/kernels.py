@@ -920,6 +920,18 @@ def _mvc_angle_error_py(t):
     return (0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)
 
 
+#: :func:`_mvc_angle_error_py` ``(t) = ANGLE_ERROR_UNIT * _mvc_angle_error_scaled_py(|t|)``
+#: (in exact arithmetic): the small-polygon path sums the scaled errors and multiplies once.
+ANGLE_ERROR_UNIT = 0.5 * _EPSF
+_ANGLE_ERROR_SLOPE = (2.0 * EPS64) / ANGLE_ERROR_UNIT     # 4 / FRAME_ROUNDING_UNITS: exact
+
+
+def _mvc_angle_error_scaled_py(a):
+    """:func:`_mvc_angle_error_py` of ``|t| = a`` over ANGLE_ERROR_UNIT, ``1 + a (a + 2 eps /
+    ANGLE_ERROR_UNIT)``: one product where that takes three."""
+    return 1.0 + a * (a + _ANGLE_ERROR_SLOPE)
+
+
 def _mvc_cheap_bound_py(tot, atot, esum, rmin, n):
     """An upper bound on :func:`_mvc_error_bound_py`, from the sum ``tot``, the sum of moduli
     ``atot`` of the weights, ``esum = sum_j _mvc_angle_error_py(t_j)`` and the smallest ``r_j``
@@ -941,6 +953,20 @@ def _mvc_cheap_bound_py(tot, atot, esum, rmin, n):
     """
     L = atot / abs(tot)
     return (1.0 + 2.0 * L) * (2.0 / rmin) * esum / atot + (n + 2.0) * EPS64 * L
+
+
+def _mvc_cheap_bound_within_py(tot, atot, escaled, nlo, bmax, n):
+    """Whether :func:`_mvc_cheap_bound_py` ``(tot, atot, ANGLE_ERROR_UNIT * escaled, 2 nlo /
+    bmax, n)`` is at most ``MVC_ERROR_TOL / 2``, without a division: with ``W = tot``,
+    ``a = atot``, ``U = ANGLE_ERROR_UNIT`` and ``T = MVC_ERROR_TOL / 2``, the inequality
+    multiplied by its positive ``nlo a |W| / U``,
+    ``(|W| + 2 a) bmax escaled + (n + 2) (eps / U) a^2 nlo <= (T / U) nlo a |W|``
+    (the same within a few units of rounding, inside the factor 2 of the caller's half
+    tolerance).  ``W = 0`` or NaN fails it, as the quotient's infinity or NaN does; the
+    caller keeps the magnitudes where no product over- or underflows."""
+    aw = abs(tot)
+    lhs = (aw + 2.0 * atot) * bmax * escaled + ((n + 2.0) * (EPS64 / ANGLE_ERROR_UNIT)) * (atot * atot) * nlo
+    return lhs <= ((0.5 * MVC_ERROR_TOL) / ANGLE_ERROR_UNIT) * (nlo * atot) * aw
 
 
 def _boundary_py(r, X, D, rmax, w, n, delta):
@@ -1201,7 +1227,9 @@ _careful_rows = _careful_rows_py
 _fast_block = _fast_block_py
 _rows_from_lanes = _rows_from_lanes_py
 _mvc_angle_error = _mvc_angle_error_py
+_mvc_angle_error_scaled = _mvc_angle_error_scaled_py
 _mvc_cheap_bound = _mvc_cheap_bound_py
+_mvc_cheap_bound_within = _mvc_cheap_bound_within_py
 _sphere_discrete_harmonic = _sphere_discrete_harmonic_py
 _compiled = None
 
@@ -1218,10 +1246,14 @@ def _build(numba):
     global _sphere_row, _sphere_discrete_harmonic
     _sphere_discrete_harmonic = numba.njit(cache=True, nogil=True, inline="always")(_sphere_discrete_harmonic_py)
     _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
-    global _careful_row, _careful_rows, _fast_block, _mvc_angle_error, _mvc_cheap_bound, _rows_from_lanes
+    global _careful_row, _careful_rows, _fast_block, _mvc_angle_error, _mvc_angle_error_scaled, _mvc_cheap_bound
+    global _mvc_cheap_bound_within, _rows_from_lanes
     _mvc_angle_error = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_error_py)
+    _mvc_angle_error_scaled = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_error_scaled_py)
     _mvc_cheap_bound = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
         _mvc_cheap_bound_py)
+    _mvc_cheap_bound_within = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
+        _mvc_cheap_bound_within_py)
     _careful_row = numba.njit(cache=True, nogil=True)(_careful_row_py)
     _careful_rows = numba.njit(cache=True, nogil=True)(_careful_rows_py)
     # error_model="numpy": no zero-division checks (a branch per division) in the lanes

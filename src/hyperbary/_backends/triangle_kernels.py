@@ -51,7 +51,8 @@ import numpy as np
 from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_module
 from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
-                           SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS, SMALL_POLYGON_UNROLL,
+                           SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
+                           SMALL_POLYGON_UNROLL,
                            SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
@@ -614,9 +615,10 @@ def polygon3_coordinates(X, C, model):
 # Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l (the hyperboloid's times S_j / s,
 # Klein's times (2 - S_j) / (2 - s)).  The plane is the same with m_j = p_j - x, D_j = 2 and
 # s^2 = 2 (then k_j = m_j).  Wachspress and discrete harmonic take 2 n + 1 divisions per
-# point (n of them for the routing's lengths) and no square root, mean value 2 n + 2 and n
-# (its half tangents, 1 / (2 |m_j|), which its near-vertex test reads as the inverse
-# lengths, and its error bound), against the polygon kernel's 3-5
+# point (n of them for the routing's lengths) and no square root, mean value about 1.5 n + 1
+# and n (its half tangents, and 1 / (2 |m_j|) two vertices to a division, which its
+# near-vertex test reads as the inverse lengths; its error bound multiplied through, with
+# none), against the polygon kernel's 3-5
 # per vertex; vectorised over the points, per point the work is ~3x smaller than the
 # polygon kernel's (n = 8: 8-25 ns against 28-60, both cores).  Rows are left to the polygon
 # kernel's careful path by the tests of polygons of three vertices (a sine at most
@@ -624,7 +626,8 @@ def polygon3_coordinates(X, C, model):
 # relative to another, within POLYGON3_BLUR times the input rounding) and, per family, a
 # consecutive pair of images turning against the polygon's orientation (Wachspress,
 # discrete harmonic: outside, or a reflex vertex) or a mean value error bound
-# (kernels._mvc_cheap_bound_py, from these t_e and r_j) above MVC_ERROR_TOL / 2.
+# (kernels._mvc_cheap_bound_py, from these t_e and r_j, tested as
+# kernels._mvc_cheap_bound_within_py) above MVC_ERROR_TOL / 2.
 #
 # The statements loop over the vertices (``for j in range(_N)``, with ``_N`` and the tuples
 # ``_ZERO``, ``_ONE``, ``_TWO`` of that length frozen per compiled copy) and keep every
@@ -709,11 +712,16 @@ def _next(j):
     return j + 1 if j + 1 < _N else 0
 
 
+#: 1 / (POLYGON3_BLUR eps)^2, the constant of :func:`_blur_disk` on the query's side
+_BLUR_INV2 = 1.0 / (POLYGON3_BLUR * _EPSI) ** 2
+
+
 def _blur_disk(A, D, s):
     """Whether the image is within POLYGON3_BLUR times the input rounding of the query (as
-    :func:`_routed_disk`: ``r_j <= BLUR T_j`` implies ``A_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2``)."""
+    :func:`_routed_disk`: ``r_j <= BLUR T_j`` implies ``A_j s^2 <= (BLUR eps)^2 (D_j + s^2)^2``;
+    the constant on the query's side, one product per vertex fewer)."""
     s2 = s * s
-    return A * s2 <= (POLYGON3_BLUR * _EPSI) ** 2 * ((D + s2) * (D + s2))
+    return A * (s2 * _BLUR_INV2) <= (D + s2) * (D + s2)       # s2 * _BLUR_INV2: once per point
 
 
 def _blur_plane(A, nx, px, py):
@@ -805,19 +813,24 @@ def _half_tangent(X, D, rr):
 # part of them).
 
 def _small_mean_value(H, D, B, A, Mx, Md, C):
-    """The mean value weights (``fam``: the sum, the sum of moduli and the angle errors of
-    the weights ``P_j B_j`` the cheap error bound is taken on, and the largest ``B_j / (2
-    |m_j|)``, the inverse of the images' least length: ``B = D`` the gnomonic images,
-    ``B = 1`` the sphere's undivided tangent images)."""
+    """The mean value weights (``fam``: the sum, the sum of moduli and the scaled angle errors
+    (:func:`kernels._mvc_angle_error_scaled_py`) of the weights ``P_j B_j`` the cheap error
+    bound is taken on, and the largest ``B_j / (2 |m_j|)``, the inverse of the images' least
+    length: ``B = D`` the gnomonic images, ``B = 1`` the sphere's undivided tangent images;
+    routed: a thin pair)."""
     nm, t, P = _ZERO, _ZERO, _ZERO
     for j in range(_N):
         nm = _set(nm, j, np.sqrt(A[j]))
+    thin = False
     for j in range(_N):
-        t = _set(t, j, _half_tangent(Mx[j], Md[j], nm[j] * nm[_next(j)]))
+        rr = nm[j] * nm[_next(j)]
+        t = _set(t, j, _half_tangent(Mx[j], Md[j], rr))
+        # :func:`_small_thin` on the lengths at hand: |sin| = |Mx| / (|m_j| |m_{j+1}|)
+        thin = thin | (_OWN[j] & (np.abs(Mx[j]) <= POLYGON3_SINE * rr))
     wsum, atot, esum, imax, tot = 0.0, 0.0, 0.0, 0.0, 0.0
     lo, hi = np.inf, 0.0
     for j in range(_N):
-        h = 0.5 / nm[j]                    # 1 / (2 |m_j|): D_j times it is 1 / r_j
+        h = _half_inverse(nm, j)           # 1 / (2 |m_j|): D_j times it is 1 / r_j
         rho = (D[j] * h) * (D[j] * h)      # D_j^2 / (4 A_j): the near test without 1 / D_j
         lo = _where(_OWN[j] & (rho < lo), rho, lo)
         hi = _where(_OWN[j] & (rho > hi), rho, hi)
@@ -827,20 +840,39 @@ def _small_mean_value(H, D, B, A, Mx, Md, C):
         c = _cnt(C, j)
         wsum = wsum + _where(c, w, 0.0)
         atot = atot + _where(c, np.abs(w), 0.0)
-        esum = esum + _where(c, _angle_error(t[j]), 0.0)
+        esum = esum + _where(c, _angle_error_scaled(np.abs(t[j])), 0.0)
         ij = B[j] * h
         imax = _where(_OWN[j] & (ij > imax), ij, imax)
         tot = tot + _where(c, Pj * D[j], 0.0)
-    return P, tot, (wsum, atot, esum, imax), False, (lo, hi)
+    return P, tot, (wsum, atot, esum, imax), thin, (lo, hi)
+
+
+def _half_inverse(nm, j):
+    """``1 / (2 |m_j|)``, the own vertices in consecutive pairs sharing one division: ``(|m_k|
+    / 2) / (|m_j| |m_k|)`` for the pair's ``j, k`` (the product is the half tangent's), two
+    roundings more than the quotient and, as it multiplies a weight's whole sum, no more
+    than those in its error; an unpaired last vertex takes its own quotient."""
+    first = 1 if _WINDOW else 0
+    last = _N - 2 if _WINDOW else _N - 1
+    if j < first or j > last:
+        return 0.5 / nm[j]                 # a window's neighbour (its weight is not used)
+    if (j - first) % 2 == 0:
+        if j == last:
+            return 0.5 / nm[j]
+        return (0.5 * nm[j + 1]) * (1.0 / (nm[j] * nm[j + 1]))
+    return (0.5 * nm[j - 1]) * (1.0 / (nm[j - 1] * nm[j]))
 
 
 def _small_done_mean_value(part, n):
-    """The polygon kernel's cheap error bound does not prove the row accurate."""
-    return ~(_cheap_bound(part[1], part[2], part[3], 1.0 / part[4], n) <= 0.5 * MVC_ERROR_TOL)
+    """The polygon kernel's cheap error bound does not prove the row accurate
+    (:func:`kernels._mvc_cheap_bound_within_py`, with ``r_min = 1 / imax``), or an image's
+    length leaves SMALL_POLYGON_SCALE, where that test's products could over- or underflow."""
+    scaled = (part[6] <= SMALL_POLYGON_SCALE ** 2) & (part[5] >= SMALL_POLYGON_SCALE ** -2)     # 1 / r^2
+    return ~scaled | ~_cheap_bound_within(part[1], part[2], part[3], 0.5, part[4], n)
 
 
 def _small_wachspress(H, D, B, A, Mx, Md, C):
-    """The Wachspress weights (routed: :func:`_small_against`)."""
+    """The Wachspress weights (routed: :func:`_small_against`, :func:`_small_thin`)."""
     g, P = _ZERO, _ZERO
     for j in range(_N):
         g = _set(g, j, 1.0 / Mx[j])
@@ -850,11 +882,11 @@ def _small_wachspress(H, D, B, A, Mx, Md, C):
         Pj = H[j] * (g[p] * g[j])
         P = _set(P, j, Pj)
         tot = tot + _where(_cnt(C, j), Pj * D[j], 0.0)
-    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C), _small_lengths(A, D)
+    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C) | _small_thin(A, Mx), _small_lengths(A, D)
 
 
 def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
-    """The discrete harmonic weights (routed: :func:`_small_against`)."""
+    """The discrete harmonic weights (routed: :func:`_small_against`, :func:`_small_thin`)."""
     g, P = _ZERO, _ZERO
     for j in range(_N):
         g = _set(g, j, 1.0 / ((D[j] * D[_next(j)]) * Mx[j]))
@@ -864,7 +896,7 @@ def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
         Pj = (A[p] * D[j] - Md[p] * D[p]) * g[p] + (A[k] * D[j] - Md[j] * D[k]) * g[j]
         P = _set(P, j, Pj)
         tot = tot + _where(_cnt(C, j), Pj * D[j], 0.0)
-    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C), _small_lengths(A, D)
+    return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C) | _small_thin(A, Mx), _small_lengths(A, D)
 
 
 def _small_done_none(part, n):
@@ -883,7 +915,6 @@ def _small_disk(ux, uy, s, w, C):
         mx, my, D = _set(mx, j, a), _set(my, j, b), _set(D, j, d)
     A, Mx, Md, H = _small_terms(mx, my, D)
     P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, D, A, Mx, Md, C)
-    routed = routed | _small_thin(A, Mx)
     for j in range(_N):
         routed = routed | (_OWN[j] & _blur_disk(A[j], D[j], s))
     return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, 0.0), routed
@@ -896,7 +927,6 @@ def _small_plane(x, y, s, w, C):
         mx, my = _set(mx, j, _px(C, j) - x), _set(my, j, _py(C, j) - y)
     A, Mx, Md, H = _small_terms(mx, my, _TWO)
     P, tot, fam, routed, (rmin, rmax) = _small_kind(H, _TWO, _TWO, A, Mx, Md, C)
-    routed = routed | _small_thin(A, Mx)
     nx = x * x + y * y
     for j in range(_N):
         routed = routed | (_OWN[j] & _blur_plane(A[j], nx, _px(C, j), _py(C, j)))
@@ -938,7 +968,7 @@ def _small_sphere(x, y, z, w, C):
     P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, _ONE, A, Mx, Md, C)
     far = SMALL_POLYGON_SPHERE_COS * nv
     mx, my, mz = _centre(C)
-    routed = routed | _small_thin(A, Mx) | ((x * mx + y * my) + z * mz <= far)
+    routed = routed | ((x * mx + y * my) + z * mz <= far)
     aden = 0.0          # the polygon kernel's mean value cancellation test: |sum_j lambda_hat_j <v, v_j>|
     for j in range(_N):
         routed = routed | (_OWN[j] & (c[j] <= far))
@@ -1090,7 +1120,7 @@ def chunked_polygon_constants(Z, S, model):
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
 _SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_cnt", "_prev", "_next",
                    "_small_terms", "_wachspress_numerators", "_small_thin", "_small_lengths", "_near", "_small_against",
-                   "_half_tangent", "_small_mean_value",
+                   "_half_tangent", "_half_inverse", "_small_mean_value",
                    "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_none",
                    "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein", "_part_at",
                    "_point_at")
@@ -1118,7 +1148,8 @@ def _bound(g, kind, model):
 
 
 def _numpy_statements(n, kind, model, window=False):
-    g = dict(globals(), _angle_error=_kernels._mvc_angle_error_py, _cheap_bound=_kernels._mvc_cheap_bound_py,
+    g = dict(globals(), _angle_error_scaled=_kernels._mvc_angle_error_scaled_py,
+             _cheap_bound_within=_kernels._mvc_cheap_bound_within_py,
              _set=_set_py, **_sized(n, window))
     for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
         g[name] = types.FunctionType(globals()[name].__code__, g, name)
@@ -1484,8 +1515,8 @@ def _build(numba):
     g["_prange"] = numba.prange
     g["_set"] = importlib.import_module("numba.cpython.unsafe.tuple").tuple_setitem
     _kernels.compiled()
-    g["_angle_error"] = _kernels._mvc_angle_error
-    g["_cheap_bound"] = _kernels._mvc_cheap_bound
+    g["_cheap_bound_within"] = _kernels._mvc_cheap_bound_within
+    g["_angle_error_scaled"] = _kernels._mvc_angle_error_scaled
     for name in _FORMULAS:
         fn = globals()[name]
         g[name] = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
