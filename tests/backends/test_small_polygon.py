@@ -463,11 +463,19 @@ def test_the_bound_without_a_division_is_the_quotients():
     assert not _kernels._mvc_cheap_bound_within_py(1.0, 1.0, np.nan, 0.5, 1.0, 4.0)
 
 
-def test_the_scaled_angle_error_is_the_angle_error():
-    t = np.random.default_rng(12).standard_normal(10_000) * 10.0 ** np.random.default_rng(13).uniform(-8, 4, 10_000)
-    got = _kernels.ANGLE_ERROR_UNIT * _kernels._mvc_angle_error_scaled_py(np.abs(t))
-    want = _kernels._mvc_angle_error_py(t)
-    assert (np.abs(got - want) / want).max() <= 4 * np.finfo(float).eps
+def test_the_angle_errors_bound_bounds_their_sum():
+    # the small path bounds sum_j _mvc_angle_error_py(t_j) from sum_j |t_j| alone: an upper
+    # bound, within a few units of rounding of the sum for one tangent (no cross terms)
+    rng = np.random.default_rng(12)
+    t = rng.standard_normal((10_000, 8)) * 10.0 ** rng.uniform(-8, 4, (10_000, 1))
+    unit = _kernels.ANGLE_ERROR_UNIT
+    total = _kernels._mvc_angle_error_py(t).sum(axis=1)
+    bound = unit * _kernels._mvc_angle_errors_bound_py(np.abs(t).sum(axis=1), 8.0)
+    assert (bound >= total * (1 - 16 * np.finfo(float).eps)).all()
+    assert (bound <= 8.0 * total).all()                  # at most n times: sum t^2 >= (sum |t|)^2 / n
+    one = unit * _kernels._mvc_angle_errors_bound_py(np.abs(t[:, 0]), 1.0)
+    want = _kernels._mvc_angle_error_py(t[:, 0])
+    assert (np.abs(one - want) / want).max() <= 4 * np.finfo(float).eps
 
 
 @pytest.mark.parametrize("n", [4, 16])

@@ -920,16 +920,19 @@ def _mvc_angle_error_py(t):
     return (0.5 * _EPSF) * (1.0 + t * t) + (2.0 * EPS64) * abs(t)
 
 
-#: :func:`_mvc_angle_error_py` ``(t) = ANGLE_ERROR_UNIT * _mvc_angle_error_scaled_py(|t|)``
-#: (in exact arithmetic): the small-polygon path sums the scaled errors and multiplies once.
+#: :func:`_mvc_angle_error_py` ``(t) = ANGLE_ERROR_UNIT (1 + |t| (|t| + _ANGLE_ERROR_SLOPE))``
+#: (in exact arithmetic): the small-polygon path bounds their sum from ``sum_j |t_j|``.
 ANGLE_ERROR_UNIT = 0.5 * _EPSF
 _ANGLE_ERROR_SLOPE = (2.0 * EPS64) / ANGLE_ERROR_UNIT     # 4 / FRAME_ROUNDING_UNITS: exact
 
 
-def _mvc_angle_error_scaled_py(a):
-    """:func:`_mvc_angle_error_py` of ``|t| = a`` over ANGLE_ERROR_UNIT, ``1 + a (a + 2 eps /
-    ANGLE_ERROR_UNIT)``: one product where that takes three."""
-    return 1.0 + a * (a + _ANGLE_ERROR_SLOPE)
+def _mvc_angle_errors_bound_py(tsum, n):
+    """An upper bound on ``sum_j _mvc_angle_error_py(t_j)`` over ``n`` half tangents, over
+    ANGLE_ERROR_UNIT, from ``tsum = sum_j |t_j|``: ``n + tsum (tsum + _ANGLE_ERROR_SLOPE)``
+    (``sum_j t_j^2 <= tsum^2``; the one sum a vertex adds to, where the errors take three
+    products each).  Looser by at most the share of the largest ``|t_j|``: the cheap bound's
+    margin is orders of magnitude off every row away from an edge."""
+    return n + tsum * (tsum + _ANGLE_ERROR_SLOPE)
 
 
 def _mvc_cheap_bound_py(tot, atot, esum, rmin, n):
@@ -1227,7 +1230,7 @@ _careful_rows = _careful_rows_py
 _fast_block = _fast_block_py
 _rows_from_lanes = _rows_from_lanes_py
 _mvc_angle_error = _mvc_angle_error_py
-_mvc_angle_error_scaled = _mvc_angle_error_scaled_py
+_mvc_angle_errors_bound = _mvc_angle_errors_bound_py
 _mvc_cheap_bound = _mvc_cheap_bound_py
 _mvc_cheap_bound_within = _mvc_cheap_bound_within_py
 _sphere_discrete_harmonic = _sphere_discrete_harmonic_py
@@ -1246,10 +1249,10 @@ def _build(numba):
     global _sphere_row, _sphere_discrete_harmonic
     _sphere_discrete_harmonic = numba.njit(cache=True, nogil=True, inline="always")(_sphere_discrete_harmonic_py)
     _sphere_row = numba.njit(cache=True, nogil=True, inline="always")(_sphere_row_py)
-    global _careful_row, _careful_rows, _fast_block, _mvc_angle_error, _mvc_angle_error_scaled, _mvc_cheap_bound
+    global _careful_row, _careful_rows, _fast_block, _mvc_angle_error, _mvc_angle_errors_bound, _mvc_cheap_bound
     global _mvc_cheap_bound_within, _rows_from_lanes
     _mvc_angle_error = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_error_py)
-    _mvc_angle_error_scaled = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_error_scaled_py)
+    _mvc_angle_errors_bound = numba.njit(cache=True, nogil=True, inline="always")(_mvc_angle_errors_bound_py)
     _mvc_cheap_bound = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
         _mvc_cheap_bound_py)
     _mvc_cheap_bound_within = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(

@@ -808,16 +808,17 @@ def _half_tangent(X, D, rr):
 
 # Each family returns ``(P, tot, fam, routed, near)``: the weights over D_j, ``tot = sum_l
 # P_l D_l`` and ``fam``, the family's other sums, over the counted vertices (``_cnt``), the
-# rows it routes on its own and the pair :func:`_near` tests; ``_small_done_<family>`` takes
-# the sums over the whole polygon (a window of :func:`chunked_polygon_constants` gives a
-# part of them).
+# rows it routes on its own and the least and largest of a length its near-vertex test
+# compares; ``_small_done_<family>`` takes the sums over the whole polygon (a window of
+# :func:`chunked_polygon_constants` gives a part of them).
 
 def _small_mean_value(H, D, B, A, Mx, Md, C):
-    """The mean value weights (``fam``: the sum, the sum of moduli and the scaled angle errors
-    (:func:`kernels._mvc_angle_error_scaled_py`) of the weights ``P_j B_j`` the cheap error
-    bound is taken on, and the largest ``B_j / (2 |m_j|)``, the inverse of the images' least
-    length: ``B = D`` the gnomonic images, ``B = 1`` the sphere's undivided tangent images;
-    routed: a thin pair)."""
+    """The mean value weights (``fam``: the sum and the sum of moduli of the weights ``P_j
+    B_j`` the cheap error bound is taken on, the sum of the ``|t_j|`` that bounds their angle
+    errors (:func:`kernels._mvc_angle_errors_bound_py`), and the largest ``B_j / (2 |m_j|)``,
+    the inverse of the images' least length: ``B = D`` the gnomonic images, ``B = 1`` the
+    sphere's undivided tangent images; routed: a thin pair; the lengths: the least and
+    largest inverse gnomonic lengths ``D_j / (2 |m_j|)``)."""
     nm, t, P = _ZERO, _ZERO, _ZERO
     for j in range(_N):
         nm = _set(nm, j, np.sqrt(A[j]))
@@ -831,16 +832,16 @@ def _small_mean_value(H, D, B, A, Mx, Md, C):
     lo, hi = np.inf, 0.0
     for j in range(_N):
         h = _half_inverse(nm, j)           # 1 / (2 |m_j|): D_j times it is 1 / r_j
-        rho = (D[j] * h) * (D[j] * h)      # D_j^2 / (4 A_j): the near test without 1 / D_j
-        lo = _where(_OWN[j] & (rho < lo), rho, lo)
-        hi = _where(_OWN[j] & (rho > hi), rho, hi)
+        il = D[j] * h                      # D_j / (2 |m_j|) = 1 / |k_j|: the near test without 1 / D_j
+        lo = _where(_OWN[j] & (il < lo), il, lo)
+        hi = _where(_OWN[j] & (il > hi), il, hi)
         Pj = (t[_prev(j)] + t[j]) * h
         P = _set(P, j, Pj)
         w = Pj * B[j]                      # the planar weight
         c = _cnt(C, j)
         wsum = wsum + _where(c, w, 0.0)
         atot = atot + _where(c, np.abs(w), 0.0)
-        esum = esum + _where(c, _angle_error_scaled(np.abs(t[j])), 0.0)
+        esum = esum + _where(c, np.abs(t[j]), 0.0)
         ij = B[j] * h
         imax = _where(_OWN[j] & (ij > imax), ij, imax)
         tot = tot + _where(c, Pj * D[j], 0.0)
@@ -864,11 +865,15 @@ def _half_inverse(nm, j):
 
 
 def _small_done_mean_value(part, n):
-    """The polygon kernel's cheap error bound does not prove the row accurate
-    (:func:`kernels._mvc_cheap_bound_within_py`, with ``r_min = 1 / imax``), or an image's
-    length leaves SMALL_POLYGON_SCALE, where that test's products could over- or underflow."""
-    scaled = (part[6] <= SMALL_POLYGON_SCALE ** 2) & (part[5] >= SMALL_POLYGON_SCALE ** -2)     # 1 / r^2
-    return ~scaled | ~_cheap_bound_within(part[1], part[2], part[3], 0.5, part[4], n)
+    """Near a vertex (:func:`_near`'s test on the inverse lengths), an image's length outside
+    SMALL_POLYGON_SCALE (where the bound's products could over- or underflow), or the polygon
+    kernel's cheap error bound does not prove the row accurate
+    (:func:`kernels._mvc_cheap_bound_within_py`, with ``r_min = 1 / imax`` and the angle
+    errors bounded from the sum of the ``|t_j|``)."""
+    near = ~(part[5] > POLYGON3_NEAR * part[6])                   # :func:`_near` on the inverse lengths
+    scaled = (part[6] <= SMALL_POLYGON_SCALE) & (part[5] >= 1.0 / SMALL_POLYGON_SCALE)
+    escaled = _angle_errors_bound(part[3], n)
+    return near | ~scaled | ~_cheap_bound_within(part[1], part[2], escaled, 0.5, part[4], n)
 
 
 def _small_wachspress(H, D, B, A, Mx, Md, C):
@@ -899,8 +904,9 @@ def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
     return P, tot, (0.0, 0.0, 0.0, 0.0), _small_against(Mx, C) | _small_thin(A, Mx), _small_lengths(A, D)
 
 
-def _small_done_none(part, n):
-    return False
+def _small_done_near(part, n):
+    """Near a vertex (Wachspress, discrete harmonic): :func:`_near` on the squared lengths."""
+    return _near(part[5], part[6])
 
 
 # The geometries: ``(P, part, routed)`` of the frozen family (``_small_kind``) at the point
@@ -987,8 +993,8 @@ _NO_PART = (0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0, 0.0)
 
 
 def _small_done(part, n):
-    """The tests on the sums over the whole polygon of ``n`` vertices."""
-    return _near(part[5], part[6]) | _small_kind_done(part, n)
+    """The tests on the sums over the whole polygon of ``n`` vertices (the family's)."""
+    return _small_kind_done(part, n)
 
 
 # The models' finishes, ``(q, routed)``: ``lambda_j = (f_j P_j) q`` with the factor
@@ -1121,7 +1127,7 @@ def chunked_polygon_constants(Z, S, model):
 _SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_cnt", "_prev", "_next",
                    "_small_terms", "_wachspress_numerators", "_small_thin", "_small_lengths", "_near", "_small_against",
                    "_half_tangent", "_half_inverse", "_small_mean_value",
-                   "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_none",
+                   "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_near",
                    "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein", "_part_at",
                    "_point_at")
 _SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_done", "_small_finish_poincare",
@@ -1141,14 +1147,14 @@ def _bound(g, kind, model):
     """``g`` with the family and the model's statements frozen (each ``g[name]`` already a
     copy reading ``g``)."""
     g["_small_kind"] = g["_small_" + kind]
-    g["_small_kind_done"] = g["_small_done_mean_value" if kind == "mean_value" else "_small_done_none"]
+    g["_small_kind_done"] = g["_small_done_mean_value" if kind == "mean_value" else "_small_done_near"]
     g.update(_load=g[_LOAD_SMALL[model]], _geometry=g[_GEOMETRY[model]],
              _finish=g["_small_finish_" + model], _factor=g[_FACTOR.get(model, "_factor_one")])
     return g
 
 
 def _numpy_statements(n, kind, model, window=False):
-    g = dict(globals(), _angle_error_scaled=_kernels._mvc_angle_error_scaled_py,
+    g = dict(globals(), _angle_errors_bound=_kernels._mvc_angle_errors_bound_py,
              _cheap_bound_within=_kernels._mvc_cheap_bound_within_py,
              _set=_set_py, **_sized(n, window))
     for name in _SMALL_FORMULAS + _SMALL_PER_KIND:
@@ -1516,7 +1522,7 @@ def _build(numba):
     g["_set"] = importlib.import_module("numba.cpython.unsafe.tuple").tuple_setitem
     _kernels.compiled()
     g["_cheap_bound_within"] = _kernels._mvc_cheap_bound_within
-    g["_angle_error_scaled"] = _kernels._mvc_angle_error_scaled
+    g["_angle_errors_bound"] = _kernels._mvc_angle_errors_bound
     for name in _FORMULAS:
         fn = globals()[name]
         g[name] = numba.njit(cache=True, nogil=True, inline="always", error_model="numpy")(
