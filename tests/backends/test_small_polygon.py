@@ -453,14 +453,14 @@ def test_the_bound_without_a_division_is_the_quotients():
     escaled = n * 10.0 ** rng.uniform(0, 8, m)
     unit = _kernels.ANGLE_ERROR_UNIT
     bound = _kernels._mvc_cheap_bound_py(tot, atot, unit * escaled, 1.0 / imax, n)
-    within = _kernels._mvc_cheap_bound_within_py(tot, atot, escaled, 0.5, imax, n)
+    within = _kernels._mvc_cheap_bound_within_py(tot, atot, escaled, imax, n)
     away = np.abs(bound / (0.5 * tol.MVC_ERROR_TOL) - 1.0) > 1e-12
     assert 0.05 < within.mean() < 0.95                                 # both decisions are sampled
     np.testing.assert_array_equal(within[away], (bound <= 0.5 * tol.MVC_ERROR_TOL)[away])
     # a zero or NaN sum fails it, as the quotient's infinity or NaN fails the bound
-    assert not _kernels._mvc_cheap_bound_within_py(0.0, 1.0, 4.0, 0.5, 1.0, 4.0)
-    assert not _kernels._mvc_cheap_bound_within_py(np.nan, 1.0, 4.0, 0.5, 1.0, 4.0)
-    assert not _kernels._mvc_cheap_bound_within_py(1.0, 1.0, np.nan, 0.5, 1.0, 4.0)
+    assert not _kernels._mvc_cheap_bound_within_py(0.0, 1.0, 4.0, 1.0, 4.0)
+    assert not _kernels._mvc_cheap_bound_within_py(np.nan, 1.0, 4.0, 1.0, 4.0)
+    assert not _kernels._mvc_cheap_bound_within_py(1.0, 1.0, np.nan, 1.0, 4.0)
 
 
 def test_the_angle_errors_bound_bounds_their_sum():

@@ -930,8 +930,9 @@ def _mvc_angle_errors_bound_py(tsum, n):
     """An upper bound on ``sum_j _mvc_angle_error_py(t_j)`` over ``n`` half tangents, over
     ANGLE_ERROR_UNIT, from ``tsum = sum_j |t_j|``: ``n + tsum (tsum + _ANGLE_ERROR_SLOPE)``
     (``sum_j t_j^2 <= tsum^2``; the one sum a vertex adds to, where the errors take three
-    products each).  Looser by at most the share of the largest ``|t_j|``: the cheap bound's
-    margin is orders of magnitude off every row away from an edge."""
+    products each).  At most ``n`` times the sum, and close to it where one ``|t_j|``
+    dominates, as near an edge, the only rows the cheap bound sends away; elsewhere that
+    bound is orders of magnitude inside its tolerance."""
     return n + tsum * (tsum + _ANGLE_ERROR_SLOPE)
 
 
@@ -958,18 +959,18 @@ def _mvc_cheap_bound_py(tot, atot, esum, rmin, n):
     return (1.0 + 2.0 * L) * (2.0 / rmin) * esum / atot + (n + 2.0) * EPS64 * L
 
 
-def _mvc_cheap_bound_within_py(tot, atot, escaled, nlo, bmax, n):
-    """Whether :func:`_mvc_cheap_bound_py` ``(tot, atot, ANGLE_ERROR_UNIT * escaled, 2 nlo /
-    bmax, n)`` is at most ``MVC_ERROR_TOL / 2``, without a division: with ``W = tot``,
+def _mvc_cheap_bound_within_py(tot, atot, escaled, imax, n):
+    """Whether :func:`_mvc_cheap_bound_py` ``(tot, atot, ANGLE_ERROR_UNIT * escaled, 1 /
+    imax, n)`` is at most ``MVC_ERROR_TOL / 2``, without a division: with ``W = tot``,
     ``a = atot``, ``U = ANGLE_ERROR_UNIT`` and ``T = MVC_ERROR_TOL / 2``, the inequality
-    multiplied by its positive ``nlo a |W| / U``,
-    ``(|W| + 2 a) bmax escaled + (n + 2) (eps / U) a^2 nlo <= (T / U) nlo a |W|``
+    multiplied by its positive ``a |W| / U``,
+    ``2 (|W| + 2 a) imax escaled + (n + 2) (eps / U) a^2 <= (T / U) a |W|``
     (the same within a few units of rounding, inside the factor 2 of the caller's half
     tolerance).  ``W = 0`` or NaN fails it, as the quotient's infinity or NaN does; the
     caller keeps the magnitudes where no product over- or underflows."""
     aw = abs(tot)
-    lhs = (aw + 2.0 * atot) * bmax * escaled + ((n + 2.0) * (EPS64 / ANGLE_ERROR_UNIT)) * (atot * atot) * nlo
-    return lhs <= ((0.5 * MVC_ERROR_TOL) / ANGLE_ERROR_UNIT) * (nlo * atot) * aw
+    lhs = 2.0 * ((aw + 2.0 * atot) * imax * escaled) + ((n + 2.0) * (EPS64 / ANGLE_ERROR_UNIT)) * (atot * atot)
+    return lhs <= ((0.5 * MVC_ERROR_TOL) / ANGLE_ERROR_UNIT) * (atot * aw)
 
 
 def _boundary_py(r, X, D, rmax, w, n, delta):

@@ -873,7 +873,7 @@ def _small_done_mean_value(part, n):
     near = ~(part[5] > POLYGON3_NEAR * part[6])                   # :func:`_near` on the inverse lengths
     scaled = (part[6] <= SMALL_POLYGON_SCALE) & (part[5] >= 1.0 / SMALL_POLYGON_SCALE)
     escaled = _angle_errors_bound(part[3], n)
-    return near | ~scaled | ~_cheap_bound_within(part[1], part[2], escaled, 0.5, part[4], n)
+    return near | ~scaled | ~_cheap_bound_within(part[1], part[2], escaled, part[4], n)
 
 
 def _small_wachspress(H, D, B, A, Mx, Md, C):
