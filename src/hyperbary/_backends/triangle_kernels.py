@@ -782,11 +782,13 @@ def _small_lengths(A, D):
     return rmin, rmax
 
 
-def _near(rmin, rmax):
-    """Near a vertex: the least image within POLYGON3_NEAR of the largest (NaN: near).  The
-    test is the same on the inverse lengths (their least is the inverse of the largest
-    length): ``rmin``, ``rmax`` may be the least and largest of either."""
-    return ~(rmin > (POLYGON3_NEAR * POLYGON3_NEAR) * rmax)
+def _near(rmin, rmax, ratio):
+    """Near a vertex: the least image within POLYGON3_NEAR of the largest (NaN: near):
+    ``ratio`` is POLYGON3_NEAR on lengths, its square on squared lengths (the statements'
+    copies take no default arguments).  The test is the same on the inverse lengths (their
+    least is the inverse of the largest length): ``rmin``, ``rmax`` may be the least and
+    largest of either."""
+    return ~(rmin > ratio * rmax)
 
 
 def _small_against(Mx, C):
@@ -828,7 +830,7 @@ def _small_mean_value(H, D, B, A, Mx, Md, C):
         t = _set(t, j, _half_tangent(Mx[j], Md[j], rr))
         # :func:`_small_thin` on the lengths at hand: |sin| = |Mx| / (|m_j| |m_{j+1}|)
         thin = thin | (_OWN[j] & (np.abs(Mx[j]) <= POLYGON3_SINE * rr))
-    wsum, atot, esum, imax, tot = 0.0, 0.0, 0.0, 0.0, 0.0
+    wsum, atot, tsum, imax, tot = 0.0, 0.0, 0.0, 0.0, 0.0
     lo, hi = np.inf, 0.0
     for j in range(_N):
         h = _half_inverse(nm, j)           # 1 / (2 |m_j|): D_j times it is 1 / r_j
@@ -841,11 +843,11 @@ def _small_mean_value(H, D, B, A, Mx, Md, C):
         c = _cnt(C, j)
         wsum = wsum + _where(c, w, 0.0)
         atot = atot + _where(c, np.abs(w), 0.0)
-        esum = esum + _where(c, np.abs(t[j]), 0.0)
+        tsum = tsum + _where(c, np.abs(t[j]), 0.0)
         ij = B[j] * h
         imax = _where(_OWN[j] & (ij > imax), ij, imax)
         tot = tot + _where(c, Pj * D[j], 0.0)
-    return P, tot, (wsum, atot, esum, imax), thin, (lo, hi)
+    return P, tot, (wsum, atot, tsum, imax), thin, (lo, hi)
 
 
 def _half_inverse(nm, j):
@@ -870,7 +872,7 @@ def _small_done_mean_value(part, n):
     kernel's cheap error bound does not prove the row accurate
     (:func:`kernels._mvc_cheap_bound_within_py`, with ``r_min = 1 / imax`` and the angle
     errors bounded from the sum of the ``|t_j|``)."""
-    near = ~(part[5] > POLYGON3_NEAR * part[6])                   # :func:`_near` on the inverse lengths
+    near = _near(part[5], part[6], POLYGON3_NEAR)                 # on the unsquared inverse lengths
     scaled = (part[6] <= SMALL_POLYGON_SCALE) & (part[5] >= 1.0 / SMALL_POLYGON_SCALE)
     escaled = _angle_errors_bound(part[3], n)
     return near | ~scaled | ~_cheap_bound_within(part[1], part[2], escaled, part[4], n)
@@ -906,7 +908,7 @@ def _small_discrete_harmonic(H, D, B, A, Mx, Md, C):
 
 def _small_done_near(part, n):
     """Near a vertex (Wachspress, discrete harmonic): :func:`_near` on the squared lengths."""
-    return _near(part[5], part[6])
+    return _near(part[5], part[6], POLYGON3_NEAR * POLYGON3_NEAR)
 
 
 # The geometries: ``(P, part, routed)`` of the frozen family (``_small_kind``) at the point
