@@ -16,6 +16,7 @@ small C++ driver written here, compiled at run time with ``g++ -O3 -march=native
 ``libcgal-dev``, header-only); each is skipped with one line when absent.
 
     python benchmarks/bench_coordinates.py [--points 2000000] [--repeat 3] [--sizes 3 4 8 16 64]
+                                           [--models ...] [--kinds ...] [--no-baselines]
 """
 
 import argparse
@@ -169,6 +170,10 @@ def main():
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--sizes", type=int, nargs="*", default=[3, 4, 8, 16, 64])
     ap.add_argument("--backend", default="auto", choices=("auto", "numba", "numpy"))
+    ap.add_argument("--models", nargs="*", default=list(MODELS), choices=MODELS)
+    ap.add_argument("--kinds", nargs="*", default=list(hb.KINDS), choices=hb.KINDS)
+    ap.add_argument("--baselines", action=argparse.BooleanOptionalAction, default=True,
+                    help="time libigl and CGAL beside (--no-baselines: a quicker look at a few rows)")
     args = ap.parse_args()
     m = args.points
     hb.set_backend(args.backend)
@@ -177,14 +182,14 @@ def main():
           f"best of {args.repeat}")
     if not has_out:
         print("out= not available (barycentric_coordinates takes no out=): column (b) left out")
-    try:
-        import igl
-    except ImportError:
-        igl = None
-        print("libigl: skipped (not installed: pip install libigl, the [bench] extra)")
-    cgal = Cgal()
-    if cgal.exe is None:
-        print(f"CGAL: skipped ({cgal.why})")
+    igl, cgal = None, Cgal() if args.baselines else None
+    if args.baselines:
+        try:
+            import igl
+        except ImportError:
+            print("libigl: skipped (not installed: pip install libigl, the [bench] extra)")
+        if cgal.exe is None:
+            print(f"CGAL: skipped ({cgal.why})")
     rng = np.random.default_rng(0)
     fits = {}
     try:
@@ -203,10 +208,10 @@ def main():
             kernel = has_out and hb.get_backend() == "numba"
             print(head + (f" {'out= ns/pt':>10} {'(b)':>6}" if has_out else "")
                   + (f" {'polygon kernel':>14} {'gain':>6}" if kernel else ""))
-            for model in MODELS:
+            for model in args.models:
                 P, X = in_model(poly, pts, model)
                 Z, S = polygon_arguments(P, model)
-                for kind in hb.KINDS:
+                for kind in args.kinds:
                     # compile outside the timing; on this VM the first calls on new inputs run up to
                     # 2x slower (n = 3: 10.9 ns per point, then 6.1; the cause not established)
                     hb.barycentric_coordinates(X, P, kind, model)
@@ -230,7 +235,7 @@ def main():
                     fits.setdefault((kind, model), []).append((n, t / m * 1e9))
                     rows.append((t, floor))
             print(f"  (a): {floor_summary(rows, alloc, m)}")
-            ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean")
+            ref = hb.barycentric_coordinates(pts, poly, "mean_value", "euclidean") if args.baselines else None
             if igl is not None:
                 ccw = np.ascontiguousarray(poly)
                 # igl.mvc runs 100x slower than the floor: one timed pass (its cost is linear in the
@@ -239,14 +244,15 @@ def main():
                 err = np.abs(t.result - ref).max()
                 print(f"  {'igl.mvc (planar)':<31} {t.wall / m * 1e9:8.1f} {t.wall / alloc:6.2f}"
                       f"   (max |igl - hyperbary euclidean| {err:.1e})")
-            if cgal.exe is not None:
+            if cgal is not None and cgal.exe is not None:
                 sec, got = cgal.run(pts, poly, args.repeat)
                 err = np.abs(got - ref).max()
                 print(f"  {'CGAL MVC_2 FAST (planar)':<31} {sec / m * 1e9:8.1f} {sec / alloc:6.2f}"
                       f" {'':>10} {sec / write:6.2f}   (one core, into a reused buffer; max |CGAL - hyperbary| "
                       f"{err:.1e})")
     finally:
-        cgal.close()
+        if cgal is not None:
+            cgal.close()
     if len(args.sizes) >= 2:
         print("\nleast-squares fit t = a + b n (relative residuals): a = fixed cost per point (ns), "
               "b = ns per point-vertex pair")

@@ -17,6 +17,7 @@ import pytest
 import hyperbary as hb
 from hyperbary import _tolerances as tol
 from hyperbary._backends import kernels as _kernels, triangle_kernels as tk
+from hyperbary._backends.formulas import sphere_frame
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
 pytestmark = pytest.mark.skipif(not _kernels.available(), reason="numba is part of the [test] extra")
@@ -256,6 +257,34 @@ def test_the_sphere_leaves_queries_near_its_horizon():
                                       _kernels.coordinates_kernel(near, Z, centre, kind, "sphere")[0])
 
 
+@pytest.mark.parametrize("kind", hb.KINDS)
+def test_the_sphere_frame_is_as_accurate_where_it_is_shortest(rng, kind):
+    # the small path's tangent frame at v has length |v|^2 sin(v, a), a the axis orthogonal to
+    # the hemisphere centre the constants carry: least (down to SMALL_POLYGON_SPHERE_COS) for
+    # queries near 90 degrees from the centre, towards the axis.  A valid centre tilted 80
+    # degrees from a small polygon (within 90 degrees of every vertex), turned so that its
+    # axis points at the polygon, puts every query there.
+    V = np.stack([_direction(np.radians(8), a) for a in np.arange(6) * np.pi / 3 + 0.2])
+    Z = check_sphere_polygon(V, convex=True)
+    tilted = [_direction(np.radians(80), b) for b in np.linspace(0.0, 2 * np.pi, 720, endpoint=False)]
+    centre = max(tilted, key=lambda m: sphere_frame(m)[0][2])
+    assert (Z @ centre).min() > 0.0
+    C = tk.small_polygon_constants(Z, centre, "sphere")
+    np.testing.assert_allclose(C[-3:], sphere_frame(centre)[0], rtol=0, atol=0)
+    K = Z[:, :2] / Z[:, 2:]                                        # the gnomonic chart at the pole
+    # off the unit sphere by up to the defect it accepts (SPHERE_TOL): the frame's two lengths
+    # are equal for every |v| (without |v| in e1 they would differ by |v|, 2e-10 here)
+    X = _on_sphere(rng.dirichlet(np.ones(6), 3000) @ K) * (1.0 + rng.uniform(-0.4, 0.4, (3000, 1)) * tol.SPHERE_TOL)
+    got, settled = tk.small_polygon_coordinates(X, C, kind, "sphere")
+    sine = np.linalg.norm(np.cross(X, np.asarray(C[-3:])), axis=1)
+    assert settled.mean() > 0.5 and sine[settled].min() < 0.15      # the shortest frames are reached
+    with hb.use_backend("numpy"):
+        ref = hb.barycentric_coordinates(X[settled], V, kind, "sphere")
+    err = np.abs(got[settled] - ref) / np.abs(ref).max(axis=1, keepdims=True)
+    assert err.max() <= 2e-14
+    np.testing.assert_allclose(got[settled] @ Z, X[settled], rtol=0, atol=1e-14)     # sum lambda_j v_j = v
+
+
 def _reference(mp, X, Q, kind):
     """The definition in 50 digits (eq. 9, the planar families of the gnomonic images of the
     exact disk inputs, eq. 15), per point."""
@@ -302,7 +331,7 @@ def test_the_constants_take_four_to_the_largest_n_vertices():
         with pytest.raises(ValueError, match=f"Z must have 4 to {NMAX} vertices; got {n}"):
             tk.small_polygon_constants(*_arguments(Z, "poincare"), "poincare")
     C = tk.small_polygon_constants(*_arguments(LARGEST["regular"], "poincare"), "poincare")
-    assert len(C) == 4 * NMAX + 4 and C[4 * NMAX] == 1.0          # counter-clockwise
+    assert len(C) == 4 * NMAX + 7 and C[4 * NMAX] == 1.0          # counter-clockwise
 
 
 def test_mean_value_outside_is_as_accurate_as_the_polygon_paths():
@@ -355,9 +384,9 @@ def test_the_windows_count_every_vertex_once(n):
     Z, S = _arguments(hb.convert(_jittered(n, 0.5, seed=n), "poincare", "hyperboloid"), "hyperboloid")
     Cw, F = tk.chunked_polygon_constants(Z, S, "hyperboloid")
     k, w = NMAX, NMAX + 2
-    assert Cw.shape == (-(-n // k), 5 * w + 5)
+    assert Cw.shape == (-(-n // k), 5 * w + tk._REST + 1)
     base = Cw[:, -1].astype(int)
-    counts = Cw[:, 4 * w + 4:5 * w + 4]
+    counts = Cw[:, 4 * w + tk._REST:5 * w + tk._REST]
     idx = (base[:, None] - 1 + np.arange(w)) % n
     np.testing.assert_array_equal(Cw[:, :w], Z[idx, 0])              # the window's vertices, in order
     times = np.bincount(idx.ravel(), weights=counts.ravel(), minlength=n)

@@ -54,7 +54,7 @@ from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATI
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
                            SMALL_POLYGON_UNROLL,
                            SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
-from .formulas import EPS64, SPLIT64
+from .formulas import EPS64, SPLIT64, sphere_frame
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
 
@@ -614,7 +614,10 @@ def polygon3_coordinates(X, C, model):
 # each a function of vertex j and its two neighbours, and eq. (9) with eq. (15) makes the
 # Poincare coordinates lambda_j = s^2 P_j / sum_l P_l D_l (the hyperboloid's times S_j / s,
 # Klein's times (2 - S_j) / (2 - s)).  The plane is the same with m_j = p_j - x, D_j = 2 and
-# s^2 = 2 (then k_j = m_j).  Wachspress and discrete harmonic take 2 n + 1 divisions per
+# s^2 = 2 (then k_j = m_j); the sphere too, with m_j the tangent part of v_j - v in a frame
+# at the query whose uniform scale cancels (:func:`_small_sphere`), D_j = 2 <v, v_j> and
+# s^2 = 2 |v|^2 (a frame of 2-vectors: half the work per vertex of the 3-vector triple
+# products it replaced, Wachspress 12-21 % faster).  Wachspress and discrete harmonic take 2 n + 1 divisions per
 # point (n of them for the routing's lengths) and no square root, mean value about 1.5 n + 1
 # and n (its half tangents, and 1 / (2 |m_j|) two vertices to a division, which its
 # near-vertex test reads as the inverse lengths; its error bound multiplied through, with
@@ -656,7 +659,7 @@ def polygon3_coordinates(X, C, model):
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
-    py, pz, S, sg, mx, my, mz, cnt)``: the per-vertex ones as tuples (values, in registers
+    py, pz, S, sg, mx, my, mz, ax, ay, az, cnt)``: the per-vertex ones as tuples (values, in registers
     once the loops are unrolled); ``cnt[j]``: whether vertex ``j`` and its edge to ``j + 1``
     enter the sums (``_OWN``; in a window of :func:`chunked_polygon_constants` also not
     counted by an earlier window)."""
@@ -666,8 +669,9 @@ def _vertices(C):
         px, py = _set(px, j, C[j]), _set(py, j, C[_N + j])
         pz, S = _set(pz, j, C[2 * _N + j]), _set(S, j, C[3 * _N + j])
         if _WINDOW:
-            cnt = _set(cnt, j, _OWN[j] & (C[4 * _N + 4 + j] > 0.5))
-    return px, py, pz, S, C[4 * _N], C[4 * _N + 1], C[4 * _N + 2], C[4 * _N + 3], cnt
+            cnt = _set(cnt, j, _OWN[j] & (C[4 * _N + _REST + j] > 0.5))
+    r = 4 * _N
+    return (px, py, pz, S, C[r], C[r + 1], C[r + 2], C[r + 3], C[r + 4], C[r + 5], C[r + 6], cnt)
 
 
 def _px(V, j):
@@ -694,8 +698,12 @@ def _centre(V):
     return V[5], V[6], V[7]
 
 
+def _axis(V):
+    return V[8], V[9], V[10]
+
+
 def _cnt(V, j):
-    return V[8][j]
+    return V[11][j]
 
 
 def _set_py(t, j, v):
@@ -942,37 +950,29 @@ def _small_plane(x, y, s, w, C):
 
 
 def _small_sphere(x, y, z, w, C):
-    """On the sphere, without a tangent frame: with ``m_j = |v| t_j`` (``t_j`` the tangent
-    part of ``delta_j = v_j - v``, as formulas.sphere_tangent), ``m_j x m_k = |v| v .
-    (delta_j x delta_k)``, ``m_j . m_k = |v|^2 delta_j . delta_k - (delta_j . v)(delta_k .
-    v)``, and ``D_j = 2 <v, v_j>`` (the gnomonic image is ``m_j / <v, v_j>``); the mean
-    value bound on the undivided images (``B = 1``), as the polygon kernel's."""
+    """On the sphere, in a tangent frame at ``v`` built without a division: ``e1 = |v| (v x
+    a)``, ``e2 = (v . a) v - |v|^2 a`` (``a``: the polygon's unit axis orthogonal to its
+    hemisphere centre, :func:`_axis`), orthogonal to ``v`` and each other, right-handed,
+    both of length ``|v|^2 sin(v, a)`` (at least SMALL_POLYGON_SPHERE_COS ``|v|^2`` on the
+    rows settled here).  The images ``m_j = (e1 . delta_j, e2 . delta_j)`` (``delta_j = v_j
+    - v``, exact where it is small) are the tangent parts of the ``delta_j`` times that
+    length, a uniform scale the weights' ratios and the tests do not see, and ``D_j = 2 <v,
+    v_j>`` (the gnomonic image is ``m_j / <v, v_j>`` up to the scale): from there the
+    disk's statements.  The mean value bound on the undivided images (``B = 1``), as the
+    polygon kernel's."""
     nv2 = (x * x + y * y) + z * z
     nv = np.sqrt(nv2)
-    dx, dy, dz, c, e = _ZERO, _ZERO, _ZERO, _ZERO, _ZERO
+    ax, ay, az = _axis(C)
+    va = (x * ax + y * ay) + z * az
+    e1x, e1y, e1z = nv * (y * az - z * ay), nv * (z * ax - x * az), nv * (x * ay - y * ax)
+    e2x, e2y, e2z = va * x - nv2 * ax, va * y - nv2 * ay, va * z - nv2 * az
+    mx, my, D, c = _ZERO, _ZERO, _ZERO, _ZERO
     for j in range(_N):
         a0, a1, a2, cj = _sphere_offset(_px(C, j), _py(C, j), _pz(C, j), x, y, z)
-        dx, dy, dz, c = _set(dx, j, a0), _set(dy, j, a1), _set(dz, j, a2), _set(c, j, cj)
-        e = _set(e, j, (a0 * x + a1 * y) + a2 * z)
-    A, Mx, Md, D = _ZERO, _ZERO, _ZERO, _ZERO
-    for j in range(_N):
-        k = _next(j)
-        A = _set(A, j, nv2 * ((dx[j] * dx[j] + dy[j] * dy[j]) + dz[j] * dz[j]) - e[j] * e[j])
-        Mx = _set(Mx, j, nv * _triple(x, y, z, dx[j], dy[j], dz[j], dx[k], dy[k], dz[k]))
-        Md = _set(Md, j, nv2 * ((dx[j] * dx[k] + dy[j] * dy[k]) + dz[j] * dz[k]) - e[j] * e[k])
-        D = _set(D, j, 2.0 * c[j])
-    # the Wachspress numerators as :func:`_wachspress_numerators`: v . (v x w) vanishes, so
-    # with g_j = delta_j / D_j, |v| v . ((g_j - g_{j-1}) x (g_{j+1} - g_j)) is
-    # H_j / (D_{j-1} D_j D_{j+1}) without projecting g_j on the tangent plane
-    gx, gy, gz, H = _ZERO, _ZERO, _ZERO, _ZERO
-    for j in range(_N):
-        iD = 1.0 / D[j]
-        gx, gy, gz = _set(gx, j, dx[j] * iD), _set(gy, j, dy[j] * iD), _set(gz, j, dz[j] * iD)
-    for j in range(_N):
-        k, p = _next(j), _prev(j)
-        c3 = _triple(x, y, z, gx[j] - gx[p], gy[j] - gy[p], gz[j] - gz[p], gx[k] - gx[j], gy[k] - gy[j],
-                     gz[k] - gz[j])
-        H = _set(H, j, (nv * c3) * ((D[p] * D[j]) * D[k]))
+        mx = _set(mx, j, (a0 * e1x + a1 * e1y) + a2 * e1z)
+        my = _set(my, j, (a0 * e2x + a1 * e2y) + a2 * e2z)
+        c, D = _set(c, j, cj), _set(D, j, 2.0 * cj)
+    A, Mx, Md, H = _small_terms(mx, my, D)
     P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, _ONE, A, Mx, Md, C)
     far = SMALL_POLYGON_SPHERE_COS * nv
     mx, my, mz = _centre(C)
@@ -1067,29 +1067,36 @@ _GEOMETRY = {"hyperboloid": "_small_disk", "poincare": "_small_disk", "klein": "
 _FACTOR = {"hyperboloid": "_factor_hyperboloid", "klein": "_factor_klein"}
 
 
+#: The polygon-wide constants after the vertices' rows: the orientation, the sphere's
+#: hemisphere centre and a unit axis orthogonal to it (zeros off the sphere).
+_REST = 7
+
+
 def _polygon_layout(Z, S, model):
     """The vertices' rows of :func:`small_polygon_constants` (``x``, ``y``, ``z``, ``1 -
-    |z|^2``: an array ``(4, n)``) and ``(sg, mx, my, mz)``."""
+    |z|^2``: an array ``(4, n)``) and ``(sg, mx, my, mz, ax, ay, az)``."""
     Z = np.asarray(Z, dtype=np.float64)
     n = len(Z)
     if model == "sphere":
         m = np.asarray(S, dtype=np.float64)
         area = float(np.sum(np.cross(Z, np.roll(Z, -1, axis=0)) @ m))
-        return np.vstack([Z.T, np.ones(n)]), (float(np.sign(area)), *map(float, m))
+        axis = sphere_frame(m)[0]
+        return np.vstack([Z.T, np.ones(n)]), (float(np.sign(area)), *map(float, m), *map(float, axis))
     S = np.ones(n) if model == "euclidean" else np.asarray(S, dtype=np.float64)
     K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
     area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
-    return np.vstack([Z.T, np.zeros(n), S]), (float(np.sign(area2)), 0.0, 0.0, 0.0)
+    return np.vstack([Z.T, np.zeros(n), S]), (float(np.sign(area2)),) + (0.0,) * (_REST - 1)
 
 
 def small_polygon_constants(Z, S, model):
     """The constants of the validated polygon ``Z (n, d)`` of the polygon path, ``4 <= n <=
     SMALL_POLYGON_MAX_VERTICES`` (disk vertices and ``S = 1 - |Z|^2``; ``"euclidean"``:
     the planar vertices, ``S`` unused; ``"sphere"``: the vertices on the sphere and ``S``
-    its hemisphere's centre), as one flat tuple of ``4 n + 4`` floats (numba passes it as
+    its hemisphere's centre), as one flat tuple of ``4 n + 7`` floats (numba passes it as
     one value, and caches kernels by its type): the vertices' ``x``,
     ``y``, ``z`` (zeros off the sphere), their ``1 - |z|^2`` (ones off the disk), the
-    orientation, and the hemisphere centre (zeros off the sphere).  The orientation is the
+    orientation, the hemisphere centre and a unit axis orthogonal to it (the first vector of
+    formulas.sphere_frame at the centre: :func:`_small_sphere`'s frame; zeros off the sphere).  The orientation is the
     sign of the (Klein or planar) polygon's area, on the sphere of ``sum_j m . (v_j x
     v_{j+1})`` (counter-clockwise seen from outside: +1)."""
     n = len(Z)
@@ -1102,7 +1109,7 @@ def small_polygon_constants(Z, S, model):
 def chunked_polygon_constants(Z, S, model):
     """The constants of a polygon of more than SMALL_POLYGON_MAX_VERTICES = K vertices
     (the arguments of :func:`small_polygon_constants`) for the windowed path: ``(Cw, F)``,
-    ``Cw (ceil(n / K), 5 (K + 2) + 5)`` one window per row (vertices ``b - 1 ... b + K``
+    ``Cw (ceil(n / K), 5 (K + 2) + 8)`` one window per row (vertices ``b - 1 ... b + K``
     of ``b = min(K c, n - K)``, in :func:`small_polygon_constants`' layout for ``K + 2``
     vertices with the whole polygon's orientation and centre, then ``K + 2`` counts: 1 where
     the vertex, and its edge to the next, is the window's own and no earlier window's, and
@@ -1126,7 +1133,7 @@ def chunked_polygon_constants(Z, S, model):
 #: The small-polygon formulas the family does not change, and those that call the family's
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
-_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_cnt", "_prev", "_next",
+_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_axis", "_cnt", "_prev", "_next",
                    "_small_terms", "_wachspress_numerators", "_small_thin", "_small_lengths", "_near", "_small_against",
                    "_half_tangent", "_half_inverse", "_small_mean_value",
                    "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_near",
@@ -1169,7 +1176,7 @@ def small_polygon_coordinates(X, C, kind, model):
     of the raw model points ``X (m, d)`` and whether each row is settled (the others go to
     the polygon kernel).  The reference the kernel is held to."""
     X = np.ascontiguousarray(X, dtype=np.float64)
-    g = _numpy_statements(len(C) // 4 - 1, kind, model)
+    g = _numpy_statements((len(C) - _REST) // 4, kind, model)
     with np.errstate(all="ignore"):
         a, b, c, w, fin, good = g["_load"](X.reshape(-1), np.arange(len(X)))
         lam, routed = g["_small_coords"](a, b, c, w, g["_vertices"](C))
@@ -1437,7 +1444,7 @@ def _chunk_rows_py(pts, C, out, care):
             acc[_u(12 * _SUB + t)] = ww
         for c in range(Cw.shape[0]):
             K = _vertices(Cw[c])          # tuples: an array read in the loop below kept it scalar
-            base = int(Cw[c, 5 * _N + 4])
+            base = int(Cw[c, 5 * _N + _REST])
             for t in range(r):
                 a, b, cc, ww = _point_at(acc, t)
                 P, part, routed = _geometry(a, b, cc, ww, K)
@@ -1701,7 +1708,7 @@ def _unrolled():
 def small_polygon_kernel(points, C, Z, S, kind, model, out):
     """:func:`polygon3_kernel` for a polygon of 4 to SMALL_POLYGON_MAX_VERTICES vertices
     (``C``: its :func:`small_polygon_constants`)."""
-    n = len(C) // 4 - 1
+    n = (len(C) - _REST) // 4
     return _run_small(lambda: _small_polygon_for(n, kind, model), points, C, Z, S, kind, model, out,
                       compiling=_unrolled)
 
