@@ -920,8 +920,8 @@ def _small_done_near(part, n):
 
 
 # The geometries: ``(P, part, routed)`` of the frozen family (``_small_kind``) at the point
-# a loader gives, ``part = (tot, wsum, atot, esum, imax, rmin, rmax, aden)`` (the sums
-# :func:`_combined` adds over windows; ``aden``: the sphere's sum of ``|P_j D_j|``).
+# a loader gives, ``part = (tot, wsum, atot, tsum, imax, rmin, rmax)`` (the sums
+# :func:`_combined` adds over windows).
 
 def _small_disk(ux, uy, s, w, C):
     """At a disk query, with the disk's routing tests (those of :func:`_routed_disk`)."""
@@ -933,7 +933,7 @@ def _small_disk(ux, uy, s, w, C):
     P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, D, A, Mx, Md, C)
     for j in range(_N):
         routed = routed | (_OWN[j] & _blur_disk(A[j], D[j], s))
-    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, 0.0), routed
+    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax), routed
 
 
 def _small_plane(x, y, s, w, C):
@@ -946,7 +946,7 @@ def _small_plane(x, y, s, w, C):
     nx = x * x + y * y
     for j in range(_N):
         routed = routed | (_OWN[j] & _blur_plane(A[j], nx, _px(C, j), _py(C, j)))
-    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, 0.0), routed
+    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax), routed
 
 
 def _small_sphere(x, y, z, w, C):
@@ -977,21 +977,21 @@ def _small_sphere(x, y, z, w, C):
     far = SMALL_POLYGON_SPHERE_COS * nv
     mx, my, mz = _centre(C)
     routed = routed | ((x * mx + y * my) + z * mz <= far)
-    aden = 0.0          # the polygon kernel's mean value cancellation test: |sum_j lambda_hat_j <v, v_j>|
     for j in range(_N):
         routed = routed | (_OWN[j] & (c[j] <= far))
-        aden = aden + _where(_cnt(C, j), np.abs(P[j] * D[j]), 0.0)
-    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax, aden), routed
+    return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax), routed
 
 
 def _combined(a, b):
     """The ``part`` of two sets of vertices from theirs (sums, largest, least)."""
     return (a[0] + b[0], a[1] + b[1], a[2] + b[2], a[3] + b[3], _where(b[4] > a[4], b[4], a[4]),
-            _where(b[5] < a[5], b[5], a[5]), _where(b[6] > a[6], b[6], a[6]), a[7] + b[7])
+            _where(b[5] < a[5], b[5], a[5]), _where(b[6] > a[6], b[6], a[6]))
 
 
 #: :func:`_combined`'s identity (the ``part`` of no vertex).
-_NO_PART = (0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0, 0.0)
+_NO_PART = (0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0)
+#: Its length (the slots of :func:`_chunk_rows_py`).
+_PARTS = len(_NO_PART)
 
 
 def _small_done(part, n):
@@ -1022,9 +1022,22 @@ def _small_finish_euclidean(x, y, s, w, part, n):
     return q, _small_done(part, n) | ~_finite(q)
 
 
+#: A bound on |D_j| / |v| = 2 |<v, v_j>| / |v| (vertices within SPHERE_TOL of the unit sphere), squared.
+_SPHERE_D2 = 4.0 * (1.0 + SPHERE_TOL)
+
+
 def _small_finish_sphere(x, y, z, w, part, n):
-    q = (2.0 * ((x * x + y * y) + z * z)) / part[0]      # lambda_hat_j |v|^2 / <v, v_j>
-    return q, _small_done(part, n) | ~_finite(q) | ~(np.abs(part[0]) > MVC_CANCELLATION_TOL * part[7])
+    """The polygon kernel's mean value cancellation test, ``|sum_j lambda_hat_j <v, v_j>| >
+    MVC_CANCELLATION_TOL sum_j |lambda_hat_j <v, v_j>|``, implied by the stricter one on the
+    sums at hand, ``|tot| > TOL 2 |v| (1 + SPHERE_TOL / 2) sum_j |P_j|`` (squared: no square
+    root), at most 1 / SMALL_POLYGON_SPHERE_COS times stricter where a row is settled; for
+    Wachspress and discrete harmonic (``sum_j |P_j|`` not summed: 0) a test of ``tot != 0``
+    (their terms have one sign where a row is settled)."""
+    nv2 = (x * x + y * y) + z * z
+    q = (2.0 * nv2) / part[0]                           # lambda_hat_j |v|^2 / <v, v_j>
+    cancel = ~(part[0] * part[0] > (MVC_CANCELLATION_TOL * MVC_CANCELLATION_TOL * _SPHERE_D2) * nv2
+               * (part[2] * part[2]))
+    return q, _small_done(part, n) | ~_finite(q) | cancel
 
 
 def _factor_one(S):
@@ -1429,19 +1442,19 @@ def _chunk_rows_py(pts, C, out, care):
     n = F.shape[0]
     m = care.shape[0]
     w = np.empty(n * _SUB)
-    acc = np.empty(13 * _SUB)
+    acc = np.empty((_PARTS + 5) * _SUB)
     n_care = 0
     for lo in range(0, m, _SUB):
         r = min(m - lo, _SUB)
         for t in range(r):
-            for k in range(8):
+            for k in range(_PARTS):
                 acc[_u(k * _SUB + t)] = _NO_PART[k]
             a, b, cc, ww, fin, good = _load(pts, lo + t)
-            acc[_u(8 * _SUB + t)] = _where(fin & good, 0.0, 1.0)
-            acc[_u(9 * _SUB + t)] = a
-            acc[_u(10 * _SUB + t)] = b
-            acc[_u(11 * _SUB + t)] = cc
-            acc[_u(12 * _SUB + t)] = ww
+            acc[_u(_PARTS * _SUB + t)] = _where(fin & good, 0.0, 1.0)
+            acc[_u((_PARTS + 1) * _SUB + t)] = a
+            acc[_u((_PARTS + 2) * _SUB + t)] = b
+            acc[_u((_PARTS + 3) * _SUB + t)] = cc
+            acc[_u((_PARTS + 4) * _SUB + t)] = ww
         for c in range(Cw.shape[0]):
             K = _vertices(Cw[c])          # tuples: an array read in the loop below kept it scalar
             base = int(Cw[c, 5 * _N + _REST])
@@ -1451,13 +1464,13 @@ def _chunk_rows_py(pts, C, out, care):
                 for j in range(1, _N - 1):
                     w[_u((base + j - 1) * _SUB + t)] = P[j]
                 new = _combined(_part_at(acc, t), part)
-                for k in range(8):
+                for k in range(_PARTS):
                     acc[_u(k * _SUB + t)] = new[k]
-                acc[_u(8 * _SUB + t)] = _where(routed, 1.0, acc[_u(8 * _SUB + t)])
+                acc[_u(_PARTS * _SUB + t)] = _where(routed, 1.0, acc[_u(_PARTS * _SUB + t)])
         for t in range(r):
             a, b, cc, ww = _point_at(acc, t)
             q, done = _finish(a, b, cc, ww, _part_at(acc, t), float(n))
-            ok = (not (acc[_u(8 * _SUB + t)] > 0.0)) & (not done)
+            ok = (not (acc[_u(_PARTS * _SUB + t)] > 0.0)) & (not done)
             i = lo + t
             for j in range(n):
                 out[_u(n * i + j)] = (F[j] * w[_u(j * _SUB + t)]) * q
@@ -1469,12 +1482,13 @@ def _chunk_rows_py(pts, C, out, care):
 def _part_at(acc, t):
     """Row ``t``'s ``part`` in the slots of :func:`_chunk_rows_py`'s ``acc``."""
     return (acc[_u(t)], acc[_u(_SUB + t)], acc[_u(2 * _SUB + t)], acc[_u(3 * _SUB + t)],
-            acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)], acc[_u(7 * _SUB + t)])
+            acc[_u(4 * _SUB + t)], acc[_u(5 * _SUB + t)], acc[_u(6 * _SUB + t)])
 
 
 def _point_at(acc, t):
     """Row ``t``'s loaded point in the slots of :func:`_chunk_rows_py`'s ``acc``."""
-    return acc[_u(9 * _SUB + t)], acc[_u(10 * _SUB + t)], acc[_u(11 * _SUB + t)], acc[_u(12 * _SUB + t)]
+    return (acc[_u((_PARTS + 1) * _SUB + t)], acc[_u((_PARTS + 2) * _SUB + t)], acc[_u((_PARTS + 3) * _SUB + t)],
+            acc[_u((_PARTS + 4) * _SUB + t)])
 
 
 def _polygon3_rows_py(pts, C, out, care):
