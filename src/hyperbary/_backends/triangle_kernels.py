@@ -616,9 +616,9 @@ def polygon3_coordinates(X, C, model):
 # Klein's times (2 - S_j) / (2 - s)).  The plane is the same with m_j = p_j - x, D_j = 2 and
 # s^2 = 2 (then k_j = m_j); the sphere too, with m_j the tangent part of v_j - v in a frame
 # at the query whose uniform scale cancels (:func:`_small_sphere`), D_j = 2 <v, v_j> and
-# s^2 = 2 |v|^2 (a frame of 2-vectors: half the work per vertex of the 3-vector triple
-# products it replaced, Wachspress 12-21 % faster).  Wachspress and discrete harmonic take 2 n + 1 divisions per
-# point (n of them for the routing's lengths) and no square root, mean value about 1.5 n + 1
+# s^2 = 2 |v|^2 (2-vectors: half the work per vertex of the triple products of 3-vectors
+# it replaced, Wachspress 12-21 % faster).  Wachspress and discrete harmonic take 2 n + 1
+# divisions per point (n of them for the routing's lengths) and no square root, mean value about 1.5 n + 1
 # and n (its half tangents, and 1 / (2 |m_j|) two vertices to a division, which its
 # near-vertex test reads as the inverse lengths; its error bound multiplied through, with
 # none), against the polygon kernel's 3-5
@@ -975,8 +975,8 @@ def _small_sphere(x, y, z, w, C):
     A, Mx, Md, H = _small_terms(mx, my, D)
     P, tot, fam, routed, (rmin, rmax) = _small_kind(H, D, _ONE, A, Mx, Md, C)
     far = SMALL_POLYGON_SPHERE_COS * nv
-    mx, my, mz = _centre(C)
-    routed = routed | ((x * mx + y * my) + z * mz <= far)
+    cx, cy, cz = _centre(C)
+    routed = routed | ((x * cx + y * cy) + z * cz <= far)
     for j in range(_N):
         routed = routed | (_OWN[j] & (c[j] <= far))
     return P, (tot, fam[0], fam[1], fam[2], fam[3], rmin, rmax), routed
@@ -1031,7 +1031,7 @@ def _small_finish_sphere(x, y, z, w, part, n):
     MVC_CANCELLATION_TOL sum_j |lambda_hat_j <v, v_j>|``, implied by the stricter one on the
     sums at hand, ``|tot| > TOL 2 |v| (1 + SPHERE_TOL / 2) sum_j |P_j|`` (squared: no square
     root), at most 1 / SMALL_POLYGON_SPHERE_COS times stricter where a row is settled; for
-    Wachspress and discrete harmonic (``sum_j |P_j|`` not summed: 0) a test of ``tot != 0``
+    Wachspress and discrete harmonic (``sum_j |P_j|`` not summed: 0) a test of ``tot^2 > 0``
     (their terms have one sign where a row is settled)."""
     nv2 = (x * x + y * y) + z * z
     q = (2.0 * nv2) / part[0]                           # lambda_hat_j |v|^2 / <v, v_j>
@@ -1109,9 +1109,9 @@ def small_polygon_constants(Z, S, model):
     one value, and caches kernels by its type): the vertices' ``x``,
     ``y``, ``z`` (zeros off the sphere), their ``1 - |z|^2`` (ones off the disk), the
     orientation, the hemisphere centre and a unit axis orthogonal to it (the first vector of
-    formulas.sphere_frame at the centre: :func:`_small_sphere`'s frame; zeros off the sphere).  The orientation is the
-    sign of the (Klein or planar) polygon's area, on the sphere of ``sum_j m . (v_j x
-    v_{j+1})`` (counter-clockwise seen from outside: +1)."""
+    formulas.sphere_frame at the centre: :func:`_small_sphere`'s frame; zeros off the
+    sphere).  The orientation is the sign of the (Klein or planar) polygon's area, on the
+    sphere of ``sum_j m . (v_j x v_{j+1})`` (counter-clockwise seen from outside: +1)."""
     n = len(Z)
     if not 4 <= n <= SMALL_POLYGON_MAX_VERTICES:
         raise ValueError(f"Z must have 4 to {SMALL_POLYGON_MAX_VERTICES} vertices; got {n}")
