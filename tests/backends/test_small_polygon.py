@@ -270,13 +270,14 @@ def test_the_sphere_frame_is_as_accurate_where_it_is_shortest(rng, kind):
     centre = max(tilted, key=lambda m: sphere_frame(m)[0][2])
     assert (Z @ centre).min() > 0.0
     C = tk.small_polygon_constants(Z, centre, "sphere")
-    np.testing.assert_allclose(C[-3:], sphere_frame(centre)[0], rtol=0, atol=0)
+    axis = np.array(tk._centre_axis(*centre))
+    np.testing.assert_allclose(axis, sphere_frame(centre)[0], rtol=0, atol=1e-15)
     K = Z[:, :2] / Z[:, 2:]                                        # the gnomonic chart at the pole
     # off the unit sphere by up to the defect it accepts (SPHERE_TOL): the frame's two lengths
     # are equal for every |v| (without |v| in e1 they would differ by |v|, 2e-10 here)
     X = _on_sphere(rng.dirichlet(np.ones(6), 3000) @ K) * (1.0 + rng.uniform(-0.4, 0.4, (3000, 1)) * tol.SPHERE_TOL)
     got, settled = tk.small_polygon_coordinates(X, C, kind, "sphere")
-    sine = np.linalg.norm(np.cross(X, np.asarray(C[-3:])), axis=1)
+    sine = np.linalg.norm(np.cross(X, axis), axis=1)
     assert settled.mean() > 0.5 and sine[settled].min() < 0.15      # the shortest frames are reached
     with hb.use_backend("numpy"):
         ref = hb.barycentric_coordinates(X[settled], V, kind, "sphere")
@@ -331,7 +332,7 @@ def test_the_constants_take_four_to_the_largest_n_vertices():
         with pytest.raises(ValueError, match=f"Z must have 4 to {NMAX} vertices; got {n}"):
             tk.small_polygon_constants(*_arguments(Z, "poincare"), "poincare")
     C = tk.small_polygon_constants(*_arguments(LARGEST["regular"], "poincare"), "poincare")
-    assert len(C) == 4 * NMAX + 7 and C[4 * NMAX] == 1.0          # counter-clockwise
+    assert len(C) == 4 * NMAX + 4 and C[4 * NMAX] == 1.0          # counter-clockwise
 
 
 def test_mean_value_outside_is_as_accurate_as_the_polygon_paths():

@@ -54,7 +54,7 @@ from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATI
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
                            SMALL_POLYGON_UNROLL,
                            SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
-from .formulas import EPS64, SPLIT64, sphere_frame
+from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
 
@@ -659,7 +659,7 @@ def polygon3_coordinates(X, C, model):
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
-    py, pz, S, sg, mx, my, mz, ax, ay, az, cnt)``: the per-vertex ones as tuples (values, in registers
+    py, pz, S, sg, mx, my, mz, ax, ay, az, cnt)`` (``a``: :func:`_centre_axis`): the per-vertex ones as tuples (values, in registers
     once the loops are unrolled); ``cnt[j]``: whether vertex ``j`` and its edge to ``j + 1``
     enter the sums (``_OWN``; in a window of :func:`chunked_polygon_constants` also not
     counted by an earlier window)."""
@@ -671,7 +671,19 @@ def _vertices(C):
         if _WINDOW:
             cnt = _set(cnt, j, _OWN[j] & (C[4 * _N + _REST + j] > 0.5))
     r = 4 * _N
-    return (px, py, pz, S, C[r], C[r + 1], C[r + 2], C[r + 3], C[r + 4], C[r + 5], C[r + 6], cnt)
+    ax, ay, az = _centre_axis(C[r + 1], C[r + 2], C[r + 3])      # once per polygon (or window), not per point
+    return (px, py, pz, S, C[r], C[r + 1], C[r + 2], C[r + 3], ax, ay, az, cnt)
+
+
+def _centre_axis(mx, my, mz):
+    """A unit vector orthogonal to the hemisphere centre ``m`` (unit): the first vector of
+    formulas.sphere_frame (Duff et al.) from ``m`` as given, for :func:`_small_sphere`'s
+    frame, which needs it neither exactly unit nor exactly orthogonal; ``(1, 0, 0)`` off the
+    sphere (``m = 0``)."""
+    sign = 1.0 if mz >= 0.0 else -1.0
+    a = -1.0 / (sign + mz)
+    b = mx * my * a
+    return 1.0 + sign * mx * mx * a, sign * b, -sign * mx
 
 
 def _px(V, j):
@@ -951,10 +963,10 @@ def _small_plane(x, y, s, w, C):
 
 def _small_sphere(x, y, z, w, C):
     """On the sphere, in a tangent frame at ``v`` built without a division: ``e1 = |v| (v x
-    a)``, ``e2 = (v . a) v - |v|^2 a`` (``a``: the polygon's unit axis orthogonal to its
-    hemisphere centre, :func:`_axis`), orthogonal to ``v`` and each other, right-handed,
-    both of length ``|v|^2 sin(v, a)`` (at least SMALL_POLYGON_SPHERE_COS ``|v|^2`` on the
-    rows settled here).  The images ``m_j = (e1 . delta_j, e2 . delta_j)`` (``delta_j = v_j
+    a)``, ``e2 = (v . a) v - |v|^2 a`` (``a``: a unit axis orthogonal to the polygon's
+    hemisphere centre, :func:`_centre_axis`), orthogonal to ``v`` and each other,
+    right-handed and both of length ``|v|^2 |a| sin(v, a)`` for any ``a`` (at least
+    SMALL_POLYGON_SPHERE_COS ``|v|^2`` on the rows settled here).  The images ``m_j = (e1 . delta_j, e2 . delta_j)`` (``delta_j = v_j
     - v``, exact where it is small) are the tangent parts of the ``delta_j`` times that
     length, a uniform scale the weights' ratios and the tests do not see, and ``D_j = 2 <v,
     v_j>`` (the gnomonic image is ``m_j / <v, v_j>`` up to the scale): from there the
@@ -1080,21 +1092,20 @@ _GEOMETRY = {"hyperboloid": "_small_disk", "poincare": "_small_disk", "klein": "
 _FACTOR = {"hyperboloid": "_factor_hyperboloid", "klein": "_factor_klein"}
 
 
-#: The polygon-wide constants after the vertices' rows: the orientation, the sphere's
-#: hemisphere centre and a unit axis orthogonal to it (zeros off the sphere).
-_REST = 7
+#: The polygon-wide constants after the vertices' rows: the orientation and the sphere's
+#: hemisphere centre (zeros off the sphere).
+_REST = 4
 
 
 def _polygon_layout(Z, S, model):
     """The vertices' rows of :func:`small_polygon_constants` (``x``, ``y``, ``z``, ``1 -
-    |z|^2``: an array ``(4, n)``) and ``(sg, mx, my, mz, ax, ay, az)``."""
+    |z|^2``: an array ``(4, n)``) and ``(sg, mx, my, mz)``."""
     Z = np.asarray(Z, dtype=np.float64)
     n = len(Z)
     if model == "sphere":
         m = np.asarray(S, dtype=np.float64)
         area = float(np.sum(np.cross(Z, np.roll(Z, -1, axis=0)) @ m))
-        axis = sphere_frame(m)[0]
-        return np.vstack([Z.T, np.ones(n)]), (float(np.sign(area)), *map(float, m), *map(float, axis))
+        return np.vstack([Z.T, np.ones(n)]), (float(np.sign(area)), *map(float, m))
     S = np.ones(n) if model == "euclidean" else np.asarray(S, dtype=np.float64)
     K = Z if model == "euclidean" else 2.0 * Z / (2.0 - S)[:, None]
     area2 = float(np.sum(K[:, 0] * np.roll(K[:, 1], -1) - K[:, 1] * np.roll(K[:, 0], -1)))
@@ -1105,13 +1116,12 @@ def small_polygon_constants(Z, S, model):
     """The constants of the validated polygon ``Z (n, d)`` of the polygon path, ``4 <= n <=
     SMALL_POLYGON_MAX_VERTICES`` (disk vertices and ``S = 1 - |Z|^2``; ``"euclidean"``:
     the planar vertices, ``S`` unused; ``"sphere"``: the vertices on the sphere and ``S``
-    its hemisphere's centre), as one flat tuple of ``4 n + 7`` floats (numba passes it as
+    its hemisphere's centre), as one flat tuple of ``4 n + 4`` floats (numba passes it as
     one value, and caches kernels by its type): the vertices' ``x``,
     ``y``, ``z`` (zeros off the sphere), their ``1 - |z|^2`` (ones off the disk), the
-    orientation, the hemisphere centre and a unit axis orthogonal to it (the first vector of
-    formulas.sphere_frame at the centre: :func:`_small_sphere`'s frame; zeros off the
-    sphere).  The orientation is the sign of the (Klein or planar) polygon's area, on the
-    sphere of ``sum_j m . (v_j x v_{j+1})`` (counter-clockwise seen from outside: +1)."""
+    orientation, and the hemisphere centre (zeros off the sphere).  The orientation is the
+    sign of the (Klein or planar) polygon's area, on the sphere of ``sum_j m . (v_j x
+    v_{j+1})`` (counter-clockwise seen from outside: +1)."""
     n = len(Z)
     if not 4 <= n <= SMALL_POLYGON_MAX_VERTICES:
         raise ValueError(f"Z must have 4 to {SMALL_POLYGON_MAX_VERTICES} vertices; got {n}")
@@ -1122,7 +1132,7 @@ def small_polygon_constants(Z, S, model):
 def chunked_polygon_constants(Z, S, model):
     """The constants of a polygon of more than SMALL_POLYGON_MAX_VERTICES = K vertices
     (the arguments of :func:`small_polygon_constants`) for the windowed path: ``(Cw, F)``,
-    ``Cw (ceil(n / K), 5 (K + 2) + 8)`` one window per row (vertices ``b - 1 ... b + K``
+    ``Cw (ceil(n / K), 5 (K + 2) + 5)`` one window per row (vertices ``b - 1 ... b + K``
     of ``b = min(K c, n - K)``, in :func:`small_polygon_constants`' layout for ``K + 2``
     vertices with the whole polygon's orientation and centre, then ``K + 2`` counts: 1 where
     the vertex, and its edge to the next, is the window's own and no earlier window's, and
@@ -1146,7 +1156,7 @@ def chunked_polygon_constants(Z, S, model):
 #: The small-polygon formulas the family does not change, and those that call the family's
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
-_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_axis", "_cnt", "_prev", "_next",
+_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_centre_axis", "_axis", "_cnt", "_prev", "_next",
                    "_small_terms", "_wachspress_numerators", "_small_thin", "_small_lengths", "_near", "_small_against",
                    "_half_tangent", "_half_inverse", "_small_mean_value",
                    "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_near",
