@@ -260,7 +260,7 @@ def test_the_sphere_leaves_queries_near_its_horizon():
 @pytest.mark.parametrize("kind", hb.KINDS)
 def test_the_sphere_frame_is_as_accurate_where_it_is_shortest(rng, kind):
     # the small path's tangent frame at v has length |v|^2 sin(v, a), a the axis orthogonal to
-    # the hemisphere centre the constants carry: least (down to SMALL_POLYGON_SPHERE_COS) for
+    # the hemisphere centre (tk._centre_axis): least (down to SMALL_POLYGON_SPHERE_COS) for
     # queries near 90 degrees from the centre, towards the axis.  A valid centre tilted 80
     # degrees from a small polygon (within 90 degrees of every vertex), turned so that its
     # axis points at the polygon, puts every query there.

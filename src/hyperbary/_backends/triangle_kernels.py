@@ -618,8 +618,8 @@ def polygon3_coordinates(X, C, model):
 # at the query whose uniform scale cancels (:func:`_small_sphere`), D_j = 2 <v, v_j> and
 # s^2 = 2 |v|^2 (2-vectors: half the work per vertex of the triple products of 3-vectors
 # it replaced, Wachspress 12-21 % faster).  Wachspress and discrete harmonic take 2 n + 1
-# divisions per point (n of them for the routing's lengths) and no square root, mean value about 1.5 n + 1
-# and n (its half tangents, and 1 / (2 |m_j|) two vertices to a division, which its
+# divisions per point (n of them for the routing's lengths) and no square root, mean value
+# about 1.5 n + 1 and n (its half tangents, and 1 / (2 |m_j|) two vertices to a division, which its
 # near-vertex test reads as the inverse lengths; its error bound multiplied through, with
 # none), against the polygon kernel's 3-5
 # per vertex; vectorised over the points, per point the work is ~3x smaller than the
@@ -659,10 +659,10 @@ def polygon3_coordinates(X, C, model):
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
-    py, pz, S, sg, mx, my, mz, ax, ay, az, cnt)`` (``a``: :func:`_centre_axis`): the per-vertex ones as tuples (values, in registers
-    once the loops are unrolled); ``cnt[j]``: whether vertex ``j`` and its edge to ``j + 1``
-    enter the sums (``_OWN``; in a window of :func:`chunked_polygon_constants` also not
-    counted by an earlier window)."""
+    py, pz, S, sg, mx, my, mz, ax, ay, az, cnt)`` (``a``: :func:`_centre_axis`): the
+    per-vertex ones as tuples (values, in registers once the loops are unrolled); ``cnt[j]``:
+    whether vertex ``j`` and its edge to ``j + 1`` enter the sums (``_OWN``; in a window of
+    :func:`chunked_polygon_constants` also not counted by an earlier window)."""
     px, py, pz, S = _ZERO, _ZERO, _ZERO, _ZERO
     cnt = _OWN
     for j in range(_N):
@@ -966,12 +966,12 @@ def _small_sphere(x, y, z, w, C):
     a)``, ``e2 = (v . a) v - |v|^2 a`` (``a``: a unit axis orthogonal to the polygon's
     hemisphere centre, :func:`_centre_axis`), orthogonal to ``v`` and each other,
     right-handed and both of length ``|v|^2 |a| sin(v, a)`` for any ``a`` (at least
-    SMALL_POLYGON_SPHERE_COS ``|v|^2`` on the rows settled here).  The images ``m_j = (e1 . delta_j, e2 . delta_j)`` (``delta_j = v_j
-    - v``, exact where it is small) are the tangent parts of the ``delta_j`` times that
-    length, a uniform scale the weights' ratios and the tests do not see, and ``D_j = 2 <v,
-    v_j>`` (the gnomonic image is ``m_j / <v, v_j>`` up to the scale): from there the
-    disk's statements.  The mean value bound on the undivided images (``B = 1``), as the
-    polygon kernel's."""
+    SMALL_POLYGON_SPHERE_COS ``|v|^2`` on the rows settled here).  The images ``m_j = (e1 .
+    delta_j, e2 . delta_j)`` (``delta_j = v_j - v``, exact where it is small) are the
+    tangent parts of the ``delta_j`` times that length, a uniform scale the weights' ratios
+    and the tests do not see, and ``D_j = 2 <v, v_j>`` (the gnomonic image is ``m_j / <v,
+    v_j>`` up to the scale): from there the disk's statements.  The mean value bound on the
+    undivided images (``B = 1``), as the polygon kernel's."""
     nv2 = (x * x + y * y) + z * z
     nv = np.sqrt(nv2)
     ax, ay, az = _axis(C)
@@ -1004,11 +1004,6 @@ def _combined(a, b):
 _NO_PART = (0.0, 0.0, 0.0, 0.0, 0.0, np.inf, 0.0)
 #: Its length (the slots of :func:`_chunk_rows_py`).
 _PARTS = len(_NO_PART)
-
-
-def _small_done(part, n):
-    """The tests on the sums over the whole polygon of ``n`` vertices (the family's)."""
-    return _small_kind_done(part, n)
 
 
 # The models' finishes, ``(q, routed)``: ``lambda_j = (f_j P_j) q`` with the factor
@@ -1156,13 +1151,14 @@ def chunked_polygon_constants(Z, S, model):
 #: The small-polygon formulas the family does not change, and those that call the family's
 #: (``_small_kind``, bound per family: NumPy in :func:`small_polygon_coordinates`, numba in
 #: :func:`_small_polygon_for`); every one reads ``_N`` and its tuples, so each has a copy per n.
-_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_centre_axis", "_axis", "_cnt", "_prev", "_next",
+_SMALL_FORMULAS = ("_vertices", "_px", "_py", "_pz", "_pS", "_sg", "_centre", "_centre_axis", "_axis", "_cnt",
+                   "_prev", "_next",
                    "_small_terms", "_wachspress_numerators", "_small_thin", "_small_lengths", "_near", "_small_against",
                    "_half_tangent", "_half_inverse", "_small_mean_value",
                    "_small_wachspress", "_small_discrete_harmonic", "_small_done_mean_value", "_small_done_near",
                    "_combined", "_factor_one", "_factor_hyperboloid", "_factor_klein", "_part_at",
                    "_point_at")
-_SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_done", "_small_finish_poincare",
+_SMALL_PER_KIND = ("_small_disk", "_small_plane", "_small_sphere", "_small_finish_poincare",
                    "_small_finish_hyperboloid", "_small_finish_klein", "_small_finish_euclidean",
                    "_small_finish_sphere", "_small_coords")
 
@@ -1179,7 +1175,8 @@ def _bound(g, kind, model):
     """``g`` with the family and the model's statements frozen (each ``g[name]`` already a
     copy reading ``g``)."""
     g["_small_kind"] = g["_small_" + kind]
-    g["_small_kind_done"] = g["_small_done_mean_value" if kind == "mean_value" else "_small_done_near"]
+    # the tests on the sums over the whole polygon, the family's
+    g["_small_done"] = g["_small_done_mean_value" if kind == "mean_value" else "_small_done_near"]
     g.update(_load=g[_LOAD_SMALL[model]], _geometry=g[_GEOMETRY[model]],
              _finish=g["_small_finish_" + model], _factor=g[_FACTOR.get(model, "_factor_one")])
     return g
