@@ -402,12 +402,22 @@ SMALL_POLYGON_SPHERE_COS = 0.1
 #: beyond the unit's scale, in the plane) take the polygon kernel's careful path.
 SMALL_POLYGON_SCALE = 2.0 ** 120
 #: Past this many vertices the straight-line code would grow with n (compile time,
-#: registers): larger polygons take the same statements over windows of this many vertices.
+#: registers): larger polygons take the same statements over windows.
 SMALL_POLYGON_MAX_VERTICES = 8
+#: The vertices a window gives the weights of (triangle_kernels.chunked_polygon_constants;
+#: its statements take K + 2 images, the two neighbours' included, so the fewer windows the
+#: less is computed twice: at n = 64, 72 images instead of 80 with windows of 8; against
+#: those, one core, three alternations: 0.79-1.05x the time, median 0.94, faster in 27 of
+#: the 30 families x models x n = 16, 64; windows of 32 cost 16 s to compile, for no gain).  Polygons of fewer vertices take one window that goes
+#: round them more than once (each vertex counted once).
+SMALL_POLYGON_WINDOW = 16
 #: LLVM's full-unroll size threshold while the small-polygon kernels compile (default 300
-#: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES.
+#: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES; the
+#: windows' (SMALL_POLYGON_WINDOW + 2 vertices) need the second (with the first, n = 64
+#: runs 15x slower: the loops stay loops and the points' loop is not vectorised).
 SMALL_POLYGON_UNROLL = 4000
-#: Larger polygons take the same statements over windows of SMALL_POLYGON_MAX_VERTICES
+SMALL_POLYGON_WINDOW_UNROLL = 20000
+#: Larger polygons take the same statements over windows of SMALL_POLYGON_WINDOW
 #: vertices (triangle_kernels.chunked_polygon_coordinates), runs of this many rows at a
 #: time: the weights of a run (n of them per row) stay in L1 between the windows and the
 #: finish (a prototype at n = 64 on one core: 190 ns per point with runs of 64, 270 with 256).

@@ -251,7 +251,7 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     triangle kernel first (every family is then the barycentric coordinates), a polygon of
     4 to SMALL_POLYGON_MAX_VERTICES vertices the small-polygon kernel (each family without
     the gnomonic division, in straight-line code), a larger one the same statements over
-    windows of that many vertices: only the rows they leave (boundary,
+    windows (SMALL_POLYGON_WINDOW): only the rows they leave (boundary,
     outside, bad input) run through the polygon kernel (``vertices``: the polygon as given,
     which the Klein model's triangle formula takes)."""
     if len(Z) == 3:

@@ -1,12 +1,12 @@
 """Polygon coordinates of small polygons on the compiled path (triangle_kernels.small_polygon_*),
-and of larger ones over windows of that size (triangle_kernels.chunked_polygon_*).
+and of larger ones over windows of SMALL_POLYGON_WINDOW vertices (triangle_kernels.chunked_polygon_*).
 
 For 4 <= n <= SMALL_POLYGON_MAX_VERTICES the compiled path computes each family in a
 form without the gnomonic division, in straight-line code per point, and leaves to the
 polygon kernel every row where that kernel has a boundary value, NaN or an error bound to
 apply; past it, the same statements over windows.  Held here, for n = 4 and the largest n
-in every family and model, for the n between in some, for n = 13 (overlapping windows) in
-every family and model and n = 16 as the largest n: the kernel to its NumPy statement (bit for bit), the results to the
+in every family and model, for the n between in some, for n = 13 (a window going round)
+and 23 (overlapping windows) in every family and model and n = 16 in four shapes: the kernel to its NumPy statement (bit for bit), the results to the
 general polygon path (NumPy backend), the routing to cover every vertex, edge, outside
 and bad row, and the accuracy to a 50-digit evaluation of the definition near the rim.
 """
@@ -31,6 +31,7 @@ def _ngon(radius, angles, centre=(0.0, 0.0)):
 
 
 NMAX = tol.SMALL_POLYGON_MAX_VERTICES
+KW = tol.SMALL_POLYGON_WINDOW
 
 
 def _jittered(n, radius, centre=(0.0, 0.0), seed=0, clockwise=False):
@@ -128,8 +129,9 @@ def _sample(rng, Q, model):
     return pts if flat else hb.convert(pts, "klein", "poincare")
 
 
-# Past NMAX the windowed path: one kernel per family and model for every n, held in all of
-# them at n = 13 (its last window overlaps the one before) and in the four shapes at n = 16.
+# Past NMAX the windowed path (windows of KW): one kernel per family and model for every
+# n, held in all of them at n = 13 (one window going round the polygon more than once) and
+# n = 23 (its last window overlaps the one before), and in the four shapes at n = 16.
 WINDOWED = {
     "regular": _ngon(0.6, np.arange(16) * 2 * np.pi / 16 + 0.1),
     "irregular": _jittered(16, 0.5, (0.05, -0.1), seed=4),
@@ -140,7 +142,7 @@ POLYGONS.update({(16, k): v for k, v in WINDOWED.items()})
 CASES = ([(4, shape, model, kind) for shape in sorted(QUADS) for model in MODELS for kind in hb.KINDS]
          + [(NMAX, shape, model, kind) for shape in sorted(LARGEST) for model in MODELS for kind in AT_NMAX[model]]
          + [(n, "jittered", model, kind) for n, model, kind in BETWEEN]
-         + [(13, "jittered", model, kind) for model in MODELS for kind in hb.KINDS]
+         + [(n, "jittered", model, kind) for n in (13, 23) for model in MODELS for kind in hb.KINDS]
          + [(16, shape, model, kind) for shape in sorted(WINDOWED) for model in MODELS for kind in AT_NMAX[model]])
 
 
@@ -380,11 +382,11 @@ def test_a_forked_child_runs_the_small_kernels():
 
 # ---------------------------------------------------------------- the windowed path (n > NMAX)
 
-@pytest.mark.parametrize("n", [NMAX + 1, 13, 16, 64])
+@pytest.mark.parametrize("n", [NMAX + 1, 13, KW, KW + 1, 23, 64])
 def test_the_windows_count_every_vertex_once(n):
     Z, S = _arguments(hb.convert(_jittered(n, 0.5, seed=n), "poincare", "hyperboloid"), "hyperboloid")
     Cw, F = tk.chunked_polygon_constants(Z, S, "hyperboloid")
-    k, w = NMAX, NMAX + 2
+    k, w = KW, KW + 2
     assert Cw.shape == (-(-n // k), 5 * w + tk._REST + 1)
     base = Cw[:, -1].astype(int)
     counts = Cw[:, 4 * w + tk._REST:5 * w + tk._REST]

@@ -52,7 +52,7 @@ from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_modu
 from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
-                           SMALL_POLYGON_UNROLL,
+                           SMALL_POLYGON_UNROLL, SMALL_POLYGON_WINDOW, SMALL_POLYGON_WINDOW_UNROLL,
                            SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
@@ -643,16 +643,20 @@ def polygon3_coordinates(X, C, model):
 # calls; the images' lengths for the routing as quotients (a tuple of prefix products
 # built in two loops kept one from unrolling); unsigned indices (:func:`_u_scalar`).
 #
-# Past SMALL_POLYGON_MAX_VERTICES = K the straight-line code would grow with n (a prototype
+# Past SMALL_POLYGON_MAX_VERTICES the straight-line code would grow with n (a prototype
 # at n = 16 took 60-75 s to compile): the same statements run over windows of K + 2
-# consecutive vertices (:func:`chunked_polygon_constants`), of which the middle K are the
+# consecutive vertices (K = SMALL_POLYGON_WINDOW, :func:`chunked_polygon_constants`), of which the middle K are the
 # window's own (``_OWN``: the reductions over vertices and edges skip the two neighbours,
 # whose images only serve their weights).  A run of SMALL_POLYGON_SUB_ROWS rows goes
 # through every window, the weights kept vertex-major and the sums (``part``) combined
 # (:func:`_combined`); the model's finish then takes the whole polygon's sums.  The last
-# window overlaps the one before when K does not divide n: its weights are written again
-# with the same bits (a weight reads its own vertex and its neighbours only), and the
-# counts (``_cnt``) keep the vertices already summed out of the sums.  One kernel per
+# window overlaps the one before when K does not divide n: the overlapped weights are
+# written again, the same to the last bit or two (a weight reads its own vertex and its
+# neighbours only; the mean value's paired divisions, :func:`_half_inverse`, pair by the
+# window's position), and the counts (``_cnt``) keep the vertices already summed out of
+# the sums.  A polygon of fewer than K vertices takes one window that goes round it more
+# than once: its second turn's weights land in slots past n that are not read, and are not
+# counted.  One kernel per
 # family and model serves every n (n = 64: Wachspress and discrete harmonic 1.6-2.5x the
 # polygon kernel, mean value 1.2-1.6x: a square root and two divisions per vertex, about
 # 70 operations by count, a third of them the routing tests and the error bound's sums).
@@ -1125,23 +1129,25 @@ def small_polygon_constants(Z, S, model):
 
 
 def chunked_polygon_constants(Z, S, model):
-    """The constants of a polygon of more than SMALL_POLYGON_MAX_VERTICES = K vertices
-    (the arguments of :func:`small_polygon_constants`) for the windowed path: ``(Cw, F)``,
-    ``Cw (ceil(n / K), 5 (K + 2) + 5)`` one window per row (vertices ``b - 1 ... b + K``
-    of ``b = min(K c, n - K)``, in :func:`small_polygon_constants`' layout for ``K + 2``
-    vertices with the whole polygon's orientation and centre, then ``K + 2`` counts: 1 where
-    the vertex, and its edge to the next, is the window's own and no earlier window's, and
-    ``b``), and ``F (n,)`` the model's factors ``f_j`` of the coordinates."""
+    """The constants of a polygon of more than SMALL_POLYGON_MAX_VERTICES vertices (the
+    arguments of :func:`small_polygon_constants`) for the windowed path: ``(Cw, F)``, ``Cw
+    (ceil(n / K), 5 (K + 2) + 5)`` one window of K = SMALL_POLYGON_WINDOW per row (vertices
+    ``b - 1 ... b + K`` modulo n of ``b = max(0, min(K c, n - K))``, in
+    :func:`small_polygon_constants`' layout for ``K + 2`` vertices with the whole polygon's
+    orientation and centre, then ``K + 2`` counts: 1 where the vertex, and its edge to the
+    next, is the window's own and no earlier window's (nor, for ``n < K``, an earlier
+    turn's), and ``b``), and ``F (n,)`` the model's factors ``f_j`` of the coordinates."""
     Z = np.asarray(Z, dtype=np.float64)
-    n, k = len(Z), SMALL_POLYGON_MAX_VERTICES
-    if n <= k:
-        raise ValueError(f"Z must have more than {k} vertices; got {n}")
+    n, k = len(Z), SMALL_POLYGON_WINDOW
+    if n <= SMALL_POLYGON_MAX_VERTICES:
+        raise ValueError(f"Z must have more than {SMALL_POLYGON_MAX_VERTICES} vertices; got {n}")
     rows, rest = _polygon_layout(Z, S, model)
     nw = -(-n // k)
-    b = np.minimum(k * np.arange(nw), n - k)
-    idx = (b[:, None] - 1 + np.arange(k + 2)) % n                     # (windows, K + 2) vertices
+    b = np.maximum(np.minimum(k * np.arange(nw), n - k), 0)
+    at = b[:, None] - 1 + np.arange(k + 2)                           # (windows, K + 2) positions
+    idx = at % n
     own = (np.arange(k + 2) >= 1) & (np.arange(k + 2) <= k)
-    counted = own & (b[:, None] - 1 + np.arange(k + 2) >= k * np.arange(nw)[:, None])
+    counted = own & (at >= k * np.arange(nw)[:, None]) & (at < n)
     Cw = np.concatenate([rows[:, idx].transpose(1, 0, 2).reshape(nw, -1), np.tile(rest, (nw, 1)),
                          counted.astype(np.float64), b[:, None].astype(np.float64)], axis=1)
     F = np.broadcast_to(globals()[_FACTOR.get(model, "_factor_one")](rows[3]), (n,)).astype(np.float64)
@@ -1210,7 +1216,7 @@ def chunked_polygon_coordinates(X, C, kind, model):
     finish on the whole polygon's.  The reference :func:`chunked_polygon_kernel` is held to."""
     X = np.ascontiguousarray(X, dtype=np.float64)
     Cw, F = C
-    size = SMALL_POLYGON_MAX_VERTICES + 2         # a window's vertices
+    size = SMALL_POLYGON_WINDOW + 2               # a window's vertices
     g = _numpy_statements(size, kind, model, window=True)
     with np.errstate(all="ignore"):
         a, b, c, w, fin, good = g["_load"](X.reshape(-1), np.arange(len(X)))
@@ -1220,7 +1226,7 @@ def chunked_polygon_coordinates(X, C, kind, model):
             V = g["_vertices"](Cw[k])
             Pk, pk, rk = g["_geometry"](a, b, c, w, V)
             base = int(Cw[k, -1])
-            for j in range(1, size - 1):
+            for j in range(1, min(size - 1, len(F) - base + 1)):    # n < K: the first turn's (as the kernel)
                 P[:, base + j - 1] = Pk[j]
             part, routed = g["_combined"](part, pk), routed | rk
         q, done = g["_finish"](a, b, c, w, part, float(len(F)))
@@ -1448,7 +1454,7 @@ def _chunk_rows_py(pts, C, out, care):
     Cw, F = C
     n = F.shape[0]
     m = care.shape[0]
-    w = np.empty(n * _SUB)
+    w = np.empty(max(n, _N - 2) * _SUB)       # n < K: a window's own beyond n go to slots unread
     acc = np.empty((_PARTS + 5) * _SUB)
     n_care = 0
     for lo in range(0, m, _SUB):
@@ -1686,10 +1692,10 @@ def _small_polygon_for(n, kind, model):
 def _chunked_polygon_for(kind, model):
     """The compiled kernel of the windowed path, one family and model (copies of
     :func:`_small_kernel_py`, :func:`_chunk_rows_py` and the formulas for windows of
-    SMALL_POLYGON_MAX_VERTICES + 2 vertices)."""
+    SMALL_POLYGON_WINDOW + 2 vertices)."""
     key = ("chunked", kind, model)
     if key not in _compiled:
-        n = SMALL_POLYGON_MAX_VERTICES + 2
+        n = SMALL_POLYGON_WINDOW + 2
         g = _compiled_statements(n, kind, model, window=True)
         g["_rows"] = _copy(_chunk_rows_py, g, f"_chunk_rows_{kind}_{model}")
         _compiled[key] = _copy(_small_kernel_py, g, f"_chunk_kernel_{kind}_{model}")
@@ -1712,14 +1718,14 @@ def _compiled_statements(n, kind, model, window=False):
 
 
 @contextlib.contextmanager
-def _unrolled():
-    """LLVM's full unrolling allowed up to SMALL_POLYGON_UNROLL (its default at -O3: 300)
-    while the block is compiled: the small-polygon statements' loops over the vertices must
-    become straight-line code for the loop over the points to be vectorised (without it,
-    n = 8 runs 10x slower).  The option is LLVM's, process-wide; it is restored after, to
-    numba's -O3 default."""
+def _unrolled(threshold=SMALL_POLYGON_UNROLL):
+    """LLVM's full unrolling allowed up to ``threshold`` (its default at -O3: 300) while the
+    block is compiled: the small-polygon statements' loops over the vertices must become
+    straight-line code for the loop over the points to be vectorised (without it, n = 8
+    runs 10x slower).  The option is LLVM's, process-wide; it is restored after, to numba's
+    -O3 default."""
     llvm = importlib.import_module("llvmlite.binding")
-    llvm.set_option("", f"-unroll-threshold={SMALL_POLYGON_UNROLL}")
+    llvm.set_option("", f"-unroll-threshold={threshold}")
     try:
         yield
     finally:
@@ -1738,4 +1744,4 @@ def chunked_polygon_kernel(points, C, Z, S, kind, model, out):
     """:func:`polygon3_kernel` for a polygon of more than SMALL_POLYGON_MAX_VERTICES
     vertices (``C``: its :func:`chunked_polygon_constants`)."""
     return _run_small(lambda: _chunked_polygon_for(kind, model), points, C, Z, S, kind, model, out,
-                      compiling=_unrolled)
+                      compiling=lambda: _unrolled(SMALL_POLYGON_WINDOW_UNROLL))
