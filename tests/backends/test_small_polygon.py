@@ -443,8 +443,9 @@ def _planar_reference(mp, k, kind):
 @pytest.mark.parametrize("where", ["disk d=0", "disk d=5", "sphere"])
 def test_the_windowed_path_is_as_accurate_as_the_polygon_paths(where, n, kind):
     # against 50 digits, relative to the row's largest coordinate: the general path keeps
-    # ~5e-15 at n = 16 and ~1e-13 at n = 64 (Wachspress and discrete harmonic: thin
-    # triangles of consecutive images); the windowed path as well, within a factor 2
+    # ~5e-15 at n = 16 (up to 1.5e-14 in 200 rows near the rim) and ~1e-13 at n = 64
+    # (Wachspress and discrete harmonic: thin triangles of consecutive images); the
+    # windowed path as well, within a factor 2
     mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
     P = _jittered(n, 0.5, (0.05, -0.1), seed=1)
     W = np.random.default_rng(11).dirichlet([1.0] * n, 30)
@@ -468,9 +469,37 @@ def test_the_windowed_path_is_as_accurate_as_the_polygon_paths(where, n, kind):
         general = hb.barycentric_coordinates(X, Q, kind, model)
     rel = np.abs(got - ref).max(axis=1) / np.abs(ref).max(axis=1)
     rel_general = np.abs(general - ref).max(axis=1) / np.abs(ref).max(axis=1)
-    assert rel.max() <= 2.0 * rel_general.max() and rel.max() <= (1e-14 if n == 16 else 3e-13)
+    assert rel.max() <= 2.0 * rel_general.max() and rel.max() <= (2e-14 if n == 16 else 3e-13)
     if model == "sphere":
         np.testing.assert_allclose(got @ Q, X, rtol=0, atol=1e-14)
+
+
+def test_the_disk_image_is_accurate_to_a_few_ulps_near_the_rim_and_the_query():
+    # _disk_image writes m = delta conj(1 - conj(u) z) as s delta - u |delta|^2: against 50
+    # digits, a relative error of a few ulps wherever the pair is, the rim included
+    mp = pytest.importorskip("mpmath", reason="mpmath is part of the [test] extra")
+    rng = np.random.default_rng(17)
+    m = 3000
+    ru = 1.0 - 10.0 ** rng.uniform(-13, 0, m)               # |u| up to 1 - 1e-13
+    u = ru[:, None] * np.c_[np.cos(a := rng.uniform(0, 2 * np.pi, m)), np.sin(a)]
+    far = rng.uniform(0, 1, m) < 0.5                        # z anywhere in the disk, or near u
+    rz = np.where(far, 1.0 - 10.0 ** rng.uniform(-13, 0, m), 0.0)
+    z = np.where(far[:, None], rz[:, None] * np.c_[np.cos(b := rng.uniform(0, 2 * np.pi, m)), np.sin(b)],
+                 u * (1.0 - 10.0 ** rng.uniform(-12, -1, m))[:, None]
+                 + 10.0 ** rng.uniform(-14, -2, m)[:, None] * rng.standard_normal((m, 2)))
+    z = z / np.maximum(1.0, np.hypot(*z.T) / (1.0 - 1e-13))[:, None]
+    s = np.array([float(1 - mp.mpf(x) ** 2 - mp.mpf(y) ** 2) for x, y in u])
+    S = np.array([float(1 - mp.mpf(x) ** 2 - mp.mpf(y) ** 2) for x, y in z])
+    mx, my, D = tk._disk_image(z[:, 0], z[:, 1], S, u[:, 0], u[:, 1], s)
+    err = np.empty(m)
+    with mp.workdps(50):
+        for i in range(m):
+            uu, zz = mp.mpc(*u[i]), mp.mpc(*z[i])
+            ref = (zz - uu) * mp.conj(1 - mp.conj(uu) * zz)     # s, S as rounded: their error is the input's
+            ref = ref + (zz - uu) * (mp.mpf(s[i]) - (1 - abs(uu) ** 2))
+            err[i] = float(abs(mp.mpc(mx[i], my[i]) - ref) / abs(ref))
+    assert err.max() <= 4 * np.finfo(float).eps, err.max()         # measured 1.7 (the old form's: 1.8)
+    assert err[~far].max() > 0.0 and np.median(err) < np.finfo(float).eps
 
 
 def test_the_bound_without_a_division_is_the_quotients():
