@@ -11,7 +11,12 @@ built before.  The stages are timed by wrapping the functions ``parameterize``
 calls.  Then, in the same process, the **floor**: the same linear solver's
 ``factor`` + ``solve`` (:func:`hyperbary.linalg.linear_solver`) on the same
 matrix and right-hand side, best of ``--floor-repeat``; the goal is cold /
-floor <= 1.3.  On a loaded machine the factorization's own time varies by
+floor <= 1.3.  That floor is warm (the solver's library, thread pool and
+workspace already set up by the cold call), so the table also gives the
+**cold floor**: the same factor + solve as the first call of another fresh
+process (the import of hyperbary excluded again; the matrix and right-hand side
+saved by the first process and loaded before the clock starts), and ``cold
+ratio`` = cold / cold floor, first call against first call.  On a loaded machine the factorization's own time varies by
 tens of percent from run to run, so the table also gives ``outside``, the
 cold call's time outside its factor and solve, and ``ratio2`` = (floor +
 outside) / floor, which that noise disturbs less.  ``--shuffle`` renumbers the vertices and faces at random
@@ -41,6 +46,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -108,8 +114,26 @@ def _mesh(size, shuffle):
     return V, F
 
 
-def cold_child(size, shuffle, floor_repeat):
-    """One cold call in this (fresh) process, its stages, then the solver's floor: a dict."""
+def cold_floor_child(path):
+    """The first factor + solve of this (fresh) process on the system saved at ``path``
+    (by :func:`cold_child`): a dict."""
+    import scipy.sparse as sp
+
+    from hyperbary import linalg
+
+    with np.load(path + ".json.npz") as f:
+        b, solver, spd = f["b"], str(f["solver"]), bool(f["spd"])
+    M = sp.load_npz(path + ".npz")
+    gc.collect()
+    t = time.perf_counter()
+    s = linalg.linear_solver(solver, M, spd=spd)
+    s.solve(b)
+    return dict(cold_floor_s=time.perf_counter() - t, solver=solver)
+
+
+def cold_child(size, shuffle, floor_repeat, save=None):
+    """One cold call in this (fresh) process, its stages, then the solver's floor (and,
+    with ``save``, its system written there for :func:`cold_floor_child`): a dict."""
     import importlib
 
     from hyperbary import linalg
@@ -156,6 +180,11 @@ def cold_child(size, shuffle, floor_repeat):
     total = time.perf_counter() - t
     times["other"] = total - sum(times.values())
     M, b = seen["M"], seen["b"]
+    if save is not None:
+        import scipy.sparse as sp
+
+        sp.save_npz(save + ".npz", M.tocsr(), compressed=False)
+        np.savez(save + ".json.npz", b=b, solver=np.array(seen["solver"]), spd=np.array(seen["spd"]))
 
     def floor():
         s = linalg.linear_solver(seen["solver"], M, spd=seen["spd"])
@@ -177,19 +206,29 @@ def cold_table(sizes, shuffle, floor_repeat):
     print(f"cold parameterize (first call in a fresh process; import of hyperbary excluded) vs the "
           f"solver's factor + solve{' (shuffled meshes)' if shuffle else ''}")
     print(f"{'n':>9} {'solver':>8} " + " ".join(f"{lab[:9]:>9}" for lab in labels)
-          + f" {'cold s':>8} {'floor s':>8} {'ratio':>6} {'outside':>7} {'ratio2':>6} {'import':>6} {'load':>5}",
-          flush=True)
+          + f" {'cold s':>8} {'floor s':>8} {'ratio':>6} {'outside':>7} {'ratio2':>6} {'cfloor s':>8} {'cratio':>6}"
+          f" {'import':>6} {'load':>5}", flush=True)
+    script = os.path.abspath(__file__)
     for size in sizes:
-        cmd = [sys.executable, os.path.abspath(__file__), "--child", str(size), "--floor-repeat", str(floor_repeat)]
-        if shuffle:
-            cmd.append("--shuffle")
-        out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-        row = json.loads(out.strip().splitlines()[-1])
+        with tempfile.TemporaryDirectory() as tmp:
+            save = os.path.join(tmp, "system")
+            cmd = [sys.executable, script, "--child", str(size), "--floor-repeat", str(floor_repeat), "--save", save]
+            if shuffle:
+                cmd.append("--shuffle")
+            out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+            row = json.loads(out.strip().splitlines()[-1])
+            out = subprocess.run([sys.executable, script, "--floor-child", save], check=True, capture_output=True,
+                                 text=True).stdout
+            row.update(json.loads(out.strip().splitlines()[-1]))
+        row["cold_ratio"] = row["cold_s"] / row["cold_floor_s"]
         rows.append(row)
         st = row["stages"]
         print(f"{row['n']:>9} {row['solver']:>8} " + " ".join(f"{st[lab]:>9.3f}" for lab in labels)
               + f" {row['cold_s']:>8.3f} {row['floor_s']:>8.3f} {row['ratio']:>6.2f} {row['overhead_s']:>7.3f}"
-              f" {row['overhead_ratio']:>6.2f} {row['import_s']:>6.2f} {row['load']:>5.1f}", flush=True)
+              f" {row['overhead_ratio']:>6.2f} {row['cold_floor_s']:>8.3f} {row['cold_ratio']:>6.2f}"
+              f" {row['import_s']:>6.2f} {row['load']:>5.1f}", flush=True)
+    print("ratio: cold / floor (warm, best of --floor-repeat, same process); ratio2: (floor + outside) / floor;"
+          " cratio: cold / cfloor (the solver's first call in a fresh process); goal <= 1.3")
     return rows
 
 
@@ -205,9 +244,14 @@ def main(argv=None):
     ap.add_argument("--methods", nargs="+", default=["klein", "poincare"])
     ap.add_argument("--json", default=None)
     ap.add_argument("--child", type=float, default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--save", default=None, help=argparse.SUPPRESS)
+    ap.add_argument("--floor-child", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child is not None:
-        print(json.dumps(cold_child(args.child, args.shuffle, args.floor_repeat)))
+        print(json.dumps(cold_child(args.child, args.shuffle, args.floor_repeat, args.save)))
+        return None
+    if args.floor_child is not None:
+        print(json.dumps(cold_floor_child(args.floor_child)))
         return None
     rows = compare_table(args) if args.compare else cold_table(args.sizes, args.shuffle, args.floor_repeat)
     if args.json:
