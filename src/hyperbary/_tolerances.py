@@ -408,13 +408,15 @@ SMALL_POLYGON_MAX_VERTICES = 8
 #: its statements take K + 2 images, the two neighbours' included, so the fewer windows the
 #: less is computed twice: at n = 64, 72 images instead of 80 with windows of 8; against
 #: those, one core, three alternations: 0.79-1.05x the time, median 0.94, faster in 27 of
-#: the 30 families x models x n = 16, 64; windows of 32 cost 16 s to compile, for no gain).  Polygons of fewer vertices take one window that goes
-#: round them more than once (each vertex counted once).
+#: the 30 families x models x n = 16, 64; windows of 32 cost 16 s to compile, for no
+#: gain).  Polygons of fewer vertices take one window going round them more than once
+#: (each vertex counted once).
 SMALL_POLYGON_WINDOW = 16
 #: LLVM's full-unroll size threshold while the small-polygon kernels compile (default 300
 #: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES; the
-#: windows' (SMALL_POLYGON_WINDOW + 2 vertices) need the second (with the first, n = 64
-#: runs 15x slower: the loops stay loops and the points' loop is not vectorised).
+#: windows' loops (SMALL_POLYGON_WINDOW + 2 vertices) take SMALL_POLYGON_WINDOW_UNROLL
+#: (with the first, n = 64 runs 15x slower: the loops stay loops and the points' loop is
+#: not vectorised).
 SMALL_POLYGON_UNROLL = 4000
 SMALL_POLYGON_WINDOW_UNROLL = 20000
 #: Larger polygons take the same statements over windows of SMALL_POLYGON_WINDOW

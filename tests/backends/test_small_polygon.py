@@ -6,9 +6,10 @@ form without the gnomonic division, in straight-line code per point, and leaves 
 polygon kernel every row where that kernel has a boundary value, NaN or an error bound to
 apply; past it, the same statements over windows.  Held here, for n = 4 and the largest n
 in every family and model, for the n between in some, for n = 13 (a window going round)
-and 23 (overlapping windows) in every family and model and n = 16 in four shapes: the kernel to its NumPy statement (bit for bit), the results to the
-general polygon path (NumPy backend), the routing to cover every vertex, edge, outside
-and bad row, and the accuracy to a 50-digit evaluation of the definition near the rim.
+and 23 (overlapping windows) in every family and model and n = 16 in four shapes: the
+kernel to its NumPy statement (bit for bit), the results to the general polygon path
+(NumPy backend), the routing to cover every vertex, edge, outside and bad row, and the
+accuracy to a 50-digit evaluation of the definition near the rim.
 """
 
 import numpy as np

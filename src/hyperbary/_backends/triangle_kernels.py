@@ -644,23 +644,23 @@ def polygon3_coordinates(X, C, model):
 # calls; the images' lengths for the routing as quotients (a tuple of prefix products
 # built in two loops kept one from unrolling); unsigned indices (:func:`_u_scalar`).
 #
-# Past SMALL_POLYGON_MAX_VERTICES the straight-line code would grow with n (a prototype
-# at n = 16 took 60-75 s to compile): the same statements run over windows of K + 2
-# consecutive vertices (K = SMALL_POLYGON_WINDOW, :func:`chunked_polygon_constants`), of which the middle K are the
-# window's own (``_OWN``: the reductions over vertices and edges skip the two neighbours,
-# whose images only serve their weights).  A run of SMALL_POLYGON_SUB_ROWS rows goes
-# through every window, the weights kept vertex-major and the sums (``part``) combined
-# (:func:`_combined`); the model's finish then takes the whole polygon's sums.  The last
-# window overlaps the one before when K does not divide n: the overlapped weights are
+# Past SMALL_POLYGON_MAX_VERTICES the straight-line code would grow with n (a prototype at
+# n = 16 took 60-75 s to compile): the same statements run over windows of K + 2 consecutive
+# vertices (K = SMALL_POLYGON_WINDOW, :func:`chunked_polygon_constants`), of which the
+# middle K are the window's own (``_OWN``: the reductions over vertices and edges skip the
+# two neighbours, whose images only serve their weights).  A run of SMALL_POLYGON_SUB_ROWS
+# rows goes through every window, the weights kept vertex-major and the sums (``part``)
+# combined (:func:`_combined`); the model's finish then takes the whole polygon's sums.  The
+# last window overlaps the one before when K does not divide n: the overlapped weights are
 # written again, the same to the last bit or two (a weight reads its own vertex and its
 # neighbours only; the mean value's paired divisions, :func:`_half_inverse`, pair by the
-# window's position), and the counts (``_cnt``) keep the vertices already summed out of
-# the sums.  A polygon of fewer than K vertices takes one window that goes round it more
-# than once: its second turn's weights land in slots past n that are not read, and are not
-# counted.  One kernel per
-# family and model serves every n (n = 64: Wachspress and discrete harmonic 1.6-2.5x the
-# polygon kernel, mean value 1.2-1.6x: a square root and two divisions per vertex, about
-# 70 operations by count, a third of them the routing tests and the error bound's sums).
+# window's position), and the counts (``_cnt``) keep the vertices already summed out of the
+# sums.  A polygon of fewer than K vertices takes one window that goes round it more than
+# once: its second turn's weights land in slots past n that are not read, and are not
+# counted.  One kernel per family and model serves every n (n = 64: Wachspress and discrete
+# harmonic 1.6-2.5x the polygon kernel, mean value 1.2-1.6x: a square root and two divisions
+# per vertex, about 70 operations by count, a third of them the routing tests and the error
+# bound's sums).
 
 def _vertices(C):
     """The constants of :func:`small_polygon_constants` as the formulas read them, ``(px,
