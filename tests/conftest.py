@@ -48,11 +48,16 @@ def backend(request):
 # ---------------------------------------------------------------- compiling ahead, on the idle core
 #
 # The suite meets ~90 compiled kernels of the small-polygon and windowed paths (one per n,
-# family and model; 4-10 s each to compile on this project's 2-core CI machine) while it runs
+# family and model; 4-12 s each to compile on this project's 2-core CI machine) while it runs
 # on one core most of the time.  On a full run a second process compiles them into numba's
-# on-disk cache, in the order the suite meets them, so that the suite's own first call loads
-# them instead (the same code: what any user's second process does).  It stops before the
-# studio's browser tests (their frame rate wants both cores) and with the session.
+# on-disk cache, so that the suite's own first call loads them instead (the same code: what
+# any user's second process does): the triangles' first (the suite meets them first), then
+# test_small_polygon.py's from the last the suite meets to the first, since the suite
+# compiles those it reaches before they are cached: the two processes compile from either
+# end and meet in the middle, each kernel compiled once (in the order the suite meets them,
+# the suite caught up with the second process and waited on it, one core compiling), then
+# the rest.  It stops before the studio's browser tests (their frame rate wants both cores)
+# and with the session.
 
 _WARM_SCRIPT = r"""
 import json, sys
@@ -82,22 +87,29 @@ _warmer = None
 
 def _kernel_plan(items):
     """The compiled kernels the collected tests of test_small_polygon.py name in their ``n,
-    model, kind`` parameters, in the order the suite meets them, then ``_WARM_EXTRA``; each
-    once: ``(n, model, kind)`` (a triangle's kernel is one per model, the windowed path's
-    one per family and model for every n > 8)."""
+    model, kind`` parameters and ``_WARM_EXTRA``, each once, as ``(n, model, kind)`` (a
+    triangle's kernel is one per model, the windowed path's one per family and model for
+    every n > 8): the triangles', then test_small_polygon.py's from the last the suite
+    meets to the first, then the others."""
     from hyperbary._tolerances import SMALL_POLYGON_MAX_VERTICES as K
 
-    named, plan, seen = [], [], set()
+    named, seen = [], set()
     for item in items:
         p = getattr(getattr(item, "callspec", None), "params", {})
         if item.path.name == "test_small_polygon.py" and {"n", "model", "kind"} <= p.keys():
             named.append((p["n"], p["model"], p["kind"]))
-    for n, model, kind in named + _WARM_EXTRA:
-        key = (model,) if n == 3 else (n, model, kind) if n <= K else ("windowed", model, kind)
-        if key not in seen:
-            seen.add(key)
-            plan.append((n, model, kind))
-    return plan
+
+    def once(kernels):
+        out = []
+        for n, model, kind in kernels:
+            key = (model,) if n == 3 else (n, model, kind) if n <= K else ("windowed", model, kind)
+            if key not in seen:
+                seen.add(key)
+                out.append((n, model, kind))
+        return out
+
+    triangles = once(k for k in named + _WARM_EXTRA if k[0] == 3)
+    return triangles + once(named)[::-1] + once(_WARM_EXTRA)
 
 
 def pytest_collection_finish(session):
