@@ -13,10 +13,11 @@ calls.  Then, in the same process, the **floor**: the same linear solver's
 matrix and right-hand side, best of ``--floor-repeat``; the goal is cold /
 floor <= 1.3.  That floor is warm (the solver's library, thread pool and
 workspace already set up by the cold call), so the table also gives the
-**cold floor**: the same factor + solve as the first call of another fresh
-process (the import of hyperbary excluded again; the matrix and right-hand side
-saved by the first process and loaded before the clock starts), and ``cold
-ratio`` = cold / cold floor, first call against first call.  On a loaded machine the factorization's own time varies by
+**cold floor** ``cfloor``: the same factor + solve as the first call of another
+fresh process (the import of hyperbary excluded again; the matrix and
+right-hand side saved by the first process and loaded before the clock
+starts), and ``cratio`` = cold / cfloor, first call against first call.  On a
+loaded machine the factorization's own time varies by
 tens of percent from run to run, so the table also gives ``outside``, the
 cold call's time outside its factor and solve, and ``ratio2`` = (floor +
 outside) / floor, which that noise disturbs less.  ``--shuffle`` renumbers the vertices and faces at random
@@ -121,9 +122,9 @@ def cold_floor_child(path):
 
     from hyperbary import linalg
 
-    with np.load(path + ".json.npz") as f:
+    with np.load(path + "_rhs.npz") as f:
         b, solver, spd = f["b"], str(f["solver"]), bool(f["spd"])
-    M = sp.load_npz(path + ".npz")
+    M = sp.load_npz(path + "_matrix.npz")
     gc.collect()
     t = time.perf_counter()
     s = linalg.linear_solver(solver, M, spd=spd)
@@ -183,8 +184,8 @@ def cold_child(size, shuffle, floor_repeat, save=None):
     if save is not None:
         import scipy.sparse as sp
 
-        sp.save_npz(save + ".npz", M.tocsr(), compressed=False)
-        np.savez(save + ".json.npz", b=b, solver=np.array(seen["solver"]), spd=np.array(seen["spd"]))
+        sp.save_npz(save + "_matrix.npz", M.tocsr(), compressed=False)
+        np.savez(save + "_rhs.npz", b=b, solver=np.array(seen["solver"]), spd=np.array(seen["spd"]))
 
     def floor():
         s = linalg.linear_solver(seen["solver"], M, spd=seen["spd"])

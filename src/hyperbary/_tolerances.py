@@ -413,11 +413,11 @@ SMALL_POLYGON_MAX_VERTICES = 8
 #: (each vertex counted once).
 SMALL_POLYGON_WINDOW = 16
 #: LLVM's full-unroll size threshold while the small-polygon kernels compile (default 300
-#: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES; the
-#: windows' loops (SMALL_POLYGON_WINDOW + 2 vertices) take SMALL_POLYGON_WINDOW_UNROLL
-#: (with the first, n = 64 runs 15x slower: the loops stay loops and the points' loop is
-#: not vectorised).
+#: at -O3): enough for every loop over the vertices at SMALL_POLYGON_MAX_VERTICES.
 SMALL_POLYGON_UNROLL = 4000
+#: The same while the windowed kernels compile, for loops over SMALL_POLYGON_WINDOW + 2
+#: vertices (with SMALL_POLYGON_UNROLL, n = 64 runs 15x slower: the loops stay loops and
+#: the points' loop is not vectorised).
 SMALL_POLYGON_WINDOW_UNROLL = 20000
 #: Larger polygons take the same statements over windows of SMALL_POLYGON_WINDOW
 #: vertices (triangle_kernels.chunked_polygon_coordinates), runs of this many rows at a

@@ -353,7 +353,7 @@ def constants(Z, S, K, area2, zT, side_tanh4, side_cosh2, vertex_sinh):
 
 def _disk_image(zx, zy, S, ux, uy, s):
     """``m = delta conj(1 - conj(u) z)`` and ``D = |1 - conj(u) z|^2 + |delta|^2``
-    (formulas.gnomonic's statement without its division: ``k = 2 m / D``), ``m`` as ``s
+    (formulas.gnomonic's quantities without its division: ``k = 2 m / D``), ``m`` as ``s
     delta - u |delta|^2`` (``1 - conj(u) z = s - conj(u) delta``): four products a vertex
     instead of eight.  Its terms are at most 3 sqrt(2) times ``|m| = |delta| sqrt(|delta|^2
     + S s)`` (``s <= S + 2 |delta|``), so ``m`` keeps a relative error of a few ulps."""
