@@ -227,6 +227,25 @@ def test_boundary_values_and_nan_come_from_the_polygon_kernel(Q):
     np.testing.assert_allclose(hb.mean_value_coordinates(outside, Q), ref, rtol=0, atol=1e-14)
 
 
+def test_a_read_only_polygon_takes_the_same_careful_pass():
+    """The rows left to the careful path (here a vertex's) with the polygon
+    as a read-only array: the same values, and the careful pass's one compiled signature
+    (a read-only array is another type to numba: another 34 s compile)."""
+    Q = QUADS["square"]
+    Z, S = _arguments(Q, "poincare")
+    C = _constants(Q, "poincare")
+    X = np.vstack([Q[1:2], [[0.05, 0.02]]])
+    ref = np.empty((2, 4))
+    flags, _, left = _kernel(X, C, Z, S, "mean_value", "poincare", ref)
+    assert left == 1
+    Zr, Sr = Z.copy(), S.copy()
+    Zr.flags.writeable = Sr.flags.writeable = False
+    out = np.empty((2, 4))
+    _kernel(X, C, Zr, Sr, "mean_value", "poincare", out)
+    np.testing.assert_array_equal(out, ref)
+    assert len(tk._careful_pass().signatures) == 1
+
+
 @pytest.mark.parametrize("model", MODELS)
 def test_bad_points_raise_the_polygon_paths_error(model):
     Q, X = _in_model(QUADS["square"], np.array([[0.0, 0.0], [0.1, 0.1]]), model)
