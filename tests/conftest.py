@@ -47,17 +47,20 @@ def backend(request):
 
 # ---------------------------------------------------------------- compiling ahead, on the idle core
 #
-# The suite meets ~90 compiled kernels of the small-polygon and windowed paths (one per n,
-# family and model; 4-12 s each to compile on this project's 2-core CI machine) while it runs
-# on one core most of the time.  On a full run a second process compiles them into numba's
-# on-disk cache, so that the suite's own first call loads them instead (the same code: what
-# any user's second process does): the triangles' first (the suite meets them first), then
-# test_small_polygon.py's from the last the suite meets to the first, since the suite
-# compiles those it reaches before they are cached: the two processes compile from either
-# end and meet in the middle, each kernel compiled once (in the order the suite meets them,
-# the suite caught up with the second process and waited on it, one core compiling), then
-# the rest.  It stops before the studio's browser tests (their frame rate wants both cores)
-# and with the session.
+# Of a full run's ~16 minutes on this project's 2-core CI machine, ~12 were numba compiling
+# (~200 kernels, 830 s of CPU: the small-polygon path's, one per n, family and model, 4-9 s
+# each, the windowed path's 10-13 s, the triangles' 3-9 s), on the one core the suite runs
+# on; from a warm cache the suite takes 4 minutes.  On a full run a second process compiles
+# the kernels into numba's on-disk cache, so that the suite's own first call loads them
+# instead (the same code: what any user's second process does), from the last the suite
+# meets to the first, while the suite compiles those it reaches before they are cached: the
+# two processes compile from either end and meet in the middle, each kernel compiled once
+# (in the order the suite meets them, the suite caught up with the second process and waited
+# on it, one core compiling).  The order the suite meets them: ``_WARM_BEFORE``, then
+# test_small_polygon.py's (from its parameters), then ``_WARM_AFTER``; a kernel missing
+# from these lists is compiled by the suite, as it would be without them.  The second
+# process stops before the studio's tests (the browser's frame rate wants both cores) and
+# with the session.
 
 _WARM_SCRIPT = r"""
 import json, sys
@@ -67,49 +70,84 @@ X = 0.05 * np.c_[np.cos(t), np.sin(t)]
 def on_sphere(A):
     S = np.c_[A, np.ones(len(A))]
     return S / np.linalg.norm(S, axis=1)[:, None]
-for n, model, kind in json.loads(sys.argv[1]):
+def polygon(n, model, extra=()):
     a = 2 * np.pi * np.arange(n) / n
-    P, Y = 0.5 * np.c_[np.cos(a), np.sin(a)], X
+    P, Y = 0.5 * np.c_[np.cos(a), np.sin(a)], np.vstack([X, *extra])
     if model == "sphere":
-        P, Y = on_sphere(P), on_sphere(Y)
-    elif model in ("hyperboloid", "klein"):
-        P, Y = hb.convert(P, "poincare", model), hb.convert(Y, "poincare", model)
-    hb.barycentric_coordinates(Y, P, kind, model)
+        return on_sphere(P), on_sphere(Y)
+    if model in ("hyperboloid", "klein"):
+        return hb.convert(P, "poincare", model), hb.convert(Y, "poincare", model)
+    return P, Y
+for what, *args in json.loads(sys.argv[1]):
+    if what == "polygon":
+        n, model, kind = args
+        hb.barycentric_coordinates(*polygon(n, model)[::-1], kind, model)
+    elif what == "careful":                   # a vertex: a row for the polygon kernel's careful pass
+        P, Y = polygon(4, "poincare", extra=[[0.5, 0.0]])
+        hb.barycentric_coordinates(Y, P, "mean_value", "poincare")
+    elif what == "triangle":
+        method, model = args
+        P, Y = polygon(3, model)
+        hb.triangle_coordinates(Y, P, method, model)
+    elif what == "warp":
+        P = polygon(5, "poincare")[0]
+        hb.warp_image(np.zeros((16, 16, 3), np.uint8), P, 0.9 * P)
 """
 
-#: Kernels the suite meets beyond those test_small_polygon.py names: the triangles' (one per
-#: model) and the heptagons of test_coordinates and the fuzz tests (every family and model).
 _MODELS = ("poincare", "hyperboloid", "klein", "euclidean", "sphere")
-_WARM_EXTRA = ([(3, model, "mean_value") for model in _MODELS]
-               + [(7, model, kind) for model in _MODELS for kind in ("mean_value", "wachspress", "discrete_harmonic")])
+_KINDS = ("mean_value", "wachspress", "discrete_harmonic")
+
+
+def _polygons(n, *pairs):
+    return [("polygon", n, model, kind) for model, kind in pairs]
+
+
+#: Kernels the suite meets before test_small_polygon.py, in that order: test_backends.py's
+#: (the hexagon in every family and model, the careful pass), test_kernels.py's pentagons.
+_WARM_BEFORE = (_polygons(3, *((model, "mean_value") for model in _MODELS))
+                + _polygons(6, *((model, kind) for model in _MODELS for kind in _KINDS)) + [("careful",)]
+                + _polygons(5, *(("poincare", kind) for kind in _KINDS)))
+#: And after it, in the order met (the CLI, deform, fuzz, studio, surface and root tests').
+_WARM_AFTER = (_polygons(5, ("sphere", "mean_value")) + _polygons(8, ("sphere", "discrete_harmonic")) + [("warp",)]
+               + _polygons(5, ("hyperboloid", "wachspress"), ("hyperboloid", "discrete_harmonic"),
+                           ("euclidean", "mean_value"), ("hyperboloid", "mean_value"), ("euclidean", "wachspress"))
+               + _polygons(8, ("klein", "mean_value"), ("euclidean", "wachspress"))
+               + _polygons(5, ("euclidean", "discrete_harmonic"))
+               + [("triangle", "cramer", "poincare"), ("triangle", "sinh", "poincare")]
+               + _polygons(8, ("hyperboloid", "wachspress"), ("hyperboloid", "discrete_harmonic"))
+               + [("triangle", "sinh", "hyperboloid"), ("triangle", "cramer", "hyperboloid")]
+               + _polygons(5, ("klein", "mean_value"), ("klein", "wachspress"), ("klein", "discrete_harmonic"),
+                           ("sphere", "wachspress"), ("sphere", "discrete_harmonic"))
+               + [("triangle", "area", "hyperboloid"), ("triangle", "area", "poincare"),
+                  ("triangle", "cramer", "klein"), ("triangle", "sinh", "klein"), ("triangle", "area", "klein")])
 _warmer = None
 
 
 def _kernel_plan(items):
-    """The compiled kernels the collected tests of test_small_polygon.py name in their ``n,
-    model, kind`` parameters and ``_WARM_EXTRA``, each once, as ``(n, model, kind)`` (a
-    triangle's kernel is one per model, the windowed path's one per family and model for
-    every n > 8): the triangles', then test_small_polygon.py's from the last the suite
-    meets to the first, then the others."""
+    """The compiled kernels of ``_WARM_BEFORE``, those the collected tests of
+    test_small_polygon.py name in their ``n, model, kind`` parameters, and ``_WARM_AFTER``,
+    each once (a triangle's polygon kernel is one per model, the windowed path's one per
+    family and model for every n > 8), from the last the suite meets to the first."""
     from hyperbary._tolerances import SMALL_POLYGON_MAX_VERTICES as K
 
-    named, seen = [], set()
+    named = []
     for item in items:
         p = getattr(getattr(item, "callspec", None), "params", {})
         if item.path.name == "test_small_polygon.py" and {"n", "model", "kind"} <= p.keys():
-            named.append((p["n"], p["model"], p["kind"]))
+            named.append(("polygon", p["n"], p["model"], p["kind"]))
 
-    def once(kernels):
-        out = []
-        for n, model, kind in kernels:
-            key = (model,) if n == 3 else (n, model, kind) if n <= K else ("windowed", model, kind)
-            if key not in seen:
-                seen.add(key)
-                out.append((n, model, kind))
-        return out
+    def key(job):
+        if job[0] != "polygon":
+            return job
+        _, n, model, kind = job
+        return (model,) if n == 3 else (n, model, kind) if n <= K else ("windowed", model, kind)
 
-    triangles = once(k for k in named + _WARM_EXTRA if k[0] == 3)
-    return triangles + once(named)[::-1] + once(_WARM_EXTRA)
+    seen, plan = set(), []
+    for job in _WARM_BEFORE + named + _WARM_AFTER:
+        if key(job) not in seen:
+            seen.add(key(job))
+            plan.append(job)
+    return plan[::-1]
 
 
 def pytest_collection_finish(session):

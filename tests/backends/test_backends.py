@@ -62,9 +62,14 @@ def case(request):
     return Path(name), kind, model
 
 
+#: The polygon's vertices: six, as test_coordinates' and the dask tests' polygons, whose
+#: compiled kernels (one per n, family and model, 5-10 s each to compile) are then the same.
+N = 6
+
+
 def polygon():
-    """A convex heptagon of the disk, irregular (no symmetry hides an index error)."""
-    t = np.linspace(0, 2 * np.pi, 7, endpoint=False) + 0.1
+    """A convex hexagon of the disk, irregular (no symmetry hides an index error)."""
+    t = np.linspace(0, 2 * np.pi, N, endpoint=False) + 0.1 + np.array([0.0, 0.12, -0.08, 0.15, -0.1, 0.05])
     return 0.6 * np.c_[np.cos(t), np.sin(t)] * (1 + 0.1 * np.sin(3 * t))[:, None]
 
 
@@ -90,7 +95,7 @@ def test_reproduction_and_agreement_inside(case):
     rng = np.random.default_rng(SEED)
     P, X = in_model(polygon(), model), in_model(rng.uniform(-0.3, 0.3, (300, 2)), model)
     c = path.coords(X, P, kind, model)
-    assert c.shape == (300, 7) and np.isfinite(c).all()
+    assert c.shape == (300, N) and np.isfinite(c).all()
     np.testing.assert_allclose(c, reference(X, P, kind, model), rtol=0, atol=1e-13)
     np.testing.assert_allclose(hb.reconstruct(c, P, model), X, atol=1e-13)
     if model in ("klein", "euclidean"):
@@ -101,7 +106,7 @@ def test_lagrange_at_the_vertices(case):
     path, kind, model = case
     P = in_model(polygon(), model)
     c = path.coords(P, P, kind, model)
-    assert (c[~np.eye(7, dtype=bool)] == 0.0).all()
+    assert (c[~np.eye(N, dtype=bool)] == 0.0).all()
     np.testing.assert_allclose(np.diag(c), 1.0, rtol=0, atol=4e-16)     # the model's scale, rounded
 
 
@@ -113,9 +118,9 @@ def test_edge_points_get_the_edge_coordinates(case):
     E = in_model(E, model)
     c = path.coords(E, P, kind, model)
     np.testing.assert_allclose(c, reference(E, P, kind, model), rtol=0, atol=1e-13)
-    i = np.tile(np.arange(7), len(t))
+    i = np.tile(np.arange(N), len(t))
     support = np.zeros_like(c, dtype=bool)
-    support[np.arange(len(c)), i] = support[np.arange(len(c)), (i + 1) % 7] = True
+    support[np.arange(len(c)), i] = support[np.arange(len(c)), (i + 1) % N] = True
     assert (c[~support] == 0.0).all() and (c[support] > 0.0).all()
     np.testing.assert_allclose(hb.reconstruct(c, P, model), E, atol=1e-13)
     # every family has the same 1-D coordinates on the boundary
@@ -126,7 +131,7 @@ def test_outside_points(case):
     path, kind, model = case
     rng = np.random.default_rng(SEED)
     a = rng.uniform(0, 2 * np.pi, 200)
-    out = 0.9 * np.c_[np.cos(a), np.sin(a)]                    # outside the heptagon (radius <= 0.66)
+    out = 0.9 * np.c_[np.cos(a), np.sin(a)]                    # outside the hexagon (radius <= 0.66)
     P, X = in_model(polygon(), model), in_model(out, model)
     c = path.coords(X, P, kind, model)
     ref = reference(X, P, kind, model)
@@ -176,7 +181,7 @@ def test_cancellation_far_outside_is_nan(case):
     path, kind, model = case
     if model in ("euclidean", "sphere"):
         pytest.skip("the plane and the sphere have no query far enough for float64 to flag")
-    P = in_model(0.5 * polygon(), model)      # the heptagon: its compiled kernels are built above
+    P = in_model(0.5 * polygon(), model)      # the hexagon: its compiled kernels are built above
     x = FAR[model] * np.array([[np.cos(2.0), np.sin(2.0)]])
     X = x if model == "klein" else in_model(x, model)       # the Klein point is given in Klein
     c = path.coords(X, P, kind, model)
