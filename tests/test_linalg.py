@@ -55,3 +55,28 @@ def test_non_finite_solution_raises():
     with pytest.raises(SingularMatrixError, match="not finite"):
         s.solve(np.ones(2))
     assert isinstance(s, SuperLUSolver)
+
+
+@pytest.mark.skipif(not solver_installed("pardiso"), reason="pypardiso (hyperbary[solvers]) not installed")
+def test_a_first_pardiso_factorization_does_not_glob_the_prefix():
+    """pypardiso, imported before it is told where MKL's runtime is, globs sys.prefix
+    recursively for it (0.6 s here): the first factorization of a process, before any
+    other call, locates it first (a fresh process: this one has located it already)."""
+    import subprocess
+    import sys
+
+    script = """
+import glob, os
+os.environ.pop("PYPARDISO_MKL_RT", None)
+calls = []
+real = glob.glob
+glob.glob = lambda *a, **k: calls.append(k.get("recursive", False)) or real(*a, **k)
+import numpy as np, scipy.sparse as sp
+from hyperbary.linalg import linear_solver
+M = sp.csr_matrix([[2.0, -1.0], [-1.0, 2.0]])
+x = linear_solver("pardiso", M).solve(np.ones((2, 1)))
+assert np.allclose(x, 1.0), x
+print(sum(calls))
+"""
+    out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["0"], out.stdout + out.stderr

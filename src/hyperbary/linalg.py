@@ -169,9 +169,9 @@ class PardisoSolver(LinearSolver):
         return _works("pardiso")
 
     def factor(self, M):
+        _works("pardiso")          # locates MKL once, before pypardiso's import would glob for it
         import pypardiso
 
-        _works("pardiso")                                    # locates MKL once
         if self.spd:
             self._s = _shared_spd_pardiso()
             self._A = sp.triu(M, format="csr")
