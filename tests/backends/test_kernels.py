@@ -111,6 +111,20 @@ def _sample(n, model, rng):
     return P, X, len(inside)
 
 
+def test_a_read_only_polygon_takes_the_same_compiled_kernel(rng):
+    """A read-only polygon (a cage deformation keeps its cages so) gives the same values
+    through the polygon kernel's one compiled signature (a read-only array is another type
+    to numba: another compile)."""
+    P, X, _ = _sample(4, "poincare", rng)
+    Z, S = _validated(P, "mean_value", "poincare")
+    ref = _kernels.coordinates_kernel(X, Z, S, "mean_value", "poincare")[0]
+    Zr, Sr = Z.copy(), S.copy()
+    Zr.flags.writeable = Sr.flags.writeable = False
+    got = _kernels.coordinates_kernel(X, Zr, Sr, "mean_value", "poincare")[0]
+    np.testing.assert_array_equal(got, ref)
+    assert len(_kernels._compiled.signatures) == 1
+
+
 @pytest.mark.parametrize("kind", hb.KINDS)
 @pytest.mark.parametrize("model", MODELS)
 @pytest.mark.parametrize("n", [3, 4, 8, 16, 64])

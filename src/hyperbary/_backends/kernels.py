@@ -46,7 +46,7 @@ from .formulas import EPS64, SPLIT64
 _EPSF = FRAME_ROUNDING_UNITS * EPS64      # rounding of the frame's offsets
 _EPSI = INPUT_ROUNDING_UNITS * EPS64      # rounding of the inputs
 
-__all__ = ["available", "compiled", "coordinates_kernel", "point_weights", "point_weights_jac",
+__all__ = ["available", "compiled", "coordinates_kernel", "polygon_argument", "point_weights", "point_weights_jac",
            "one_minus_norm2", "KIND_ID", "MODEL_ID"]
 
 
@@ -1267,6 +1267,14 @@ def _build(numba):
     _built = True
 
 
+def polygon_argument(a):
+    """The polygon's ``Z`` or ``S`` as the compiled kernels take them: a fresh writable
+    C-contiguous float64 copy (a few values).  A read-only array (a cage deformation keeps
+    its cages so) is another type to numba, and another compile of the kernel it enters
+    (the careful pass: 34 s)."""
+    return np.array(a, dtype=np.float64, order="C")
+
+
 def coordinates_kernel(points, Z, S, kind, model, out=None, fast=True):
     """Model coordinates of raw ``model`` points ``(m, d)`` w.r.t. the validated disk
     polygon ``Z (n, 2)`` with ``S = 1 - |Z|^2`` (for ``"euclidean"``: the planar
@@ -1290,6 +1298,6 @@ def coordinates_kernel(points, Z, S, kind, model, out=None, fast=True):
         out = np.empty((m, Z.shape[0]))
     flags = np.empty(m, dtype=np.uint8)
     counts = np.empty(((m + KERNEL_CHUNK_ROWS - 1) // KERNEL_CHUNK_ROWS, 4), dtype=np.int64)
-    _compiled(pts, np.ascontiguousarray(Z, dtype=np.float64), np.ascontiguousarray(S, dtype=np.float64),
-              KIND_ID[kind], MODEL_ID[model], out, flags, counts, bool(fast))
+    _compiled(pts, polygon_argument(Z), polygon_argument(S), KIND_ID[kind], MODEL_ID[model], out, flags, counts,
+              bool(fast))
     return out, flags, counts.sum(axis=0)

@@ -1649,9 +1649,7 @@ def _run_small(kernel, points, C, Z, S, kind, model, out, compiling=contextlib.n
                 else:
                     run(0, nb)
             if counts[:, 4].any():
-                # the polygon as fresh writable arrays (a few values): a read-only one is
-                # another type to numba, and another compile of this pass (34 s)
-                _careful_pass()(points, np.array(Z, dtype=np.float64, order="C"), np.array(S, dtype=np.float64),
+                _careful_pass()(points, _kernels.polygon_argument(Z), _kernels.polygon_argument(S),
                                 _kernels.KIND_ID[kind], _kernels.MODEL_ID[model], out, flags, counts)
     total = counts.sum(axis=0)
     return flags, total[:4], int(total[4])
