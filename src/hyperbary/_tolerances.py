@@ -338,6 +338,11 @@ CLOSE_PAIRS_SWEEP_LIMIT = 16
 #: Rows per parallel task of the compiled triangle kernel (triangle_kernels).
 TRIANGLE_KERNEL_BLOCK_ROWS = 4096
 
+#: The fewest blocks of TRIANGLE_KERNEL_BLOCK_ROWS rows a thread of the small kernels takes
+#: at a time (triangle_kernels.guided_pieces): 8192 rows, ~40 us of work against ~5 us to
+#: hand a range out.
+SMALL_KERNEL_LEAST_PIECE = 2
+
 
 # genus 0: the untangling of F on the sphere (sfix15)
 # --------------------------------------------------------------------------

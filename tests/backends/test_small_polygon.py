@@ -12,6 +12,8 @@ kernel to its NumPy statement (bit for bit), the results to the general polygon 
 accuracy to a 50-digit evaluation of the definition near the rim.
 """
 
+import threading
+
 import numpy as np
 import pytest
 
@@ -398,6 +400,68 @@ def test_a_forked_child_runs_the_small_kernels():
     with ctx.Pool(1) as pool:
         got = pool.apply_async(hb.wachspress_coordinates, (X, P)).get(timeout=120)
     np.testing.assert_array_equal(got, want)
+
+
+@pytest.mark.parametrize("nb, workers", [(1, 2), (2, 2), (7, 3), (489, 2), (1000, 8)])
+def test_the_guided_pieces_cover_the_blocks_in_shrinking_ranges(nb, workers):
+    pieces = tk.guided_pieces(nb, workers)
+    lo, hi = np.array(pieces).T
+    assert lo[0] == 0 and hi[-1] == nb and (lo[1:] == hi[:-1]).all()      # each block once, in order
+    size = hi - lo
+    assert (np.diff(size) <= 0).all()
+    assert (size[:-1] >= tol.SMALL_KERNEL_LEAST_PIECE).all()
+    # the first range is a 1 / (2 workers) share: the threads start on large ranges
+    assert size[0] == max(min(nb, tol.SMALL_KERNEL_LEAST_PIECE), -(-nb // (2 * workers)))
+
+
+@pytest.mark.parametrize("workers", [1, 2, 4])
+def test_run_blocks_runs_every_block_once(workers):
+    seen = np.zeros(300, dtype=int)
+    lock = threading.Lock()
+
+    def run(lo, hi):
+        with lock:
+            seen[lo:hi] += 1
+
+    tk.run_blocks(run, 300, workers)
+    assert (seen == 1).all()
+
+
+def test_a_slow_thread_leaves_its_share_to_the_others():
+    # the thread that takes block 0 stalls until every other block is done: it holds a
+    # quarter of them at most (on halves, the schedule before, it held its half and the
+    # call waited for it), and another thread takes all the rest meanwhile
+    nb = 64
+    stalled, done = [], []
+    rest_done = threading.Event()
+    lock = threading.Lock()
+
+    def check():
+        if stalled and sum(k for k, _ in done) == nb - stalled[0]:
+            rest_done.set()
+
+    def run(lo, hi):
+        with lock:
+            if lo == 0:
+                stalled.append(hi)
+            else:
+                done.append((hi - lo, threading.get_ident()))
+            check()
+        if lo == 0 and not rest_done.wait(timeout=30):
+            raise RuntimeError("the other blocks waited for the stalled thread")
+
+    tk.run_blocks(run, nb, 2)
+    assert stalled[0] <= nb // 4
+    assert sum(k for k, _ in done) == nb - stalled[0] and len({t for _, t in done}) == 1
+
+
+def test_an_error_in_a_range_reaches_the_caller():
+    def run(lo, hi):
+        if lo > 0:
+            raise RuntimeError(f"range {lo}")
+
+    with pytest.raises(RuntimeError, match="range"):
+        tk.run_blocks(run, 50, 2)
 
 
 # ---------------------------------------------------------------- the windowed path (n > NMAX)

@@ -43,6 +43,7 @@ import contextlib
 import functools
 import importlib
 import os
+import threading
 import types
 from collections import namedtuple
 
@@ -53,7 +54,7 @@ from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATI
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
                            SMALL_POLYGON_UNROLL, SMALL_POLYGON_WINDOW, SMALL_POLYGON_WINDOW_UNROLL,
-                           SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
+                           SMALL_KERNEL_LEAST_PIECE, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -1640,19 +1641,67 @@ def _run_small(kernel, points, C, Z, S, kind, model, out, compiling=contextlib.n
     if m:
         k = kernel()
         run = functools.partial(k, points.reshape(-1), C, out.reshape(-1), flags, counts)
-        cuts = np.linspace(0, nb, min(nb, numba_module().get_num_threads()) + 1).astype(int)
         with np.errstate(all="ignore"):
             # the first call compiles the kernel, or loads it from numba's cache
             with contextlib.nullcontext() if k.signatures else compiling():
-                if len(cuts) > 2:
-                    list(_threads().map(run, cuts[:-1], cuts[1:]))
-                else:
-                    run(0, nb)
+                run_blocks(run, nb, numba_module().get_num_threads())
             if counts[:, 4].any():
                 _careful_pass()(points, _kernels.polygon_argument(Z), _kernels.polygon_argument(S),
                                 _kernels.KIND_ID[kind], _kernels.MODEL_ID[model], out, flags, counts)
     total = counts.sum(axis=0)
     return flags, total[:4], int(total[4])
+
+
+def guided_pieces(nb, workers, least=SMALL_KERNEL_LEAST_PIECE):
+    """The ranges ``(lo, hi)`` of blocks, in order, that :func:`run_blocks` deals out: each
+    a ``1 / (2 workers)`` share of the blocks still left (OpenMP's guided schedule), at
+    least ``least`` blocks, the last one what remains.
+
+    Examples
+    --------
+    >>> guided_pieces(20, 2, least=2)
+    [(0, 5), (5, 9), (9, 12), (12, 14), (14, 16), (16, 18), (18, 20)]
+    """
+    pieces = []
+    lo = 0
+    while lo < nb:
+        hi = min(nb, lo + max(least, -(-(nb - lo) // (2 * workers))))
+        pieces.append((lo, hi))
+        lo = hi
+    return pieces
+
+
+def run_blocks(run, nb, workers):
+    """Call ``run(lo, hi)`` over the blocks ``0 <= b < nb`` in the ranges of
+    :func:`guided_pieces`, on ``workers`` threads (this one and ``workers - 1`` of the
+    pool) that each take the next range when done with theirs.
+
+    Why not one half each: the two vCPUs of a VM are not always equally fast (the host
+    runs other work on one of them); with halves a call waited for the slower, up to 2-4x
+    its usual time (a triangle's mean value coordinates at 2e6 points: 10 ms on one half,
+    40 ms on the other), with these ranges the faster thread takes more of them.  ``run`` must
+    release the GIL (the compiled kernels do)."""
+    pieces = guided_pieces(nb, max(1, workers))
+    if workers < 2 or len(pieces) < 2:
+        run(0, nb)
+        return
+    lock = threading.Lock()
+    todo = iter(pieces)
+
+    def work():
+        while True:
+            with lock:
+                piece = next(todo, None)
+            if piece is None:
+                return
+            run(*piece)
+
+    helpers = [_threads().submit(work) for _ in range(min(workers, len(pieces)) - 1)]
+    try:
+        work()
+    finally:
+        for h in helpers:
+            h.result()
 
 
 _pool = (None, None)        # (process id, executor)
