@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-__all__ = ["Timing", "best_of", "interleaved", "floor_summary", "ratio", "cache_note", "cotan_laplacian"]
+__all__ = ["Timing", "best_of", "interleaved", "floor_summary", "ratio", "cache_note", "fresh_allocations",
+           "cotan_laplacian"]
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,38 @@ def cache_note(nbytes):
         return ""
     return (f"note: the output ({nbytes / 2 ** 20:.0f} MiB) fits in the last-level cache "
             f"({llc / 2 ** 20:.0f} MiB): the floor is the cache's, not the memory's; use more points")
+
+
+#: glibc's documented default mmap threshold (mallopt(3)), before its dynamic adjustment.
+GLIBC_MMAP_THRESHOLD = 128 * 1024
+_M_MMAP_THRESHOLD = -3              # mallopt's parameter number (malloc.h)
+
+
+def fresh_allocations(threshold=GLIBC_MMAP_THRESHOLD):
+    """Hold glibc's mmap threshold at ``threshold`` bytes, so that every allocation at
+    least that large maps fresh pages, and an allocating floor (``np.ones((m, n))``) and
+    the call it divides both pay for the pages they write; returns a line to print.
+
+    Why: glibc raises the threshold as large blocks are freed (up to 32 MiB on 64-bit)
+    and keeps up to twice that free at the top of its heap, where a later array of 48 or
+    64 MiB can land on pages already faulted in.  np.ones((2e6, 3)) then costs its fill
+    alone (1.2-1.8 ns/pt at n = 3-4 on the 2-core VM, no page fault), against 2.8-3.3 in
+    a fresh mapping (477 faults): the floor of writing into a buffer that exists, the
+    benchmarks' out= column, not the one of allocating.  Which of the two a row met
+    depended on the allocations before it (the floors of one run moved 2-3x, which
+    earlier notes put down to the host).  ``mallopt`` with this parameter also turns
+    the dynamic adjustment off.  Not glibc (or no ``mallopt``): the allocator is left
+    as it is, and the line says so."""
+    import ctypes
+
+    try:
+        ok = ctypes.CDLL(None).mallopt(_M_MMAP_THRESHOLD, int(threshold))
+    except (OSError, AttributeError):
+        ok = 0
+    if not ok:
+        return "allocator as it is (no glibc mallopt): a floor may reuse pages faulted in before"
+    return (f"allocator: glibc's mmap threshold held at {threshold // 1024} KiB (every array of "
+            f"that size or more gets fresh pages; --allocator as-is leaves glibc's own)")
 
 
 def ratio(a, b):

@@ -4,7 +4,9 @@ For n = 3, 4, 8, 16, 64 vertices (a regular n-gon, the same random points inside
 every code), every kind x model: nanoseconds per point and the ratio to
 
 (a) the floor of allocating and writing the same (m, n) output (``np.ones((m, n))``, timed
-    in turn with the call: ``_timing.interleaved``), and
+    in turn with the call: ``_timing.interleaved``), both in fresh pages
+    (``_timing.fresh_allocations``; ``--allocator as-is``: glibc's reuse of its heap, where
+    a row can meet the floor of (b) instead), and
 (b) with ``out=`` reused (where the function takes it), the floor of writing into an
     existing buffer (``buf.fill(1.0)``),
 
@@ -17,6 +19,7 @@ small C++ driver written here, compiled at run time with ``g++ -O3 -march=native
 
     python benchmarks/bench_coordinates.py [--points 2000000] [--repeat 3] [--sizes 3 4 8 16 64]
                                            [--models ...] [--kinds ...] [--no-baselines]
+                                           [--allocator fresh|as-is]
 """
 
 import argparse
@@ -29,7 +32,7 @@ import tempfile
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, cache_note, floor_summary, interleaved
+from _timing import best_of, cache_note, floor_summary, fresh_allocations, interleaved
 from hyperbary._backends import kernels as _kernels
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -174,10 +177,15 @@ def main():
     ap.add_argument("--kinds", nargs="*", default=list(hb.KINDS), choices=hb.KINDS)
     ap.add_argument("--baselines", action=argparse.BooleanOptionalAction, default=True,
                     help="time libigl and CGAL beside (--no-baselines: a quicker look at a few rows)")
+    ap.add_argument("--allocator", default="fresh", choices=("fresh", "as-is"),
+                    help="fresh: every large array gets fresh pages (the allocating floor; _timing."
+                         "fresh_allocations); as-is: glibc's own reuse of its heap")
     args = ap.parse_args()
+    alloc_line = fresh_allocations() if args.allocator == "fresh" else "allocator: glibc's own (as-is)"
     m = args.points
     hb.set_backend(args.backend)
     has_out = "out" in inspect.signature(hb.barycentric_coordinates).parameters
+    print(alloc_line)
     print(f"{m:.0e} points in a regular n-gon; backend {hb.get_backend()}; load {os.getloadavg()[0]:.2f}; "
           f"best of {args.repeat}")
     if not has_out:
@@ -261,8 +269,8 @@ def main():
             ns, ts = np.array(pts_).T
             b, a = np.polyfit(ns, ts, 1, w=1.0 / ts)       # relative residuals: n = 64 does not drown n = 3
             print(f"  {kind:<18} {model:<12} {a:8.1f} {b:8.2f}")
-    print("\n(a) = time / np.ones((m, n)) timed in turn with it (its floor column: 2-3x apart as the host "
-          "backs the pages or not); (b) = time with out= / buf.fill; gain = polygon kernel / out=; "
+    print("\n(a) = time / np.ones((m, n)) timed in turn with it (its floor column; with --allocator as-is "
+          "2-3x apart as glibc reuses faulted pages or maps fresh ones); (b) = time with out= / buf.fill; gain = polygon kernel / out=; "
           "same process, same points; goal <= 3")
 
 

@@ -1,11 +1,12 @@
 """triangle_coordinates throughput: nanoseconds per point and the ratio to the floor of
 allocating and writing the (m, 3) output (``np.ones((m, 3))``), timed in the same process, in
-turn with the call (``_timing.interleaved``: both meet the same state of the memory pool);
+turn with the call (``_timing.interleaved``: both meet the same state of the memory pool), in
+fresh pages (``_timing.fresh_allocations``; ``--allocator as-is``: glibc's own reuse);
 with ``out=`` reused, the ratio to the floor of writing into an existing buffer (``buf.fill``).
 ``cpu/pt``: process time per point (all threads together; on a loaded machine, or with
 ``NUMBA_NUM_THREADS=1``, the steadier figure of the work itself).
 
-    python benchmarks/bench_triangle.py [--points 2000000] [--repeat 5]
+    python benchmarks/bench_triangle.py [--points 2000000] [--repeat 5] [--allocator fresh|as-is]
 
 Every method ("cramer", "sinh", "area") x model (hyperboloid, poincare, klein) x backend
 that imports (``hyperbary.use_backend``); the goal of issue 13 is a ratio <= 3.
@@ -18,7 +19,7 @@ import os
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, cache_note, floor_summary, interleaved
+from _timing import best_of, cache_note, floor_summary, fresh_allocations, interleaved
 
 TK = np.array([[0.7, 0.05], [-0.3, 0.6], [-0.35, -0.55]])     # the Klein triangle of the tests
 
@@ -27,7 +28,11 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=2_000_000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--allocator", default="fresh", choices=("fresh", "as-is"),
+                    help="fresh: every large array gets fresh pages (the allocating floor; _timing."
+                         "fresh_allocations); as-is: glibc's own reuse of its heap")
     args = ap.parse_args()
+    alloc_line = fresh_allocations() if args.allocator == "fresh" else "allocator: glibc's own (as-is)"
     m = args.points
     rng = np.random.default_rng(0)
     K = rng.dirichlet([1, 1, 1], m) @ TK                       # inside the triangle
@@ -35,6 +40,7 @@ def main():
     floor = best_of(lambda: np.ones((m, 3)), args.repeat, warmup=1).wall
     buf = np.empty((m, 3))
     floor_out = best_of(lambda: buf.fill(1.0), args.repeat, warmup=1).wall
+    print(alloc_line)
     print(f"{m:.0e} points in a triangle; load {os.getloadavg()[0]:.2f}; floor np.ones((m, 3)): "
           f"{floor / m * 1e9:.2f} ns/point; buf.fill: {floor_out / m * 1e9:.2f} ns/point")
     note = cache_note(24 * m)
