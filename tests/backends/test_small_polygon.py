@@ -455,6 +455,29 @@ def test_a_slow_thread_leaves_its_share_to_the_others():
     assert sum(k for k, _ in done) == nb - stalled[0] and len({t for _, t in done}) == 1
 
 
+def test_a_busy_pool_does_not_hold_the_call():
+    # every thread of the pool busy: the calling thread runs all the ranges, and the
+    # helpers still queued are cancelled, not waited for
+    release = threading.Event()
+    pool = tk._threads()
+    busy = [pool.submit(release.wait, 30) for _ in range(pool._max_workers)]
+    seen = np.zeros(50, dtype=int)
+
+    def run(lo, hi):
+        seen[lo:hi] += 1
+
+    caller = threading.Thread(target=tk.run_blocks, args=(run, 50, 2))
+    try:
+        caller.start()
+        caller.join(timeout=20)
+        assert not caller.is_alive(), "run_blocks waited for a helper the busy pool never started"
+    finally:
+        release.set()
+        for b in busy:
+            b.result()
+    assert (seen == 1).all()
+
+
 def test_an_error_in_a_range_reaches_the_caller():
     def run(lo, hi):
         if lo > 0:

@@ -1676,11 +1676,12 @@ def run_blocks(run, nb, workers):
     :func:`guided_pieces`, on ``workers`` threads (this one and ``workers - 1`` of the
     pool) that each take the next range when done with theirs.
 
-    Why not one half each: the two vCPUs of a VM are not always equally fast (the host
-    runs other work on one of them); with halves a call waited for the slower, up to 2-4x
+    Why not one half each: the two vCPUs of this project's VM are not always equally fast
+    (the cause is not established); with halves a call waited for the slower, up to 2-4x
     its usual time (a triangle's mean value coordinates at 2e6 points: 10 ms on one half,
-    40 ms on the other), with these ranges the faster thread takes more of them.  ``run`` must
-    release the GIL (the compiled kernels do)."""
+    40 ms on the other), with these ranges the faster thread takes more of them.  A helper
+    still queued when the ranges are done (the pool busy) is cancelled, not waited for.
+    ``run`` must release the GIL (the compiled kernels do)."""
     pieces = guided_pieces(nb, max(1, workers))
     if workers < 2 or len(pieces) < 2:
         run(0, nb)
@@ -1701,7 +1702,8 @@ def run_blocks(run, nb, workers):
         work()
     finally:
         for h in helpers:
-            h.result()
+            if not h.cancel():
+                h.result()
 
 
 _pool = (None, None)        # (process id, executor)
