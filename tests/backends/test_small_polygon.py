@@ -19,7 +19,7 @@ import pytest
 
 import hyperbary as hb
 from hyperbary import _tolerances as tol
-from hyperbary._backends import kernels as _kernels, triangle_kernels as tk
+from hyperbary._backends import kernels as _kernels, numba_module, triangle_kernels as tk
 from hyperbary._backends.formulas import sphere_frame
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -459,8 +459,8 @@ def test_a_busy_pool_does_not_hold_the_call():
     # every thread of the pool busy: the calling thread runs all the ranges, and the
     # helpers still queued are cancelled, not waited for
     release = threading.Event()
-    pool = tk._threads()
-    busy = [pool.submit(release.wait, 30) for _ in range(pool._max_workers)]
+    pool = tk._threads()            # NUMBA_NUM_THREADS threads, as tk._threads makes it
+    busy = [pool.submit(release.wait, 30) for _ in range(numba_module().config.NUMBA_NUM_THREADS)]
     seen = np.zeros(50, dtype=int)
 
     def run(lo, hi):
