@@ -14,7 +14,7 @@ import numpy as np
 import scipy.sparse as sp
 
 __all__ = ["Timing", "best_of", "interleaved", "floor_summary", "ratio", "cache_note", "fresh_allocations",
-           "cotan_laplacian"]
+           "add_allocator_option", "allocator", "cotan_laplacian"]
 
 
 @dataclass(frozen=True)
@@ -140,6 +140,19 @@ def fresh_allocations(threshold=GLIBC_MMAP_THRESHOLD):
         return "allocator as it is (no glibc mallopt): a floor may reuse pages faulted in before"
     return (f"allocator: glibc's mmap threshold held at {threshold // 1024} KiB (every array of "
             f"that size or more gets fresh pages; --allocator as-is leaves glibc's own)")
+
+
+def add_allocator_option(parser):
+    """The benchmarks' ``--allocator fresh|as-is`` option (read by :func:`allocator`)."""
+    parser.add_argument("--allocator", default="fresh", choices=("fresh", "as-is"),
+                        help="fresh: every large array gets fresh pages (the allocating floor; "
+                             "_timing.fresh_allocations); as-is: glibc's own reuse of its heap")
+
+
+def allocator(choice):
+    """Set the allocator as ``--allocator`` chose (:func:`fresh_allocations` for
+    ``"fresh"``, nothing for ``"as-is"``); returns the line to print."""
+    return fresh_allocations() if choice == "fresh" else "allocator: glibc's own (as-is)"
 
 
 def ratio(a, b):

@@ -32,7 +32,7 @@ import tempfile
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, cache_note, floor_summary, fresh_allocations, interleaved
+from _timing import add_allocator_option, allocator, best_of, cache_note, floor_summary, interleaved
 from hyperbary._backends import kernels as _kernels
 from hyperbary.coordinates import check_planar_polygon, check_polygon, check_sphere_polygon
 
@@ -177,11 +177,9 @@ def main():
     ap.add_argument("--kinds", nargs="*", default=list(hb.KINDS), choices=hb.KINDS)
     ap.add_argument("--baselines", action=argparse.BooleanOptionalAction, default=True,
                     help="time libigl and CGAL beside (--no-baselines: a quicker look at a few rows)")
-    ap.add_argument("--allocator", default="fresh", choices=("fresh", "as-is"),
-                    help="fresh: every large array gets fresh pages (the allocating floor; _timing."
-                         "fresh_allocations); as-is: glibc's own reuse of its heap")
+    add_allocator_option(ap)
     args = ap.parse_args()
-    alloc_line = fresh_allocations() if args.allocator == "fresh" else "allocator: glibc's own (as-is)"
+    alloc_line = allocator(args.allocator)
     m = args.points
     hb.set_backend(args.backend)
     has_out = "out" in inspect.signature(hb.barycentric_coordinates).parameters
@@ -270,8 +268,8 @@ def main():
             b, a = np.polyfit(ns, ts, 1, w=1.0 / ts)       # relative residuals: n = 64 does not drown n = 3
             print(f"  {kind:<18} {model:<12} {a:8.1f} {b:8.2f}")
     print("\n(a) = time / np.ones((m, n)) timed in turn with it (its floor column; with --allocator as-is "
-          "2-3x apart as glibc reuses faulted pages or maps fresh ones); (b) = time with out= / buf.fill; gain = polygon kernel / out=; "
-          "same process, same points; goal <= 3")
+          "2-3x apart as glibc reuses faulted pages or maps fresh ones); (b) = time with out= / buf.fill; "
+          "gain = polygon kernel / out=; same process, same points; goal <= 3")
 
 
 if __name__ == "__main__":

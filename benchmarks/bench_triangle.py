@@ -19,7 +19,7 @@ import os
 import numpy as np
 
 import hyperbary as hb
-from _timing import best_of, cache_note, floor_summary, fresh_allocations, interleaved
+from _timing import add_allocator_option, allocator, best_of, cache_note, floor_summary, interleaved
 
 TK = np.array([[0.7, 0.05], [-0.3, 0.6], [-0.35, -0.55]])     # the Klein triangle of the tests
 
@@ -28,11 +28,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--points", type=int, default=2_000_000)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--allocator", default="fresh", choices=("fresh", "as-is"),
-                    help="fresh: every large array gets fresh pages (the allocating floor; _timing."
-                         "fresh_allocations); as-is: glibc's own reuse of its heap")
+    add_allocator_option(ap)
     args = ap.parse_args()
-    alloc_line = fresh_allocations() if args.allocator == "fresh" else "allocator: glibc's own (as-is)"
+    alloc_line = allocator(args.allocator)
     m = args.points
     rng = np.random.default_rng(0)
     K = rng.dirichlet([1, 1, 1], m) @ TK                       # inside the triangle

@@ -339,8 +339,8 @@ CLOSE_PAIRS_SWEEP_LIMIT = 16
 TRIANGLE_KERNEL_BLOCK_ROWS = 4096
 
 #: The fewest blocks of TRIANGLE_KERNEL_BLOCK_ROWS rows a thread of the small kernels takes
-#: at a time (triangle_kernels.guided_pieces): 8192 rows, ~40 us of work against ~5 us to
-#: hand a range out.
+#: at a time (triangle_kernels.guided_pieces): 8192 rows, ~80 us of a triangle's work on one
+#: thread against ~5 us to hand a range out (a call of the kernel on no rows).
 SMALL_KERNEL_LEAST_PIECE = 2
 
 
