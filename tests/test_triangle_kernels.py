@@ -153,3 +153,63 @@ def test_sinh_vertex_tolerance_compiled_equals_numpy(rng, model):
     assert snapped_ref.any() and not snapped_ref.all()        # the sample straddles the tolerance
     np.testing.assert_array_equal(snapped_got, snapped_ref)
     np.testing.assert_allclose(got, ref, rtol=0, atol=2e-15)
+
+
+def _area_rows_sizes():
+    from hyperbary._tolerances import TRIANGLE_AREA_SUB_ROWS as R, TRIANGLE_KERNEL_BLOCK_ROWS as B
+    return R, B, (1, R - 1, R, R + 1, 3 * R + 5, B + 2 * R + 3)
+
+
+@pytest.mark.parametrize("model", MODELS)
+def test_area_runs_of_rows_meet_every_row(rng, model):
+    # the compiled area method runs its two loops over runs of TRIANGLE_AREA_SUB_ROWS rows:
+    # every size about a run's and a block's edges gives the NumPy path's coordinates and its
+    # count of points outside (put on the runs' first and last rows), and a NaN and a point
+    # off the domain are counted as the one-loop "sinh" kernel counts them
+    pytest.importorskip("numba", reason="numba is the [fast] extra")
+    from hyperbary._backends import triangle_kernels as tk
+    from hyperbary.triangle import _numpy_rows, _triangle_constants
+    R, _, sizes = _area_rows_sizes()
+    T = hb.convert(TK, "klein", model)
+    C = _triangle_constants(T, model)
+    off = np.array([0.0, 0.0, -1.0]) if model == "hyperboloid" else np.array([0.0, 1.5])  # lower sheet; |x| > 1
+    for m in sizes:
+        K = rng.dirichlet([1, 1, 1], m) @ TK
+        X = np.ascontiguousarray(hb.convert(K, "klein", model))
+        ref, got = _both(X, T, "area", model)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=2e-15)
+        far = sorted({0, R - 1, R, m - 1} & set(range(m)))
+        K[far] = [0.0, -0.9]                                        # outside the triangle
+        X = np.ascontiguousarray(hb.convert(K, "klein", model))
+        counts = tk.triangle_kernel(X, C, "area", model, np.empty((m, 3)))
+        assert list(counts) == [0, 0, len(far)], (m, counts)
+        assert _numpy_rows(X, C, "area", model, np.empty((m, 3))) == len(far)
+        if m > 2 * R:
+            X[R + 7], X[2 * R] = np.nan, off
+            counts = tk.triangle_kernel(X, C, "area", model, np.empty((m, 3)))
+            np.testing.assert_array_equal(counts, tk.triangle_kernel(X, C, "sinh", model, np.empty((m, 3))))
+            assert counts[0] == 1 and counts[1] >= 1, (m, counts)
+
+
+def test_area_rows_vectorise():
+    """Both loops of the compiled area method are vectorised: the nine square roots of a point
+    (six in the first, three in the second) as packed instructions (a fresh compilation:
+    numba's cache holds no assembly)."""
+    import re
+    import types
+
+    numba = pytest.importorskip("numba", reason="numba is the [fast] extra")
+    from hyperbary._backends import triangle_kernels as tk
+    from hyperbary.triangle import _triangle_constants
+    assert tk.compiled()
+    g = dict(tk._numba_globals, _DIM=2, _load=tk._numba_globals["_load_poincare"],
+             _rescale=tk._numba_globals["_rescale_poincare"])
+    fresh = numba.njit(nogil=True, error_model="numpy")(
+        types.FunctionType(tk._rows_area_py.__code__, g, "_rows_area_fresh"))
+    T = hb.convert(TK, "klein", "poincare")
+    X = hb.convert(np.random.default_rng(0).dirichlet([1, 1, 1], 300) @ TK, "klein", "poincare")
+    out = np.empty(3 * len(X))
+    fresh(np.ascontiguousarray(X).reshape(-1), _triangle_constants(T, "poincare"), out)
+    asm = "".join(fresh.inspect_asm().values())
+    wide_sqrt = len(re.findall(r"vsqrtpd\s+[^\n]*%[yz]mm", asm))
+    assert wide_sqrt >= 9, wide_sqrt

@@ -54,7 +54,8 @@ from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATI
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
                            SMALL_POLYGON_UNROLL, SMALL_POLYGON_WINDOW, SMALL_POLYGON_WINDOW_UNROLL,
-                           SMALL_KERNEL_LEAST_PIECE, SPHERE_TOL, TRIANGLE_KERNEL_BLOCK_ROWS)
+                           SMALL_KERNEL_LEAST_PIECE, SPHERE_TOL, TRIANGLE_AREA_SUB_ROWS,
+                           TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
 _EPSI = INPUT_ROUNDING_UNITS * EPS64        # the input rounding of the polygon kernel (kernels._EPSI)
@@ -270,14 +271,23 @@ def sin_half_area_parts(x, hy, ey, hz, ez):
     return 2.0 * np.sqrt(num * den), den + num
 
 
-def area_method(ux, uy, s, C):
-    """Prop. 4.2 (module docstring), in the frame of the inputs (an edge point's
-    distances keep its sliver's zero area there).  Quotients of each kind share one
-    division; ``tanh(mu_i / 4) = h_i / e_i`` enters L'Huilier unreduced."""
+def area_half_functions(ux, uy, s, C):
+    """``cosh(d_i / 2)`` and ``sinh(d_i / 2)`` of the distances to the three vertices, six of
+    the area method's nine square roots (:func:`area_from_half_functions` takes the rest)."""
     inv_s = 1.0 / s
     g0, h0, e0 = half_functions(ux, uy, C.z0x, C.z0y, inv_s * C.is0)
     g1, h1, e1 = half_functions(ux, uy, C.z1x, C.z1y, inv_s * C.is1)
     g2, h2, e2 = half_functions(ux, uy, C.z2x, C.z2y, inv_s * C.is2)
+    return g0, h0, g1, h1, g2, h2
+
+
+def area_from_half_functions(g0, h0, g1, h1, g2, h2, C):
+    """Prop. 4.2 from the half functions of :func:`area_half_functions`: L'Huilier's three
+    areas, their quotients sharing one division; ``tanh(mu_i / 4) = h_i / (1 + g_i)``
+    enters L'Huilier unreduced."""
+    e0 = 1.0 + g0                       # as half_functions forms it: the same bits
+    e1 = 1.0 + g1
+    e2 = 1.0 + g2
     a0, b0 = sin_half_area_parts(C.ta0, h1, e1, h2, e2)
     a1, b1 = sin_half_area_parts(C.ta1, h2, e2, h0, e0)
     a2, b2 = sin_half_area_parts(C.ta2, h0, e0, h1, e1)
@@ -285,6 +295,14 @@ def area_method(ux, uy, s, C):
     return (a0 * (b1 * b2) * q * (g1 * g2) * C.ac0,
             a1 * (b2 * b0) * q * (g2 * g0) * C.ac1,
             a2 * (b0 * b1) * q * (g0 * g1) * C.ac2)
+
+
+def area_method(ux, uy, s, C):
+    """Prop. 4.2 (module docstring), in the frame of the inputs (an edge point's
+    distances keep its sliver's zero area there); the compiled kernel runs its two halves
+    as two loops (:func:`_rows_area_py`)."""
+    g0, h0, g1, h1, g2, h2 = area_half_functions(ux, uy, s, C)
+    return area_from_half_functions(g0, h0, g1, h1, g2, h2, C)
 
 
 def rescale(l0, l1, l2, w, model, C):
@@ -1314,14 +1332,7 @@ def _exact_sinh(ux, uy, s, C):
     return sinh_method(kx, ky, rv, C)
 
 
-def _method_area(ux, uy, s, C):
-    kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
-    l0, l1, l2 = cramer(kx, ky, zv, C)
-    p0, p1, p2 = area_method(ux, uy, s, C)
-    return p0, p1, p2, _outside(l0, l1, l2), False
-
-
-def _exact_none(ux, uy, s, C):          # never called: no method but "sinh" flags a point
+def _exact_none(ux, uy, s, C):          # never called: "cramer" flags no point ("area": _rows_area_py)
     return 0.0, 0.0, 0.0
 
 
@@ -1340,7 +1351,8 @@ def _rescale_klein(l0, l1, l2, w, C):
 def _kernel_py(pts, C, out, counts):
     """Coordinates of the raw model points ``pts (m d,)`` into ``out (3 m,)`` (flat: constant
     strides), for the model and method bound to ``_load``, ``_method``, ``_rescale`` in the
-    globals of each compiled copy (so that its loop has no branch, and numba vectorises it).
+    globals of each compiled copy (so that its loop has no branch, and numba vectorises it;
+    the area method binds its own ``_rows``, :func:`_rows_area_py`).
 
     ``counts[b]`` gets, for block ``b``: non-finite points, points outside the model's
     domain (the hyperboloid's lower sheet included), points outside the triangle (Cramer
@@ -1384,6 +1396,51 @@ def _rows_py(pts, C, out):
                 out[3 * i] = l0
                 out[3 * i + 1] = l1
                 out[3 * i + 2] = l2
+    return bad_f, bad_d, bad_o
+
+
+def _rows_area_py(pts, C, out):
+    """:func:`_rows_py` for the area method, the same arithmetic in two loops over runs of
+    ``_ASUB`` rows: the loads and the six square roots of :func:`area_half_functions`, then
+    the outside test and :func:`area_from_half_functions` (the run's half functions, model
+    points and rescaling factors kept in ``T``, in L1).  One loop of both kept the divider
+    idle while L'Huilier's ~150 operations waited on its square roots: the split is 16-25 %
+    faster (_tolerances.TRIANGLE_AREA_SUB_ROWS).  No row is flagged for _exact."""
+    bad_f = 0
+    bad_d = 0
+    bad_o = 0
+    m = out.shape[0] // 3
+    T = np.empty(10 * _ASUB)
+    for lo in range(0, m, _ASUB):
+        for j in range(min(_ASUB, m - lo)):
+            ux, uy, s, w, fin, good = _load(pts, _u(lo + j))
+            g0, h0, g1, h1, g2, h2 = area_half_functions(ux, uy, s, C)
+            bad_f += _where(fin, 0, 1)
+            bad_d += _where(good, 0, 1)
+            # the slots' distance, _ASUB, is a constant: LLVM vectorises without overlap checks
+            T[_u(j)] = g0
+            T[_u(_ASUB + j)] = h0
+            T[_u(2 * _ASUB + j)] = g1
+            T[_u(3 * _ASUB + j)] = h1
+            T[_u(4 * _ASUB + j)] = g2
+            T[_u(5 * _ASUB + j)] = h2
+            T[_u(6 * _ASUB + j)] = ux
+            T[_u(7 * _ASUB + j)] = uy
+            T[_u(8 * _ASUB + j)] = s
+            T[_u(9 * _ASUB + j)] = w
+        for j in range(min(_ASUB, m - lo)):
+            ux, uy, s = T[_u(6 * _ASUB + j)], T[_u(7 * _ASUB + j)], T[_u(8 * _ASUB + j)]
+            kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
+            l0, l1, l2 = cramer(kx, ky, zv, C)
+            bad_o += _where(_outside(l0, l1, l2), 1, 0)
+            l0, l1, l2 = area_from_half_functions(T[_u(j)], T[_u(_ASUB + j)], T[_u(2 * _ASUB + j)],
+                                                  T[_u(3 * _ASUB + j)], T[_u(4 * _ASUB + j)],
+                                                  T[_u(5 * _ASUB + j)], C)
+            l0, l1, l2 = _rescale(l0, l1, l2, T[_u(9 * _ASUB + j)], C)
+            i = lo + j
+            out[_u(3 * i)] = l0
+            out[_u(3 * i + 1)] = l1
+            out[_u(3 * i + 2)] = l2
     return bad_f, bad_d, bad_o
 
 
@@ -1522,14 +1579,16 @@ def _polygon3_rows_py(pts, C, out, care):
 
 _BLOCK = TRIANGLE_KERNEL_BLOCK_ROWS
 _SUB = SMALL_POLYGON_SUB_ROWS
+_ASUB = TRIANGLE_AREA_SUB_ROWS
 _prange = range
 _compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
 _numba_globals = None
 _built = False
 _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame", "cramer", "_sinh_one",
-             "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_method", "rescale",
+             "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_half_functions",
+             "area_from_half_functions", "area_method", "rescale",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer", "_method_sinh",
-             "_exact_sinh", "_method_area", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
+             "_exact_sinh", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
              "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere",
              "_disk_image", "_finite", "_blur_disk", "_blur_plane", "_cross", "_crosses", "_thin", "numerators_disk",
              "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane",
@@ -1583,9 +1642,14 @@ def _kernel_for(method, model):
     key = (METHOD_ID[method], MODEL_ID[model])
     if key not in _compiled:
         g = dict(_numba_globals, _DIM=3 if model == "hyperboloid" else 2, _load=_numba_globals["_load_" + model],
-                 _method=_numba_globals["_method_" + method], _rescale=_numba_globals["_rescale_" + model],
-                 _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
-        g["_rows"] = _copy(_rows_py, g, f"_rows_{method}_{model}")
+                 _rescale=_numba_globals["_rescale_" + model])
+        if method == "area":            # its own rows: the method's two halves in two loops
+            rows = _rows_area_py
+        else:
+            rows = _rows_py
+            g.update(_method=_numba_globals["_method_" + method],
+                     _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
+        g["_rows"] = _copy(rows, g, f"_rows_{method}_{model}")
         _compiled[key] = _copy(_kernel_py, g, f"_kernel_{method}_{model}", parallel=True)
     return _compiled[key]
 
