@@ -155,46 +155,53 @@ def test_sinh_vertex_tolerance_compiled_equals_numpy(rng, model):
     np.testing.assert_allclose(got, ref, rtol=0, atol=2e-15)
 
 
-def _area_rows_sizes():
-    from hyperbary._tolerances import TRIANGLE_AREA_SUB_ROWS as R, TRIANGLE_KERNEL_BLOCK_ROWS as B
-    return R, B, (1, R - 1, R, R + 1, 3 * R + 5, B + 2 * R + 3)
+def _run_sizes():
+    from hyperbary._tolerances import TRIANGLE_KERNEL_BLOCK_ROWS as B, TRIANGLE_KERNEL_RUN_ROWS as R
+    return R, (1, R - 1, R, R + 1, 3 * R + 5, B + 2 * R + 3)
 
 
 @pytest.mark.parametrize("model", MODELS)
-def test_area_runs_of_rows_meet_every_row(rng, model):
-    # the compiled area method runs its two loops over runs of TRIANGLE_AREA_SUB_ROWS rows:
-    # every size about a run's and a block's edges gives the NumPy path's coordinates and its
-    # count of points outside (put on the runs' first and last rows), and a NaN and a point
-    # off the domain are counted as the one-loop "sinh" kernel counts them
+@pytest.mark.parametrize("method", METHODS)
+def test_runs_of_rows_meet_every_row(rng, method, model):
+    # the compiled kernel runs its two loops over runs of TRIANGLE_KERNEL_RUN_ROWS rows (but
+    # "cramer" in the Poincare model: one loop): every size about a run's and a block's edges
+    # gives the NumPy path's coordinates and its count of points outside (put on the runs'
+    # first and last rows), and a NaN and a point off the domain are counted alike by the
+    # kernel of every method
     pytest.importorskip("numba", reason="numba is the [fast] extra")
     from hyperbary._backends import triangle_kernels as tk
     from hyperbary.triangle import _numpy_rows, _triangle_constants
-    R, _, sizes = _area_rows_sizes()
+    R, sizes = _run_sizes()
     T = hb.convert(TK, "klein", model)
     C = _triangle_constants(T, model)
     off = np.array([0.0, 0.0, -1.0]) if model == "hyperboloid" else np.array([0.0, 1.5])  # lower sheet; |x| > 1
     for m in sizes:
         K = rng.dirichlet([1, 1, 1], m) @ TK
         X = np.ascontiguousarray(hb.convert(K, "klein", model))
-        ref, got = _both(X, T, "area", model)
+        ref, got = _both(X, T, method, model)
         np.testing.assert_allclose(got, ref, rtol=0, atol=2e-15)
         far = sorted({0, R - 1, R, m - 1} & set(range(m)))
         K[far] = [0.0, -0.9]                                        # outside the triangle
         X = np.ascontiguousarray(hb.convert(K, "klein", model))
-        counts = tk.triangle_kernel(X, C, "area", model, np.empty((m, 3)))
-        assert list(counts) == [0, 0, len(far)], (m, counts)
-        assert _numpy_rows(X, C, "area", model, np.empty((m, 3))) == len(far)
+        ref, got = np.empty((m, 3)), np.empty((m, 3))
+        counts = tk.triangle_kernel(X, C, method, model, got)
+        outside = _numpy_rows(X, C, method, model, ref)
+        assert list(counts) == [0, 0, outside], (m, counts)
+        assert outside == (0 if method == "cramer" else len(far))
+        np.testing.assert_allclose(got, ref, rtol=0, atol=2e-15)
         if m > 2 * R:
             X[R + 7], X[2 * R] = np.nan, off
-            counts = tk.triangle_kernel(X, C, "area", model, np.empty((m, 3)))
-            np.testing.assert_array_equal(counts, tk.triangle_kernel(X, C, "sinh", model, np.empty((m, 3))))
+            counts = tk.triangle_kernel(X, C, method, model, np.empty((m, 3)))
             assert counts[0] == 1 and counts[1] >= 1, (m, counts)
+            for other in METHODS:
+                np.testing.assert_array_equal(tk.triangle_kernel(X, C, other, model, np.empty((m, 3)))[:2],
+                                              counts[:2])
 
 
-def test_area_rows_vectorise():
-    """Both loops of the compiled area method are vectorised: the nine square roots of a point
-    (six in the first, three in the second) as packed instructions (a fresh compilation:
-    numba's cache holds no assembly)."""
+@pytest.mark.parametrize("method", ["sinh", "area"])
+def test_two_loops_vectorise(method):
+    """Both loops of the compiled kernel are vectorised: the divisions and square roots of a
+    point as packed instructions (a fresh compilation: numba's cache holds no assembly)."""
     import re
     import types
 
@@ -202,14 +209,19 @@ def test_area_rows_vectorise():
     from hyperbary._backends import triangle_kernels as tk
     from hyperbary.triangle import _triangle_constants
     assert tk.compiled()
-    g = dict(tk._numba_globals, _DIM=2, _load=tk._numba_globals["_load_poincare"],
-             _rescale=tk._numba_globals["_rescale_poincare"])
-    fresh = numba.njit(nogil=True, error_model="numpy")(
-        types.FunctionType(tk._rows_area_py.__code__, g, "_rows_area_fresh"))
-    T = hb.convert(TK, "klein", "poincare")
-    X = hb.convert(np.random.default_rng(0).dirichlet([1, 1, 1], 300) @ TK, "klein", "poincare")
-    out = np.empty(3 * len(X))
-    fresh(np.ascontiguousarray(X).reshape(-1), _triangle_constants(T, "poincare"), out)
+    g = dict(tk._numba_globals, _DIM=2, _load=tk._numba_globals["_load_klein"],
+             _rescale=tk._numba_globals["_rescale_klein"], _method=tk._numba_globals["_method_sinh"],
+             _exact=tk._numba_globals["_exact_sinh"])
+    g["_near_rows"] = numba.njit(types.FunctionType(tk._near_rows_py.__code__, g, "_near_fresh"))
+    rows = tk._rows_area_py if method == "area" else tk._rows_split_py
+    fresh = numba.njit(nogil=True, error_model="numpy")(types.FunctionType(rows.__code__, g, "_rows_fresh"))
+    T = hb.convert(TK, "klein", "klein")
+    X = np.random.default_rng(0).dirichlet([1, 1, 1], 300) @ TK
+    fresh(np.ascontiguousarray(X).reshape(-1), _triangle_constants(T, "klein"), np.empty(3 * len(X)))
     asm = "".join(fresh.inspect_asm().values())
     wide_sqrt = len(re.findall(r"vsqrtpd\s+[^\n]*%[yz]mm", asm))
-    assert wide_sqrt >= 9, wide_sqrt
+    wide_div = len(re.findall(r"vdivpd\s+[^\n]*%[yz]mm", asm))
+    # Klein: the load's square root and quotient; "sinh": the frame's and the quotients'
+    # divisions; "area": the ten square roots and four divisions of its two loops
+    need = (10, 4) if method == "area" else (1, 3)
+    assert wide_sqrt >= need[0] and wide_div >= need[1], (wide_sqrt, wide_div)

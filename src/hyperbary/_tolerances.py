@@ -338,11 +338,11 @@ CLOSE_PAIRS_SWEEP_LIMIT = 16
 #: Rows per parallel task of the compiled triangle kernel (triangle_kernels).
 TRIANGLE_KERNEL_BLOCK_ROWS = 4096
 
-#: Rows per run of the compiled area method's two loops (triangle_kernels._rows_area_py):
-#: the run's ten values per row (80 B) stay in L1 between them.  One thread, 2e6 points,
-#: out=, Zen 5: 64 and 128 within 1-3 % of each other, 256 no better; from 7.7-9.6 ns/pt
-#: in one loop to 5.9-7.2.
-TRIANGLE_AREA_SUB_ROWS = 128
+#: Rows per run of the compiled triangle kernel's two loops (triangle_kernels._rows_split_py,
+#: _rows_area_py): a run's values (32 B a row; the area method's 80 B) stay in L1 between
+#: them.  One thread, 2e6 points, out=, Zen 5, the area method: 64 and 128 within 1-3 % of
+#: each other, 256 no better.
+TRIANGLE_KERNEL_RUN_ROWS = 128
 
 #: The fewest blocks of TRIANGLE_KERNEL_BLOCK_ROWS rows a thread of the small kernels takes
 #: at a time (triangle_kernels.guided_pieces): 8192 rows, ~80 us of a triangle's work on one

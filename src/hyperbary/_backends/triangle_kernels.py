@@ -54,7 +54,7 @@ from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATI
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
                            SMALL_POLYGON_UNROLL, SMALL_POLYGON_WINDOW, SMALL_POLYGON_WINDOW_UNROLL,
-                           SMALL_KERNEL_LEAST_PIECE, SPHERE_TOL, TRIANGLE_AREA_SUB_ROWS,
+                           SMALL_KERNEL_LEAST_PIECE, SPHERE_TOL, TRIANGLE_KERNEL_RUN_ROWS,
                            TRIANGLE_KERNEL_BLOCK_ROWS)
 from .formulas import EPS64, SPLIT64
 
@@ -1386,57 +1386,99 @@ def _rows_py(pts, C, out):
         out[3 * i] = l0
         out[3 * i + 1] = l1
         out[3 * i + 2] = l2
-    if n_near:      # rare (within ~1e-13 of a vertex): the full statement, on those rows only
-        for i in range(out.shape[0] // 3):
-            ux, uy, s, w, fin, good = _load(pts, i)
-            l0, l1, l2, outside, near = _method(ux, uy, s, C)
-            if near:
-                l0, l1, l2 = _exact(ux, uy, s, C)
-                l0, l1, l2 = _rescale(l0, l1, l2, w, C)
-                out[3 * i] = l0
-                out[3 * i + 1] = l1
-                out[3 * i + 2] = l2
+    if n_near:
+        _near_rows(pts, C, out)
     return bad_f, bad_d, bad_o
+
+
+def _rows_split_py(pts, C, out):
+    """:func:`_rows_py` in two loops over runs of ``_RUN`` rows: the loads (model
+    conversion, domain tests), then the method and the rescaling, the run's disk points and
+    rescaling factors kept in ``T`` (in L1).  The same arithmetic; a loop of both kept each
+    point's chain of divisions and square roots in one iteration, which the core did not
+    overlap with the next one's (_tolerances.TRIANGLE_KERNEL_RUN_ROWS)."""
+    bad_f = 0
+    bad_d = 0
+    bad_o = 0
+    n_near = 0
+    m = out.shape[0] // 3
+    T = np.empty(4 * _RUN)
+    for lo in range(0, m, _RUN):
+        for j in range(min(_RUN, m - lo)):
+            ux, uy, s, w, fin, good = _load(pts, _u(lo + j))
+            bad_f += _where(fin, 0, 1)
+            bad_d += _where(good, 0, 1)
+            # the slots' distance, _RUN, is a constant: LLVM vectorises without overlap checks
+            T[_u(j)] = ux
+            T[_u(_RUN + j)] = uy
+            T[_u(2 * _RUN + j)] = s
+            T[_u(3 * _RUN + j)] = w
+        for j in range(min(_RUN, m - lo)):
+            l0, l1, l2, outside, near = _method(T[_u(j)], T[_u(_RUN + j)], T[_u(2 * _RUN + j)], C)
+            l0, l1, l2 = _rescale(l0, l1, l2, T[_u(3 * _RUN + j)], C)
+            bad_o += _where(outside, 1, 0)
+            n_near += _where(near, 1, 0)
+            i = lo + j
+            out[_u(3 * i)] = l0
+            out[_u(3 * i + 1)] = l1
+            out[_u(3 * i + 2)] = l2
+    if n_near:
+        _near_rows(pts, C, out)
+    return bad_f, bad_d, bad_o
+
+
+def _near_rows_py(pts, C, out):
+    """The rows of a block that ``_method`` flags ``near`` (rare: within ~1e-13 of a vertex),
+    rewritten with the full statement, ``_exact``."""
+    for i in range(out.shape[0] // 3):
+        ux, uy, s, w, fin, good = _load(pts, i)
+        l0, l1, l2, outside, near = _method(ux, uy, s, C)
+        if near:
+            l0, l1, l2 = _exact(ux, uy, s, C)
+            l0, l1, l2 = _rescale(l0, l1, l2, w, C)
+            out[3 * i] = l0
+            out[3 * i + 1] = l1
+            out[3 * i + 2] = l2
 
 
 def _rows_area_py(pts, C, out):
     """:func:`_rows_py` for the area method, the same arithmetic in two loops over runs of
-    ``_ASUB`` rows: the loads and the six square roots of :func:`area_half_functions`, then
+    ``_RUN`` rows: the loads and the six square roots of :func:`area_half_functions`, then
     the outside test and :func:`area_from_half_functions` (the run's half functions, model
     points and rescaling factors kept in ``T``, in L1).  One loop of both kept the divider
     idle while L'Huilier's ~150 operations waited on its square roots: the split is 16-25 %
-    faster (_tolerances.TRIANGLE_AREA_SUB_ROWS).  No row is flagged for _exact."""
+    faster (_tolerances.TRIANGLE_KERNEL_RUN_ROWS).  No row is flagged for _exact."""
     bad_f = 0
     bad_d = 0
     bad_o = 0
     m = out.shape[0] // 3
-    T = np.empty(10 * _ASUB)
-    for lo in range(0, m, _ASUB):
-        for j in range(min(_ASUB, m - lo)):
+    T = np.empty(10 * _RUN)
+    for lo in range(0, m, _RUN):
+        for j in range(min(_RUN, m - lo)):
             ux, uy, s, w, fin, good = _load(pts, _u(lo + j))
             g0, h0, g1, h1, g2, h2 = area_half_functions(ux, uy, s, C)
             bad_f += _where(fin, 0, 1)
             bad_d += _where(good, 0, 1)
-            # the slots' distance, _ASUB, is a constant: LLVM vectorises without overlap checks
+            # the slots' distance, _RUN, is a constant: LLVM vectorises without overlap checks
             T[_u(j)] = g0
-            T[_u(_ASUB + j)] = h0
-            T[_u(2 * _ASUB + j)] = g1
-            T[_u(3 * _ASUB + j)] = h1
-            T[_u(4 * _ASUB + j)] = g2
-            T[_u(5 * _ASUB + j)] = h2
-            T[_u(6 * _ASUB + j)] = ux
-            T[_u(7 * _ASUB + j)] = uy
-            T[_u(8 * _ASUB + j)] = s
-            T[_u(9 * _ASUB + j)] = w
-        for j in range(min(_ASUB, m - lo)):
-            ux, uy, s = T[_u(6 * _ASUB + j)], T[_u(7 * _ASUB + j)], T[_u(8 * _ASUB + j)]
+            T[_u(_RUN + j)] = h0
+            T[_u(2 * _RUN + j)] = g1
+            T[_u(3 * _RUN + j)] = h1
+            T[_u(4 * _RUN + j)] = g2
+            T[_u(5 * _RUN + j)] = h2
+            T[_u(6 * _RUN + j)] = ux
+            T[_u(7 * _RUN + j)] = uy
+            T[_u(8 * _RUN + j)] = s
+            T[_u(9 * _RUN + j)] = w
+        for j in range(min(_RUN, m - lo)):
+            ux, uy, s = T[_u(6 * _RUN + j)], T[_u(7 * _RUN + j)], T[_u(8 * _RUN + j)]
             kx, ky, rv, zv = frame(ux, uy, s, C.cx, C.cy, C.sc)
             l0, l1, l2 = cramer(kx, ky, zv, C)
             bad_o += _where(_outside(l0, l1, l2), 1, 0)
-            l0, l1, l2 = area_from_half_functions(T[_u(j)], T[_u(_ASUB + j)], T[_u(2 * _ASUB + j)],
-                                                  T[_u(3 * _ASUB + j)], T[_u(4 * _ASUB + j)],
-                                                  T[_u(5 * _ASUB + j)], C)
-            l0, l1, l2 = _rescale(l0, l1, l2, T[_u(9 * _ASUB + j)], C)
+            l0, l1, l2 = area_from_half_functions(T[_u(j)], T[_u(_RUN + j)], T[_u(2 * _RUN + j)],
+                                                  T[_u(3 * _RUN + j)], T[_u(4 * _RUN + j)],
+                                                  T[_u(5 * _RUN + j)], C)
+            l0, l1, l2 = _rescale(l0, l1, l2, T[_u(9 * _RUN + j)], C)
             i = lo + j
             out[_u(3 * i)] = l0
             out[_u(3 * i + 1)] = l1
@@ -1579,7 +1621,7 @@ def _polygon3_rows_py(pts, C, out, care):
 
 _BLOCK = TRIANGLE_KERNEL_BLOCK_ROWS
 _SUB = SMALL_POLYGON_SUB_ROWS
-_ASUB = TRIANGLE_AREA_SUB_ROWS
+_RUN = TRIANGLE_KERNEL_RUN_ROWS
 _prange = range
 _compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
 _numba_globals = None
@@ -1646,9 +1688,11 @@ def _kernel_for(method, model):
         if method == "area":            # its own rows: the method's two halves in two loops
             rows = _rows_area_py
         else:
-            rows = _rows_py
+            # Poincare's load is a few operations: two loops cost its "cramer" 10 %
+            rows = _rows_py if (method, model) == ("cramer", "poincare") else _rows_split_py
             g.update(_method=_numba_globals["_method_" + method],
                      _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
+            g["_near_rows"] = _copy(_near_rows_py, g, f"_near_rows_{method}_{model}")
         g["_rows"] = _copy(rows, g, f"_rows_{method}_{model}")
         _compiled[key] = _copy(_kernel_py, g, f"_kernel_{method}_{model}", parallel=True)
     return _compiled[key]
