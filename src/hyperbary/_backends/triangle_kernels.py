@@ -1,7 +1,9 @@
 """The formulas of :func:`hyperbary.triangle_coordinates`, stated once, per point, and run
 either by NumPy (on arrays: the reference path) or compiled by numba (the ``[fast]`` extra)
-into one fused parallel kernel: model conversion, domain checks, the Moebius frame,
-the method's arithmetic and the model's rescaling in one pass over the points.
+into one parallel kernel: model conversion, domain checks, the Moebius frame, the
+method's arithmetic and the model's rescaling in one pass over the points, each run of
+128 rows through two loops whose values stay in L1 (:func:`_rows_split_py`: a loop for
+each point's whole chain of divisions and square roots left the divider idle).
 
 Each formula below is a function of scalars or arrays alike: it uses only arithmetic,
 ``np.sqrt``, ``np.abs`` and :func:`_where` (``np.where`` for NumPy, a scalar select when
