@@ -209,11 +209,7 @@ def test_two_loops_vectorise(method):
     from hyperbary._backends import triangle_kernels as tk
     from hyperbary.triangle import _triangle_constants
     assert tk.compiled()
-    g = dict(tk._numba_globals, _DIM=2, _load=tk._numba_globals["_load_klein"],
-             _rescale=tk._numba_globals["_rescale_klein"], _method=tk._numba_globals["_method_sinh"],
-             _exact=tk._numba_globals["_exact_sinh"])
-    g["_near_rows"] = numba.njit(types.FunctionType(tk._near_rows_py.__code__, g, "_near_fresh"))
-    rows = tk._rows_area_py if method == "area" else tk._rows_split_py
+    rows, g = tk._rows_for(method, "klein")                    # what the kernel binds
     fresh = numba.njit(nogil=True, error_model="numpy")(types.FunctionType(rows.__code__, g, "_rows_fresh"))
     T = hb.convert(TK, "klein", "klein")
     X = np.random.default_rng(0).dirichlet([1, 1, 1], 300) @ TK

@@ -1685,19 +1685,24 @@ def _kernel_for(method, model):
     frozen)."""
     key = (METHOD_ID[method], MODEL_ID[model])
     if key not in _compiled:
-        g = dict(_numba_globals, _DIM=3 if model == "hyperboloid" else 2, _load=_numba_globals["_load_" + model],
-                 _rescale=_numba_globals["_rescale_" + model])
-        if method == "area":            # its own rows: the method's two halves in two loops
-            rows = _rows_area_py
-        else:
-            # Poincare's load is a few operations: two loops cost its "cramer" 10 %
-            rows = _rows_py if (method, model) == ("cramer", "poincare") else _rows_split_py
-            g.update(_method=_numba_globals["_method_" + method],
-                     _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
-            g["_near_rows"] = _copy(_near_rows_py, g, f"_near_rows_{method}_{model}")
+        rows, g = _rows_for(method, model)
         g["_rows"] = _copy(rows, g, f"_rows_{method}_{model}")
         _compiled[key] = _copy(_kernel_py, g, f"_kernel_{method}_{model}", parallel=True)
     return _compiled[key]
+
+
+def _rows_for(method, model):
+    """The rows function of one method and model and the globals its compiled copy reads
+    (what :func:`_kernel_for` binds; tests compile it afresh to read its assembly)."""
+    g = dict(_numba_globals, _DIM=3 if model == "hyperboloid" else 2, _load=_numba_globals["_load_" + model],
+             _rescale=_numba_globals["_rescale_" + model])
+    if method == "area":                # its own rows: the method's two halves in two loops
+        return _rows_area_py, g
+    g.update(_method=_numba_globals["_method_" + method],
+             _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
+    g["_near_rows"] = _copy(_near_rows_py, g, f"_near_rows_{method}_{model}")
+    # Poincare's load is a few operations: two loops cost its "cramer" 10 %
+    return (_rows_py if (method, model) == ("cramer", "poincare") else _rows_split_py), g
 
 
 def triangle_kernel(points, C, method, model, out):
