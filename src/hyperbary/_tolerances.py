@@ -435,6 +435,21 @@ SMALL_POLYGON_WINDOW_UNROLL = 20000
 #: time: the weights of a run (n of them per row) stay in L1 between the windows and the
 #: finish (a prototype at n = 64 on one core: 190 ns per point with runs of 64, 270 with 256).
 SMALL_POLYGON_SUB_ROWS = 64
+#: Klein polygons of 4 to this many vertices run the small-polygon kernel in two loops over
+#: runs of SMALL_POLYGON_LOAD_RUN_ROWS rows (triangle_kernels._small_rows_loaded_py): the
+#: loads (the square root and three quotients of the conversion to the disk), then the
+#: formulas.  In one loop the point's work waited on its conversion (~450 vector
+#: instructions a row of 8 points: one in flight at a time).  One thread, 4e5 points, out=,
+#: Zen 5, alternated in one process: n = 4 mean value 6.0-7.6 ns/pt in one loop, 4.8-6.5 in
+#: two, Wachspress and discrete harmonic 5.5-6.2 against 4.2-4.8, n = 5 8.3 / 7.3 against
+#: 6.6 / 5.2; from n = 6 two loops were slower (mean value 8.8 against 11.9), and for the
+#: hyperboloid and the other models, whose loads are a few operations, too (n = 4
+#: hyperboloid 4.7 against 5.0).  The same bits either way.
+SMALL_POLYGON_LOADED_MAX_VERTICES = 5
+#: Rows per run of those two loops: a run's loaded points (5 slots, 10 KB) stay in L1; at
+#: n = 4 runs of 64, 128, 256, 512 rows took 7.1, 5.7, 4.8-5.2, 5.1 ns/pt (the vector
+#: loops' set-up is paid per run).
+SMALL_POLYGON_LOAD_RUN_ROWS = 256
 
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest

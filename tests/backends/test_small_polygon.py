@@ -388,6 +388,50 @@ def _inside(X, K):
     return ((e[None, :, 0] * d[..., 1] - e[None, :, 1] * d[..., 0]) > 0).all(axis=1)
 
 
+@pytest.mark.parametrize("kind", hb.KINDS)
+@pytest.mark.parametrize("n", range(4, tol.SMALL_POLYGON_LOADED_MAX_VERTICES + 1))
+def test_klein_loads_in_a_loop_of_their_own_with_the_same_bits(n, kind):
+    """Klein polygons of a few vertices take the two loops of _small_rows_loaded_py (the
+    loads, then the formulas): every row the one loop's, bit for bit, and its flags, over
+    runs cut short and rows that are not finite or outside the disk; both loops vectorised
+    (the conversion's square root and quotients, the formulas' quotients)."""
+    import re
+    import types
+
+    numba = numba_module()
+    assert tk._small_rows_for(n, "klein") is tk._small_rows_loaded_py
+    assert tk._small_rows_for(n, "poincare") is tk._small_rows_py
+    assert tk._small_rows_for(tol.SMALL_POLYGON_LOADED_MAX_VERTICES + 1, "klein") is tk._small_rows_py
+    P = _jittered(n, 0.5, (0.1, 0.0), seed=n)
+    Q, X = _in_model(P, _sample(np.random.default_rng(n), P, "klein"), "klein")
+    run = tol.SMALL_POLYGON_LOAD_RUN_ROWS
+    X = np.vstack([X] * (-(-(2 * run + 7) // len(X))))[:2 * run + 7]       # two runs and a short one
+    X[3], X[run + 1], X[2 * run + 2] = np.nan, [0.8, 0.8], [np.inf, 0.0]
+    C = _constants(Q, "klein")
+    assert tk.compiled()
+    g = tk._compiled_statements(n, kind, "klein")
+    fresh = {}
+    with tk._unrolled():
+        for name in ("_small_rows_py", "_small_rows_loaded_py"):
+            fresh[name] = numba.njit(nogil=True, error_model="numpy")(
+                types.FunctionType(getattr(tk, name).__code__, g, name + "_fresh"))
+        got = {}
+        for name, f in fresh.items():
+            out, care = np.empty(n * len(X)), np.empty(len(X), np.uint8)
+            left = f(np.ascontiguousarray(X).reshape(-1), C, out, care)
+            got[name] = out, care, left
+    one, two = got["_small_rows_py"], got["_small_rows_loaded_py"]
+    np.testing.assert_array_equal(two[1], one[1])
+    assert two[2] == one[2] == np.count_nonzero(one[1])
+    settled = one[1] == 0
+    assert settled.mean() > 0.5 and not settled[[3, run + 1, 2 * run + 2]].any()
+    np.testing.assert_array_equal(two[0].reshape(-1, n)[settled], one[0].reshape(-1, n)[settled])
+    asm = "".join(fresh["_small_rows_loaded_py"].inspect_asm().values())
+    wide_sqrt = len(re.findall(r"vsqrtpd\s+[^\n]*%[yz]mm", asm))
+    wide_div = len(re.findall(r"vdivpd\s+[^\n]*%[yz]mm", asm))
+    assert wide_sqrt >= 1 and wide_div >= 4, (wide_sqrt, wide_div)
+
+
 def test_a_forked_child_runs_the_small_kernels():
     # the kernels run on a thread pool: a child forked after the parent used it has none of
     # its threads, and must make its own (not wait on the parent's forever)

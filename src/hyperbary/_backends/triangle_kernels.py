@@ -55,6 +55,7 @@ from . import _choice_allows_numba, get_backend, kernels as _kernels, numba_modu
 from .._tolerances import (HYPERBOLOID_TOL, INPUT_ROUNDING_UNITS, MVC_CANCELLATION_TOL, MVC_ERROR_TOL,
                            POLYGON3_BLUR, POLYGON3_NEAR, POLYGON3_SINE, SMALL_POLYGON_MAX_VERTICES,
                            SMALL_POLYGON_SCALE, SMALL_POLYGON_SPHERE_COS, SMALL_POLYGON_SUB_ROWS,
+                           SMALL_POLYGON_LOADED_MAX_VERTICES, SMALL_POLYGON_LOAD_RUN_ROWS,
                            SMALL_POLYGON_UNROLL, SMALL_POLYGON_WINDOW, SMALL_POLYGON_WINDOW_UNROLL,
                            SMALL_KERNEL_LEAST_PIECE, SPHERE_TOL, TRIANGLE_KERNEL_RUN_ROWS,
                            TRIANGLE_KERNEL_BLOCK_ROWS)
@@ -1545,6 +1546,38 @@ def _small_rows_py(pts, C, out, care):
     return n_care
 
 
+def _small_rows_loaded_py(pts, C, out, care):
+    """:func:`_small_rows_py` in two loops over runs of SMALL_POLYGON_LOAD_RUN_ROWS rows:
+    the loads, then the formulas, the run's loaded points and their flags kept in ``T``
+    (in L1).  The same arithmetic; for Klein polygons of a few vertices, whose conversion to
+    the disk (a square root and three quotients) heads each point's chain
+    (_tolerances.SMALL_POLYGON_LOADED_MAX_VERTICES)."""
+    K = _vertices(C)
+    m = care.shape[0]
+    T = np.empty(5 * _LOAD_RUN)
+    n_care = 0
+    for lo in range(0, m, _LOAD_RUN):
+        r = min(m - lo, _LOAD_RUN)
+        for t in range(r):
+            a, b, c, w, fin, good = _load(pts, lo + t)
+            # the slots' distance, _LOAD_RUN, is a constant: LLVM vectorises without overlap checks
+            T[_u(t)] = a
+            T[_u(_LOAD_RUN + t)] = b
+            T[_u(2 * _LOAD_RUN + t)] = c
+            T[_u(3 * _LOAD_RUN + t)] = w
+            T[_u(4 * _LOAD_RUN + t)] = _where(fin & good, 1.0, 0.0)
+        for t in range(r):
+            lam, routed = _coords(T[_u(t)], T[_u(_LOAD_RUN + t)], T[_u(2 * _LOAD_RUN + t)],
+                                  T[_u(3 * _LOAD_RUN + t)], K)
+            ok = (T[_u(4 * _LOAD_RUN + t)] > 0.0) & (not routed)
+            i = lo + t
+            for j in range(_N):
+                out[_u(_N * i + j)] = lam[j]
+            care[_u(i)] = _where(ok, 0, LEFT)
+            n_care += _where(ok, 0, 1)
+    return n_care
+
+
 def _chunk_rows_py(pts, C, out, care):
     """:func:`_small_rows_py` on the windowed path (``C = (Cw, F)``, the
     :func:`chunked_polygon_constants`): the rows in runs of SMALL_POLYGON_SUB_ROWS, each run
@@ -1623,6 +1656,7 @@ def _polygon3_rows_py(pts, C, out, care):
 
 _BLOCK = TRIANGLE_KERNEL_BLOCK_ROWS
 _SUB = SMALL_POLYGON_SUB_ROWS
+_LOAD_RUN = SMALL_POLYGON_LOAD_RUN_ROWS
 _RUN = TRIANGLE_KERNEL_RUN_ROWS
 _prange = range
 _compiled = {}          # (method, model) codes -> compiled kernel, compiled on first use
@@ -1850,9 +1884,18 @@ def _small_polygon_for(n, kind, model):
     key = ("small", n, kind, model)
     if key not in _compiled:
         g = _compiled_statements(n, kind, model)
-        g["_rows"] = _copy(_small_rows_py, g, f"_small_rows_{n}_{kind}_{model}")
+        g["_rows"] = _copy(_small_rows_for(n, model), g, f"_small_rows_{n}_{kind}_{model}")
         _compiled[key] = _copy(_small_kernel_py, g, f"_small_kernel_{n}_{kind}_{model}")
     return _compiled[key]
+
+
+def _small_rows_for(n, model):
+    """The rows function of the small-polygon kernel of ``n`` vertices in ``model``: two
+    loops for a Klein polygon of up to SMALL_POLYGON_LOADED_MAX_VERTICES vertices
+    (:func:`_small_rows_loaded_py`), one otherwise (:func:`_small_rows_py`)."""
+    if model == "klein" and n <= SMALL_POLYGON_LOADED_MAX_VERTICES:
+        return _small_rows_loaded_py
+    return _small_rows_py
 
 
 def _chunked_polygon_for(kind, model):
