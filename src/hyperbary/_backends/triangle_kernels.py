@@ -1335,8 +1335,10 @@ def _exact_sinh(ux, uy, s, C):
     return sinh_method(kx, ky, rv, C)
 
 
-def _exact_none(ux, uy, s, C):          # never called: "cramer" flags no point ("area": _rows_area_py)
-    return 0.0, 0.0, 0.0
+def _no_near_rows_py(pts, C, out):
+    """"cramer" flags no row near a vertex (:func:`_method_cramer`): nothing to rewrite, and
+    no copy of :func:`_near_rows_py` compiled for it ("area": _rows_area_py)."""
+    return None
 
 
 def _rescale_hyperboloid(l0, l1, l2, w, C):
@@ -1666,7 +1668,7 @@ _FORMULAS = ("one_minus_norm2", "to_disk_hyperboloid", "to_disk_klein", "frame",
              "sinh_quotients", "sinh_method", "half_functions", "sin_half_area_parts", "area_half_functions",
              "area_from_half_functions", "area_method", "rescale",
              "_load_hyperboloid", "_load_klein", "_load_poincare", "_outside", "_method_cramer", "_method_sinh",
-             "_exact_sinh", "_exact_none", "_rescale_hyperboloid", "_rescale_poincare",
+             "_exact_sinh", "_rescale_hyperboloid", "_rescale_poincare",
              "_rescale_klein", "_load_klein_point", "_load_hyperboloid_point", "_load_euclidean", "_load_sphere",
              "_disk_image", "_finite", "_blur_disk", "_blur_plane", "_cross", "_crosses", "_thin", "numerators_disk",
              "_near_vertex", "_planar_numerators", "_hyperboloid_image", "_routed_disk", "numerators_plane",
@@ -1732,9 +1734,9 @@ def _rows_for(method, model):
              _rescale=_numba_globals["_rescale_" + model])
     if method == "area":                # its own rows: the method's two halves in two loops
         return _rows_area_py, g
-    g.update(_method=_numba_globals["_method_" + method],
-             _exact=_numba_globals["_exact_sinh" if method == "sinh" else "_exact_none"])
-    g["_near_rows"] = _copy(_near_rows_py, g, f"_near_rows_{method}_{model}")
+    g.update(_method=_numba_globals["_method_" + method], _exact=_numba_globals["_exact_sinh"])
+    near = _near_rows_py if method == "sinh" else _no_near_rows_py
+    g["_near_rows"] = _copy(near, g, f"_near_rows_{method}_{model}")
     # Poincare's load is a few operations: two loops cost its "cramer" 10 %
     return (_rows_py if (method, model) == ("cramer", "poincare") else _rows_split_py), g
 
