@@ -801,10 +801,32 @@ def test_compiled_weights_refuse_degenerate_faces_as_numpy(monkeypatch):
     V[F[3, 2]] = V[F[3, 0]]                                  # exactly: a zero cross product
     from hyperbary.param import TutteSolver
 
+    from hyperbary._backends import mesh_kernels
+
+    calls = []
+    real = mesh_kernels.compiled
+
+    class Counted:
+        """The compiled kernels, counting the mean value systems asked of them."""
+
+        def __init__(self, k):
+            self.k = k
+
+        def __getattr__(self, name):
+            return getattr(self.k, name)
+
+        def mean_value_system(self, *args):
+            calls.append(1)
+            return self.k.mean_value_system(*args)
+
+    monkeypatch.setattr(mesh_kernels, "compiled", lambda: Counted(real()))
     msgs = []
     for backend in ("numba", "numpy"):
         for make in (lambda: tutte_weights(V, F, "mean_value"), lambda: TutteSolver(V, F)):  # entries, system
+            calls.clear()
             with use_backend(backend), pytest.raises(ValueError, match="degenerate") as info:
                 make()
             msgs.append(str(info.value))
+            # the compiled system refuses the face once; the NumPy statements then name it
+            assert len(calls) == (1 if backend == "numba" else 0), (backend, len(calls))
     assert len(set(msgs)) == 1

@@ -176,12 +176,17 @@ def weight_entries(mesh, kind, t):
     >>> bool(np.allclose(np.bincount(i, weights=w)[np.unique(i)], 1.0))
     True
     """
-    n = mesh.n
-    kernels = mesh_kernels.active(len(mesh.F))
-    if kind == "mean_value" and kernels is not None:
+    if kind == "mean_value" and mesh_kernels.active(len(mesh.F)) is not None:
         system = mean_value_system(mesh, *system_positions(mesh))
         if system is not None:            # else the NumPy path says what is wrong
             return system_entries(mesh, *system[:-1])
+    return numpy_weight_entries(mesh, kind, t)
+
+
+def numpy_weight_entries(mesh, kind, t):
+    """:func:`weight_entries` by the NumPy statements alone (what it falls back to where
+    the compiled kernels are off or refuse the mesh, naming what is wrong)."""
+    n = mesh.n
     he = _interior_half_edges(mesh)
     h, i, j, g = he
     if kind == "uniform":
