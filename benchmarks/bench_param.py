@@ -123,24 +123,30 @@ def cold_floor_child(path):
     (by :func:`cold_child`): a dict."""
     import scipy.sparse as sp
 
-    from hyperbary import linalg
-
     with np.load(path + "_rhs.npz") as f:
         b, solver, spd = f["b"], str(f["solver"]), bool(f["spd"])
     M = sp.load_npz(path + "_matrix.npz")
     gc.collect()
+    return dict(cold_floor_s=factor_and_solve(solver, M, spd, b), solver=solver)
+
+
+def factor_and_solve(solver, M, spd, b):
+    """The floor: seconds of the linear solver's factor + solve of ``M x = b``
+    (:func:`hyperbary.linalg.linear_solver`), its workspace released after the clock stops."""
+    from hyperbary import linalg
+
     t = time.perf_counter()
     s = linalg.linear_solver(solver, M, spd=spd)
     s.solve(b)
-    return dict(cold_floor_s=time.perf_counter() - t, solver=solver)
+    seconds = time.perf_counter() - t
+    s.release()
+    return seconds
 
 
 def cold_child(size, shuffle, floor_repeat, save=None):
     """One cold call in this (fresh) process, its stages, then the solver's floor (and,
     with ``save``, its system written there for :func:`cold_floor_child`): a dict."""
     import importlib
-
-    from hyperbary import linalg
 
     V, F = _mesh(size, shuffle)
     times = {label: 0.0 for label, _, _ in STAGES}
@@ -190,18 +196,12 @@ def cold_child(size, shuffle, floor_repeat, save=None):
         sp.save_npz(save + "_matrix.npz", M.tocsr(), compressed=False)
         np.savez(save + "_rhs.npz", b=b, solver=np.array(seen["solver"]), spd=np.array(seen["spd"]))
 
-    def floor():
-        s = linalg.linear_solver(seen["solver"], M, spd=seen["spd"])
-        x = s.solve(b)
-        s.release()
-        return x
-
     gc.collect()
-    fl = best_of(floor, floor_repeat)
+    fl = min(factor_and_solve(seen["solver"], M, seen["spd"], b) for _ in range(max(1, floor_repeat)))
     overhead = total - times["factor"] - times["solve"]
     return dict(n=len(V), faces=len(F), shuffled=bool(shuffle), solver=seen["solver"], import_s=_IMPORT_S,
-                cold_s=total, stages=times, floor_s=fl.wall, ratio=total / fl.wall, overhead_s=overhead,
-                overhead_ratio=(fl.wall + overhead) / fl.wall, cpus=os.cpu_count(), load=os.getloadavg()[0])
+                cold_s=total, stages=times, floor_s=fl, ratio=total / fl, overhead_s=overhead,
+                overhead_ratio=(fl + overhead) / fl, cpus=os.cpu_count(), load=os.getloadavg()[0])
 
 
 def cold_table(sizes, shuffle, floor_repeat):
