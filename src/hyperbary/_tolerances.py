@@ -451,6 +451,13 @@ SMALL_POLYGON_LOADED_MAX_VERTICES = 5
 #: loops' set-up is paid per run).
 SMALL_POLYGON_LOAD_RUN_ROWS = 256
 
+#: The polygons of the coordinates that passed their checks, kept for the next call with
+#: the same one (coordinates._validated_polygon: a cage or tile reused over batches of
+#: points): how many, and the largest kept (bytes).  A call with one point took 138 us, 31
+#: with its polygon kept (n = 4, Poincare, Zen 5): the checks are some 60 NumPy calls.
+POLYGON_CACHE_SIZE = 64
+POLYGON_CACHE_MAX_BYTES = 1 << 16
+
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest
 #: edge squared: the sweep's fold and touch tests work at 1e-15.

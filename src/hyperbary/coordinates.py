@@ -85,7 +85,7 @@ signs of the cross products beyond their rounding, without a cancelling sum.
 
 from __future__ import annotations
 
-from functools import partial
+from functools import lru_cache, partial
 
 import numpy as np
 
@@ -93,7 +93,8 @@ from ._backends import kernels as _kernels, triangle_kernels as _tk, xp as _arra
 from ._backends.formulas import gnomonic, offset_rounding, planar_weights, scale_from_hat
 from ._backends.formulas import (sphere_chart_offsets, sphere_discrete_harmonic, sphere_gnomonic, sphere_mean_value,
                                  sphere_tangent)
-from ._tolerances import BLOCK_ELEMS, REPEATED_VERTEX_TOL, SMALL_POLYGON_MAX_VERTICES, SPHERE_HEMISPHERE_TOL
+from ._tolerances import (BLOCK_ELEMS, POLYGON_CACHE_MAX_BYTES, POLYGON_CACHE_SIZE, REPEATED_VERTEX_TOL,
+                          SMALL_POLYGON_MAX_VERTICES, SPHERE_HEMISPHERE_TOL)
 from ._validate import (
     DIM,
     as_float_array,
@@ -206,6 +207,58 @@ def centred_klein(Z, S):
     return 2.0 * w2 / (2.0 - sw2)[:, None]
 
 
+def _validated_polygon(polygon, model, convex):
+    """The polygon of :func:`barycentric_coordinates`, checked: ``(Z, S, P, known)``, where
+    ``Z, S`` are what :func:`check_polygon` returns (``"euclidean"``: the planar vertices and
+    their first column; ``"sphere"``: the vertices and the hemisphere centre of
+    :func:`check_sphere_polygon`), ``P`` is the polygon as a NumPy array of the values given,
+    and ``known`` is a dict that keeps what the compiled path derives from it, or None.
+
+    A polygon met before takes no second check.  Its exact bytes, dtype and shape, the
+    model and ``convex`` are the key of the last POLYGON_CACHE_SIZE polygons that passed
+    (POLYGON_CACHE_MAX_BYTES at most each), for a cage or tile reused over batches of
+    points; their arrays are read-only.  The checks cost a call with few points about
+    0.1 ms (some 60 NumPy calls at n = 4), most of its time.  A polygon that fails raises
+    again at every call, with the same message.
+
+    Examples
+    --------
+    >>> Z, S, P, known = _validated_polygon([[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]], "poincare", False)
+    >>> S
+    array([0.75, 0.75, 0.75])
+    >>> _validated_polygon([[0.5, 0.0], [0.0, 0.5], [-0.5, 0.0]], "poincare", False)[0] is Z
+    True
+    """
+    a = polygon
+    if not isinstance(a, np.ndarray):
+        try:
+            a = np.asarray(polygon)
+        except (TypeError, ValueError):                 # ragged: the checks say so
+            a = None
+    if a is None or a.dtype.kind not in "biuf" or a.nbytes > POLYGON_CACHE_MAX_BYTES:
+        return (*_checked_polygon(polygon, model, convex), polygon, None)
+    return _validated_bytes(model, bool(convex), a.dtype.str, a.shape, a.tobytes())
+
+
+@lru_cache(maxsize=POLYGON_CACHE_SIZE)
+def _validated_bytes(model, convex, dtype, shape, data):
+    P = np.frombuffer(data, dtype=dtype).reshape(shape)     # read-only: the bytes of the key
+    Z, S = _checked_polygon(P, model, convex)
+    Z, S = np.asarray(Z), np.asarray(S)
+    Z.flags.writeable = S.flags.writeable = False
+    return Z, S, P, {}
+
+
+def _checked_polygon(polygon, model, convex):
+    """``(Z, S)`` of :func:`_validated_polygon`, from the checks themselves."""
+    if model == SPHERE_MODEL:
+        return _check_sphere(polygon, convex, "polygon")
+    if model == "euclidean":
+        Z = check_planar_polygon(polygon, "polygon", convex)
+        return Z, Z[:, 0]
+    return check_polygon(polygon, model, convex)
+
+
 def _raise_bad_points(bad, flat, model):
     """The error of :func:`hyperbary._validate.check_in_model` for the points the kernel
     flagged (``bad``: counts of flags 1 non-finite, 2 outside the domain, 3 below
@@ -233,7 +286,7 @@ def _check_out(out, shape, X, polygon=()):
     if np.may_share_memory(out, X) and np.shares_memory(out, X):
         raise ValueError("out must not overlap points (the points are read while out is written)")
     for a in polygon:
-        if np.may_share_memory(out, a) and np.shares_memory(out, a):
+        if isinstance(a, np.ndarray) and np.may_share_memory(out, a) and np.shares_memory(out, a):
             raise ValueError("out must not overlap polygon (its vertices are read while out is written)")
     return out
 
@@ -244,7 +297,7 @@ def _refuse_out(out, where):
         raise TypeError(f"out= takes NumPy inputs only: {where}")
 
 
-def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
+def _compiled_rows(flat, Z, S, kind, model, out, vertices=None, known=None):
     """``out`` filled by the compiled kernel, in one call over every row (float64 C-contiguous
     points; others are converted block by block); it checks and computes in one pass and
     flags bad points, which raise here with the NumPy path's message.  A triangle takes the
@@ -253,13 +306,18 @@ def _compiled_rows(flat, Z, S, kind, model, out, vertices=None):
     the gnomonic division, in straight-line code), a larger one the same statements over
     windows (SMALL_POLYGON_WINDOW): only the rows they leave (boundary,
     outside, bad input) run through the polygon kernel (``vertices``: the polygon as given,
-    which the Klein model's triangle formula takes)."""
-    if len(Z) == 3:
-        small = _tk.polygon3_kernel, _tk.polygon3_constants(Z, S, model, vertices)
-    elif len(Z) <= SMALL_POLYGON_MAX_VERTICES:
-        small = _tk.small_polygon_kernel, _tk.small_polygon_constants(Z, S, model)
-    else:
-        small = _tk.chunked_polygon_kernel, _tk.chunked_polygon_constants(Z, S, model)
+    which the Klein model's triangle formula takes; ``known``: where :func:`_validated_polygon`
+    keeps the polygon's constants, None to make them for this call only)."""
+    small = None if known is None else known.get("small")
+    if small is None:
+        if len(Z) == 3:
+            small = _tk.polygon3_kernel, _tk.polygon3_constants(Z, S, model, vertices)
+        elif len(Z) <= SMALL_POLYGON_MAX_VERTICES:
+            small = _tk.small_polygon_kernel, _tk.small_polygon_constants(Z, S, model)
+        else:
+            small = _tk.chunked_polygon_kernel, _tk.chunked_polygon_constants(Z, S, model)
+        if known is not None:
+            known["small"] = small
     bad = np.zeros(4, dtype=np.int64)
     if flat.dtype == np.float64 and flat.flags.c_contiguous:
         bad += _kernel_rows(flat, Z, S, kind, model, out, small)
@@ -343,19 +401,15 @@ def lift_planar(planar_fn, convex=False, *, _kind=None):
         compiled = _kind is not None and _kernels.available()     # hyperbary.set_backend() decides
         if model == SPHERE_MODEL:
             return _sphere_coordinates(planar_fn, points, polygon, convex, _kind, compiled, out)
-        if model == "euclidean":
-            Z = check_planar_polygon(polygon, "polygon", convex)
-            S = Z[:, 0]                                     # unused by the planar path
-        else:
-            Z, S = check_polygon(polygon, model, convex)
+        Z, S, P, known = _validated_polygon(polygon, model, convex)      # S: unused by the planar path
         X = as_float_array(points, "points", last_dim=DIM[model], convert=False, finite=not compiled)
         lead = X.shape[:-1]
         flat = X.reshape(-1, X.shape[-1])
         m, n = len(flat), len(Z)
-        res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (Z, S))
+        res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (Z, S, polygon))
         out = res.reshape(m, n)                 # a view: res is C-contiguous
         if compiled:
-            _compiled_rows(flat, Z, S, _kind, model, out, polygon)
+            _compiled_rows(flat, Z, S, _kind, model, out, P, known)
             return res
         check_in_model(X, "points", model)
         # blocks of points, each fully vectorized: the memory above the output stays
@@ -387,15 +441,15 @@ def _sphere_coordinates(planar_fn, points, polygon, convex, kind, compiled, out=
     in the whole polygon; discrete harmonic coordinates take the rational continuation of
     :func:`hyperbary._backends.formulas.sphere_discrete_harmonic`, defined beyond 90 degrees too
     (NaN on its poles); a user's function needs every vertex within 90 degrees (NaN elsewhere)."""
-    V, centre = _check_sphere(polygon, convex, "polygon")
+    V, centre, _, known = _validated_polygon(polygon, SPHERE_MODEL, convex)
     X = as_float_array(points, "points", last_dim=3, convert=False, finite=not compiled)
     lead = X.shape[:-1]
     flat = X.reshape(-1, 3)
     m, n = len(flat), len(V)
-    res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (V,))
+    res = np.empty(lead + (n,)) if out is None else _check_out(out, lead + (n,), X, (V, polygon))
     out = res.reshape(m, n)
     if compiled:
-        _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out)
+        _compiled_rows(flat, V, centre, kind, SPHERE_MODEL, out, known=known)
         return res
     check_in_model(X, "points", SPHERE_MODEL)
     for lo, hi in blocks(m, max(1, BLOCK_ELEMS // n)):
