@@ -454,9 +454,11 @@ SMALL_POLYGON_LOAD_RUN_ROWS = 256
 #: The polygons of the coordinates that passed their checks, kept for the next call with
 #: the same one (coordinates._validated_polygon: a cage or tile reused over batches of
 #: points): how many, and the largest kept (bytes).  A call with one point took 138 us, 31
-#: with its polygon kept (n = 4, Poincare, Zen 5): the checks are some 60 NumPy calls.
+#: with its polygon kept (n = 4, Poincare, Zen 5): the checks are some 60 NumPy calls.  16 KiB
+#: is 1024 disk or 682 sphere vertices: with the windowed path's constants an entry stays
+#: under ~100 KB, the cache under ~6 MB (larger polygons' calls are their kernels' time).
 POLYGON_CACHE_SIZE = 64
-POLYGON_CACHE_MAX_BYTES = 1 << 16
+POLYGON_CACHE_MAX_BYTES = 1 << 14
 
 #: A triangle (planar, or in the Klein frame) is simple and strictly convex without the
 #: general self-intersection sweep when twice its area exceeds this times its longest
