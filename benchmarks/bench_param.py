@@ -63,7 +63,8 @@ _IMPORT_S = time.perf_counter() - _T0
 #: compiled mean value weights come as the Tutte system itself (``mean_value_system``):
 #: their assembly is then in "weights".
 STAGES = (("validate", "hyperbary.param.tutte", "validated_disk_mesh"),
-          ("weights", "hyperbary.param.tutte", "weight_entries"),
+          ("weights", "hyperbary.param.tutte", "weight_entries"),         # before numpy_weight_entries
+          ("weights", "hyperbary.param.tutte", "numpy_weight_entries"),
           ("weights", "hyperbary.param.tutte", "mean_value_system"),
           ("assemble", "hyperbary.param.tutte", "_tutte_system"),
           ("locate solver", "hyperbary.param.tutte", "resolve_solver"),

@@ -724,13 +724,13 @@ def test_compiled_mean_value_system_is_the_assembly_of_its_entries(monkeypatch):
     from hyperbary.mesh import validated_disk_mesh
     from hyperbary.param import TutteSolver, tutte_weights
     from hyperbary.param import tutte as tutte_module
-    from hyperbary.param.weights import mean_value_system, system_entries, system_positions, weight_entries
+    from hyperbary.param.weights import mean_value_system, system_entries, weight_entries
 
     for n, seed in ((40, 1), (3000, 2)):
         V, F = _shuffled_disk(n, seed)
         V = V * 1e-140                                        # tiny coordinates: the unit frame
         mesh = validated_disk_mesh(V, F)
-        *csr, negative = mean_value_system(mesh, *system_positions(mesh))
+        *csr, negative = mean_value_system(mesh)
         M1, B1 = tutte_module._csr_system(mesh, *csr)
         i, j, w = system_entries(mesh, *csr)
         assert negative == 0 and np.all(w > 0)

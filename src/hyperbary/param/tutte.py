@@ -43,7 +43,7 @@ from .boundary import DEFAULT_RADIUS, loop_positions
 from .quality import quality_of
 from ..linalg import linear_solver, resolve_solver
 from .weights import (WEIGHT_KINDS, matrix_entries, mean_value_system, normalized_entries, numpy_weight_entries,
-                      system_entries, system_positions, weight_entries)
+                      system_entries, system_positions)
 
 __all__ = ["METHODS", "TutteSolver", "parameterize"]
 
@@ -191,9 +191,9 @@ class TutteSolver:
             t = check_real(t, "t", lo=PARAM_T_RANGE[0], hi=PARAM_T_RANGE[1])
             self.kind = weights
             if weights == "mean_value":   # rows normalized to 1: the system of either method
-                system = mean_value_system(mesh, *system_positions(mesh))
-            if system is None:        # mean value: the kernels are off, or refused the mesh (said below)
-                i, j, w = (numpy_weight_entries if weights == "mean_value" else weight_entries)(mesh, weights, t)
+                system = mean_value_system(mesh)
+            if system is None:        # the other kinds; mean value where the kernels are off or refuse the mesh
+                i, j, w = numpy_weight_entries(mesh, weights, t)
             normalized = weights != "paper"
         else:
             i, j, w = matrix_entries(mesh, weights)

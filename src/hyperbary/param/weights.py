@@ -176,8 +176,8 @@ def weight_entries(mesh, kind, t):
     >>> bool(np.allclose(np.bincount(i, weights=w)[np.unique(i)], 1.0))
     True
     """
-    if kind == "mean_value" and mesh_kernels.active(len(mesh.F)) is not None:
-        system = mean_value_system(mesh, *system_positions(mesh))
+    if kind == "mean_value":
+        system = mean_value_system(mesh)
         if system is not None:            # else the NumPy path says what is wrong
             return system_entries(mesh, *system[:-1])
     return numpy_weight_entries(mesh, kind, t)
@@ -230,19 +230,19 @@ def system_entries(mesh, mp, mi, md, bp, bi, bd):
             np.concatenate([-md[off], bd]))
 
 
-def mean_value_system(mesh, pos, bpos):
+def mean_value_system(mesh):
     """The Tutte system of a checked mesh's mean value weights straight from the
     compiled kernels, without the entries of :func:`weight_entries` between them:
     ``(mp, mi, md, bp, bi, bd, negative)``, the CSR arrays of ``M = I - W_II`` and
     ``W_IB`` as :func:`hyperbary._backends.mesh_kernels._py_tutte_csr` makes them
     from those entries (the same bits) and the number of negative weights; None
     when the kernels are off for this mesh or refuse it (a degenerate face, a row
-    that sums to <= 0: :func:`weight_entries` then says what is wrong).
-
-    ``pos``, ``bpos`` (n,) as :func:`system_positions` makes them."""
+    that sums to <= 0: :func:`numpy_weight_entries` then says what is wrong).  Rows
+    and columns as :func:`system_positions` numbers them."""
     kernels = mesh_kernels.active(len(mesh.F))
     if kernels is None:
         return None
+    pos, bpos = system_positions(mesh)
     offsets, out = mesh.out_half_edges()
     *system, bad, negative = kernels.mean_value_system(_unit_vertices(mesh.V), mesh.F, mesh.twin, offsets,
                                                        out, mesh.interior, pos, bpos)
