@@ -244,7 +244,6 @@ def _validated_polygon(polygon, model, convex):
 def _validated_bytes(model, convex, dtype, shape, data):
     P = np.frombuffer(data, dtype=dtype).reshape(shape)     # read-only: the bytes of the key
     Z, S = _checked_polygon(P, model, convex)
-    Z, S = np.asarray(Z), np.asarray(S)
     Z.flags.writeable = S.flags.writeable = False
     return Z, S, P, {}
 
