@@ -105,7 +105,7 @@ def _py_disk(F, n, offsets, fill, out, head, twin, seen):
             a = F[f, c]
             if bnext[a] >= 0:                              # (b)
                 return False, twin, loop, offsets, out
-            bnext[a] = F[f, c + 1] if c < 2 else F[f, 0]
+            bnext[a] = _head(F, h)
             nb += 1
     nref = 0
     for v in range(n):
@@ -183,13 +183,18 @@ def _py_corner_tangents(U, F, th):
     return bad
 
 
+def _py_head(F, h):
+    """The vertex the half-edge ``h`` (face ``h // 3``, corner ``h % 3``) points to."""
+    f = h // 3
+    c = h - 3 * f
+    return F[f, c + 1] if c < 2 else F[f, 0]
+
+
 def _py_edge_weight(U, F, twin, th, h, px, py, pz):
     """The head ``b`` of the half-edge ``h`` (leaving ``v`` at ``(px, py, pz)``) and
     its mean value weight ``tan(a/2) / |v_b - v| + tan(b/2) / |v_b - v|``, from the
     corner tangents ``th`` of its face and of its twin's (:func:`_py_corner_tangents`)."""
-    f = h // 3
-    c = h - 3 * f
-    b = F[f, c + 1] if c < 2 else F[f, 0]
+    b = _head(F, h)
     g = twin[h]                                    # b -> v; the twin face's corner at v:
     fg = g // 3
     cg = g - 3 * fg
@@ -229,10 +234,7 @@ def _py_mean_value_system(U, F, twin, offsets, out, interior, pos, bpos, th, mp,
     for u in range(bpos.shape[0]):
         if bpos[u] >= 0:
             for q in range(offsets[u], offsets[u + 1]):
-                h = out[q]
-                f = h // 3
-                c = h - 3 * f
-                b = F[f, c + 1] if c < 2 else F[f, 0]
+                b = _head(F, out[q])
                 if pos[b] >= 0:
                     bp[pos[b] + 1] += 1
     for r in range(k):
@@ -438,6 +440,7 @@ _COMPILED = None
 # what the kernels call: plain Python until compiled() compiles them
 _prange = range
 _corner_tangents = _py_corner_tangents
+_head = _py_head
 _edge_weight = _py_edge_weight
 _sort_row = _py_sort_row
 _row_product = _py_row_product
@@ -446,7 +449,7 @@ _one_minus_norm2 = kernels.one_minus_norm2
 
 def compiled():
     """The compiled kernels (a :class:`MeshKernels`), or None without numba."""
-    global _COMPILED, _prange, _corner_tangents, _edge_weight, _sort_row, _row_product, _one_minus_norm2
+    global _COMPILED, _prange, _corner_tangents, _head, _edge_weight, _sort_row, _row_product, _one_minus_norm2
     if _COMPILED is None:
         numba = numba_module()
         if numba is None:
@@ -456,6 +459,7 @@ def compiled():
             opts = dict(cache=True, nogil=True, parallel=True)
             _corner_tangents = numba.njit(**opts)(_py_corner_tangents)
             # inlined into the row loops (as calls: 5-10 % slower)
+            _head = numba.njit(cache=True, nogil=True, inline="always")(_py_head)
             _edge_weight = numba.njit(cache=True, nogil=True, inline="always")(_py_edge_weight)
             _sort_row = numba.njit(cache=True, nogil=True, inline="always")(_py_sort_row)
             _row_product = numba.njit(cache=True, nogil=True, inline="always")(_py_row_product)
